@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.22)
+project(fms VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(FMS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FMS_WERROR "Treat warnings in our own code as errors" ON)
+option(FMS_BENCH "Build the benchmarks under bench/" ON)
+option(FMS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(FMS_TESTS "Build the test suite" ON)
+
+if(FMS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Warnings apply to our targets only; generated ANTLR code is built without them.
+function(fms_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                           -Wold-style-cast -Woverloaded-virtual)
+  if(FMS_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(antlr4-runtime 4.9 REQUIRED)
+find_program(ANTLR4_TOOL antlr4 REQUIRED)
+pkg_check_modules(LUA REQUIRED IMPORTED_TARGET lua5.4)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+# The ANTLR runtime's headers carry warnings we do not own: include them as system headers.
+add_library(antlr4_runtime_sys INTERFACE)
+target_include_directories(antlr4_runtime_sys SYSTEM INTERFACE ${ANTLR4_INCLUDE_DIR})
+target_link_libraries(antlr4_runtime_sys INTERFACE antlr4_shared)
+
+add_subdirectory(grammar)
+add_subdirectory(runtime)
+add_subdirectory(compiler)
+
+if(FMS_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(FMS_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,118 @@
+// The Vehicle Control Language (Kim, Shim, Sastry 2002, Figure 5), plus constants,
+// named waypoints, constant expressions and repeat blocks. docs/vcl.md is the reference.
+//
+// This file is the one parser of VCL. Every decision is LL(1) so that the generated parser
+// never needs adaptive prediction on the hot path. Keywords are case-insensitive: the lexer
+// has a single IDENT rule and the front end (compiler/frontend.cpp) retypes an IDENT whose
+// lower-cased text is a keyword into the K_* token declared below.
+grammar Vcl;
+
+tokens {
+  K_TAKEOFFTO, K_HOVER, K_FLYTO, K_MOVETO, K_BANKTOTURN, K_LAND,
+  K_ABS, K_REL, K_HEADING, K_AUTOHEADING, K_VEL, K_RADIUS, K_PASSBY, K_STOPOVER,
+  K_DEG, K_RAD, K_SEC, K_MIN, K_MPS, K_KMPS, K_KMPH, K_FPS, K_KNOTS, K_MPH, K_M, K_FT,
+  K_CONST, K_WAYPOINT, K_REPEAT
+}
+
+// ---- structure -------------------------------------------------------------------------
+
+// A chunk is a run of whole top-level statements; the front end splits large files into
+// chunks at top-level line breaks and parses them independently.
+chunk : (statement | sep)* EOF ;
+
+sep : NEWLINE | SEMI ;
+
+statement
+  : constDecl
+  | waypointDecl
+  | repeatBlock
+  | command
+  ;
+
+constDecl    : K_CONST IDENT ASSIGN expr ;
+waypointDecl : K_WAYPOINT IDENT ASSIGN coord ;
+repeatBlock  : K_REPEAT expr NEWLINE* block ;
+block        : LBRACE (statement | sep)* RBRACE ;
+
+// ---- the flight commands of Figure 5 ----------------------------------------------------
+
+command
+  : takeoffTo
+  | hover
+  | flyTo
+  | moveTo
+  | bankToTurn
+  | land
+  ;
+
+takeoffTo  : K_TAKEOFFTO coord frame ;
+hover      : K_HOVER coord frame headingSpec? duration ;
+flyTo      : K_FLYTO coord frame flyOption* ;
+moveTo     : K_MOVETO coord frame moveOption* ;
+bankToTurn : K_BANKTOTURN angle bankOption* ;
+land       : K_LAND ;
+
+flyOption
+  : velocitySpec
+  | K_PASSBY
+  | K_STOPOVER
+  | K_AUTOHEADING
+  | headingSpec
+  ;
+
+moveOption
+  : velocitySpec
+  | K_AUTOHEADING
+  | headingSpec
+  ;
+
+// Figure 5 writes the keywords as optional: {{radius} (radius) {m,ft}} {{vel} (velocity) ...}.
+bankOption
+  : K_RADIUS length
+  | velocitySpec
+  | expr (lengthUnit | velocityUnit)
+  ;
+
+// ---- operands ---------------------------------------------------------------------------
+
+coord        : LPAREN expr COMMA expr COMMA expr RPAREN | IDENT ;
+frame        : K_ABS | K_REL ;
+headingSpec  : K_HEADING ASSIGN angle ;
+velocitySpec : K_VEL expr velocityUnit ;
+duration     : expr timeUnit ;
+angle        : expr angleUnit ;
+length       : expr lengthUnit ;
+
+velocityUnit : K_MPS | K_KMPS | K_KMPH | K_FPS | K_KNOTS | K_MPH ;
+angleUnit    : K_DEG | K_RAD ;
+timeUnit     : K_SEC | K_MIN ;
+lengthUnit   : K_M | K_FT ;
+
+// Constant expressions, precedence climbing written out so every decision is LL(1).
+expr   : term ((PLUS | MINUS) term)* ;
+term   : factor ((STAR | SLASH) factor)* ;
+factor : MINUS factor | PLUS factor | NUMBER | IDENT | LPAREN expr RPAREN ;
+
+// ---- lexer ------------------------------------------------------------------------------
+
+NUMBER  : DIGITS ('.' DIGITS?)? EXPONENT? | '.' DIGITS EXPONENT? ;
+IDENT   : [a-zA-Z_] [a-zA-Z_0-9]* ;
+NEWLINE : '\r'? '\n' | '\r' ;
+LPAREN  : '(' ;
+RPAREN  : ')' ;
+LBRACE  : '{' ;
+RBRACE  : '}' ;
+COMMA   : ',' ;
+SEMI    : ';' ;
+ASSIGN  : '=' ;
+PLUS    : '+' ;
+MINUS   : '-' ;
+STAR    : '*' ;
+SLASH   : '/' ;
+WS      : [ \t\f]+ -> skip ;
+COMMENT : ('#' | '//') ~[\r\n]* -> skip ;
+// Anything else becomes a token of its own, so that the parser reports it in context.
+BAD_CHAR : . ;
+
+fragment DIGITS   : [0-9]+ ;
+fragment EXPONENT : [eE] [+-]? DIGITS ;

@@ -1,0 +1,7 @@
+# fms, the vehicle host: main.cpp plus one cmd_<name>.cpp per subcommand in commands.def.
+file(GLOB fms_command_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(fms main.cpp ${fms_command_sources})
+fms_warnings(fms)
+target_include_directories(fms PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Each part's library is linked here, one line per part.
+target_link_libraries(fms PRIVATE Threads::Threads nlohmann_json::nlohmann_json)
