@@ -1,0 +1,56 @@
+// The VCL compiler library: source text -> diagnostics + verified bytecode. Used by vclc, by
+// fms fly (which compiles .vcl on the fly) and by dynamic mode (VCL streamed in while flying).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "bytecode.h"
+#include "vehicle_profile.h"
+
+namespace fms::compiler {
+
+enum class Severity { kError, kWarning, kNote };
+
+struct Diagnostic {
+  std::string file;
+  std::uint32_t line = 0;  // 1-based
+  std::uint32_t col = 0;   // 1-based, in characters
+  Severity severity = Severity::kError;
+  std::string message;
+};
+
+// Where the mission starts; dynamic mode compiles against the vehicle's current state.
+struct StartState {
+  double x = 0, y = 0, z = 0;  // NED m
+  double heading = 0;          // rad
+  bool airborne = false;       // if false, the first flight command must be TakeoffTo
+};
+
+struct CompileOptions {
+  std::string file_name = "<input>";
+  fms::profile::VehicleProfile profile;
+  StartState start;
+  // Set when start.airborne, so that the mission may begin with any command (vclc --airborne).
+  // A fragment (dynamic mode) also skips the end-of-mission warnings.
+  bool fragment = false;
+  unsigned threads = 0;  // front-end worker threads; 0 = hardware concurrency (at most 2)
+};
+
+struct CompileResult {
+  bool ok = false;  // no errors; warnings allowed
+  fms::bytecode::Program program;
+  std::vector<Diagnostic> diagnostics;
+  std::size_t error_count() const;
+  std::size_t warning_count() const;
+};
+
+CompileResult compile(std::string_view source, const CompileOptions& options);
+
+// "file:line:col: error: message", then the source line and a caret under the column.
+std::string format_diagnostic(const Diagnostic& d, std::string_view source);
+const char* severity_name(Severity s);
+
+}  // namespace fms::compiler

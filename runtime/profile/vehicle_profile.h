@@ -1,0 +1,53 @@
+// The vehicle profile: the flight envelope the compiler checks missions against and the
+// flight modes shape their references with. docs/vehicle-profile.md documents the JSON form.
+#pragma once
+
+#include <string>
+
+namespace fms::profile {
+
+// A horizontal box in the local NED frame, metres; altitude limits are floor/ceiling.
+struct Geofence {
+  double x_min_m = -500, x_max_m = 500;  // north
+  double y_min_m = -500, y_max_m = 500;  // east
+};
+
+struct VehicleProfile {
+  std::string name = "default: small helicopter, X-Cell .60 class";
+  double cruise_speed_mps = 5.0;      // FlyTo / MoveTo / BankToTurn speed when none is given
+  double max_speed_mps = 10.0;
+  double max_climb_rate_mps = 1.5;
+  double max_descent_rate_mps = 1.0;
+  double max_accel_mps2 = 1.5;
+  double max_bank_deg = 30.0;
+  double max_yaw_rate_deg_s = 45.0;
+  double floor_m = 2.0;               // lowest altitude (-z) allowed in flight
+  double ceiling_m = 120.0;           // highest altitude allowed
+  double acceptance_radius_m = 0.5;   // stop-over reached within this distance ...
+  double stop_speed_mps = 0.3;        // ... and below this speed
+  double pass_radius_m = 3.0;         // pass-by switches to the next leg within this distance
+  double default_turn_radius_m = 15.0;
+  Geofence geofence;
+
+  double max_bank_rad() const;
+  // The tightest coordinated-turn radius at speed v: v^2 / (g tan(max bank)).
+  double min_turn_radius_m(double speed_mps) const;
+  // BankToTurn's radius when the mission gives none: the default, or 1.25x the minimum at v.
+  double default_radius_m(double speed_mps) const;
+};
+
+struct ProfileResult {
+  bool ok = false;
+  bool io_error = false;
+  VehicleProfile profile;
+  std::string error;  // "<file>: <what is wrong>"
+};
+
+// Parses a profile from JSON text; every key is optional and defaults as above. Unknown keys,
+// wrong types and inconsistent limits are errors.
+ProfileResult parse_profile(const std::string& json_text, const std::string& file_label);
+ProfileResult load_profile(const std::string& path);
+
+inline constexpr double kGravityMps2 = 9.80665;
+
+}  // namespace fms::profile
