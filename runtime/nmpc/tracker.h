@@ -1,0 +1,56 @@
+// The tracking layer's interface: state + reference over the horizon -> input, predicted
+// trajectory and solve statistics. Flight modes see only this header, never Ipopt.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "model/model.h"
+
+namespace fms::nmpc {
+
+// Desired output y_d at one horizon step: NED metres, heading rad.
+struct ReferencePoint {
+  double x, y, z, psi;
+};
+
+// Another vehicle's predicted positions (NED), one per horizon step (k = 0..N).
+struct NeighbourPrediction {
+  std::vector<Eigen::Vector3d> positions;
+};
+
+enum class SolveStatus {
+  kSolved,         // the optimiser's plan (converged, or its best iterate within the budget)
+  kFallback,       // the solve failed or ran out of time: shifted previous plan used
+  kHoverFallback,  // no plan at all: trim input
+};
+
+struct TrackerStats {
+  double solve_ms = 0.0;   // wall time of step()
+  int iterations = 0;      // optimiser iterations
+  SolveStatus status = SolveStatus::kHoverFallback;
+  bool deadline_missed = false;
+  double cost = 0.0;       // J of the returned plan
+};
+
+struct TrackerOutput {
+  model::Input input;                   // always finite and inside the input limits
+  std::vector<model::State> predicted;  // x_0..x_N of the returned plan
+  TrackerStats stats;
+};
+
+class Tracker {
+ public:
+  virtual ~Tracker() = default;
+  virtual double step_s() const = 0;  // reference spacing (controller step), s
+  virtual int horizon() const = 0;    // N; step() takes N+1 reference points
+  virtual void reset(const model::State& x) = 0;  // forget warm starts
+  virtual TrackerOutput step(const model::State& x, std::span<const ReferencePoint> reference,
+                             std::span<const NeighbourPrediction> neighbours) = 0;
+};
+
+const char* to_string(SolveStatus s);
+
+}  // namespace fms::nmpc
