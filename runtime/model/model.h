@@ -33,15 +33,14 @@ State f_c(const State& x, const Input& u, const Params& p,
           const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 
 // Continuous Jacobians df_c/dx, df_c/du (exact, forward-mode automatic differentiation).
-void f_c_jacobian(const State& x, const Input& u, const Params& p, StateMatrix* a,
-                  InputMatrix* b);
+void f_c_jacobian(const State& x, const Input& u, const Params& p, StateMatrix* a, InputMatrix* b);
 
 // One classical RK4 step of length dt with u held (eq. 4), and the same step with its exact
 // Jacobians A = dx+/dx, B = dx+/du.
 State step_rk4(const State& x, const Input& u, double dt, const Params& p,
                const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
-State step_rk4_jacobian(const State& x, const Input& u, double dt, const Params& p,
-                        StateMatrix* a, InputMatrix* b);
+State step_rk4_jacobian(const State& x, const Input& u, double dt, const Params& p, StateMatrix* a,
+                        InputMatrix* b);
 
 struct Trim {
   State x = State::Zero();
@@ -56,9 +55,13 @@ Trim trim_hover(const Params& p, double psi = 0.0);
 Trim trim_level_flight(const Params& p, double speed_mps, double psi = 0.0);
 
 // Helpers for the layers above.
-inline Eigen::Vector3d position_ned(const State& x) { return x.segment<3>(kX); }
+inline Eigen::Vector3d position_ned(const State& x) {
+  return x.segment<3>(kX);
+}
 Eigen::Vector3d velocity_ned(const State& x);
-inline double heading(const State& x) { return x[kPsi]; }
+inline double heading(const State& x) {
+  return x[kPsi];
+}
 // Angle wrapped to (-pi, pi].
 double wrap_angle(double a);
 

@@ -1,0 +1,223 @@
+// Physics sign checks, trim, linearisation modes, discretisation and Jacobians of the model.
+#define EIGEN_RUNTIME_NO_MALLOC
+#include "model/model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
+
+namespace fms::model {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(Rotation, OrthonormalWithUnitDeterminant) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ang(-1.4, 1.4);
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Matrix3d r = rotation_body_to_ned(ang(rng), ang(rng), 2 * ang(rng));
+    EXPECT_LT((r * r.transpose() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+  }
+}
+
+TEST(Rotation, YawNinetyMapsForwardToEast) {
+  const Eigen::Vector3d fwd = rotation_body_to_ned(0, 0, kPi / 2) * Eigen::Vector3d::UnitX();
+  EXPECT_NEAR(fwd.x(), 0.0, 1e-12);
+  EXPECT_NEAR(fwd.y(), 1.0, 1e-12);
+  EXPECT_NEAR(fwd.z(), 0.0, 1e-12);
+  // Positive pitch raises the nose: body-forward points up, i.e. negative z in NED.
+  EXPECT_LT((rotation_body_to_ned(0, 0.3, 0) * Eigen::Vector3d::UnitX()).z(), 0.0);
+  // Positive roll lowers the right side: body-right points down.
+  EXPECT_GT((rotation_body_to_ned(0.3, 0, 0) * Eigen::Vector3d::UnitY()).z(), 0.0);
+}
+
+TEST(Physics, ThrustPointsUpAndGravityDown) {
+  const Params p;
+  const Trim t = trim_hover(p);
+  ASSERT_TRUE(t.ok);
+  // More collective than trim accelerates upwards (negative w_dot in NED), less falls.
+  Input more = t.u, less = t.u;
+  more[kUthetaM] += 0.05;
+  less[kUthetaM] -= 0.05;
+  EXPECT_LT(f_c(t.x, more, p)[kW], -1.0);
+  EXPECT_GT(f_c(t.x, less, p)[kW], 1.0);
+  // With zero collective thrust, free fall at g.
+  Input none = t.u;
+  none[kUthetaM] = p.collective_zero_thrust;
+  State level = State::Zero();
+  EXPECT_NEAR(f_c(level, none, p)[kW], p.gravity, 1e-9);
+}
+
+TEST(Physics, PitchRateRaisesNoseAndCyclicSigns) {
+  const Params p;
+  const Trim t = trim_hover(p);
+  State x = t.x;
+  x[kQ] = 0.5;
+  EXPECT_GT(f_c(x, t.u, p)[kTheta], 0.4);
+  x = t.x;
+  x[kP] = 0.5;
+  EXPECT_GT(f_c(x, t.u, p)[kPhi], 0.4);
+  // Disc tilted back (a1s > 0): nose-up moment and backwards force.
+  x = t.x;
+  x[kA1s] += 0.05;
+  EXPECT_GT(f_c(x, t.u, p)[kQ], 1.0);
+  EXPECT_LT(f_c(x, t.u, p)[kU], -0.3);
+  // Disc tilted right (b1s > 0): right roll and force to the right.
+  x = t.x;
+  x[kB1s] += 0.05;
+  EXPECT_GT(f_c(x, t.u, p)[kP], 1.0);
+  EXPECT_GT(f_c(x, t.u, p)[kV], 0.3);
+  // Nose down (theta < 0) accelerates forward through gravity's projection.
+  x = t.x;
+  x[kTheta] -= 0.1;
+  EXPECT_GT(f_c(x, t.u, p)[kU], 0.5);
+  // A positive yaw rate reference yaws the nose right once the gyro state follows.
+  x = t.x;
+  x[kRfb] += 0.5;
+  EXPECT_GT(f_c(x, t.u, p)[kR], 1.0);
+  // Body-forward velocity at heading 90 deg moves the vehicle east.
+  x = t.x;
+  x[kPsi] = kPi / 2;
+  x[kU] = 3.0;
+  EXPECT_NEAR(velocity_ned(x).y(), 3.0, 0.05);
+}
+
+TEST(Trim, HoverResidualAndPlausibleAttitude) {
+  const Params p;
+  const Trim t = trim_hover(p, 0.7);
+  ASSERT_TRUE(t.ok);
+  EXPECT_LT(t.residual, 1e-9);
+  EXPECT_LT(f_c(t.x, t.u, p).lpNorm<Eigen::Infinity>(), 1e-9);
+  EXPECT_NEAR(t.x[kPsi], 0.7, 0.0);
+  // Tail rotor side force is balanced by a small right roll; collective near 7-8 deg.
+  EXPECT_GT(t.x[kPhi], 0.0);
+  EXPECT_LT(std::fabs(t.x[kPhi]), 0.1);
+  EXPECT_NEAR(t.u[kUthetaM], 0.134, 0.01);
+}
+
+TEST(Trim, LevelFlightAtFiveMetresPerSecond) {
+  const Params p;
+  const Trim t = trim_level_flight(p, 5.0, 0.3);
+  ASSERT_TRUE(t.ok);
+  State expect_rate = State::Zero();
+  expect_rate.segment<3>(kX) = 5.0 * Eigen::Vector3d(std::cos(0.3), std::sin(0.3), 0.0);
+  EXPECT_LT((f_c(t.x, t.u, p) - expect_rate).lpNorm<Eigen::Infinity>(), 1e-9);
+  // Forward flight against drag tilts the thrust forward: nose slightly down, more collective.
+  EXPECT_LT(t.x[kTheta], -0.01);
+  EXPECT_GT(t.u[kUthetaM], trim_hover(p).u[kUthetaM]);
+}
+
+TEST(Linearisation, FastFlappingAndSlowTranslationalModes) {
+  const Params p;
+  const Trim t = trim_hover(p);
+  StateMatrix a;
+  InputMatrix b;
+  f_c_jacobian(t.x, t.u, p, &a, &b);
+  const Eigen::EigenSolver<StateMatrix> es(a);
+  std::vector<double> mags;
+  int unstable = 0;
+  for (int i = 0; i < kNumStates; ++i) {
+    const std::complex<double> l = es.eigenvalues()[i];
+    mags.push_back(std::abs(l));
+    if (l.real() > 1.0) ++unstable;
+  }
+  std::sort(mags.begin(), mags.end());
+  // Coupled body/flapping modes (two complex pairs), the gyro and yaw lags: fast, |lambda| > 5.
+  int fast = 0;
+  for (double m : mags) fast += m > 5.0;
+  EXPECT_GE(fast, 6);
+  // Positions and heading are pure integrators; translational velocities and heave are slow.
+  int slow = 0;
+  for (double m : mags) slow += m < 1.5;
+  EXPECT_GE(slow, 7);
+  EXPECT_EQ(unstable, 0);
+  // The fastest mode is the roll-flap pair near sqrt(L_b) = sqrt((K_beta + T h)/I_xx).
+  const double lb = (p.flap_stiffness + p.mass_kg * p.gravity * p.hub_height_m) / p.ixx;
+  EXPECT_NEAR(mags.back(), std::sqrt(lb), 0.2 * std::sqrt(lb));
+}
+
+TEST(Discretisation, Rk4ConvergesFourthOrder) {
+  const Params p;
+  const Trim t = trim_hover(p);
+  State x = t.x;
+  x[kQ] = 0.3;
+  x[kU] = 2.0;
+  x[kB1s] = 0.02;
+  Input u = t.u;
+  u[kUa1s] = -0.05;
+  auto integrate = [&](int steps) {
+    State s = x;
+    for (int i = 0; i < steps; ++i) s = step_rk4(s, u, 0.4 / steps, p);
+    return s;
+  };
+  const State ref = integrate(3200);
+  const double e1 = (integrate(32) - ref).norm(), e2 = (integrate(64) - ref).norm();
+  EXPECT_GT(e1 / e2, 12.0);  // ~16 for a fourth-order method
+}
+
+TEST(Jacobian, DiscreteMapMatchesFiniteDifferences) {
+  const Params p;
+  const Trim t = trim_level_flight(p, 3.0, 0.4);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> d(-0.1, 0.1);
+  State x = t.x;
+  for (int i = 0; i < kNumStates; ++i) x[i] += d(rng);
+  Input u = t.u;
+  for (int j = 0; j < kNumInputs; ++j) u[j] += 0.3 * d(rng);
+  StateMatrix a;
+  InputMatrix b;
+  const double dt = 0.05;
+  const State y = step_rk4_jacobian(x, u, dt, p, &a, &b);
+  EXPECT_LT((y - step_rk4(x, u, dt, p)).norm(), 1e-14);
+  const double h = 1e-6;
+  for (int i = 0; i < kNumStates; ++i) {
+    State xp = x, xm = x;
+    xp[i] += h;
+    xm[i] -= h;
+    const State col = (step_rk4(xp, u, dt, p) - step_rk4(xm, u, dt, p)) / (2 * h);
+    EXPECT_LT((col - a.col(i)).lpNorm<Eigen::Infinity>(), 1e-6) << "state column " << i;
+  }
+  for (int j = 0; j < kNumInputs; ++j) {
+    Input up = u, um = u;
+    up[j] += h;
+    um[j] -= h;
+    const State col = (step_rk4(x, up, dt, p) - step_rk4(x, um, dt, p)) / (2 * h);
+    EXPECT_LT((col - b.col(j)).lpNorm<Eigen::Infinity>(), 1e-6) << "input column " << j;
+  }
+}
+
+TEST(NoMalloc, ModelEvaluationsDoNotAllocate) {
+  const Params p;
+  const Trim t = trim_hover(p);
+  StateMatrix a;
+  InputMatrix b;
+  Eigen::internal::set_is_malloc_allowed(false);
+  State x = f_c(t.x, t.u, p, Eigen::Vector3d(1, 2, 0));
+  x = step_rk4(t.x, t.u, 0.05, p);
+  x = step_rk4_jacobian(x, t.u, 0.05, p, &a, &b);
+  f_c_jacobian(x, t.u, p, &a, &b);
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_TRUE(all_finite(x));
+}
+
+TEST(Limits, ClampRemovesNanAndSaturates) {
+  const Params p;
+  Input u(1.0, -1.0, std::nan(""), 0.0);
+  const Input c = clamp_input(u, p);
+  EXPECT_TRUE(all_finite(c));
+  EXPECT_EQ(c[kUa1s], p.input_max[kUa1s]);
+  EXPECT_EQ(c[kUb1s], p.input_min[kUb1s]);
+  EXPECT_GE(c[kUthetaM], p.input_min[kUthetaM]);
+  EXPECT_LE(c[kUthetaM], p.input_max[kUthetaM]);
+  EXPECT_NEAR(wrap_angle(kPi), kPi, 1e-15);
+  EXPECT_NEAR(wrap_angle(-kPi), kPi, 1e-15);
+  EXPECT_NEAR(wrap_angle(3 * kPi / 2), -kPi / 2, 1e-12);
+}
+
+}  // namespace
+}  // namespace fms::model
