@@ -1,1 +1,9 @@
-# The VCL compiler library and the vclc tool (filled in by the foundation issue).
+# The VCL compiler library (front end, checks, codegen) and the vclc tool.
+add_library(vcl_compiler STATIC frontend.cpp compiler.cpp)
+fms_warnings(vcl_compiler)
+target_include_directories(vcl_compiler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(vcl_compiler PUBLIC fms_bytecode fms_profile PRIVATE vcl_grammar Threads::Threads)
+
+add_executable(vclc vclc.cpp)
+fms_warnings(vclc)
+target_link_libraries(vclc PRIVATE vcl_compiler nlohmann_json::nlohmann_json)

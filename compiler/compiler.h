@@ -27,14 +27,17 @@ struct StartState {
   double x = 0, y = 0, z = 0;  // NED m
   double heading = 0;          // rad
   bool airborne = false;       // if false, the first flight command must be TakeoffTo
+  // If false (and not airborne), the vehicle is taken to stand on the ground below the
+  // mission's first TakeoffTo target when abs, at the origin when rel.
+  bool position_given = false;
 };
 
 struct CompileOptions {
   std::string file_name = "<input>";
   fms::profile::VehicleProfile profile;
   StartState start;
-  // Set when start.airborne, so that the mission may begin with any command (vclc --airborne).
-  // A fragment (dynamic mode) also skips the end-of-mission warnings.
+  // A fragment (dynamic mode: commands appended to a mission in flight) skips the
+  // end-of-mission checks such as "never lands".
   bool fragment = false;
   unsigned threads = 0;  // front-end worker threads; 0 = hardware concurrency (at most 2)
 };

@@ -17,4 +17,5 @@ add_library(vcl_grammar STATIC ${VCL_GEN_SOURCES})
 target_include_directories(vcl_grammar SYSTEM PUBLIC ${VCL_GEN_DIR})
 target_link_libraries(vcl_grammar PUBLIC antlr4_runtime_sys)
 target_compile_options(vcl_grammar PRIVATE -w)
-set_target_properties(vcl_grammar PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# antlr4 4.7.2 emits u8"" literals as std::string, which C++20 (char8_t) rejects: build as C++17.
+set_target_properties(vcl_grammar PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)

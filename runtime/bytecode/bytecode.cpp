@@ -11,15 +11,20 @@
 namespace fms::bytecode {
 namespace {
 
-#define VCL_OPCODE_INFO(name, vcl_name, flag_mask, heading_modes, doc, ...)                     \
-  OpcodeInfo{vcl_name, static_cast<std::uint8_t>(flag_mask), heading_modes, doc,               \
-             static_cast<std::uint8_t>(std::initializer_list<Operand>{__VA_ARGS__}.size()),    \
+#define VCL_OPCODE_INFO(name, vcl_name, flag_mask, heading_modes, doc, ...)                 \
+  OpcodeInfo{vcl_name,                                                                      \
+             static_cast<std::uint8_t>(flag_mask),                                          \
+             heading_modes,                                                                 \
+             doc,                                                                           \
+             static_cast<std::uint8_t>(std::initializer_list<Operand>{__VA_ARGS__}.size()), \
              {__VA_ARGS__}},
 const OpcodeInfo kOpcodeInfo[] = {VCL_OPCODES(VCL_OPCODE_INFO)};
 #undef VCL_OPCODE_INFO
 static_assert(std::size(kOpcodeInfo) == kOpcodeCount);
 
-bool is_integer_operand(Operand kind) { return kind == Operand::kCount || kind == Operand::kTarget; }
+bool is_integer_operand(Operand kind) {
+  return kind == Operand::kCount || kind == Operand::kTarget;
+}
 
 // Little-endian writer.
 class Writer {
@@ -116,54 +121,98 @@ const char* operand_range_error(Operand kind, double v, HeadingMode heading_mode
 
 }  // namespace
 
-const OpcodeInfo& info(Opcode op) { return kOpcodeInfo[static_cast<std::size_t>(op)]; }
+const OpcodeInfo& info(Opcode op) {
+  return kOpcodeInfo[static_cast<std::size_t>(op)];
+}
 
 const char* operand_name(Operand operand) {
   switch (operand) {
-    case Operand::kX: return "x";
-    case Operand::kY: return "y";
-    case Operand::kZ: return "z";
-    case Operand::kHeading: return "heading";
-    case Operand::kDuration: return "duration";
-    case Operand::kVel: return "vel";
-    case Operand::kTurn: return "turn";
-    case Operand::kRadius: return "radius";
-    case Operand::kCount: return "count";
-    case Operand::kTarget: return "target";
+    case Operand::kX:
+      return "x";
+    case Operand::kY:
+      return "y";
+    case Operand::kZ:
+      return "z";
+    case Operand::kHeading:
+      return "heading";
+    case Operand::kDuration:
+      return "duration";
+    case Operand::kVel:
+      return "vel";
+    case Operand::kTurn:
+      return "turn";
+    case Operand::kRadius:
+      return "radius";
+    case Operand::kCount:
+      return "count";
+    case Operand::kTarget:
+      return "target";
   }
   return "?";
 }
 
-bool is_flight(Opcode op) { return op != Opcode::kRepeat && op != Opcode::kNext; }
+bool is_flight(Opcode op) {
+  return op != Opcode::kRepeat && op != Opcode::kNext;
+}
 
 double Instruction::operand(Operand kind) const {
   switch (kind) {
-    case Operand::kX: return x;
-    case Operand::kY: return y;
-    case Operand::kZ: return z;
-    case Operand::kHeading: return heading;
-    case Operand::kDuration: return duration;
-    case Operand::kVel: return vel;
-    case Operand::kTurn: return turn;
-    case Operand::kRadius: return radius;
-    case Operand::kCount: return count;
-    case Operand::kTarget: return target;
+    case Operand::kX:
+      return x;
+    case Operand::kY:
+      return y;
+    case Operand::kZ:
+      return z;
+    case Operand::kHeading:
+      return heading;
+    case Operand::kDuration:
+      return duration;
+    case Operand::kVel:
+      return vel;
+    case Operand::kTurn:
+      return turn;
+    case Operand::kRadius:
+      return radius;
+    case Operand::kCount:
+      return count;
+    case Operand::kTarget:
+      return target;
   }
   return 0;
 }
 
 void Instruction::set_operand(Operand kind, double value) {
   switch (kind) {
-    case Operand::kX: x = value; break;
-    case Operand::kY: y = value; break;
-    case Operand::kZ: z = value; break;
-    case Operand::kHeading: heading = value; break;
-    case Operand::kDuration: duration = value; break;
-    case Operand::kVel: vel = value; break;
-    case Operand::kTurn: turn = value; break;
-    case Operand::kRadius: radius = value; break;
-    case Operand::kCount: count = static_cast<std::uint32_t>(value); break;
-    case Operand::kTarget: target = static_cast<std::uint32_t>(value); break;
+    case Operand::kX:
+      x = value;
+      break;
+    case Operand::kY:
+      y = value;
+      break;
+    case Operand::kZ:
+      z = value;
+      break;
+    case Operand::kHeading:
+      heading = value;
+      break;
+    case Operand::kDuration:
+      duration = value;
+      break;
+    case Operand::kVel:
+      vel = value;
+      break;
+    case Operand::kTurn:
+      turn = value;
+      break;
+    case Operand::kRadius:
+      radius = value;
+      break;
+    case Operand::kCount:
+      count = static_cast<std::uint32_t>(value);
+      break;
+    case Operand::kTarget:
+      target = static_cast<std::uint32_t>(value);
+      break;
   }
 }
 
@@ -284,7 +333,8 @@ std::string verify(const Program& program) {
 }
 
 bool looks_like_bytecode(std::span<const std::uint8_t> bytes) {
-  return bytes.size() >= kMagic.size() && std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) == 0;
+  return bytes.size() >= kMagic.size() &&
+         std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) == 0;
 }
 
 LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label) {
@@ -299,7 +349,8 @@ LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label
   Reader h(bytes);
   const std::uint8_t* p = nullptr;
   if (!h.take(kMagic.size(), &p)) return reject("truncated header");
-  if (std::memcmp(p, kMagic.data(), kMagic.size()) != 0) return reject("not a VCL bytecode file: bad magic");
+  if (std::memcmp(p, kMagic.data(), kMagic.size()) != 0)
+    return reject("not a VCL bytecode file: bad magic");
   const std::uint16_t version = h.u16();
   const std::uint16_t reserved = h.u16();
   if (!h.take(kSentinel.size(), &p)) return reject("truncated header");
@@ -336,10 +387,12 @@ LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label
   result.program.source_name.assign(reinterpret_cast<const char*>(p), name_len);
   const std::uint32_t count = b.u32();
   if (b.failed()) return reject("truncated instruction count");
-  if (count > kMaxInstructions) return reject("instruction count " + std::to_string(count) + " exceeds the limit");
+  if (count > kMaxInstructions)
+    return reject("instruction count " + std::to_string(count) + " exceeds the limit");
   // Each instruction needs at least 2 bytes plus its line entry: reject impossible counts
   // before allocating for them.
-  if (static_cast<std::uint64_t>(count) * 6 > b.remaining()) return reject("truncated instructions");
+  if (static_cast<std::uint64_t>(count) * 6 > b.remaining())
+    return reject("truncated instructions");
   std::vector<Instruction>& code = result.program.code;
   code.resize(count);
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -355,10 +408,13 @@ LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label
     if ((flags & ~(oi.flag_mask | kHeadingModeMask)) != 0) {
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%02x", flags);
-      return reject("instruction " + std::to_string(i) + " (" + oi.name + "): invalid flags " + hex);
+      return reject("instruction " + std::to_string(i) + " (" + oi.name + "): invalid flags " +
+                    hex);
     }
     const unsigned mode = (flags & kHeadingModeMask) >> kHeadingModeShift;
-    if (mode > 2) return reject("instruction " + std::to_string(i) + " (" + oi.name + "): invalid heading mode");
+    if (mode > 2)
+      return reject("instruction " + std::to_string(i) + " (" + oi.name +
+                    "): invalid heading mode");
     ins.frame = (flags & kFlagFrame) ? Frame::kRel : Frame::kAbs;
     ins.transit = (flags & kFlagPassby) ? Transit::kPassby : Transit::kStopover;
     ins.heading_mode = static_cast<HeadingMode>(mode);

@@ -75,9 +75,9 @@ enum class Transit : std::uint8_t { kStopover, kPassby };
 
 // What the table says about one opcode.
 struct OpcodeInfo {
-  const char* name;           // the VCL command name for flight instructions
-  std::uint8_t flag_mask;     // flags that may be set, besides the heading mode bits
-  std::uint8_t heading_modes; // bit (1 << HeadingMode) set for each valid mode
+  const char* name;            // the VCL command name for flight instructions
+  std::uint8_t flag_mask;      // flags that may be set, besides the heading mode bits
+  std::uint8_t heading_modes;  // bit (1 << HeadingMode) set for each valid mode
   const char* doc;
   std::uint8_t operand_count;
   std::array<Operand, kMaxOperands> operands;
@@ -85,7 +85,7 @@ struct OpcodeInfo {
 
 const OpcodeInfo& info(Opcode op);
 const char* operand_name(Operand operand);  // the JSON key: "x", "vel", "target", ...
-bool is_flight(Opcode op);                   // everything but the control-flow instructions
+bool is_flight(Opcode op);                  // everything but the control-flow instructions
 
 // One decoded instruction. Fields an opcode does not use are zero.
 struct Instruction {
@@ -101,7 +101,7 @@ struct Instruction {
   double radius = 0;           // m
   std::uint32_t count = 0;
   std::uint32_t target = 0;
-  std::uint32_t line = 0;      // source line, 1-based
+  std::uint32_t line = 0;  // source line, 1-based
 
   double operand(Operand kind) const;
   void set_operand(Operand kind, double value);
@@ -124,7 +124,7 @@ struct LoadResult {
   bool ok = false;
   Program program;
   bool io_error = false;  // the file could not be read at all (not a verdict on its bytes)
-  std::string error;     // "<file>: bad bytecode (<why>)" when !ok
+  std::string error;      // "<file>: bad bytecode (<why>)" when !ok
 };
 
 // Decodes and verifies untrusted bytes; nothing of a rejected file is returned.

@@ -7,16 +7,23 @@
 namespace fms::bytecode {
 namespace {
 
-const char* frame_name(Frame f) { return f == Frame::kRel ? "rel" : "abs"; }
+const char* frame_name(Frame f) {
+  return f == Frame::kRel ? "rel" : "abs";
+}
 const char* heading_mode_name(HeadingMode m) {
   switch (m) {
-    case HeadingMode::kKeep: return "keep";
-    case HeadingMode::kAuto: return "auto";
-    case HeadingMode::kFixed: return "fixed";
+    case HeadingMode::kKeep:
+      return "keep";
+    case HeadingMode::kAuto:
+      return "auto";
+    case HeadingMode::kFixed:
+      return "fixed";
   }
   return "?";
 }
-const char* transit_name(Transit t) { return t == Transit::kPassby ? "passby" : "stopover"; }
+const char* transit_name(Transit t) {
+  return t == Transit::kPassby ? "passby" : "stopover";
+}
 
 bool has_operand(const OpcodeInfo& oi, Operand kind) {
   for (std::size_t k = 0; k < oi.operand_count; ++k) {
@@ -48,13 +55,15 @@ void disassemble_instruction(const Program& program, std::uint32_t index, std::s
   if (ins.op == Opcode::kFlyTo) appendf(out, " %s", transit_name(ins.transit));
   if (has_operand(oi, Operand::kHeading)) {
     if (ins.heading_mode == HeadingMode::kFixed) {
-      appendf(out, " heading %.4f rad (%.1f deg)", ins.heading, ins.heading * 180 / std::numbers::pi);
+      appendf(out, " heading %.4f rad (%.1f deg)", ins.heading,
+              ins.heading * 180 / std::numbers::pi);
     } else {
       appendf(out, " heading %s", heading_mode_name(ins.heading_mode));
     }
   }
   if (has_operand(oi, Operand::kDuration)) appendf(out, " for %.3f s", ins.duration);
-  if (ins.op == Opcode::kRepeat) appendf(out, " %" PRIu32 " times, exit -> %" PRIu32, ins.count, ins.target);
+  if (ins.op == Opcode::kRepeat)
+    appendf(out, " %" PRIu32 " times, exit -> %" PRIu32, ins.count, ins.target);
   if (ins.op == Opcode::kNext) appendf(out, " -> %" PRIu32, ins.target);
   out += '\n';
 }
@@ -93,7 +102,8 @@ nlohmann::json instruction_json(const Instruction& ins) {
 nlohmann::json program_json(const Program& program) {
   nlohmann::json instructions = nlohmann::json::array();
   for (const Instruction& ins : program.code) instructions.push_back(instruction_json(ins));
-  return {{"source", program.source_name}, {"format_version", kFormatVersion},
+  return {{"source", program.source_name},
+          {"format_version", kFormatVersion},
           {"instructions", std::move(instructions)}};
 }
 

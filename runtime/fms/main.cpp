@@ -24,7 +24,8 @@ const Command kCommands[] = {
 
 void print_usage(std::FILE* out) {
   std::fprintf(out, "usage: fms COMMAND [ARGS...]\n\ncommands:\n");
-  for (const Command* c = kCommands; c->name; ++c) std::fprintf(out, "  %-8s %s\n", c->name, c->summary);
+  for (const Command* c = kCommands; c->name; ++c)
+    std::fprintf(out, "  %-8s %s\n", c->name, c->summary);
   std::fprintf(out, "\n'fms COMMAND --help' describes one command.\n");
 }
 
@@ -35,7 +36,8 @@ int main(int argc, char** argv) {
     print_usage(stderr);
     return fms::kExitUsage;
   }
-  if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
+  if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+      !std::strcmp(argv[1], "help")) {
     print_usage(stdout);
     return fms::kExitOk;
   }

@@ -10,7 +10,9 @@
 
 namespace fms::profile {
 
-double VehicleProfile::max_bank_rad() const { return max_bank_deg * std::numbers::pi / 180.0; }
+double VehicleProfile::max_bank_rad() const {
+  return max_bank_deg * std::numbers::pi / 180.0;
+}
 
 double VehicleProfile::min_turn_radius_m(double speed_mps) const {
   return speed_mps * speed_mps / (kGravityMps2 * std::tan(max_bank_rad()));
@@ -72,7 +74,9 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
   } catch (const nlohmann::json::parse_error& e) {
     // nlohmann reports a byte offset; give the line and column a person can find.
     const std::size_t at = std::min<std::size_t>(e.byte, json_text.size());
-    const std::size_t line = 1 + std::count(json_text.begin(), json_text.begin() + static_cast<long>(at ? at - 1 : 0), '\n');
+    const std::size_t line =
+        1 +
+        std::count(json_text.begin(), json_text.begin() + static_cast<long>(at ? at - 1 : 0), '\n');
     const std::size_t line_start = json_text.rfind('\n', at ? at - 1 : 0);
     const std::size_t col = at - (line_start == std::string::npos ? 0 : line_start + 1);
     return fail(std::to_string(line) + ":" + std::to_string(std::max<std::size_t>(col, 1)) +
@@ -88,7 +92,8 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
       continue;
     }
     if (key == "geofence") {
-      if (!it->is_object()) return fail("'geofence' must be an object with x_min_m, x_max_m, y_min_m, y_max_m");
+      if (!it->is_object())
+        return fail("'geofence' must be an object with x_min_m, x_max_m, y_min_m, y_max_m");
       for (auto g = it->begin(); g != it->end(); ++g) {
         const auto f = std::find_if(std::begin(kFenceFields), std::end(kFenceFields),
                                     [&](const FenceField& ff) { return g.key() == ff.key; });

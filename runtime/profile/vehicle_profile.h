@@ -14,18 +14,18 @@ struct Geofence {
 
 struct VehicleProfile {
   std::string name = "default: small helicopter, X-Cell .60 class";
-  double cruise_speed_mps = 5.0;      // FlyTo / MoveTo / BankToTurn speed when none is given
+  double cruise_speed_mps = 5.0;  // FlyTo / MoveTo / BankToTurn speed when none is given
   double max_speed_mps = 10.0;
   double max_climb_rate_mps = 1.5;
   double max_descent_rate_mps = 1.0;
   double max_accel_mps2 = 1.5;
   double max_bank_deg = 30.0;
   double max_yaw_rate_deg_s = 45.0;
-  double floor_m = 2.0;               // lowest altitude (-z) allowed in flight
-  double ceiling_m = 120.0;           // highest altitude allowed
-  double acceptance_radius_m = 0.5;   // stop-over reached within this distance ...
-  double stop_speed_mps = 0.3;        // ... and below this speed
-  double pass_radius_m = 3.0;         // pass-by switches to the next leg within this distance
+  double floor_m = 2.0;              // lowest altitude (-z) allowed in flight
+  double ceiling_m = 120.0;          // highest altitude allowed
+  double acceptance_radius_m = 0.5;  // stop-over reached within this distance ...
+  double stop_speed_mps = 0.3;       // ... and below this speed
+  double pass_radius_m = 3.0;        // pass-by switches to the next leg within this distance
   double default_turn_radius_m = 15.0;
   Geofence geofence;
 

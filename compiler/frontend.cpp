@@ -1,0 +1,1080 @@
+// The front end: pre-scan (UTF-8, chunking, nesting guards) -> ANTLR lexer and parser per
+// chunk -> our AST. Syntax errors are reported in person-readable form, every one in the file,
+// with recovery at statement level (clox's panic mode / synchronize).
+#include "frontend.h"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "VclLexer.h"
+#include "VclParser.h"
+
+namespace fms::compiler {
+namespace {
+
+using vcl::gen::VclLexer;
+using vcl::gen::VclParser;
+
+// ---- keywords ------------------------------------------------------------------------------
+
+struct Keyword {
+  const char* lower;     // how it is looked up
+  const char* spelling;  // how messages write it
+  std::size_t token;
+};
+
+const Keyword kKeywords[] = {
+    {"takeoffto", "TakeoffTo", VclParser::K_TAKEOFFTO},
+    {"hover", "Hover", VclParser::K_HOVER},
+    {"flyto", "FlyTo", VclParser::K_FLYTO},
+    {"moveto", "MoveTo", VclParser::K_MOVETO},
+    {"banktoturn", "BankToTurn", VclParser::K_BANKTOTURN},
+    {"land", "Land", VclParser::K_LAND},
+    {"abs", "abs", VclParser::K_ABS},
+    {"rel", "rel", VclParser::K_REL},
+    {"heading", "heading=", VclParser::K_HEADING},
+    {"autoheading", "autoheading", VclParser::K_AUTOHEADING},
+    {"vel", "vel", VclParser::K_VEL},
+    {"radius", "radius", VclParser::K_RADIUS},
+    {"passby", "passby", VclParser::K_PASSBY},
+    {"stopover", "stopover", VclParser::K_STOPOVER},
+    {"deg", "deg", VclParser::K_DEG},
+    {"rad", "rad", VclParser::K_RAD},
+    {"sec", "sec", VclParser::K_SEC},
+    {"min", "min", VclParser::K_MIN},
+    {"mps", "mps", VclParser::K_MPS},
+    {"kmps", "kmps", VclParser::K_KMPS},
+    {"kmph", "kmph", VclParser::K_KMPH},
+    {"fps", "fps", VclParser::K_FPS},
+    {"knots", "knots", VclParser::K_KNOTS},
+    {"mph", "mph", VclParser::K_MPH},
+    {"m", "m", VclParser::K_M},
+    {"ft", "ft", VclParser::K_FT},
+    {"const", "const", VclParser::K_CONST},
+    {"waypoint", "waypoint", VclParser::K_WAYPOINT},
+    {"repeat", "repeat", VclParser::K_REPEAT},
+};
+constexpr std::size_t kLongestKeyword = 11;
+
+std::size_t keyword_token(std::string_view word) {
+  if (word.size() > kLongestKeyword) return 0;
+  char lower[kLongestKeyword];
+  for (std::size_t i = 0; i < word.size(); ++i) {
+    const char c = word[i];
+    lower[i] = (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c;
+  }
+  const std::string_view key(lower, word.size());
+  for (const Keyword& k : kKeywords) {
+    if (key.size() == std::strlen(k.lower) && key == k.lower) return k.token;
+  }
+  return 0;
+}
+
+const Keyword* keyword_by_token(std::size_t token) {
+  for (const Keyword& k : kKeywords) {
+    if (k.token == token) return &k;
+  }
+  return nullptr;
+}
+
+// ---- pre-scan ------------------------------------------------------------------------------
+
+constexpr std::size_t kMaxLineBytes = 4096;
+constexpr int kMaxParenDepth = 64;
+constexpr int kMaxBraceDepth = 32;
+constexpr std::size_t kChunkTargetBytes = 64 * 1024;
+
+struct ChunkSpan {
+  std::size_t begin = 0, end = 0;  // byte offsets into the (sanitised) text
+  std::uint32_t first_line = 1;
+};
+
+std::uint32_t column_of(std::string_view text, std::size_t line_begin, std::size_t at) {
+  std::uint32_t col = 1;
+  for (std::size_t i = line_begin; i < at && i < text.size(); ++i) {
+    if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) ++col;
+  }
+  return col;
+}
+
+// Length of the valid UTF-8 sequence at s[i], or 0 if the bytes there are not valid UTF-8.
+std::size_t utf8_sequence_length(std::string_view s, std::size_t i) {
+  const auto b0 = static_cast<unsigned char>(s[i]);
+  if (b0 < 0x80) return 1;
+  std::size_t n = 0;
+  std::uint32_t cp = 0;
+  if ((b0 & 0xE0) == 0xC0) {
+    n = 2;
+    cp = b0 & 0x1F;
+  } else if ((b0 & 0xF0) == 0xE0) {
+    n = 3;
+    cp = b0 & 0x0F;
+  } else if ((b0 & 0xF8) == 0xF0) {
+    n = 4;
+    cp = b0 & 0x07;
+  } else {
+    return 0;
+  }
+  if (i + n > s.size()) return 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    const auto b = static_cast<unsigned char>(s[i + k]);
+    if ((b & 0xC0) != 0x80) return 0;
+    cp = (cp << 6) | (b & 0x3F);
+  }
+  static constexpr std::uint32_t kMinForLength[5] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < kMinForLength[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return n;
+}
+
+// Validates UTF-8, guards the parser's recursion (line length, nesting), and cuts the text
+// into chunks at top-level line breaks. Offending regions are blanked (line breaks kept, so
+// positions stay true) after their error is reported. Returns the text the parser sees.
+struct PreScan {
+  std::string_view text;
+  std::string sanitised;  // used only when something had to be changed
+  std::vector<ChunkSpan> chunks;
+  std::vector<Diagnostic> diagnostics;
+};
+
+void pre_scan(std::string_view source, const std::string& file, PreScan& out) {
+  auto error = [&](std::uint32_t line, std::uint32_t col, std::string message) {
+    out.diagnostics.push_back({file, line, col, Severity::kError, std::move(message)});
+  };
+
+  // Pass 1: UTF-8. Invalid bytes become '?' so the parser reports them as stray characters.
+  bool ascii = true;
+  for (char c : source) {
+    if (static_cast<unsigned char>(c) >= 0x80) {
+      ascii = false;
+      break;
+    }
+  }
+  std::string_view text = source;
+  if (!ascii) {
+    std::uint32_t line = 1;
+    std::size_t line_begin = 0;
+    std::size_t reported = 0;
+    for (std::size_t i = 0; i < source.size();) {
+      if (source[i] == '\n') {
+        ++line;
+        line_begin = i + 1;
+      }
+      const std::size_t n = utf8_sequence_length(source, i);
+      if (n == 0) {
+        if (out.sanitised.empty()) out.sanitised.assign(source);
+        if (reported++ < 10) {
+          char hex[8];
+          std::snprintf(hex, sizeof hex, "0x%02X", static_cast<unsigned char>(source[i]));
+          error(line, column_of(source, line_begin, i),
+                std::string("invalid UTF-8 byte ") + hex + "; VCL files are UTF-8 text");
+        }
+        out.sanitised[i] = '?';
+        ++i;
+      } else {
+        i += n;
+      }
+    }
+    if (!out.sanitised.empty()) text = out.sanitised;
+  }
+
+  // Pass 2: structure. A top-level statement region runs from one brace-depth-0 line break
+  // to the next; a guard violation blanks its whole region.
+  int brace_depth = 0;
+  std::uint32_t line = 1;
+  std::size_t line_begin = 0;
+  std::size_t region_begin = 0;
+  bool region_bad = false;
+  ChunkSpan current{0, 0, 1};
+  std::vector<std::pair<std::size_t, std::size_t>> blank;  // [begin, end) byte ranges
+
+  auto close_region = [&](std::size_t end) {
+    if (region_bad) blank.emplace_back(region_begin, end);
+    region_bad = false;
+    region_begin = end;
+  };
+
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n;) {
+    // One line at a time.
+    const std::size_t eol_pos = text.find('\n', i);
+    const std::size_t eol = eol_pos == std::string_view::npos ? n : eol_pos;
+    if (eol - i > kMaxLineBytes && !region_bad) {
+      error(line, 1,
+            "line is longer than " + std::to_string(kMaxLineBytes) +
+                " bytes; split it into statements");
+      region_bad = true;
+    }
+    int paren_depth = 0;
+    for (std::size_t k = i; k < eol; ++k) {
+      const char c = text[k];
+      if (c == '#' || (c == '/' && k + 1 < eol && text[k + 1] == '/')) break;  // comment
+      if (c == '(') {
+        if (++paren_depth > kMaxParenDepth && !region_bad) {
+          error(line, column_of(text, line_begin, k),
+                "parentheses nested deeper than " + std::to_string(kMaxParenDepth));
+          region_bad = true;
+        }
+      } else if (c == ')') {
+        paren_depth = std::max(0, paren_depth - 1);
+      } else if (c == '{') {
+        if (++brace_depth > kMaxBraceDepth && !region_bad) {
+          error(line, column_of(text, line_begin, k),
+                "blocks nested deeper than " + std::to_string(kMaxBraceDepth));
+          region_bad = true;
+        }
+      } else if (c == '}') {
+        brace_depth = std::max(0, brace_depth - 1);
+      }
+    }
+    i = eol == n ? n : eol + 1;
+    ++line;
+    line_begin = i;
+    if (brace_depth == 0) {
+      close_region(i);
+      if (i - current.begin >= kChunkTargetBytes || i == n) {
+        current.end = i;
+        out.chunks.push_back(current);
+        current = {i, i, line};
+      }
+    }
+  }
+  if (region_begin < n) close_region(n);
+  if (current.begin < n) {
+    current.end = n;
+    out.chunks.push_back(current);
+  }
+  if (!blank.empty()) {
+    if (out.sanitised.empty()) out.sanitised.assign(text);
+    for (const auto& [b, e] : blank) {
+      for (std::size_t k = b; k < e; ++k) {
+        if (out.sanitised[k] != '\n') out.sanitised[k] = ' ';
+      }
+    }
+    text = out.sanitised;
+  }
+  out.text = text;
+}
+
+// ---- lexer ---------------------------------------------------------------------------------
+
+// The generated lexer with keywords folded in: one IDENT rule keeps its DFA small; an IDENT
+// whose lower-cased text is a keyword is retyped here.
+class KeywordLexer : public VclLexer {
+ public:
+  KeywordLexer(antlr4::CharStream* input, std::string_view text, bool ascii)
+      : VclLexer(input), text_(text), ascii_(ascii) {}
+
+  std::unique_ptr<antlr4::Token> nextToken() override {
+    std::unique_ptr<antlr4::Token> t = VclLexer::nextToken();
+    if (t->getType() == IDENT) {
+      std::size_t kw = 0;
+      if (ascii_) {
+        // Token indices count code points; in ASCII text they are byte offsets.
+        const std::size_t start = t->getStartIndex();
+        kw = keyword_token(text_.substr(start, t->getStopIndex() + 1 - start));
+      } else {
+        kw = keyword_token(t->getText());
+      }
+      if (kw != 0) static_cast<antlr4::CommonToken*>(t.get())->setType(kw);
+    }
+    return t;
+  }
+
+ private:
+  std::string_view text_;
+  bool ascii_;
+};
+
+// ---- syntax errors -------------------------------------------------------------------------
+
+using antlr4::Token;
+using antlr4::misc::IntervalSet;
+
+std::string token_display(Token* t) {
+  switch (t->getType()) {
+    case Token::EOF:
+      return "end of file";
+    case VclParser::NEWLINE:
+      return "end of line";
+    default:
+      break;
+  }
+  std::string text = t->getText();
+  if (text.size() > 24) text = text.substr(0, 21) + "...";
+  return "'" + text + "'";
+}
+
+struct TokenGroup {
+  std::initializer_list<std::size_t> tokens;
+  const char* description;
+};
+
+const TokenGroup kGroups[] = {
+    {{VclParser::K_MPS, VclParser::K_KMPS, VclParser::K_KMPH, VclParser::K_FPS, VclParser::K_KNOTS,
+      VclParser::K_MPH},
+     "a velocity unit (mps, kmps, kmph, fps, knots, mph)"},
+    {{VclParser::K_DEG, VclParser::K_RAD}, "an angle unit (deg, rad)"},
+    {{VclParser::K_SEC, VclParser::K_MIN}, "a duration unit (sec, min)"},
+    {{VclParser::K_M, VclParser::K_FT}, "a length unit (m, ft)"},
+    {{VclParser::K_ABS, VclParser::K_REL}, "a frame (abs, rel)"},
+    {{VclParser::K_TAKEOFFTO, VclParser::K_HOVER, VclParser::K_FLYTO, VclParser::K_MOVETO,
+      VclParser::K_BANKTOTURN, VclParser::K_LAND, VclParser::K_CONST, VclParser::K_WAYPOINT,
+      VclParser::K_REPEAT},
+     "a command (TakeoffTo, Hover, FlyTo, MoveTo, BankToTurn, Land, const, waypoint, repeat)"},
+    {{VclParser::NUMBER, VclParser::LPAREN, VclParser::MINUS}, "a number"},
+    {{VclParser::NEWLINE, VclParser::SEMI}, "the end of the statement"},
+};
+
+std::string simple_token_name(std::size_t type) {
+  if (const Keyword* k = keyword_by_token(type)) return std::string("'") + k->spelling + "'";
+  switch (type) {
+    case Token::EOF:
+      return "end of file";
+    case VclParser::NUMBER:
+      return "a number";
+    case VclParser::IDENT:
+      return "a name";
+    case VclParser::NEWLINE:
+      return "end of line";
+    case VclParser::LPAREN:
+      return "'('";
+    case VclParser::RPAREN:
+      return "')'";
+    case VclParser::LBRACE:
+      return "'{'";
+    case VclParser::RBRACE:
+      return "'}'";
+    case VclParser::COMMA:
+      return "','";
+    case VclParser::SEMI:
+      return "';'";
+    case VclParser::ASSIGN:
+      return "'='";
+    default:
+      return "";
+  }
+}
+
+// "a frame (abs, rel)", "')' or ','", ...: what the parser would have accepted, in words.
+std::string describe_expected(const IntervalSet& expected_in, std::size_t rule,
+                              const std::string& value_phrase = "a number") {
+  IntervalSet expected = expected_in;
+  std::vector<std::string> parts;
+  if (rule == VclParser::RuleCoord &&
+      expected.contains(static_cast<std::size_t>(VclParser::LPAREN))) {
+    return "a coordinate: (x, y, z) or a waypoint name";
+  }
+  const bool value_expected = expected.contains(static_cast<std::size_t>(VclParser::NUMBER));
+  if (value_expected) {
+    parts.push_back(value_phrase);
+    for (std::size_t t : {VclParser::NUMBER, VclParser::LPAREN, VclParser::MINUS, VclParser::PLUS,
+                          VclParser::IDENT}) {
+      expected.remove(t);
+    }
+  }
+  for (const TokenGroup& g : kGroups) {
+    bool all = true;
+    for (std::size_t t : g.tokens) all = all && expected.contains(t);
+    if (!all) continue;
+    parts.push_back(g.description);
+    for (std::size_t t : g.tokens) expected.remove(t);
+  }
+  // Operators could always continue an expression; naming them only adds noise.
+  const bool only_operators_left = [&] {
+    for (std::size_t t : expected.toList()) {
+      if (t != VclParser::PLUS && t != VclParser::MINUS && t != VclParser::STAR &&
+          t != VclParser::SLASH) {
+        return false;
+      }
+    }
+    return true;
+  }();
+  if (!only_operators_left || parts.empty()) {
+    for (std::size_t t : expected.toList()) {
+      if (!parts.empty() && (t == VclParser::PLUS || t == VclParser::MINUS ||
+                             t == VclParser::STAR || t == VclParser::SLASH)) {
+        continue;
+      }
+      std::string name = simple_token_name(t);
+      if (name.empty() && (t == VclParser::PLUS || t == VclParser::MINUS || t == VclParser::STAR ||
+                           t == VclParser::SLASH)) {
+        name = "an operator";
+      }
+      if (!name.empty() && std::find(parts.begin(), parts.end(), name) == parts.end()) {
+        parts.push_back(name);
+      }
+    }
+  }
+  if (parts.empty()) return "something else";
+  std::string out = parts[0];
+  for (std::size_t i = 1; i < parts.size(); ++i) {
+    out += (i + 1 == parts.size()) ? " or " : ", ";
+    out += parts[i];
+  }
+  return out;
+}
+
+// The options each command takes, for messages about a stray word after a command.
+const char* command_options(std::size_t keyword) {
+  switch (keyword) {
+    case VclParser::K_TAKEOFFTO:
+      return "TakeoffTo takes a coordinate and a frame only";
+    case VclParser::K_HOVER:
+      return "Hover takes a coordinate, a frame, optional heading= and a duration";
+    case VclParser::K_FLYTO:
+      return "FlyTo's options are vel, passby, stopover, autoheading, heading=";
+    case VclParser::K_MOVETO:
+      return "MoveTo's options are vel, autoheading, heading=";
+    case VclParser::K_BANKTOTURN:
+      return "BankToTurn's options are radius and vel";
+    case VclParser::K_LAND:
+      return "Land takes no operands";
+    default:
+      return nullptr;
+  }
+}
+
+// What kind of value the innermost enclosing operand rule wants, for "expected a number".
+std::string value_phrase(antlr4::RuleContext* ctx) {
+  for (; ctx; ctx = dynamic_cast<antlr4::RuleContext*>(ctx->parent)) {
+    switch (ctx->getRuleIndex()) {
+      case VclParser::RuleDuration:
+        return "a duration (e.g. '30 sec')";
+      case VclParser::RuleAngle:
+        return "an angle (e.g. '90 deg')";
+      case VclParser::RuleVelocitySpec:
+        return "a velocity (e.g. '5 mps')";
+      case VclParser::RuleLength:
+        return "a length (e.g. '20 m')";
+      case VclParser::RuleBankOption:
+        return "a radius (e.g. '20 m') or a velocity (e.g. '5 mps')";
+      case VclParser::RuleRepeatBlock:
+        return "a repeat count";
+      case VclParser::RuleCoord:
+        return "a coordinate value (m)";
+      case VclParser::RuleStatement:
+        return "a number";
+      default:
+        break;
+    }
+  }
+  return "a number";
+}
+
+class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
+ public:
+  VclErrorStrategy(const std::string& file, std::vector<Diagnostic>& out)
+      : file_(file), out_(out) {}
+
+  // No inline single-token repair: one clear message per mistake, recovery at statement level.
+  Token* recoverInline(antlr4::Parser* parser) override {
+    throw antlr4::InputMismatchException(parser);
+  }
+
+  // Statement lists resynchronise in place (skip to something that can start a statement);
+  // everywhere else the error unwinds to the enclosing statement.
+  void sync(antlr4::Parser* parser) override {
+    const std::size_t rule = parser->getContext()->getRuleIndex();
+    if (rule != VclParser::RuleChunk && rule != VclParser::RuleBlock) return;
+    antlr4::TokenStream* tokens = parser->getTokenStream();
+    const IntervalSet expected = parser->getExpectedTokens();
+    if (expected.contains(tokens->LA(1))) return;
+    if (!inErrorRecoveryMode(parser)) {
+      beginErrorCondition(parser);
+      report_stray(parser, expected);
+    }
+    while (tokens->LA(1) != Token::EOF && !expected.contains(tokens->LA(1))) parser->consume();
+  }
+
+  void recover(antlr4::Parser* parser, std::exception_ptr e) override {
+    if (parser->getContext()->getRuleIndex() != VclParser::RuleStatement) std::rethrow_exception(e);
+    // Panic mode: skip to the end of this statement; a '{' ... '}' inside it is skipped whole.
+    antlr4::TokenStream* tokens = parser->getTokenStream();
+    int depth = 0;
+    for (;;) {
+      const std::size_t la = tokens->LA(1);
+      if (la == Token::EOF) break;
+      if (depth == 0 && (la == VclParser::NEWLINE || la == VclParser::SEMI)) break;
+      if (la == VclParser::RBRACE) {
+        if (depth == 0) break;
+        --depth;
+      } else if (la == VclParser::LBRACE) {
+        ++depth;
+      }
+      parser->consume();
+    }
+  }
+
+ protected:
+  void reportNoViableAlternative(antlr4::Parser* parser,
+                                 const antlr4::NoViableAltException& e) override {
+    report_at(parser, e.getOffendingToken(), parser->getExpectedTokens());
+  }
+  void reportInputMismatch(antlr4::Parser* parser,
+                           const antlr4::InputMismatchException& e) override {
+    report_at(parser, e.getOffendingToken(), e.getExpectedTokens());
+  }
+  void reportFailedPredicate(antlr4::Parser* parser,
+                             const antlr4::FailedPredicateException& e) override {
+    report_at(parser, e.getOffendingToken(), parser->getExpectedTokens());
+  }
+  void reportUnwantedToken(antlr4::Parser* parser) override {
+    report_stray(parser, parser->getExpectedTokens());
+  }
+  void reportMissingToken(antlr4::Parser* parser) override {
+    report_at(parser, parser->getCurrentToken(), parser->getExpectedTokens());
+  }
+
+ private:
+  Token* previous_token(antlr4::Parser* parser, Token* t) {
+    auto* tokens = dynamic_cast<antlr4::BufferedTokenStream*>(parser->getTokenStream());
+    if (!tokens || t->getTokenIndex() == 0 || t->getTokenIndex() == INVALID_INDEX) return nullptr;
+    return tokens->get(t->getTokenIndex() - 1);
+  }
+
+  void emit(Token* where, Token* prev, bool after_prev, std::string message) {
+    std::uint32_t line = static_cast<std::uint32_t>(where->getLine());
+    std::uint32_t col = static_cast<std::uint32_t>(where->getCharPositionInLine()) + 1;
+    if (after_prev && prev && prev->getType() != VclParser::NEWLINE) {
+      line = static_cast<std::uint32_t>(prev->getLine());
+      const std::size_t len = prev->getStopIndex() + 1 - prev->getStartIndex();
+      col = static_cast<std::uint32_t>(prev->getCharPositionInLine() + len) + 1;
+    }
+    out_.push_back({file_, line, col, Severity::kError, std::move(message)});
+  }
+
+  // The parser wanted something else at `offending`.
+  void report_at(antlr4::Parser* parser, Token* offending, const IntervalSet& expected) {
+    const std::size_t rule = parser->getContext()->getRuleIndex();
+    Token* prev = previous_token(parser, offending);
+    const bool at_end = offending->getType() == VclParser::NEWLINE ||
+                        offending->getType() == Token::EOF ||
+                        offending->getType() == VclParser::SEMI;
+    std::string message;
+    if (offending->getType() == VclParser::BAD_CHAR) {
+      message = "unexpected character " + token_display(offending);
+    } else if (rule == VclParser::RuleBlock && offending->getType() == Token::EOF) {
+      message = "expected '}' to close the repeat block";
+      if (auto* start = parser->getContext()->getStart()) {
+        message += " opened at line " + std::to_string(start->getLine());
+      }
+    } else {
+      message = "expected " + describe_expected(expected, rule, value_phrase(parser->getContext()));
+      if (prev && prev->getType() != VclParser::NEWLINE && prev->getType() != VclParser::SEMI) {
+        message += " after " + token_display(prev);
+      }
+      if (!at_end) message += ", found " + token_display(offending);
+      if (offending->getType() == VclParser::IDENT) {
+        const std::string hint = nearest_keyword(offending->getText());
+        if (!hint.empty()) message += " (did you mean '" + hint + "'?)";
+      }
+    }
+    emit(offending, prev, at_end, std::move(message));
+  }
+
+  // A token that cannot start a statement, where a statement or the end of one was expected.
+  void report_stray(antlr4::Parser* parser, const IntervalSet& expected) {
+    Token* t = parser->getCurrentToken();
+    Token* prev = previous_token(parser, t);
+    std::string message;
+    const bool at_statement_start = !prev || prev->getType() == VclParser::NEWLINE ||
+                                    prev->getType() == VclParser::SEMI ||
+                                    prev->getType() == VclParser::LBRACE;
+    if (t->getType() == VclParser::BAD_CHAR) {
+      message = "unexpected character " + token_display(t);
+    } else if (t->getType() == Token::EOF &&
+               parser->getContext()->getRuleIndex() == VclParser::RuleBlock) {
+      message = "expected '}' to close the repeat block opened at line " +
+                std::to_string(parser->getContext()->getStart()->getLine()) + ", found end of file";
+    } else if (t->getType() == VclParser::RBRACE) {
+      message = "unmatched '}'";
+    } else if (at_statement_start && t->getType() == VclParser::IDENT) {
+      message =
+          "unknown command " + token_display(t) +
+          "; expected TakeoffTo, Hover, FlyTo, MoveTo, BankToTurn, Land, const, waypoint or repeat";
+      const std::string hint = nearest_keyword(t->getText());
+      if (!hint.empty()) message += " (did you mean '" + hint + "'?)";
+    } else if (at_statement_start) {
+      message = "expected " + describe_expected(expected, VclParser::RuleChunk) + ", found " +
+                token_display(t);
+    } else {
+      message = "unexpected " + token_display(t) + " after " + token_display(prev);
+      // Name the options of the command that just ended, when there is one.
+      auto* ctx = parser->getContext();
+      if (!ctx->children.empty()) {
+        if (auto* st = dynamic_cast<VclParser::StatementContext*>(ctx->children.back())) {
+          if (st->command() && st->command()->getStart()) {
+            if (const char* opts = command_options(st->command()->getStart()->getType())) {
+              message += "; ";
+              message += opts;
+            }
+          }
+        }
+      }
+      if (t->getType() == VclParser::IDENT) {
+        const std::string hint = nearest_keyword(t->getText());
+        if (!hint.empty()) message += " (did you mean '" + hint + "'?)";
+      } else if (keyword_by_token(t->getType()) && parser->getContext()->children.size() > 0) {
+        message += "; put a newline or ';' between statements";
+      }
+    }
+    emit(t, prev, false, std::move(message));
+  }
+
+  const std::string& file_;
+  std::vector<Diagnostic>& out_;
+};
+
+// ---- parse tree -> AST ---------------------------------------------------------------------
+
+class Converter {
+ public:
+  Converter(const std::string& file, std::vector<Diagnostic>& diagnostics)
+      : file_(file), diagnostics_(diagnostics) {}
+
+  // chunk : (statement | sep)* EOF ;
+  void chunk(VclParser::ChunkContext* ctx, std::vector<Statement>& out) {
+    items(ctx->children, out);
+  }
+
+ private:
+  static Span span_of(Token* t) {
+    return {static_cast<std::uint32_t>(t->getLine()),
+            static_cast<std::uint32_t>(t->getCharPositionInLine()) + 1};
+  }
+  static Span span_of(antlr4::ParserRuleContext* ctx) { return span_of(ctx->getStart()); }
+
+  void error(Span at, std::string message) {
+    diagnostics_.push_back({file_, at.line, at.col, Severity::kError, std::move(message)});
+  }
+
+  // The (statement | sep)* of a chunk or a block. Two statements need a separator between them.
+  void items(const std::vector<antlr4::tree::ParseTree*>& children, std::vector<Statement>& out) {
+    bool need_separator = false;
+    for (antlr4::tree::ParseTree* child : children) {
+      if (auto* st = dynamic_cast<VclParser::StatementContext*>(child)) {
+        if (need_separator) {
+          error(span_of(st), "expected a newline or ';' before " + token_display(st->getStart()));
+        }
+        need_separator = true;
+        if (st->exception) {
+          // Already reported; the placeholder tells the checker that the flight state is now
+          // uncertain, so it does not pile consequential errors on the syntax error.
+          Statement invalid;
+          invalid.kind = Statement::Kind::kInvalid;
+          invalid.span = span_of(st);
+          out.push_back(std::move(invalid));
+          continue;
+        }
+        std::optional<Statement> s = statement(st);
+        if (s) out.push_back(std::move(*s));
+      } else if (dynamic_cast<VclParser::SepContext*>(child)) {
+        need_separator = false;
+      }
+    }
+  }
+
+  // statement : constDecl | waypointDecl | repeatBlock | command ;
+  std::optional<Statement> statement(VclParser::StatementContext* ctx) {
+    Statement s;
+    s.span = span_of(ctx);
+    if (auto* cd = ctx->constDecl()) {
+      // constDecl : K_CONST IDENT ASSIGN expr ;
+      s.kind = Statement::Kind::kConst;
+      s.name = cd->IDENT()->getText();
+      s.name_span = span_of(cd->IDENT()->getSymbol());
+      s.value = expr(cd->expr());
+    } else if (auto* w = ctx->waypointDecl()) {
+      // waypointDecl : K_WAYPOINT IDENT ASSIGN coord ;
+      s.kind = Statement::Kind::kWaypoint;
+      s.name = w->IDENT()->getText();
+      s.name_span = span_of(w->IDENT()->getSymbol());
+      s.coord = coord(w->coord());
+    } else if (auto* r = ctx->repeatBlock()) {
+      // repeatBlock : K_REPEAT expr NEWLINE* block ;
+      s.kind = Statement::Kind::kRepeat;
+      s.value = expr(r->expr());
+      items(r->block()->children, s.body);
+    } else if (auto* c = ctx->command()) {
+      s.kind = Statement::Kind::kCommand;
+      if (!command(c, s.command)) return std::nullopt;
+    } else {
+      return std::nullopt;
+    }
+    return s;
+  }
+
+  // command : takeoffTo | hover | flyTo | moveTo | bankToTurn | land ;
+  bool command(VclParser::CommandContext* ctx, Command& cmd) {
+    using bytecode::Opcode;
+    if (auto* t = ctx->takeoffTo()) {
+      // takeoffTo : K_TAKEOFFTO coord frame ;
+      cmd.op = Opcode::kTakeoffTo;
+      cmd.coord = coord(t->coord());
+      cmd.frame = frame(t->frame());
+    } else if (auto* h = ctx->hover()) {
+      // hover : K_HOVER coord frame headingSpec? duration ;
+      cmd.op = Opcode::kHover;
+      cmd.coord = coord(h->coord());
+      cmd.frame = frame(h->frame());
+      if (h->headingSpec())
+        cmd.heading = quantity(h->headingSpec()->angle()->expr(),
+                               unit(h->headingSpec()->angle()->angleUnit()));
+      cmd.duration = quantity(h->duration()->expr(), unit(h->duration()->timeUnit()));
+    } else if (auto* f = ctx->flyTo()) {
+      // flyTo : K_FLYTO coord frame flyOption* ;
+      cmd.op = Opcode::kFlyTo;
+      cmd.coord = coord(f->coord());
+      cmd.frame = frame(f->frame());
+      for (auto* o : f->flyOption()) {
+        // flyOption : velocitySpec | K_PASSBY | K_STOPOVER | K_AUTOHEADING | headingSpec ;
+        if (o->velocitySpec()) set_vel(cmd, o->velocitySpec());
+        if (o->K_PASSBY()) set_transit(cmd, bytecode::Transit::kPassby, o->K_PASSBY()->getSymbol());
+        if (o->K_STOPOVER())
+          set_transit(cmd, bytecode::Transit::kStopover, o->K_STOPOVER()->getSymbol());
+        if (o->K_AUTOHEADING()) set_autoheading(cmd, o->K_AUTOHEADING()->getSymbol());
+        if (o->headingSpec()) set_heading(cmd, o->headingSpec());
+      }
+    } else if (auto* m = ctx->moveTo()) {
+      // moveTo : K_MOVETO coord frame moveOption* ;
+      cmd.op = Opcode::kMoveTo;
+      cmd.coord = coord(m->coord());
+      cmd.frame = frame(m->frame());
+      for (auto* o : m->moveOption()) {
+        // moveOption : velocitySpec | K_AUTOHEADING | headingSpec ;
+        if (o->velocitySpec()) set_vel(cmd, o->velocitySpec());
+        if (o->K_AUTOHEADING()) set_autoheading(cmd, o->K_AUTOHEADING()->getSymbol());
+        if (o->headingSpec()) set_heading(cmd, o->headingSpec());
+      }
+    } else if (auto* b = ctx->bankToTurn()) {
+      // bankToTurn : K_BANKTOTURN angle bankOption* ;
+      cmd.op = Opcode::kBankToTurn;
+      cmd.turn = quantity(b->angle()->expr(), unit(b->angle()->angleUnit()));
+      for (auto* o : b->bankOption()) {
+        // bankOption : K_RADIUS length | velocitySpec | expr (lengthUnit | velocityUnit) ;
+        if (o->length()) {
+          set_radius(cmd, quantity(o->length()->expr(), unit(o->length()->lengthUnit())));
+        } else if (o->velocitySpec()) {
+          set_vel(cmd, o->velocitySpec());
+        } else if (o->lengthUnit()) {
+          set_radius(cmd, quantity(o->expr(), unit(o->lengthUnit())));
+        } else if (o->velocityUnit()) {
+          set_vel_quantity(cmd, quantity(o->expr(), unit(o->velocityUnit())));
+        }
+      }
+    } else if (ctx->land()) {
+      // land : K_LAND ;
+      cmd.op = Opcode::kLand;
+    } else {
+      return false;
+    }
+    return true;
+  }
+
+  void set_vel(Command& cmd, VclParser::VelocitySpecContext* v) {
+    // velocitySpec : K_VEL expr velocityUnit ;
+    set_vel_quantity(cmd, quantity(v->expr(), unit(v->velocityUnit())));
+  }
+  void set_vel_quantity(Command& cmd, Quantity q) {
+    if (cmd.vel) {
+      error(q.span, "the velocity is given twice");
+      return;
+    }
+    cmd.vel = std::move(q);
+  }
+  void set_radius(Command& cmd, Quantity q) {
+    if (cmd.radius) {
+      error(q.span, "the radius is given twice");
+      return;
+    }
+    cmd.radius = std::move(q);
+  }
+  void set_transit(Command& cmd, bytecode::Transit t, Token* tok) {
+    if (cmd.transit) {
+      error(span_of(tok), *cmd.transit == t ? "'" + tok->getText() + "' is given twice"
+                                            : "passby and stopover exclude each other");
+      return;
+    }
+    cmd.transit = t;
+    cmd.transit_span = span_of(tok);
+  }
+  void set_autoheading(Command& cmd, Token* tok) {
+    if (cmd.autoheading || cmd.heading) {
+      error(span_of(tok), cmd.autoheading ? "autoheading is given twice"
+                                          : "autoheading and heading= exclude each other");
+      return;
+    }
+    cmd.autoheading = true;
+    cmd.autoheading_span = span_of(tok);
+  }
+  void set_heading(Command& cmd, VclParser::HeadingSpecContext* h) {
+    // headingSpec : K_HEADING ASSIGN angle ;
+    if (cmd.autoheading || cmd.heading) {
+      error(span_of(h), cmd.heading ? "heading= is given twice"
+                                    : "autoheading and heading= exclude each other");
+      return;
+    }
+    cmd.heading = quantity(h->angle()->expr(), unit(h->angle()->angleUnit()));
+  }
+
+  // coord : LPAREN expr COMMA expr COMMA expr RPAREN | IDENT ;
+  Coord coord(VclParser::CoordContext* ctx) {
+    Coord c;
+    c.span = span_of(ctx);
+    if (ctx->IDENT()) {
+      c.waypoint = ctx->IDENT()->getText();
+    } else {
+      c.x = expr(ctx->expr(0));
+      c.y = expr(ctx->expr(1));
+      c.z = expr(ctx->expr(2));
+    }
+    return c;
+  }
+
+  // frame : K_ABS | K_REL ;
+  static bytecode::Frame frame(VclParser::FrameContext* ctx) {
+    return ctx->K_REL() ? bytecode::Frame::kRel : bytecode::Frame::kAbs;
+  }
+
+  Quantity quantity(VclParser::ExprContext* value, std::pair<Unit, Span> u) {
+    Quantity q;
+    q.value = expr(value);
+    q.span = q.value.span;
+    q.unit = u.first;
+    q.unit_span = u.second;
+    return q;
+  }
+
+  // velocityUnit, angleUnit, timeUnit, lengthUnit : one keyword each.
+  static std::pair<Unit, Span> unit(antlr4::ParserRuleContext* ctx) {
+    Token* t = ctx->getStart();
+    switch (t->getType()) {
+      case VclParser::K_MPS:
+        return {Unit::kMps, span_of(t)};
+      case VclParser::K_KMPS:
+      case VclParser::K_KMPH:
+        return {Unit::kKmph, span_of(t)};
+      case VclParser::K_FPS:
+        return {Unit::kFps, span_of(t)};
+      case VclParser::K_KNOTS:
+        return {Unit::kKnots, span_of(t)};
+      case VclParser::K_MPH:
+        return {Unit::kMph, span_of(t)};
+      case VclParser::K_DEG:
+        return {Unit::kDeg, span_of(t)};
+      case VclParser::K_RAD:
+        return {Unit::kRad, span_of(t)};
+      case VclParser::K_SEC:
+        return {Unit::kSec, span_of(t)};
+      case VclParser::K_MIN:
+        return {Unit::kMin, span_of(t)};
+      case VclParser::K_FT:
+        return {Unit::kFt, span_of(t)};
+      default:
+        return {Unit::kM, span_of(t)};
+    }
+  }
+
+  // expr : term ((PLUS | MINUS) term)* ;
+  Expr expr(VclParser::ExprContext* ctx) {
+    const auto& ch = ctx->children;
+    Expr acc = term(dynamic_cast<VclParser::TermContext*>(ch[0]));
+    for (std::size_t i = 1; i + 1 < ch.size(); i += 2) {
+      auto* op = dynamic_cast<antlr4::tree::TerminalNode*>(ch[i]);
+      Expr e;
+      e.kind = op->getSymbol()->getType() == VclParser::PLUS ? Expr::Kind::kAdd : Expr::Kind::kSub;
+      e.span = acc.span;
+      e.operands.push_back(std::move(acc));
+      e.operands.push_back(term(dynamic_cast<VclParser::TermContext*>(ch[i + 1])));
+      acc = std::move(e);
+    }
+    return acc;
+  }
+
+  // term : factor ((STAR | SLASH) factor)* ;
+  Expr term(VclParser::TermContext* ctx) {
+    const auto& ch = ctx->children;
+    Expr acc = factor(dynamic_cast<VclParser::FactorContext*>(ch[0]));
+    for (std::size_t i = 1; i + 1 < ch.size(); i += 2) {
+      auto* op = dynamic_cast<antlr4::tree::TerminalNode*>(ch[i]);
+      Expr e;
+      e.kind = op->getSymbol()->getType() == VclParser::STAR ? Expr::Kind::kMul : Expr::Kind::kDiv;
+      e.span = span_of(op->getSymbol());
+      e.operands.push_back(std::move(acc));
+      e.operands.push_back(factor(dynamic_cast<VclParser::FactorContext*>(ch[i + 1])));
+      acc = std::move(e);
+    }
+    return acc;
+  }
+
+  // factor : MINUS factor | PLUS factor | NUMBER | IDENT | LPAREN expr RPAREN ;
+  Expr factor(VclParser::FactorContext* ctx) {
+    Expr e;
+    e.span = span_of(ctx);
+    if (ctx->NUMBER()) {
+      e.kind = Expr::Kind::kNumber;
+      e.number = parse_number(ctx->NUMBER()->getSymbol());
+    } else if (ctx->IDENT()) {
+      e.kind = Expr::Kind::kName;
+      e.name = ctx->IDENT()->getText();
+    } else if (ctx->expr()) {
+      e = expr(ctx->expr());
+    } else if (ctx->factor()) {
+      if (ctx->MINUS()) {
+        e.kind = Expr::Kind::kNeg;
+        e.operands.push_back(factor(ctx->factor()));
+      } else {
+        e = factor(ctx->factor());
+      }
+    }
+    return e;
+  }
+
+  static double parse_number(Token* t) {
+    const std::string text = t->getText();
+    return std::strtod(text.c_str(), nullptr);  // the lexer admits only valid literals
+  }
+
+  const std::string& file_;
+  std::vector<Diagnostic>& diagnostics_;
+};
+
+ChunkAst parse_chunk(std::string_view text, std::uint32_t first_line, const std::string& file) {
+  ChunkAst result;
+  const bool ascii = std::all_of(text.begin(), text.end(),
+                                 [](char c) { return static_cast<unsigned char>(c) < 0x80; });
+  antlr4::ANTLRInputStream input(text.data(), text.size());
+  KeywordLexer lexer(&input, text, ascii);
+  lexer.removeErrorListeners();
+  lexer.setLine(first_line);
+  antlr4::CommonTokenStream tokens(&lexer);
+  VclParser parser(&tokens);
+  parser.removeErrorListeners();
+  parser.setErrorHandler(std::make_shared<VclErrorStrategy>(file, result.diagnostics));
+  VclParser::ChunkContext* tree = nullptr;
+  try {
+    tree = parser.chunk();
+  } catch (const std::exception& e) {
+    // The strategy never lets an error escape the chunk; if one does, say so, do not crash.
+    result.diagnostics.push_back(
+        {file, first_line, 1, Severity::kError, std::string("internal parser error: ") + e.what()});
+    return result;
+  }
+  Converter(file, result.diagnostics).chunk(tree, result.statements);
+  return result;
+}
+
+}  // namespace
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
+                        std::tolower(static_cast<unsigned char>(b[j - 1]));
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (same ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string nearest_keyword(std::string_view word) {
+  if (word.size() < 3 || word.size() > 16) return {};
+  std::string best;
+  std::size_t best_d = 3;
+  for (const Keyword& k : kKeywords) {
+    const std::string_view spelling = k.token == VclParser::K_HEADING ? "heading" : k.spelling;
+    if (spelling.size() < 3) continue;
+    const std::size_t d = edit_distance(word, spelling);
+    if (d < best_d && d < spelling.size() / 2 + 1) {
+      best_d = d;
+      best = k.spelling;
+    }
+  }
+  return best;
+}
+
+void parse(std::string_view source, const std::string& file_name, unsigned threads,
+           const std::function<void(ChunkAst&&)>& on_chunk) {
+  PreScan scan;
+  pre_scan(source, file_name, scan);
+  if (!scan.diagnostics.empty()) {
+    ChunkAst pre;
+    pre.diagnostics = std::move(scan.diagnostics);
+    on_chunk(std::move(pre));
+  }
+  const std::size_t n = scan.chunks.size();
+  if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 2u);
+  if (n <= 1 || threads <= 1) {
+    for (const ChunkSpan& c : scan.chunks) {
+      on_chunk(parse_chunk(scan.text.substr(c.begin, c.end - c.begin), c.first_line, file_name));
+    }
+    return;
+  }
+
+  // Workers parse ahead of the consumer by at most `window` chunks, so memory stays bounded.
+  const std::size_t window = 4 * threads;
+  std::vector<std::optional<ChunkAst>> slots(n);
+  std::mutex mu;
+  std::condition_variable produced, consumed;
+  std::size_t next_to_parse = 0;
+  std::size_t next_to_consume = 0;
+  auto worker = [&] {
+    for (;;) {
+      std::size_t i = 0;
+      {
+        std::unique_lock lock(mu);
+        consumed.wait(
+            lock, [&] { return next_to_parse >= n || next_to_parse < next_to_consume + window; });
+        if (next_to_parse >= n) return;
+        i = next_to_parse++;
+      }
+      const ChunkSpan& c = scan.chunks[i];
+      ChunkAst ast =
+          parse_chunk(scan.text.substr(c.begin, c.end - c.begin), c.first_line, file_name);
+      {
+        std::lock_guard lock(mu);
+        slots[i] = std::move(ast);
+      }
+      produced.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
+  for (std::size_t i = 0; i < n; ++i) {
+    ChunkAst ast;
+    {
+      std::unique_lock lock(mu);
+      produced.wait(lock, [&] { return slots[i].has_value(); });
+      ast = std::move(*slots[i]);
+      slots[i].reset();
+      next_to_consume = i + 1;
+    }
+    consumed.notify_all();
+    on_chunk(std::move(ast));
+  }
+  for (std::thread& t : pool) t.join();
+}
+
+ChunkAst parse_all(std::string_view source, const std::string& file_name) {
+  ChunkAst all;
+  parse(source, file_name, 1, [&](ChunkAst&& chunk) {
+    for (Statement& s : chunk.statements) all.statements.push_back(std::move(s));
+    for (Diagnostic& d : chunk.diagnostics) all.diagnostics.push_back(std::move(d));
+  });
+  return all;
+}
+
+}  // namespace fms::compiler
