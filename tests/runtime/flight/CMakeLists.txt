@@ -1,0 +1,1 @@
+fms_add_test(flight_test SOURCES speed_profile_test.cpp modes_test.cpp LIBS fms_flight)
