@@ -28,11 +28,11 @@ enum class SolveStatus {
 };
 
 struct TrackerStats {
-  double solve_ms = 0.0;   // wall time of step()
-  int iterations = 0;      // optimiser iterations
+  double solve_ms = 0.0;  // wall time of step()
+  int iterations = 0;     // optimiser iterations
   SolveStatus status = SolveStatus::kHoverFallback;
   bool deadline_missed = false;
-  double cost = 0.0;       // J of the returned plan
+  double cost = 0.0;  // J of the returned plan
 };
 
 struct TrackerOutput {
@@ -44,8 +44,8 @@ struct TrackerOutput {
 class Tracker {
  public:
   virtual ~Tracker() = default;
-  virtual double step_s() const = 0;  // reference spacing (controller step), s
-  virtual int horizon() const = 0;    // N; step() takes N+1 reference points
+  virtual double step_s() const = 0;              // reference spacing (controller step), s
+  virtual int horizon() const = 0;                // N; step() takes N+1 reference points
   virtual void reset(const model::State& x) = 0;  // forget warm starts
   virtual TrackerOutput step(const model::State& x, std::span<const ReferencePoint> reference,
                              std::span<const NeighbourPrediction> neighbours) = 0;

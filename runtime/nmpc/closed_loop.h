@@ -1,0 +1,56 @@
+// Closed-loop runs of a Tracker in the simulator: the benchmark manoeuvres and the loop that
+// flies them. Used by `fms bench nmpc` and by the tracker's tests.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "nmpc/tracker.h"
+#include "sim/sim.h"
+
+namespace fms::nmpc {
+
+struct Maneuver {
+  std::string name;
+  double duration_s = 10.0;
+  std::function<ReferencePoint(double t_s)> reference;
+  model::State start = model::State::Zero();
+  sim::WindConfig wind;
+};
+
+// Manoeuvres of the benchmark (altitude 10 m, i.e. z = -10). Moving references start at rest
+// and ease into their speed (phase rate reaches 63 % of nominal after ease_s), so that every
+// manoeuvre starts from hover trim and the tracking error includes the whole transient.
+Maneuver hover_in_gusts(const model::Params& p, double duration_s, double gust_stddev_mps);
+Maneuver hover_step(const model::Params& p, double duration_s, double step_m);
+Maneuver circle(const model::Params& p, double duration_s, double radius_m, double speed_mps);
+Maneuver figure_eight(const model::Params& p, double duration_s, double size_m, double speed_mps);
+
+struct LoopResult {
+  std::string name;
+  int ticks = 0;
+  double rms_m = 0.0;  // RMS over ticks of |p_true - p_ref|
+  double max_err_m = 0.0;
+  std::vector<double> solve_ms;
+  std::vector<int> iterations;
+  int deadline_misses = 0;
+  int fallbacks = 0;         // kFallback
+  int hover_fallbacks = 0;   // kHoverFallback
+  bool inputs_valid = true;  // every input finite and inside the limits
+  double final_err_m = 0.0;
+};
+
+// Flies one manoeuvre with `tracker` at its step, the simulator at world.dt_s. When `telemetry`
+// is given, one record per tick is written to it.
+LoopResult run_closed_loop(Tracker& tracker, const Maneuver& m, const sim::WorldConfig& world,
+                           sim::TelemetryWriter* telemetry = nullptr);
+
+// The reference over the tracker's horizon starting at t.
+void reference_window(const Maneuver& m, double t_s, double step_s, int horizon,
+                      std::vector<ReferencePoint>* out);
+
+double median(std::vector<double> v);
+double percentile(std::vector<double> v, double q);
+
+}  // namespace fms::nmpc

@@ -1,0 +1,83 @@
+// The Ipopt NMPC tracker (paper Section 3.2, eq. 4-5), one implementation of Tracker.
+//
+//   min  sum_{k=0}^{N-1} [ 1/2 y~_k' Q y~_k + 1/2 dx_k' S dx_k + 1/2 du_k' R du_k ]
+//        + 1/2 y~_N' P0 y~_N + 1/2 dx_N' S dx_N + sum_{k=1}^{N} sum_j c(|p_k - p_j,k|)
+//   s.t. x_{k+1} = F(x_k, u_k)  (RK4 over one step),  x_0 = measured state,
+//        u_min <= u_k <= u_max,  x_min <= x_k <= x_max (attitude, rates, speeds, flapping).
+// y~ = y_d - C x with y = (x, y, z, psi), heading error wrapped to (-pi, pi]; dx is the state
+// minus the trim state (with the reference's velocity, in body axes), du the input minus trim;
+// c is a logistic collision potential over the neighbours' predicted positions.
+// docs/nmpc.md has the variable layout, the options and the measured numbers.
+#pragma once
+
+#include <memory>
+#include <span>
+
+#include "nmpc/tracker.h"
+
+namespace fms::nmpc {
+
+enum class HessianMode {
+  kGaussNewton,   // the cost's exact Hessian, constraint curvature dropped (always PSD but for c)
+  kLimitedMemory  // Ipopt's L-BFGS
+};
+
+struct NmpcConfig {
+  int horizon = 20;      // N
+  double step_s = 0.05;  // controller step = shooting interval
+  model::Params params;
+
+  // Weights, eq. 5 (diagonals). Outputs: x, y, z [1/m^2], psi [1/rad^2].
+  Eigen::Vector4d q_output{8.0, 8.0, 8.0, 4.0};
+  Eigen::Vector4d p_terminal{40.0, 40.0, 40.0, 10.0};
+  // States (positions and heading are outputs: their S entries are ignored).
+  model::State s_state =
+      (model::State() << 0, 0, 0, 2.0, 2.0, 0, 1.0, 1.0, 0.2, 0.2, 2.0, 2.0, 1.0, 0.3, 0.1)
+          .finished();
+  model::Input r_input{20.0, 20.0, 20.0, 0.5};
+
+  // Real time.
+  double deadline_ms = 25.0;     // a solve running longer is stopped and counted as a miss
+  bool enforce_deadline = true;  // false: let Ipopt finish (only counts misses)
+  int max_iterations = 4;        // per control step (real-time-iteration spirit); 0: Ipopt default
+  bool warm_start = true;        // shifted previous plan as the initial point
+  bool warm_start_multipliers = false;  // also pass the previous bound multipliers to Ipopt
+  HessianMode hessian = HessianMode::kGaussNewton;
+  bool tuned_options = true;   // false: Ipopt's default options (the naive baseline)
+  int mumps_mem_percent = 10;  // MUMPS workspace head-room over its estimate, percent
+
+  // Collision avoidance (paper Section 3.3): c(d) = w / (1 + exp((d - r_a) / l)).
+  double collision_weight = 0.0;      // w; 0 disables the term
+  double collision_radius_m = 3.0;    // the safety distance to keep
+  double collision_margin_m = 1.5;    // r_a = radius + margin: where the potential is half
+  double collision_softness_m = 0.4;  // l
+
+  // Testing hook: every n-th solve is made to fail (0: never).
+  int force_failure_every = 0;
+};
+
+class NmpcTracker final : public Tracker {
+ public:
+  explicit NmpcTracker(const NmpcConfig& config);
+  ~NmpcTracker() override;
+  NmpcTracker(const NmpcTracker&) = delete;
+  NmpcTracker& operator=(const NmpcTracker&) = delete;
+
+  double step_s() const override;
+  int horizon() const override;
+  void reset(const model::State& x) override;
+  TrackerOutput step(const model::State& x, std::span<const ReferencePoint> reference,
+                     std::span<const NeighbourPrediction> neighbours) override;
+
+  const NmpcConfig& config() const;
+  // Runs Ipopt's derivative checker on the NLP at this state and reference; returns the number
+  // of entries it flagged (0 when every derivative agrees with finite differences).
+  int derivative_test(const model::State& x, std::span<const ReferencePoint> reference,
+                      std::span<const NeighbourPrediction> neighbours, bool second_order);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace fms::nmpc
