@@ -1,0 +1,300 @@
+// Bindings: the `fms` table and the read-only ctx object a script sees. The numeric work is
+// in planner_view.cpp; these functions only check arguments and convert. None of them holds
+// an object with a destructor (sandbox.h explains why).
+#include <cmath>
+#include <cstring>
+#include <exception>
+
+#include "sandbox.h"
+
+namespace fms::script {
+
+namespace {
+
+constexpr lua_Integer kCoordLimit = lua_Integer{1} << 29;  // differences of two stay in int
+
+Sandbox& box_of(lua_State* L) {
+  return *static_cast<Sandbox*>(lua_touserdata(L, lua_upvalueindex(1)));
+}
+
+const PlannerView& view_of(lua_State* L) {
+  const PlannerView* view = box_of(L).call.view;
+  if (!view) luaL_error(L, "ctx is only usable during a call from the host");
+  return *view;
+}
+
+int check_coord(lua_State* L, int index) {
+  lua_Integer v = luaL_checkinteger(L, index);
+  if (v > kCoordLimit) v = kCoordLimit;
+  if (v < -kCoordLimit) v = -kCoordLimit;
+  return static_cast<int>(v);
+}
+
+Cell check_cell(lua_State* L, int index) {
+  return Cell{check_coord(L, index), check_coord(L, index + 1)};
+}
+
+Action check_action(lua_State* L, int index) {
+  const int a = to_action(L, index);
+  if (a < 0) luaL_argerror(L, index, "action expected (0..8 or a name such as \"NE\")");
+  return static_cast<Action>(a);
+}
+
+int ctx_belief(lua_State* L) {
+  lua_pushnumber(L, belief_at(view_of(L), check_cell(L, 1)));
+  return 1;
+}
+
+int ctx_weight(lua_State* L) {
+  lua_pushnumber(L, weight_at(view_of(L), check_cell(L, 1)));
+  return 1;
+}
+
+int ctx_value(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const Cell c = check_cell(L, 1);
+  lua_pushnumber(L, belief_at(view, c) * weight_at(view, c));
+  return 1;
+}
+
+int ctx_mass_rect(lua_State* L) {
+  lua_pushnumber(L, mass_rect(view_of(L), check_cell(L, 1), check_cell(L, 3)));
+  return 1;
+}
+
+int ctx_mass_disc(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const Cell c = check_cell(L, 1);
+  const lua_Number r = luaL_checknumber(L, 3);
+  lua_pushnumber(L, mass_disc(view, c, r));
+  return 1;
+}
+
+int ctx_visible_mass(lua_State* L) {
+  lua_pushnumber(L, visible_mass(view_of(L), check_cell(L, 1)));
+  return 1;
+}
+
+int ctx_visible(lua_State* L) {
+  lua_pushboolean(L, visible_from(view_of(L), check_cell(L, 1), check_cell(L, 3)));
+  return 1;
+}
+
+// A sequence of {x, y} for the grid cells in the visibility region, row by row.
+int ctx_visible_cells(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const Cell from = check_cell(L, 1);
+  const int r = static_cast<int>(std::ceil(view.visibility_radius));
+  lua_newtable(L);
+  lua_Integer n = 0;
+  for (int y = from.y - r; y <= from.y + r; ++y) {
+    for (int x = from.x - r; x <= from.x + r; ++x) {
+      const Cell c{x, y};
+      if (x < 1 || y < 1 || x > view.width || y > view.height || !visible_from(view, from, c))
+        continue;
+      lua_createtable(L, 2, 0);
+      lua_pushinteger(L, x);
+      lua_rawseti(L, -2, 1);
+      lua_pushinteger(L, y);
+      lua_rawseti(L, -2, 2);
+      lua_rawseti(L, -2, ++n);
+    }
+  }
+  return 1;
+}
+
+int ctx_dist(lua_State* L) {
+  lua_pushinteger(L, chebyshev(check_cell(L, 1), check_cell(L, 3)));
+  return 1;
+}
+
+int ctx_euclid(lua_State* L) {
+  lua_pushnumber(L, euclidean(check_cell(L, 1), check_cell(L, 3)));
+  return 1;
+}
+
+int ctx_pursuer(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const lua_Integer i = luaL_checkinteger(L, 1);
+  if (i < 1 || i > static_cast<lua_Integer>(view.pursuers.size()))
+    return luaL_error(L, "ctx.pursuer: index %I out of range 1..%I", static_cast<lua_Integer>(i),
+                      static_cast<lua_Integer>(view.pursuers.size()));
+  const Cell c = view.pursuers[static_cast<std::size_t>(i - 1)];
+  lua_pushinteger(L, c.x);
+  lua_pushinteger(L, c.y);
+  return 2;
+}
+
+int ctx_move(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const Cell from = check_cell(L, 1);
+  const Cell to = move_clamped(view, from, check_action(L, 3));
+  lua_pushinteger(L, to.x);
+  lua_pushinteger(L, to.y);
+  return 2;
+}
+
+int ctx_inside(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const Cell c = check_cell(L, 1);
+  lua_pushboolean(L, c.x >= 1 && c.y >= 1 && c.x <= view.width && c.y <= view.height);
+  return 1;
+}
+
+int ctx_best_cell(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < view.belief.size(); ++i)
+    if (view.belief[i] > view.belief[best]) best = i;
+  const int w = view.width;
+  lua_pushinteger(L, static_cast<lua_Integer>(best % static_cast<std::size_t>(w)) + 1);
+  lua_pushinteger(L, static_cast<lua_Integer>(best / static_cast<std::size_t>(w)) + 1);
+  lua_pushnumber(L, view.belief.empty() ? 0.0 : view.belief[best]);
+  return 3;
+}
+
+bool draw_uniform(const Uniform01& uniform, double* out) noexcept {
+  try {
+    *out = uniform();
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+int ctx_random(lua_State* L) {
+  const Uniform01* uniform = box_of(L).call.uniform;
+  if (!uniform || !*uniform) return luaL_error(L, "ctx.random: no random stream in this call");
+  double u = 0.0;
+  if (!draw_uniform(*uniform, &u)) return luaL_error(L, "ctx.random: the host's stream failed");
+  if (!(u >= 0.0 && u < 1.0)) return luaL_error(L, "ctx.random: the host's stream left [0, 1)");
+  lua_pushnumber(L, u);
+  return 1;
+}
+
+int ctx_read_only(lua_State* L) {
+  return luaL_error(L, "ctx is read-only");
+}
+
+// Returns false with box.scratch holding the diagnostic when the handler rejects the text.
+bool send_vcl(Sandbox& box, const char* text, std::size_t len) noexcept {
+  try {
+    box.hooks.vcl(std::string_view(text, len));
+    return true;
+  } catch (const std::exception& e) {
+    try {
+      box.scratch = e.what();
+    } catch (...) {
+      box.scratch.clear();
+    }
+  } catch (...) {
+    box.scratch = "rejected";
+  }
+  return false;
+}
+
+int fms_vcl(lua_State* L) {
+  Sandbox& box = box_of(L);
+  std::size_t len = 0;
+  const char* text = luaL_checklstring(L, 1, &len);
+  if (!box.hooks.vcl) return luaL_error(L, "fms.vcl: no vehicle link in this context");
+  if (!send_vcl(box, text, len)) return luaL_error(L, "fms.vcl: %s", box.scratch.c_str());
+  return 0;
+}
+
+void log_text(Sandbox& box, const char* text, std::size_t len) noexcept {
+  if (!box.hooks.log) return;
+  try {
+    box.hooks.log(std::string_view(text, len));
+  } catch (...) {
+    // a failing sink is the host's problem, not the script's
+  }
+}
+
+int fms_log(lua_State* L) {
+  std::size_t len = 0;
+  const char* text = luaL_tolstring(L, 1, &len);
+  log_text(box_of(L), text, len);
+  return 0;
+}
+
+const char* const kActionNames[kActionCount] = {"STAY", "N", "NE", "E", "SE", "S", "SW", "W", "NW"};
+
+void set_closure(lua_State* L, Sandbox* box, const char* name, lua_CFunction fn) {
+  lua_pushlightuserdata(L, box);
+  lua_pushcclosure(L, fn, 1);
+  lua_setfield(L, -2, name);
+}
+
+}  // namespace
+
+int to_action(lua_State* L, int index) {
+  if (lua_type(L, index) == LUA_TNUMBER) {
+    int is_int = 0;
+    const lua_Integer a = lua_tointegerx(L, index, &is_int);
+    return is_int && a >= 0 && a < kActionCount ? static_cast<int>(a) : -1;
+  }
+  if (lua_type(L, index) == LUA_TSTRING) {
+    const char* s = lua_tostring(L, index);
+    for (int a = 0; a < kActionCount; ++a)
+      if (std::strcmp(s, kActionNames[a]) == 0) return a;
+  }
+  return -1;
+}
+
+void open_fms_library(lua_State* L, Sandbox* box) {
+  lua_createtable(L, 0, 16);
+  lua_createtable(L, kActionCount, 0);
+  for (int a = 0; a < kActionCount; ++a) {
+    lua_pushinteger(L, a);
+    lua_setfield(L, -3, kActionNames[a]);
+    lua_pushstring(L, kActionNames[a]);
+    lua_rawseti(L, -2, a + 1);
+  }
+  lua_setfield(L, -2, "ACTIONS");
+  set_closure(L, box, "vcl", fms_vcl);
+  set_closure(L, box, "log", fms_log);
+  lua_setglobal(L, "fms");
+}
+
+void push_ctx(lua_State* L, Sandbox* box) {
+  lua_newuserdatauv(L, 0, 0);
+  lua_createtable(L, 0, 32);
+  static const luaL_Reg kHelpers[] = {
+      {"belief", ctx_belief},       {"weight", ctx_weight},
+      {"value", ctx_value},         {"mass_rect", ctx_mass_rect},
+      {"mass_disc", ctx_mass_disc}, {"visible_mass", ctx_visible_mass},
+      {"visible", ctx_visible},     {"visible_cells", ctx_visible_cells},
+      {"dist", ctx_dist},           {"euclid", ctx_euclid},
+      {"pursuer", ctx_pursuer},     {"move", ctx_move},
+      {"inside", ctx_inside},       {"best_cell", ctx_best_cell},
+      {"random", ctx_random},       {nullptr, nullptr},
+  };
+  for (const luaL_Reg* r = kHelpers; r->name; ++r) set_closure(L, box, r->name, r->func);
+  lua_createtable(L, 0, 3);
+  lua_pushvalue(L, -2);
+  lua_setfield(L, -2, "__index");
+  lua_pushcfunction(L, ctx_read_only);
+  lua_setfield(L, -2, "__newindex");
+  lua_pushliteral(L, "ctx");
+  lua_setfield(L, -2, "__metatable");
+  lua_setmetatable(L, -3);
+}
+
+void refresh_ctx_fields(lua_State* L, int index, const PlannerView& view) {
+  index = lua_absindex(L, index);
+  lua_pushinteger(L, view.width);
+  lua_setfield(L, index, "width");
+  lua_pushinteger(L, view.height);
+  lua_setfield(L, index, "height");
+  lua_pushinteger(L, view.time_step);
+  lua_setfield(L, index, "t");
+  lua_pushinteger(L, view.acting_pursuer + 1);
+  lua_setfield(L, index, "me");
+  lua_pushinteger(L, static_cast<lua_Integer>(view.pursuers.size()));
+  lua_setfield(L, index, "n_pursuers");
+  lua_pushnumber(L, view.visibility_radius);
+  lua_setfield(L, index, "radius");
+}
+
+}  // namespace fms::script

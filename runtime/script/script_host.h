@@ -1,0 +1,251 @@
+// The Lua host's public face: the planner view a policy reads, the sandboxed script kinds
+// (policy, reward, prior) and the policy slot that swaps policies atomically.
+// The Lua side of this contract is documented in docs/lua-api.md.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace fms::script {
+
+// A grid cell, 1-based as Lua counts: x is the column (growing east), y the row (growing
+// south; row 1 is the north edge). The belief map is row-major: index (y-1)*width + (x-1).
+struct Cell {
+  int x = 1;
+  int y = 1;
+  friend bool operator==(const Cell&, const Cell&) = default;
+};
+
+// The nine moves of the paper's Section 4, clockwise from north. The integer values are the
+// Lua values (fms.STAY = 0 ... fms.NW = 8).
+enum class Action : int { kStay = 0, kN, kNE, kE, kSE, kS, kSW, kW, kNW };
+inline constexpr int kActionCount = 9;
+
+std::string_view action_name(Action a);
+std::optional<Action> action_from_name(std::string_view name);
+// The cell one king move away in direction a (not clamped to any grid).
+Cell step(Cell from, Action a);
+
+// Visibility region of a pursuer at p: the cells c with dist(p, c) <= radius, where dist is
+// Euclidean (a disc) or Chebyshev (a square of king moves).
+enum class VisibilityShape { kDisc, kSquare };
+
+// What the planner knows at one decision, read-only for the script. The spans must stay valid
+// for the duration of the call that receives the view.
+struct PlannerView {
+  int width = 0;
+  int height = 0;
+  std::span<const double> belief;  // evader map, row-major, width*height, sums to 1
+  std::span<const Cell> pursuers;  // every pursuer's position
+  int acting_pursuer = 0;          // 0-based index into pursuers (ctx.me is 1-based)
+  int time_step = 0;
+  std::span<const double> reward_weights;  // row-major like belief; empty means all 1
+  double visibility_radius = 1.5;
+  VisibilityShape visibility_shape = VisibilityShape::kDisc;
+};
+
+// Throws std::invalid_argument if the view is inconsistent (sizes, indices, positions).
+void validate(const PlannerView& view);
+
+// The C++ helpers behind ctx (bindings.cpp calls these). Cells outside the grid hold 0.
+double belief_at(const PlannerView& view, Cell c);
+double weight_at(const PlannerView& view, Cell c);
+double mass_rect(const PlannerView& view, Cell a, Cell b);  // inclusive, corners in any order
+double mass_disc(const PlannerView& view, Cell centre, double radius);  // Euclidean <= radius
+bool visible_from(const PlannerView& view, Cell from, Cell c);
+double visible_mass(const PlannerView& view, Cell from);
+int chebyshev(Cell a, Cell b);  // number of king moves: the distance of the action set
+double euclidean(Cell a, Cell b);
+Cell move_clamped(const PlannerView& view, Cell from, Action a);  // off-grid moves stay put
+
+// The host's uniform random stream in [0, 1). Policies draw from it through ctx.random() and
+// the host samples stochastic decisions from it; a policy never owns a generator.
+using Uniform01 = std::function<double()>;
+
+// Per-script budgets. Instructions are counted per call (load, init, act, weight, ...), checked
+// every kInstructionGranularity VM instructions.
+struct Limits {
+  std::size_t memory_bytes = std::size_t{4} << 20;
+  std::int64_t instructions = 1'000'000;
+};
+inline constexpr int kInstructionGranularity = 1000;
+
+// A failure of a script, never of the host. what() is "script 'NAME': FILE:LINE: message"
+// (":LINE" is left out when the error has no position, e.g. memory exhaustion).
+class ScriptError : public std::runtime_error {
+ public:
+  enum class Kind { kSyntax, kApi, kRuntime, kInstructionBudget, kMemoryBudget, kDisabled };
+  ScriptError(Kind kind, std::string script, std::string file, int line, std::string message);
+  Kind kind() const { return kind_; }
+  const std::string& script() const { return script_; }
+  const std::string& file() const { return file_; }
+  int line() const { return line_; }  // 0 when unknown
+  const std::string& message() const { return message_; }
+  std::string location() const;  // "FILE:LINE: message" as the check tool prints it
+
+ private:
+  Kind kind_;
+  std::string script_, file_;
+  int line_;
+  std::string message_;
+};
+
+// Parameter overrides from the host (a parameter file). Only keys the script declares in its
+// `params` table may be overridden, with a value of the same Lua type.
+using ParamValue = std::variant<double, bool, std::string>;
+using Params = std::map<std::string, ParamValue>;
+// Parses a JSON object of numbers, booleans and strings; throws std::invalid_argument.
+Params parse_params_json(std::string_view text);
+
+// The script's text and the file name used in its messages (the chunk name).
+struct Source {
+  std::string file;
+  std::string text;
+};
+// Reads a file; throws std::runtime_error on I/O failure.
+Source read_source(const std::string& path);
+
+// Services the embedding code offers to scripts. With no vcl handler, fms.vcl raises
+// "fms.vcl: no vehicle link in this context". The vcl handler reports a rejected command by
+// throwing std::runtime_error with the compiler's diagnostic; the script sees a Lua error.
+struct HostHooks {
+  std::function<void(std::string_view)> vcl;
+  std::function<void(std::string_view)> log;  // print() and fms.log(); null discards
+};
+
+struct Decision {
+  Action action = Action::kStay;
+  bool sampled = false;  // act returned a distribution; the host drew one uniform to sample it
+  std::array<double, kActionCount> distribution{};  // normalised; one-hot for a plain action
+};
+
+struct ScriptStats {
+  std::int64_t last_call_instructions = 0;  // in units of kInstructionGranularity
+  std::size_t memory_bytes = 0;             // currently allocated by the script's state
+  std::size_t peak_memory_bytes = 0;
+};
+
+class Sandbox;
+
+// A policy script loaded into its own lua_State. Not thread-safe: one thread at a time (the
+// PolicySlot serialises). A policy that exhausts a budget is disabled: every later act throws.
+class Policy {
+ public:
+  static std::unique_ptr<Policy> load(const Source& source, const Params& overrides = {},
+                                      Limits limits = {}, HostHooks hooks = {});
+  ~Policy();
+  Policy(const Policy&) = delete;
+  Policy& operator=(const Policy&) = delete;
+
+  const std::string& name() const { return name_; }
+  const std::string& file() const;
+  Params params() const { return params_; }  // effective values after overrides
+  // Calls init(ctx) first if the policy has not been initialised since load or reset().
+  Decision act(const PlannerView& view, const Uniform01& uniform);
+  void reset() { initialised_ = false; }
+  bool disabled() const;
+  ScriptStats stats() const;
+
+ private:
+  Policy() = default;
+  std::unique_ptr<Sandbox> box_;
+  std::string name_;
+  Params params_;
+  int act_ref_ = 0, init_ref_ = 0, ctx_ref_ = 0, fields_ref_ = 0;
+  bool initialised_ = false;
+};
+
+// The probe context used for dry runs: a 10x10 grid, uniform belief, two pursuers.
+const PlannerView& probe_view();
+// A fixed-seed uniform stream for dry runs (deterministic).
+Uniform01 probe_uniform(std::uint64_t seed = 1);
+
+// The validation every swap performs: load, check the API, init + act on the probe context
+// within budget. Returns the probe decision; throws ScriptError.
+struct CheckResult {
+  std::string name;
+  Params params;
+  Decision probe_decision;
+  ScriptStats stats;
+};
+CheckResult check_policy(const Source& source, const Params& overrides = {}, Limits limits = {},
+                         HostHooks hooks = {});
+
+// The running policy of one vehicle (or one planner worker). act() and swap()/rollback() may be
+// called from different threads: a swap validates the new script without blocking decisions,
+// then replaces the running policy between two decisions.
+class PolicySlot {
+ public:
+  explicit PolicySlot(Limits limits = {}, HostHooks hooks = {});
+  ~PolicySlot();
+  // On failure throws ScriptError and the running policy stays.
+  void swap(const Source& source, const Params& overrides = {});
+  // Makes the previous policy the running one again (and the running one the previous).
+  // Returns false if there is no previous policy.
+  bool rollback();
+  // Throws std::logic_error if no policy is loaded, ScriptError if the policy fails.
+  Decision act(const PlannerView& view, const Uniform01& uniform);
+  std::string running_name() const;
+  std::string previous_name() const;
+  std::uint64_t generation() const;  // increments on every successful swap or rollback
+
+ private:
+  Limits limits_;
+  HostHooks hooks_;
+  mutable std::mutex mutex_;  // guards the pointers and serialises calls into the running state
+  std::shared_ptr<Policy> running_, previous_;
+  std::uint64_t generation_ = 0;
+};
+
+// An operator objective as a weight per cell, optionally time-varying: the script returns
+// { name, params, weight = function(x, y, t) -> number >= 0 }.
+class RewardScript {
+ public:
+  static std::unique_ptr<RewardScript> load(const Source& source, const Params& overrides = {},
+                                            Limits limits = {}, HostHooks hooks = {});
+  ~RewardScript();
+  const std::string& name() const { return name_; }
+  // Row-major weights for every cell at time step t (one budget for the whole map).
+  std::vector<double> weights(int width, int height, int t);
+
+ private:
+  RewardScript() = default;
+  std::unique_ptr<Sandbox> box_;
+  std::string name_;
+  int weight_ref_ = 0;
+};
+
+// A priori knowledge: the script returns { name, params, regions = function(grid) -> list }
+// where each entry is { p = prob, rect = {x1,y1,x2,y2} | disc = {x,y,r} | cell = {x,y} }.
+// apply() rescales the belief so that each (disjoint) region holds its stated probability and
+// the rest of the grid holds 1 - sum(p), keeping the shape of the belief inside each part.
+class PriorScript {
+ public:
+  static std::unique_ptr<PriorScript> load(const Source& source, const Params& overrides = {},
+                                           Limits limits = {}, HostHooks hooks = {});
+  ~PriorScript();
+  const std::string& name() const { return name_; }
+  std::vector<double> apply(std::span<const double> belief, int width, int height);
+
+ private:
+  PriorScript() = default;
+  std::unique_ptr<Sandbox> box_;
+  std::string name_;
+  int regions_ref_ = 0;
+};
+
+inline constexpr int kMaxPriorStatements = 256;
+
+}  // namespace fms::script
