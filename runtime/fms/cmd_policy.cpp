@@ -1,0 +1,203 @@
+// fms policy check FILE [--json] [--params FILE] [--kind policy|reward|prior]: loads a script
+// in the sandbox, validates its API and dry-runs it on the probe context, exactly as a swap
+// would. Exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O.
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "script_host.h"
+
+namespace fms {
+
+namespace {
+
+namespace fs = fms::script;
+
+const char* kUsage =
+    "usage: fms policy check FILE [--json] [--params FILE] [--kind policy|reward|prior]\n"
+    "  Loads FILE in the Lua sandbox, checks the script API and dry-runs it on the probe\n"
+    "  context (10x10 grid, uniform belief, pursuers at (1,1) and (10,10)).\n"
+    "  --params FILE  JSON object overriding the script's params defaults\n"
+    "  --kind         what FILE is (default policy)\n"
+    "  exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O\n";
+
+const char* kind_name(fs::ScriptError::Kind k) {
+  switch (k) {
+    case fs::ScriptError::Kind::kSyntax:
+      return "syntax";
+    case fs::ScriptError::Kind::kApi:
+      return "api";
+    case fs::ScriptError::Kind::kRuntime:
+      return "runtime";
+    case fs::ScriptError::Kind::kInstructionBudget:
+      return "instruction_budget";
+    case fs::ScriptError::Kind::kMemoryBudget:
+      return "memory_budget";
+    case fs::ScriptError::Kind::kDisabled:
+      return "disabled";
+  }
+  return "unknown";
+}
+
+nlohmann::json params_json(const fs::Params& params) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, value] : params) {
+    if (const double* d = std::get_if<double>(&value))
+      j[key] = *d;
+    else if (const bool* b = std::get_if<bool>(&value))
+      j[key] = *b;
+    else
+      j[key] = std::get<std::string>(value);
+  }
+  return j;
+}
+
+std::string params_text(const fs::Params& params) {
+  std::string out;
+  for (const auto& [key, value] : params) {
+    if (!out.empty()) out += ", ";
+    out += key + "=";
+    if (const double* d = std::get_if<double>(&value)) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%g", *d);
+      out += buf;
+    } else if (const bool* b = std::get_if<bool>(&value)) {
+      out += *b ? "true" : "false";
+    } else {
+      out += "\"" + std::get<std::string>(value) + "\"";
+    }
+  }
+  return out.empty() ? "(none)" : out;
+}
+
+struct Options {
+  std::string file, params_file, kind = "policy";
+  bool json = false;
+};
+
+int usage_error(const std::string& message) {
+  std::fprintf(stderr, "fms policy: %s\n%s", message.c_str(), kUsage);
+  return kExitUsage;
+}
+
+}  // namespace
+
+int cmd_policy(const std::vector<std::string>& args) {
+  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
+    std::fputs(kUsage, stdout);
+    return kExitOk;
+  }
+  if (args.empty() || args[0] != "check") return usage_error("expected 'check'");
+  Options opt;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--json") {
+      opt.json = true;
+    } else if ((a == "--params" || a == "--kind") && i + 1 < args.size()) {
+      (a == "--params" ? opt.params_file : opt.kind) = args[++i];
+    } else if (!a.empty() && a[0] == '-') {
+      return usage_error("unknown option '" + a + "'");
+    } else if (opt.file.empty()) {
+      opt.file = a;
+    } else {
+      return usage_error("more than one FILE");
+    }
+  }
+  if (opt.file.empty()) return usage_error("missing FILE");
+  if (opt.kind != "policy" && opt.kind != "reward" && opt.kind != "prior")
+    return usage_error("--kind must be policy, reward or prior");
+
+  fs::Source source;
+  fs::Params overrides;
+  try {
+    source = fs::read_source(opt.file);
+    if (!opt.params_file.empty())
+      overrides = fs::parse_params_json(fs::read_source(opt.params_file).text);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fms policy: %s\n", e.what());
+    return kExitUsage;
+  }
+
+  std::vector<std::string> log;
+  fs::HostHooks hooks;
+  hooks.log = [&log](std::string_view line) {
+    if (log.size() < 100) log.emplace_back(line);
+  };
+  nlohmann::json out;
+  out["file"] = opt.file;
+  out["kind"] = opt.kind;
+  std::string summary;
+  try {
+    if (opt.kind == "policy") {
+      const fs::CheckResult r = fs::check_policy(source, overrides, {}, hooks);
+      const fs::Decision& d = r.probe_decision;
+      out["name"] = r.name;
+      out["params"] = params_json(r.params);
+      nlohmann::json dist = nlohmann::json::object();
+      for (int a = 0; a < fs::kActionCount; ++a)
+        dist[std::string(fs::action_name(static_cast<fs::Action>(a)))] =
+            d.distribution[static_cast<std::size_t>(a)];
+      out["probe"] = {{"action", std::string(fs::action_name(d.action))},
+                      {"sampled", d.sampled},
+                      {"distribution", dist}};
+      const long long upper = (r.stats.last_call_instructions + 1) * fs::kInstructionGranularity;
+      out["act_instructions_below"] = upper;
+      out["memory_bytes"] = r.stats.memory_bytes;
+      out["peak_memory_bytes"] = r.stats.peak_memory_bytes;
+      summary = "policy '" + r.name + "'\n  params: " + params_text(r.params) +
+                "\n  probe decision: " + std::string(fs::action_name(d.action)) +
+                (d.sampled ? " (sampled from a distribution)" : "") + "\n  probe act: fewer than " +
+                std::to_string(upper) + " instructions; memory " +
+                std::to_string(r.stats.memory_bytes) + " bytes (peak " +
+                std::to_string(r.stats.peak_memory_bytes) + ")";
+    } else if (opt.kind == "reward") {
+      auto r = fs::RewardScript::load(source, overrides, {}, hooks);
+      const std::vector<double> w = r->weights(10, 10, 0);
+      double lo = w[0], hi = w[0];
+      for (double v : w) lo = std::min(lo, v), hi = std::max(hi, v);
+      out["name"] = r->name();
+      out["probe"] = {{"min_weight", lo}, {"max_weight", hi}};
+      summary = "reward '" + r->name() + "'\n  probe weights (10x10, t=0): " + std::to_string(lo) +
+                " .. " + std::to_string(hi);
+    } else {
+      auto q = fs::PriorScript::load(source, overrides, {}, hooks);
+      const std::vector<double> b = q->apply(fs::probe_view().belief, 10, 10);
+      out["name"] = q->name();
+      out["probe"] = {{"max_probability", *std::max_element(b.begin(), b.end())}};
+      summary = "prior '" + q->name() + "'\n  probe belief (10x10 uniform) rescaled, max cell " +
+                std::to_string(*std::max_element(b.begin(), b.end()));
+    }
+  } catch (const fs::ScriptError& e) {
+    const std::string where = opt.file +
+                              (e.line() > 0 ? ":" + std::to_string(e.line()) : std::string()) +
+                              ": " + e.message();
+    if (opt.json) {
+      out["valid"] = false;
+      out["error"] = {{"kind", kind_name(e.kind())},
+                      {"line", e.line()},
+                      {"message", e.message()},
+                      {"text", where}};
+      out["log"] = log;
+      std::printf("%s\n", out.dump().c_str());
+    } else {
+      for (const std::string& line : log)
+        std::fprintf(stderr, "%s: log: %s\n", opt.file.c_str(), line.c_str());
+      std::fprintf(stderr, "%s\n", where.c_str());
+    }
+    return kExitRejected;
+  }
+  if (opt.json) {
+    out["valid"] = true;
+    out["log"] = log;
+    std::printf("%s\n", out.dump().c_str());
+  } else {
+    for (const std::string& line : log)
+      std::printf("%s: log: %s\n", opt.file.c_str(), line.c_str());
+    std::printf("%s: ok: %s\n", opt.file.c_str(), summary.c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace fms
