@@ -31,17 +31,6 @@ local function f1(ctx, nx, ny)
   return math.log(s + P.params.alpha1 + 1)
 end
 
--- Mass visible from (x, y) that is not visible from (ox, oy).
-local function new_mass(ctx, ox, oy, x, y)
-  local s = 0.0
-  for _, c in ipairs(ctx.visible_cells(x, y)) do
-    if not ctx.visible(ox, oy, c[1], c[2]) then
-      s = s + ctx.belief(c[1], c[2])
-    end
-  end
-  return s
-end
-
 local function f2(ctx, nx, ny)
   local g, T = P.params.gamma2, P.params.T
   local x, y = nx, ny
@@ -52,7 +41,7 @@ local function f2(ctx, nx, ny)
     local bx, by, best = x, y, -1.0
     for a = 0, 8 do
       local cx, cy = ctx.move(x, y, a)
-      local m = new_mass(ctx, x, y, cx, cy)
+      local m = ctx.frontier_mass(x, y, cx, cy)
       if m > best then
         bx, by, best = cx, cy, m
       end

@@ -75,6 +75,11 @@ int ctx_visible_mass(lua_State* L) {
   return 1;
 }
 
+int ctx_frontier_mass(lua_State* L) {
+  lua_pushnumber(L, frontier_mass(view_of(L), check_cell(L, 1), check_cell(L, 3)));
+  return 1;
+}
+
 int ctx_visible(lua_State* L) {
   lua_pushboolean(L, visible_from(view_of(L), check_cell(L, 1), check_cell(L, 3)));
   return 1;
@@ -261,14 +266,23 @@ void push_ctx(lua_State* L, Sandbox* box) {
   lua_newuserdatauv(L, 0, 0);
   lua_createtable(L, 0, 32);
   static const luaL_Reg kHelpers[] = {
-      {"belief", ctx_belief},       {"weight", ctx_weight},
-      {"value", ctx_value},         {"mass_rect", ctx_mass_rect},
-      {"mass_disc", ctx_mass_disc}, {"visible_mass", ctx_visible_mass},
-      {"visible", ctx_visible},     {"visible_cells", ctx_visible_cells},
-      {"dist", ctx_dist},           {"euclid", ctx_euclid},
-      {"pursuer", ctx_pursuer},     {"move", ctx_move},
-      {"inside", ctx_inside},       {"best_cell", ctx_best_cell},
-      {"random", ctx_random},       {nullptr, nullptr},
+      {"belief", ctx_belief},
+      {"weight", ctx_weight},
+      {"value", ctx_value},
+      {"mass_rect", ctx_mass_rect},
+      {"mass_disc", ctx_mass_disc},
+      {"visible_mass", ctx_visible_mass},
+      {"frontier_mass", ctx_frontier_mass},
+      {"visible", ctx_visible},
+      {"visible_cells", ctx_visible_cells},
+      {"dist", ctx_dist},
+      {"euclid", ctx_euclid},
+      {"pursuer", ctx_pursuer},
+      {"move", ctx_move},
+      {"inside", ctx_inside},
+      {"best_cell", ctx_best_cell},
+      {"random", ctx_random},
+      {nullptr, nullptr},
   };
   for (const luaL_Reg* r = kHelpers; r->name; ++r) set_closure(L, box, r->name, r->func);
   lua_createtable(L, 0, 3);

@@ -114,6 +114,19 @@ double visible_mass(const PlannerView& v, Cell from) {
   return mass_rect(v, Cell{from.x - r, from.y - r}, Cell{from.x + r, from.y + r});
 }
 
+double frontier_mass(const PlannerView& v, Cell from, Cell to) {
+  const int r = static_cast<int>(std::ceil(std::min(v.visibility_radius, 1e6)));
+  const int y0 = std::max(1, to.y - r), y1 = std::min(v.height, to.y + r);
+  const int x0 = std::max(1, to.x - r), x1 = std::min(v.width, to.x + r);
+  double sum = 0.0;
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x) {
+      const Cell c{x, y};
+      if (visible_from(v, to, c) && !visible_from(v, from, c)) sum += v.belief[index_of(v, c)];
+    }
+  return sum;
+}
+
 int chebyshev(Cell a, Cell b) {
   return std::max(std::abs(a.x - b.x), std::abs(a.y - b.y));
 }

@@ -66,6 +66,9 @@ double mass_rect(const PlannerView& view, Cell a, Cell b);  // inclusive, corner
 double mass_disc(const PlannerView& view, Cell centre, double radius);  // Euclidean <= radius
 bool visible_from(const PlannerView& view, Cell from, Cell c);
 double visible_mass(const PlannerView& view, Cell from);
+// Mass that comes into view by moving from `from` to `to`: visible from to, not from from
+// (the paper's "frontier" cells of f2).
+double frontier_mass(const PlannerView& view, Cell from, Cell to);
 int chebyshev(Cell a, Cell b);  // number of king moves: the distance of the action set
 double euclidean(Cell a, Cell b);
 Cell move_clamped(const PlannerView& view, Cell from, Action a);  // off-grid moves stay put

@@ -21,10 +21,13 @@ TEST(PlannerView, GeometryHelpers) {
   EXPECT_EQ(move_clamped(v, {1, 1}, Action::kN), (Cell{1, 1}));   // north edge: stays
   EXPECT_EQ(move_clamped(v, {1, 1}, Action::kSE), (Cell{2, 2}));  // rows grow south
   EXPECT_EQ(step({3, 3}, Action::kNW), (Cell{2, 2}));
-  EXPECT_NEAR(mass_rect(v, {5, 4}, {4, 3}), 4.0 / 20, 1e-12);     // corners in any order
-  EXPECT_NEAR(mass_rect(v, {-10, -10}, {100, 100}), 1.0, 1e-12);  // clipped
-  EXPECT_NEAR(mass_disc(v, {3, 2}, 1.0), 5.0 / 20, 1e-12);        // a plus shape
-  EXPECT_NEAR(visible_mass(v, {3, 2}), 9.0 / 20, 1e-12);          // radius 1.5: 3x3
+  EXPECT_NEAR(mass_rect(v, {5, 4}, {4, 3}), 4.0 / 20, 1e-12);      // corners in any order
+  EXPECT_NEAR(mass_rect(v, {-10, -10}, {100, 100}), 1.0, 1e-12);   // clipped
+  EXPECT_NEAR(mass_disc(v, {3, 2}, 1.0), 5.0 / 20, 1e-12);         // a plus shape
+  EXPECT_NEAR(visible_mass(v, {3, 2}), 9.0 / 20, 1e-12);           // radius 1.5: 3x3
+  EXPECT_NEAR(frontier_mass(v, {3, 2}, {4, 2}), 3.0 / 20, 1e-12);  // one new column
+  EXPECT_NEAR(frontier_mass(v, {3, 2}, {4, 3}), 5.0 / 20, 1e-12);  // an L of five cells
+  EXPECT_DOUBLE_EQ(frontier_mass(v, {3, 2}, {3, 2}), 0.0);
   PlannerView square = v;
   square.visibility_shape = VisibilityShape::kSquare;
   square.visibility_radius = 2.0;
@@ -111,6 +114,7 @@ TEST(Policy, ContextFieldsAndHelpers) {
         assert(ctx.belief(5, 2) == 1 and ctx.value(5, 2) == 2 and ctx.weight(1, 1) == 2, 'cell')
         assert(ctx.mass_rect(4, 1, 6, 3) == 1 and ctx.mass_disc(1, 1, 2) == 0, 'mass')
         assert(ctx.visible_mass(6, 3) == 1 and ctx.visible(6, 3, 5, 2), 'visibility')
+        assert(ctx.frontier_mass(6, 5, 6, 3) == 1 and ctx.frontier_mass(6, 3, 6, 2) == 0, 'frontier')
         assert(#ctx.visible_cells(1, 1) == 4, 'visible cells at a corner')
         assert(ctx.dist(1, 1, 4, 3) == 3 and ctx.euclid(1, 1, 4, 5) == 5, 'dist')
         local bx, by, bp = ctx.best_cell()
