@@ -31,7 +31,7 @@ constexpr const char* kBenchUsage =
     "  --horizon N            horizon steps (default 20)\n"
     "  --step S               controller step in s (default 0.05, i.e. 20 Hz)\n"
     "  --hessian gn|lbfgs     Hessian of the tuned configuration (default gn)\n"
-    "  --max-iter K           Ipopt iterations per control step, 0 = no cap (default 4)\n"
+    "  --max-iter K           Ipopt iterations per control step, 0 = no cap (default 2)\n"
     "  --deadline-ms D        real-time deadline per solve (default 25)\n"
     "  --warm-multipliers     also warm-start Ipopt's multipliers\n"
     "  --mumps-mem-percent P  MUMPS workspace head-room, percent (default 10)\n"
@@ -47,6 +47,7 @@ constexpr const char* kBenchUsage =
 struct Summary {
   std::string name;
   double rms_m, max_err_m, solve_ms_median, solve_ms_p99, solve_ms_max, iters_median;
+  double cpu_ms_median, cpu_ms_p99;
   int deadline_misses, fallbacks, hover_fallbacks, ticks;
   bool inputs_valid;
 };
@@ -62,6 +63,8 @@ Summary summarise(const nmpc::LoopResult& r) {
           nmpc::percentile(r.solve_ms, 0.99),
           mx,
           nmpc::median(iters),
+          nmpc::median(r.cpu_ms),
+          nmpc::percentile(r.cpu_ms, 0.99),
           r.deadline_misses,
           r.fallbacks,
           r.hover_fallbacks,
@@ -77,6 +80,8 @@ nlohmann::json to_json(const Summary& s) {
           {"solve_ms_p99", s.solve_ms_p99},
           {"solve_ms_max", s.solve_ms_max},
           {"iters_median", s.iters_median},
+          {"cpu_ms_median", s.cpu_ms_median},
+          {"cpu_ms_p99", s.cpu_ms_p99},
           {"deadline_misses", s.deadline_misses},
           {"fallbacks", s.fallbacks},
           {"hover_fallbacks", s.hover_fallbacks},
@@ -100,14 +105,16 @@ nlohmann::json config_json(const nmpc::NmpcConfig& c, const sim::WorldConfig& w)
       {"seed", w.seed}};
 }
 
-void print_table(const char* title, const std::vector<Summary>& rows) {
-  std::printf("%s\n", title);
-  std::printf("  %-13s %7s %7s %8s %8s %8s %6s %6s %6s\n", "maneuver", "rms_m", "max_m", "med_ms",
-              "p99_ms", "max_ms", "iters", "miss", "fallb");
+void print_header(const char* title) {
+  std::printf("%s\n  %-13s %7s %7s %8s %8s %8s %8s %6s %6s %6s\n", title, "maneuver", "rms_m",
+              "max_m", "med_ms", "p99_ms", "max_ms", "cpu_med", "iters", "miss", "fallb");
+}
+
+void print_table(const std::vector<Summary>& rows) {
   for (const Summary& s : rows)
-    std::printf("  %-13s %7.3f %7.3f %8.2f %8.2f %8.2f %6.1f %6d %6d%s\n", s.name.c_str(), s.rms_m,
-                s.max_err_m, s.solve_ms_median, s.solve_ms_p99, s.solve_ms_max, s.iters_median,
-                s.deadline_misses, s.fallbacks + s.hover_fallbacks,
+    std::printf("  %-13s %7.3f %7.3f %8.2f %8.2f %8.2f %8.2f %6.1f %6d %6d%s\n", s.name.c_str(),
+                s.rms_m, s.max_err_m, s.solve_ms_median, s.solve_ms_p99, s.solve_ms_max,
+                s.cpu_ms_median, s.iters_median, s.deadline_misses, s.fallbacks + s.hover_fallbacks,
                 s.inputs_valid ? "" : "  INVALID INPUT");
 }
 
@@ -227,7 +234,11 @@ int bench_nmpc(const std::vector<std::string>& args) {
     nmpc::NmpcTracker t(cfg);
     tuned_runs.push_back(nmpc::run_closed_loop(t, m, world, tel.get()));
     tuned_rows.push_back(summarise(tuned_runs.back()));
-    if (!json) print_table(tuned_runs.size() == 1 ? "tuned:" : "", {tuned_rows.back()});
+    if (!json) {
+      if (tuned_runs.size() == 1) print_header("tuned:");
+      print_table({tuned_rows.back()});
+      std::fflush(stdout);
+    }
     if (baseline) {
       nmpc::NmpcTracker tn(naive);
       naive_runs.push_back(nmpc::run_closed_loop(tn, m, world));
@@ -237,6 +248,9 @@ int bench_nmpc(const std::vector<std::string>& args) {
   const double tuned_median = overall_median(tuned_runs);
   const double naive_median = baseline ? overall_median(naive_runs) : 0.0;
   const double speedup = baseline && tuned_median > 0 ? naive_median / tuned_median : 0.0;
+  std::vector<double> tuned_cpu;
+  for (const auto& r : tuned_runs)
+    tuned_cpu.insert(tuned_cpu.end(), r.cpu_ms.begin(), r.cpu_ms.end());
 
   if (json) {
     nlohmann::json j;
@@ -253,9 +267,11 @@ int bench_nmpc(const std::vector<std::string>& args) {
       j["speedup_median"] = speedup;
     }
     j["solve_ms_median"] = tuned_median;
+    j["cpu_ms_median"] = nmpc::median(tuned_cpu);
     std::printf("%s\n", j.dump(2).c_str());
   } else if (baseline) {
-    print_table("naive (cold start, L-BFGS, Ipopt defaults):", naive_rows);
+    print_header("naive (cold start, L-BFGS, Ipopt defaults, no iteration cap):");
+    print_table(naive_rows);
     std::printf("median solve: tuned %.2f ms, naive %.2f ms, speed-up %.1fx\n", tuned_median,
                 naive_median, speedup);
   }

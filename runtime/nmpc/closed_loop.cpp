@@ -117,6 +117,7 @@ LoopResult run_closed_loop(Tracker& tracker, const Maneuver& m, const sim::World
     r.max_err_m = std::max(r.max_err_m, e);
     r.final_err_m = e;
     r.solve_ms.push_back(out.stats.solve_ms);
+    r.cpu_ms.push_back(out.stats.cpu_ms);
     r.iterations.push_back(out.stats.iterations);
     r.deadline_misses += out.stats.deadline_missed;
     r.fallbacks += out.stats.status == SolveStatus::kFallback;

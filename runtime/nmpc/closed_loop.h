@@ -33,6 +33,7 @@ struct LoopResult {
   double rms_m = 0.0;  // RMS over ticks of |p_true - p_ref|
   double max_err_m = 0.0;
   std::vector<double> solve_ms;
+  std::vector<double> cpu_ms;
   std::vector<int> iterations;
   int deadline_misses = 0;
   int fallbacks = 0;         // kFallback

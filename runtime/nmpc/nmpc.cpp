@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include <time.h>
 #include <unistd.h>
 
 #pragma GCC diagnostic push
@@ -63,6 +64,12 @@ struct Layout {
   int num_vars() const { return n_steps * (kNx + kNu) + kNx; }
   int num_constraints() const { return n_steps * kNx; }
 };
+
+double thread_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -597,6 +604,7 @@ bool plan_finite(const std::vector<double>& w) {
 TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> reference,
                                 std::span<const NeighbourPrediction> neighbours) {
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_s();
   Impl& m = *impl_;
   const NmpcConfig& c = m.cfg;
   TrackingNlp& nlp = *m.nlp;
@@ -636,12 +644,13 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
     // An iterate cut short by the iteration budget is still a plan (real-time iterations), as
     // long as its shooting gaps are small; a deadline stop or a failure is not.
     if (usable_status && !nlp.deadline_hit() && plan_finite(nlp.solution()) &&
-        nlp.solution_max_violation() < 0.05) {
+        nlp.solution_max_violation() < c.max_plan_gap) {
       m.plan = nlp.solution();
       m.have_plan = true;
       m.plan_age = 0;
       solved = true;
       out.stats.status = SolveStatus::kSolved;
+      out.stats.converged = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
       out.stats.cost = nlp.solution_cost();
       fill_output(m.plan);
     }
@@ -666,22 +675,67 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
   }
   if (!model::all_finite(out.input)) out.input = model::clamp_input(nlp.trim_input(), c.params);
   out.stats.solve_ms = seconds_since(t0) * 1e3;
+  out.stats.cpu_ms = (thread_cpu_s() - cpu0) * 1e3;
   out.stats.deadline_missed = nlp.deadline_hit() || out.stats.solve_ms > c.deadline_ms;
   return out;
 }
 
-int NmpcTracker::derivative_test(const State& x, std::span<const ReferencePoint> reference,
-                                 std::span<const NeighbourPrediction> neighbours,
-                                 bool second_order) {
-  Impl& m = *impl_;
-  TrackingNlp& nlp = *m.nlp;
-  if (static_cast<int>(reference.size()) != m.cfg.horizon + 1)
-    throw std::invalid_argument("nmpc: derivative_test needs horizon + 1 reference points");
-  // A perturbed cold start, so that the check is not made at a special point.
-  cold_guess(nlp.layout(), x, nlp.trim_input(), m.cfg, &nlp.guess());
+namespace {
+
+// The perturbed cold start both checks run at, so that neither is made at a special point.
+void check_point(TrackingNlp& nlp, const NmpcConfig& c, const State& x,
+                 std::span<const ReferencePoint> reference,
+                 std::span<const NeighbourPrediction> neighbours) {
+  if (static_cast<int>(reference.size()) != c.horizon + 1)
+    throw std::invalid_argument("nmpc: derivative checks need horizon + 1 reference points");
+  cold_guess(nlp.layout(), x, nlp.trim_input(), c, &nlp.guess());
   for (std::size_t i = 0; i < nlp.guess().size(); ++i)
     nlp.guess()[i] += 0.01 * std::sin(1.7 * static_cast<double>(i));
   nlp.set_problem(x, reference, neighbours);
+}
+
+}  // namespace
+
+double NmpcTracker::cost_hessian_error(const State& x, std::span<const ReferencePoint> reference,
+                                       std::span<const NeighbourPrediction> neighbours) {
+  Impl& m = *impl_;
+  TrackingNlp& nlp = *m.nlp;
+  check_point(nlp, m.cfg, x, reference, neighbours);
+  Index n = 0, mc = 0, nnz_j = 0, nnz_h = 0;
+  Ipopt::TNLP::IndexStyleEnum style;
+  nlp.get_nlp_info(n, mc, nnz_j, nnz_h, style);
+  std::vector<Index> rows(nnz_h), cols(nnz_h);
+  std::vector<double> vals(nnz_h), lambda(mc, 0.0);
+  const std::vector<double> w = nlp.guess();
+  nlp.eval_h(n, w.data(), true, 1.0, mc, lambda.data(), true, nnz_h, rows.data(), cols.data(),
+             nullptr);
+  nlp.eval_h(n, w.data(), true, 1.0, mc, lambda.data(), true, nnz_h, nullptr, nullptr, vals.data());
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+  for (Index e = 0; e < nnz_h; ++e) {
+    h(rows[e], cols[e]) += vals[e];
+    if (rows[e] != cols[e]) h(cols[e], rows[e]) += vals[e];
+  }
+  double worst = 0.0;
+  std::vector<double> wp = w, wm = w, gp(n), gm(n);
+  for (Index i = 0; i < n; ++i) {
+    const double step = 1e-6;
+    wp[i] = w[i] + step;
+    wm[i] = w[i] - step;
+    nlp.eval_grad_f(n, wp.data(), true, gp.data());
+    nlp.eval_grad_f(n, wm.data(), true, gm.data());
+    wp[i] = wm[i] = w[i];
+    for (Index r = 0; r < n; ++r)
+      worst = std::max(worst, std::fabs((gp[r] - gm[r]) / (2 * step) - h(r, i)));
+  }
+  m.have_plan = false;
+  return worst;
+}
+
+int NmpcTracker::derivative_test(const State& x, std::span<const ReferencePoint> reference,
+                                 std::span<const NeighbourPrediction> neighbours) {
+  Impl& m = *impl_;
+  TrackingNlp& nlp = *m.nlp;
+  check_point(nlp, m.cfg, x, reference, neighbours);
   nlp.start_clock(1e9, false);
   const std::string path = "/tmp/fms_nmpc_derivative_test_" + std::to_string(::getpid()) + ".txt";
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
@@ -690,11 +744,11 @@ int NmpcTracker::derivative_test(const State& x, std::span<const ReferencePoint>
   o.SetStringValue("sb", "yes");
   o.SetStringValue("output_file", path);
   o.SetIntegerValue("file_print_level", 5);
-  o.SetStringValue("derivative_test", second_order ? "second-order" : "first-order");
+  o.SetStringValue("derivative_test", "first-order");
   o.SetNumericValue("derivative_test_tol", 1e-4);
   o.SetNumericValue("derivative_test_perturbation", 1e-7);
   o.SetIntegerValue("max_iter", 0);
-  o.SetStringValue("hessian_approximation", second_order ? "exact" : "limited-memory");
+  o.SetStringValue("hessian_approximation", "limited-memory");
   app->Initialize();
   app->OptimizeTNLP(m.nlp);
   app = nullptr;  // closes the output file

@@ -39,7 +39,7 @@ struct NmpcConfig {
   // Real time.
   double deadline_ms = 25.0;     // a solve running longer is stopped and counted as a miss
   bool enforce_deadline = true;  // false: let Ipopt finish (only counts misses)
-  int max_iterations = 4;        // per control step (real-time-iteration spirit); 0: Ipopt default
+  int max_iterations = 2;        // per control step (real-time-iteration spirit); 0: Ipopt default
   bool warm_start = true;        // shifted previous plan as the initial point
   bool warm_start_multipliers = false;  // also pass the previous bound multipliers to Ipopt
   HessianMode hessian = HessianMode::kGaussNewton;
@@ -51,6 +51,10 @@ struct NmpcConfig {
   double collision_radius_m = 3.0;    // the safety distance to keep
   double collision_margin_m = 1.5;    // r_a = radius + margin: where the potential is half
   double collision_softness_m = 0.4;  // l
+
+  // An iterate cut short by the iteration budget is used when its largest shooting gap
+  // |x_{k+1} - F(x_k, u_k)| is below this; otherwise the step falls back.
+  double max_plan_gap = 0.2;
 
   // Testing hook: every n-th solve is made to fail (0: never).
   int force_failure_every = 0;
@@ -70,10 +74,15 @@ class NmpcTracker final : public Tracker {
                      std::span<const NeighbourPrediction> neighbours) override;
 
   const NmpcConfig& config() const;
-  // Runs Ipopt's derivative checker on the NLP at this state and reference; returns the number
-  // of entries it flagged (0 when every derivative agrees with finite differences).
+  // Runs Ipopt's first-order derivative checker (gradient and constraint Jacobian) on the NLP
+  // at a perturbed cold start from x; returns the number of entries it flagged, -1 if it did
+  // not report.
   int derivative_test(const model::State& x, std::span<const ReferencePoint> reference,
-                      std::span<const NeighbourPrediction> neighbours, bool second_order);
+                      std::span<const NeighbourPrediction> neighbours);
+  // Largest entry of |H - FD(grad J)| for the Hessian handed to Ipopt (Gauss-Newton mode,
+  // multipliers zero), at the same kind of point.
+  double cost_hessian_error(const model::State& x, std::span<const ReferencePoint> reference,
+                            std::span<const NeighbourPrediction> neighbours);
 
  private:
   struct Impl;

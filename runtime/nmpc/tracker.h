@@ -32,7 +32,9 @@ struct TrackerStats {
   int iterations = 0;     // optimiser iterations
   SolveStatus status = SolveStatus::kHoverFallback;
   bool deadline_missed = false;
-  double cost = 0.0;  // J of the returned plan
+  double cost = 0.0;       // J of the returned plan
+  double cpu_ms = 0.0;     // CPU time of this thread in step(): insensitive to other load
+  bool converged = false;  // Ipopt met its tolerance (false: stopped by the iteration budget)
 };
 
 struct TrackerOutput {

@@ -1,0 +1,297 @@
+// The NMPC tracker: derivatives, limits, NaN safety, fallback, short closed loops, avoidance.
+// Closed loops are a few simulated seconds each; speed is measured by `fms bench nmpc`, not here.
+#include "nmpc/nmpc.h"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "nmpc/closed_loop.h"
+#include "sim/sim.h"
+
+namespace fms::nmpc {
+namespace {
+
+using model::Input;
+using model::State;
+
+std::vector<ReferencePoint> constant_reference(int n, ReferencePoint r) {
+  return std::vector<ReferencePoint>(static_cast<std::size_t>(n) + 1, r);
+}
+
+bool input_ok(const Input& u, const model::Params& p) {
+  return model::all_finite(u) && (u.array() >= p.input_min.array()).all() &&
+         (u.array() <= p.input_max.array()).all();
+}
+
+// Deadline enforcement depends on the machine's load; tests that check behaviour, not speed,
+// switch it off so that they are deterministic.
+NmpcConfig test_config() {
+  NmpcConfig c;
+  c.enforce_deadline = false;
+  return c;
+}
+
+TEST(Nmpc, IpoptDerivativeCheckerFindsNoErrors) {
+  NmpcConfig c = test_config();
+  c.collision_weight = 50.0;  // exercise the collision term's derivatives too
+  NmpcTracker t(c);
+  State x = model::trim_level_flight(c.params, 3.0, 0.4).x;
+  x[model::kX] = 1.0;
+  x[model::kZ] = -10.0;
+  x[model::kP] = 0.2;
+  const auto ref = constant_reference(c.horizon, {4.0, -2.0, -11.0, 3.0});
+  NeighbourPrediction nb;
+  for (int k = 0; k <= c.horizon; ++k) nb.positions.emplace_back(3.0 + 0.1 * k, -1.0, -10.5);
+  const std::vector<NeighbourPrediction> nbs{nb};
+  EXPECT_EQ(t.derivative_test(x, ref, nbs), 0);
+}
+
+TEST(Nmpc, GaussNewtonHessianIsTheCostHessian) {
+  // The Gauss-Newton Hessian drops the constraints' curvature by design, so Ipopt's
+  // second-order checker (which weights each constraint) does not apply; instead the Hessian
+  // we hand Ipopt must equal finite differences of the exact cost gradient.
+  NmpcConfig c = test_config();
+  c.collision_weight = 50.0;
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  x[model::kZ] = -10.0;
+  const auto ref = constant_reference(c.horizon, {2.0, 1.0, -10.0, 0.5});
+  NeighbourPrediction nb;
+  for (int k = 0; k <= c.horizon; ++k) nb.positions.emplace_back(1.0 + 0.1 * k, 0.5, -10.0);
+  const std::vector<NeighbourPrediction> nbs{nb};
+  EXPECT_LT(t.cost_hessian_error(x, ref, nbs), 1e-5);
+}
+
+TEST(Nmpc, HoverHoldsTrimAndInputsAreInsideLimits) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  x[model::kZ] = -10.0;
+  const auto ref = constant_reference(c.horizon, {0.0, 0.0, -10.0, 0.0});
+  const TrackerOutput out = t.step(x, ref, {});
+  EXPECT_EQ(out.stats.status, SolveStatus::kSolved);
+  EXPECT_TRUE(input_ok(out.input, c.params));
+  EXPECT_LT((out.input - model::trim_hover(c.params).u).lpNorm<Eigen::Infinity>(), 0.01);
+  ASSERT_EQ(out.predicted.size(), static_cast<std::size_t>(c.horizon) + 1);
+  EXPECT_LT((model::position_ned(out.predicted.back()) - Eigen::Vector3d(0, 0, -10)).norm(), 0.05);
+}
+
+TEST(Nmpc, FarReferenceSaturatesButNeverLeavesTheLimits) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {0.0, 0.0, -200.0, 0.0});  // 200 m straight up
+  Input max_seen = Input::Constant(-1e9);
+  for (int i = 0; i < 10; ++i) {
+    const TrackerOutput out = t.step(x, ref, {});
+    ASSERT_TRUE(input_ok(out.input, c.params)) << out.input.transpose();
+    max_seen = max_seen.cwiseMax(out.input);
+    x = model::step_rk4(x, out.input, c.step_s, c.params);
+  }
+  // The climb uses (nearly) all the collective there is.
+  EXPECT_GT(max_seen[model::kUthetaM], c.params.input_max[model::kUthetaM] - 0.01);
+  EXPECT_LT(x[model::kW], -1.0);  // climbing
+}
+
+TEST(Nmpc, NanStateNeverProducesNanInput) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {0.0, 0.0, 0.0, 0.0});
+  State bad = x;
+  bad[model::kU] = std::numeric_limits<double>::quiet_NaN();
+  TrackerOutput out = t.step(bad, ref, {});
+  EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);
+  EXPECT_TRUE(input_ok(out.input, c.params));
+  // After a good step there is a plan: a bad measurement then falls back to it.
+  out = t.step(x, ref, {});
+  ASSERT_EQ(out.stats.status, SolveStatus::kSolved);
+  out = t.step(bad, ref, {});
+  EXPECT_EQ(out.stats.status, SolveStatus::kFallback);
+  EXPECT_TRUE(input_ok(out.input, c.params));
+  // A NaN reference must not get through either.
+  auto nan_ref = ref;
+  nan_ref[3].x = std::numeric_limits<double>::quiet_NaN();
+  out = t.step(x, nan_ref, {});
+  EXPECT_NE(out.stats.status, SolveStatus::kSolved);
+  EXPECT_TRUE(input_ok(out.input, c.params));
+}
+
+TEST(Nmpc, ForcedFailureFallsBackToShiftedPlan) {
+  NmpcConfig c = test_config();
+  c.force_failure_every = 3;
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
+  std::vector<TrackerOutput> outs;
+  for (int i = 0; i < 3; ++i) {
+    if (i > 0) x = model::step_rk4(x, outs.back().input, c.step_s, c.params);
+    outs.push_back(t.step(x, ref, {}));
+  }
+  EXPECT_EQ(outs[0].stats.status, SolveStatus::kSolved);
+  EXPECT_EQ(outs[1].stats.status, SolveStatus::kSolved);
+  ASSERT_EQ(outs[2].stats.status, SolveStatus::kFallback);
+  // The fallback applies the previous plan one step on: its u_1.
+  const TrackerOutput& prev = outs[1];
+  const State predicted_x1 = prev.predicted[1];
+  EXPECT_LT((outs[2].predicted[0] - x).norm(), 1e-12);
+  EXPECT_TRUE(input_ok(outs[2].input, c.params));
+  EXPECT_LT((predicted_x1 - x).norm(), 0.05);  // the plan was good: the shift is consistent
+}
+
+TEST(Nmpc, DeadlineStopsTheSolveAndFallsBack) {
+  NmpcConfig c;
+  c.deadline_ms = 0.0;  // every solve is over time at its first iteration
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {1.0, 0.0, 0.0, 0.0});
+  const TrackerOutput out = t.step(x, ref, {});
+  EXPECT_TRUE(out.stats.deadline_missed);
+  EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);  // no previous plan yet
+  EXPECT_TRUE(input_ok(out.input, c.params));
+}
+
+TEST(Nmpc, HeadingErrorIsWrapped) {
+  // Current heading just below +pi, reference just above -pi: the short way is +0.2 rad,
+  // so the plan must turn right (positive yaw rate), not 6 rad the other way.
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  const double pi = std::numbers::pi;
+  State x = model::trim_hover(c.params, pi - 0.1).x;
+  const auto ref = constant_reference(c.horizon, {0.0, 0.0, 0.0, -pi + 0.1});
+  const TrackerOutput out = t.step(x, ref, {});
+  ASSERT_EQ(out.stats.status, SolveStatus::kSolved);
+  const double turned = out.predicted.back()[model::kPsi] - x[model::kPsi];
+  EXPECT_GT(turned, 0.05);
+  EXPECT_LT(turned, 0.4);
+}
+
+TEST(ClosedLoop, StepOfThreeMetresSettles) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  const Maneuver m = hover_step(c.params, 5.0, 3.0);
+  const LoopResult r = run_closed_loop(t, m, sim::WorldConfig{});
+  EXPECT_TRUE(r.inputs_valid);
+  EXPECT_EQ(r.fallbacks + r.hover_fallbacks, 0);
+  EXPECT_LT(r.final_err_m, 0.2);
+  EXPECT_LT(r.max_err_m, 3.3);  // no large overshoot beyond the initial error
+}
+
+TEST(ClosedLoop, CircleIsTrackedClosely) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  const Maneuver m = circle(c.params, 4.0, 10.0, 5.0);
+  const LoopResult r = run_closed_loop(t, m, sim::WorldConfig{});
+  EXPECT_TRUE(r.inputs_valid);
+  EXPECT_LT(r.rms_m, 0.3);
+}
+
+TEST(ClosedLoop, HoverInGustsWithNoiseStaysClose) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  const Maneuver m = hover_in_gusts(c.params, 4.0, 2.0);
+  sim::WorldConfig w;
+  w.seed = 3;
+  w.noise.position_m = 0.02;
+  w.noise.angle_rad = 0.005;
+  const LoopResult r = run_closed_loop(t, m, w);
+  EXPECT_TRUE(r.inputs_valid);
+  EXPECT_LT(r.max_err_m, 0.5);
+}
+
+// Two vehicles whose references cross head-on at the same altitude (0.5 m apart laterally,
+// so that the symmetric problem has a side to choose): with the collision term they keep the
+// safety distance, then return to their references.
+TEST(Avoidance, HeadOnCrossingKeepsSafetyDistance) {
+  NmpcConfig c = test_config();
+  c.collision_weight = 400.0;
+  c.collision_radius_m = 3.0;
+  const double speed = 3.0, start = 10.0, duration = 8.0;
+  sim::WorldConfig wc;
+  sim::World world(wc);
+  auto ref_a = [&](double t) { return ReferencePoint{-start + speed * t, 0.25, -10.0, 0.0}; };
+  auto ref_b = [&](double t) { return ReferencePoint{start - speed * t, -0.25, -10.0, 0.0}; };
+  State xa = model::trim_hover(c.params).x, xb = xa;
+  xa[model::kX] = -start;
+  xa[model::kY] = 0.25;
+  xa[model::kZ] = -10.0;
+  xb[model::kX] = start;
+  xb[model::kY] = -0.25;
+  xb[model::kZ] = -10.0;
+  const Input hold = model::trim_hover(c.params).u;
+  world.add_vehicle(xa, hold);
+  world.add_vehicle(xb, hold);
+  NmpcTracker ta(c), tb(c);
+  std::vector<NeighbourPrediction> pred_a(1), pred_b(1);  // what each sees of the other
+  std::vector<ReferencePoint> ra(c.horizon + 1), rb(c.horizon + 1);
+  double min_dist = 1e9, final_err = 0.0;
+  const int ticks = static_cast<int>(duration / c.step_s);
+  for (int i = 0; i < ticks; ++i) {
+    const double t = world.time_s();
+    for (int k = 0; k <= c.horizon; ++k) {
+      ra[k] = ref_a(t + k * c.step_s);
+      rb[k] = ref_b(t + k * c.step_s);
+    }
+    const TrackerOutput oa = ta.step(world.observed_state(0), ra, pred_b);
+    const TrackerOutput ob = tb.step(world.observed_state(1), rb, pred_a);
+    ASSERT_TRUE(input_ok(oa.input, c.params));
+    ASSERT_TRUE(input_ok(ob.input, c.params));
+    // Each plan, shifted by one step, is the other's prediction at the next tick.
+    auto shift = [&](const TrackerOutput& o, NeighbourPrediction* p) {
+      p->positions.clear();
+      for (int k = 0; k <= c.horizon; ++k)
+        p->positions.push_back(model::position_ned(o.predicted[std::min(k + 1, c.horizon)]));
+    };
+    shift(oa, &pred_a[0]);
+    shift(ob, &pred_b[0]);
+    world.set_input(0, oa.input);
+    world.set_input(1, ob.input);
+    world.step(c.step_s);
+    const Eigen::Vector3d pa = model::position_ned(world.true_state(0));
+    const Eigen::Vector3d pb = model::position_ned(world.true_state(1));
+    min_dist = std::min(min_dist, (pa - pb).norm());
+    const ReferencePoint fa = ref_a(world.time_s()), fb = ref_b(world.time_s());
+    final_err = std::max((pa - Eigen::Vector3d(fa.x, fa.y, fa.z)).norm(),
+                         (pb - Eigen::Vector3d(fb.x, fb.y, fb.z)).norm());
+  }
+  EXPECT_GE(min_dist, c.collision_radius_m);
+  EXPECT_LT(final_err, 0.5);
+}
+
+TEST(Avoidance, WithoutTheTermTheyWouldCollide) {
+  // The same crossing with collision_weight = 0 passes within 1 m: the term above is what
+  // keeps them apart, not the references.
+  NmpcConfig c = test_config();
+  const double speed = 3.0, start = 10.0;
+  sim::World world(sim::WorldConfig{});
+  State xa = model::trim_hover(c.params).x, xb = xa;
+  xa[model::kX] = -start;
+  xa[model::kY] = 0.25;
+  xb[model::kX] = start;
+  xb[model::kY] = -0.25;
+  world.add_vehicle(xa, model::trim_hover(c.params).u);
+  world.add_vehicle(xb, model::trim_hover(c.params).u);
+  NmpcTracker ta(c), tb(c);
+  std::vector<ReferencePoint> ra(c.horizon + 1), rb(c.horizon + 1);
+  double min_dist = 1e9;
+  for (int i = 0; i < static_cast<int>(4.5 / c.step_s); ++i) {
+    const double t = world.time_s();
+    for (int k = 0; k <= c.horizon; ++k) {
+      ra[k] = {-start + speed * (t + k * c.step_s), 0.25, 0.0, 0.0};
+      rb[k] = {start - speed * (t + k * c.step_s), -0.25, 0.0, 0.0};
+    }
+    world.set_input(0, ta.step(world.observed_state(0), ra, {}).input);
+    world.set_input(1, tb.step(world.observed_state(1), rb, {}).input);
+    world.step(c.step_s);
+    min_dist = std::min(min_dist, (model::position_ned(world.true_state(0)) -
+                                   model::position_ned(world.true_state(1)))
+                                      .norm());
+  }
+  EXPECT_LT(min_dist, 1.0);
+}
+
+}  // namespace
+}  // namespace fms::nmpc
