@@ -24,6 +24,11 @@ endif()
 function(fms_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                            -Wold-style-cast -Woverloaded-virtual)
+  # GCC 12 at -O3 reports false -Wrestrict/-Wstringop-overflow inside libstdc++'s own string and
+  # vector code (GCC bugs 105329, 106199); they point at no line of ours.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12)
+    target_compile_options(${target} PRIVATE -Wno-restrict -Wno-stringop-overflow)
+  endif()
   if(FMS_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -371,6 +371,7 @@ class Checker {
     rep.line = s.span.line;
     push(rep, s.span);
     const FlightState before = state_;
+    const std::size_t errors_before_body = errors_;
     for (const Statement& inner : s.body) statement(inner, depth + 1);
     if (code.size() == head + 1) {
       // Nothing to repeat: drop the Repeat again rather than emit an empty loop.
@@ -385,7 +386,7 @@ class Checker {
     next.line = s.span.line;
     push(next, s.span);
     code[head].target = static_cast<std::uint32_t>(code.size());
-    if (!count_ok || errors_ > 0) return;
+    if (!count_ok || errors_ > errors_before_body || state_.uncertain) return;
     // Fly the remaining iterations on paper: a rel-frame pattern may drift out of the fence on
     // a later lap. Identical start states mean identical laps, so stop at a fixed point.
     FlightState lap_start = before;
@@ -618,8 +619,11 @@ class Checker {
         error(at, std::string("the first flight command must be TakeoffTo, not ") + name +
                       " (compile with --airborne for a vehicle already in the air)");
       }
-      // Carry on as if airborne, so later commands are still checked.
+      // Carry on as if airborne, from wherever the next abs command puts the vehicle; this
+      // command's own leg would only add a consequential error.
       state_.airborne = true;
+      state_.uncertain = true;
+      return;
     }
     switch (ins.op) {
       case Opcode::kTakeoffTo: {

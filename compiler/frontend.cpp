@@ -264,12 +264,57 @@ void pre_scan(std::string_view source, const std::string& file, PreScan& out) {
 
 // ---- lexer ---------------------------------------------------------------------------------
 
+// The ANTLR 4.9 runtime guards every DFA edge lookup with one process-wide lock, which makes
+// two lexing threads slower than one. Each front-end thread therefore gets its own lexer DFA,
+// plus a dense, lock-free table of the edges it has already taken; misses fall through to the
+// runtime, which builds the DFA exactly as usual.
+struct ThreadLexerCache {
+  std::vector<antlr4::dfa::DFA> dfa;
+  antlr4::atn::PredictionContextCache contexts;
+  std::vector<std::array<antlr4::dfa::DFAState*, 128>> edges;  // by DFA state number
+
+  explicit ThreadLexerCache(const antlr4::atn::ATN& atn) {
+    dfa.reserve(atn.getNumberOfDecisions());
+    for (std::size_t i = 0; i < atn.getNumberOfDecisions(); ++i) {
+      dfa.emplace_back(atn.getDecisionState(i), i);
+    }
+  }
+};
+
+class CachedLexerSimulator : public antlr4::atn::LexerATNSimulator {
+ public:
+  CachedLexerSimulator(antlr4::Lexer* lexer, ThreadLexerCache& cache)
+      : LexerATNSimulator(lexer, lexer->getATN(), cache.dfa, cache.contexts), cache_(cache) {}
+
+ protected:
+  antlr4::dfa::DFAState* getExistingTargetState(antlr4::dfa::DFAState* s, size_t t) override {
+    if (t >= 128 || s->stateNumber < 0) return LexerATNSimulator::getExistingTargetState(s, t);
+    const auto state = static_cast<std::size_t>(s->stateNumber);
+    if (state < cache_.edges.size()) {
+      if (antlr4::dfa::DFAState* hit = cache_.edges[state][t]) return hit;
+    }
+    antlr4::dfa::DFAState* target = LexerATNSimulator::getExistingTargetState(s, t);
+    if (target) {
+      if (state >= cache_.edges.size()) cache_.edges.resize(state + 1, {});
+      cache_.edges[state][t] = target;
+    }
+    return target;
+  }
+
+ private:
+  ThreadLexerCache& cache_;
+};
+
 // The generated lexer with keywords folded in: one IDENT rule keeps its DFA small; an IDENT
 // whose lower-cased text is a keyword is retyped here.
 class KeywordLexer : public VclLexer {
  public:
   KeywordLexer(antlr4::CharStream* input, std::string_view text, bool ascii)
-      : VclLexer(input), text_(text), ascii_(ascii) {}
+      : VclLexer(input), text_(text), ascii_(ascii) {
+    thread_local ThreadLexerCache cache(getATN());
+    delete _interpreter;  // the generated one shares the process-wide DFA
+    _interpreter = new CachedLexerSimulator(this, cache);
+  }
 
   std::unique_ptr<antlr4::Token> nextToken() override {
     std::unique_ptr<antlr4::Token> t = VclLexer::nextToken();
@@ -484,6 +529,21 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
     const std::size_t rule = parser->getContext()->getRuleIndex();
     if (rule != VclParser::RuleChunk && rule != VclParser::RuleBlock) return;
     antlr4::TokenStream* tokens = parser->getTokenStream();
+    // The common case without computing follow sets: a token that may start a list item.
+    switch (tokens->LA(1)) {
+      case VclParser::K_TAKEOFFTO:
+      case VclParser::K_HOVER:
+      case VclParser::K_FLYTO:
+      case VclParser::K_MOVETO:
+      case VclParser::K_BANKTOTURN:
+      case VclParser::K_LAND:
+      case VclParser::K_CONST:
+      case VclParser::K_WAYPOINT:
+      case VclParser::K_REPEAT:
+      case VclParser::NEWLINE:
+      case VclParser::SEMI: return;
+      default: break;
+    }
     const IntervalSet expected = parser->getExpectedTokens();
     if (expected.contains(tokens->LA(1))) return;
     if (!inErrorRecoveryMode(parser)) {

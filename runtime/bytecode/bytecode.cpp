@@ -42,8 +42,10 @@ class Writer {
     for (int i = 0; i < 8; ++i) out_.push_back(static_cast<std::uint8_t>(bits >> (8 * i)));
   }
   void bytes(const void* data, std::size_t n) {
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    out_.insert(out_.end(), p, p + n);
+    if (n == 0) return;
+    const std::size_t old = out_.size();
+    out_.resize(old + n);
+    std::memcpy(out_.data() + old, data, n);
   }
 
  private:
@@ -240,39 +242,42 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
 }
 
 std::vector<std::uint8_t> encode(const Program& program) {
-  std::vector<std::uint8_t> body;
-  body.reserve(16 + program.source_name.size() + program.code.size() * 40);
-  Writer b(body);
+  // The body is written in place after a header whose size and checksum are patched last.
+  std::vector<std::uint8_t> out;
+  out.reserve(kHeaderSize + 16 + program.source_name.size() + program.code.size() * 40);
+  Writer w(out);
+  w.bytes(kMagic.data(), kMagic.size());
+  w.u16(kFormatVersion);
+  w.u16(0);
+  w.bytes(kSentinel.data(), kSentinel.size());
+  w.u32(kByteOrderCheck);
+  w.f64(kFloatCheck);
+  w.u32(0);  // body size, patched below
+  w.u32(0);  // body CRC-32, patched below
   const std::size_t name_len = std::min(program.source_name.size(), kMaxSourceNameBytes);
-  b.u16(static_cast<std::uint16_t>(name_len));
-  b.bytes(program.source_name.data(), name_len);
-  b.u32(static_cast<std::uint32_t>(program.code.size()));
+  w.u16(static_cast<std::uint16_t>(name_len));
+  w.bytes(program.source_name.data(), name_len);
+  w.u32(static_cast<std::uint32_t>(program.code.size()));
   for (const Instruction& ins : program.code) {
     const OpcodeInfo& oi = info(ins.op);
-    b.u8(static_cast<std::uint8_t>(ins.op));
-    b.u8(ins.flags());
+    w.u8(static_cast<std::uint8_t>(ins.op));
+    w.u8(ins.flags());
     for (std::size_t k = 0; k < oi.operand_count; ++k) {
       if (is_integer_operand(oi.operands[k])) {
-        b.u32(static_cast<std::uint32_t>(ins.operand(oi.operands[k])));
+        w.u32(static_cast<std::uint32_t>(ins.operand(oi.operands[k])));
       } else {
-        b.f64(ins.operand(oi.operands[k]));
+        w.f64(ins.operand(oi.operands[k]));
       }
     }
   }
-  for (const Instruction& ins : program.code) b.u32(ins.line);
-
-  std::vector<std::uint8_t> out;
-  out.reserve(kHeaderSize + body.size());
-  Writer h(out);
-  h.bytes(kMagic.data(), kMagic.size());
-  h.u16(kFormatVersion);
-  h.u16(0);
-  h.bytes(kSentinel.data(), kSentinel.size());
-  h.u32(kByteOrderCheck);
-  h.f64(kFloatCheck);
-  h.u32(static_cast<std::uint32_t>(body.size()));
-  h.u32(crc32(body));
-  h.bytes(body.data(), body.size());
+  for (const Instruction& ins : program.code) w.u32(ins.line);
+  const std::span<const std::uint8_t> body(out.data() + kHeaderSize, out.size() - kHeaderSize);
+  const auto patch_u32 = [&](std::size_t at, std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) out[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+  };
+  const std::uint32_t crc = crc32(body);
+  patch_u32(kHeaderSize - 8, static_cast<std::uint32_t>(body.size()));
+  patch_u32(kHeaderSize - 4, crc);
   return out;
 }
 

@@ -79,8 +79,9 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
         std::count(json_text.begin(), json_text.begin() + static_cast<long>(at ? at - 1 : 0), '\n');
     const std::size_t line_start = json_text.rfind('\n', at ? at - 1 : 0);
     const std::size_t col = at - (line_start == std::string::npos ? 0 : line_start + 1);
-    return fail(std::to_string(line) + ":" + std::to_string(std::max<std::size_t>(col, 1)) +
-                ": invalid JSON");
+    result.error = file_label + ":" + std::to_string(line) + ":" +
+                   std::to_string(std::max<std::size_t>(col, 1)) + ": invalid JSON";
+    return result;
   }
   if (!j.is_object()) return fail("a vehicle profile must be a JSON object");
   VehicleProfile& p = result.profile;

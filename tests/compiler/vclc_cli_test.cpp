@@ -1,0 +1,123 @@
+// End to end: the real vclc binary on the real missions, its exit codes and JSON.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct ToolRun {
+  int status = -1;
+  std::string out;
+};
+
+ToolRun vclc(const std::string& args) {
+  const std::string cmd = std::string(VCLC_PATH) + " " + args + " 2>/dev/null";
+  ToolRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string src(const std::string& rel) { return std::string(FMS_SOURCE_DIR) + "/" + rel; }
+
+fs::path tmp_dir() {
+  fs::path d = fs::temp_directory_path() / ("vclc_cli_" + std::to_string(getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+TEST(Vclc, CompilesEveryMissionAndDisassemblesTheBytecode) {
+  const fs::path dir = tmp_dir();
+  for (const auto& e : fs::directory_iterator(src("missions"))) {
+    if (e.path().extension() != ".vcl") continue;
+    const fs::path out = dir / (e.path().stem().string() + ".vclb");
+    ASSERT_EQ(vclc(e.path().string() + " -o " + out.string()).status, 0) << e.path();
+    const ToolRun dis = vclc("--disasm --json " + out.string());
+    ASSERT_EQ(dis.status, 0);
+    const auto j = nlohmann::json::parse(dis.out);
+    ASSERT_FALSE(j["instructions"].empty());
+    for (const auto& ins : j["instructions"]) {
+      EXPECT_TRUE(ins.contains("line"));
+      EXPECT_TRUE(ins.contains("command"));
+    }
+    // The disassembly of the source and of its bytecode agree.
+    const auto from_source = nlohmann::json::parse(vclc("--disasm --json " + e.path().string()).out);
+    EXPECT_EQ(from_source["instructions"], j["instructions"]);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Vclc, CheckJsonReportsDiagnosticsAndExitsOne) {
+  const ToolRun r = vclc("--check --json " + src("tests/compiler/cases/syntax_errors.vcl"));
+  EXPECT_EQ(r.status, 1);
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_GT(j["diagnostics"].size(), 10u);
+  const auto& d = j["diagnostics"][0];
+  EXPECT_EQ(d["line"], 3);
+  EXPECT_EQ(d["col"], 22);
+  EXPECT_EQ(d["severity"], "error");
+  EXPECT_NE(d["file"].get<std::string>().find("syntax_errors.vcl"), std::string::npos);
+}
+
+TEST(Vclc, DisasmJsonHasTheDocumentedKeys) {
+  const auto j = nlohmann::json::parse(vclc("--disasm --json " + src("missions/demo.vcl")).out);
+  const auto& hover = j["instructions"][1];
+  EXPECT_EQ(hover["command"], "Hover");
+  EXPECT_EQ(hover["frame"], "abs");
+  EXPECT_EQ(hover["heading_mode"], "fixed");
+  EXPECT_NEAR(hover["heading"].get<double>(), 1.5707963, 1e-6);
+  EXPECT_DOUBLE_EQ(hover["duration"].get<double>(), 3.0);
+  const auto& fly = j["instructions"][2];
+  EXPECT_EQ(fly["command"], "FlyTo");
+  EXPECT_EQ(fly["transit"], "passby");
+  EXPECT_TRUE(fly["heading"].is_null());
+  EXPECT_DOUBLE_EQ(fly["vel"].get<double>(), 4.0);
+}
+
+TEST(Vclc, ExitCodes) {
+  EXPECT_EQ(vclc("--check " + src("missions/demo.vcl")).status, 0);
+  EXPECT_EQ(vclc("--check " + src("tests/compiler/cases/semantic_errors.vcl")).status, 1);
+  EXPECT_EQ(vclc("--check /nonexistent/mission.vcl").status, 2);
+  EXPECT_EQ(vclc("--bogus").status, 2);
+  EXPECT_EQ(vclc("").status, 2);
+  EXPECT_EQ(vclc("--check --vehicle /nonexistent.json " + src("missions/demo.vcl")).status, 2);
+}
+
+TEST(Vclc, RejectsCorruptedBytecodeWithTheVerifiersMessage) {
+  const fs::path dir = tmp_dir();
+  const fs::path out = dir / "demo.vclb";
+  ASSERT_EQ(vclc(src("missions/demo.vcl") + " -o " + out.string()).status, 0);
+  std::fstream f(out, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(40);
+  f.put('\x7f');
+  f.close();
+  const ToolRun r = vclc("--disasm --json " + out.string());
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(nlohmann::json::parse(r.out)["error"].get<std::string>().find("bad bytecode (checksum mismatch"),
+            std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Vclc, VehicleProfileChangesTheVerdict) {
+  const fs::path dir = tmp_dir();
+  const fs::path profile = dir / "slow.json";
+  std::ofstream(profile) << R"({"name": "slow", "max_speed_mps": 3, "cruise_speed_mps": 2})";
+  EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status, 1);
+  std::ofstream(profile) << R"({"max_speed_mps": 3,)";
+  EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status, 1);
+  fs::remove_all(dir);
+}
+
+}  // namespace

@@ -1,0 +1,51 @@
+// The vehicle profile loader: defaults, overrides, and malformed files.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "vehicle_profile.h"
+
+using fms::profile::parse_profile;
+
+TEST(Profile, EmptyObjectGivesDefaults) {
+  const auto r = parse_profile("{}", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, fms::profile::VehicleProfile{}.max_speed_mps);
+}
+
+TEST(Profile, OverridesAndGeofence) {
+  const auto r = parse_profile(R"({"name": "x", "max_speed_mps": 7, "geofence": {"x_max_m": 50}})", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.profile.name, "x");
+  EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, 7);
+  EXPECT_DOUBLE_EQ(r.profile.geofence.x_max_m, 50);
+}
+
+TEST(Profile, MinimumTurnRadius) {
+  fms::profile::VehicleProfile p;
+  p.max_bank_deg = 45;
+  EXPECT_NEAR(p.min_turn_radius_m(10), 100 / fms::profile::kGravityMps2, 1e-9);
+}
+
+TEST(Profile, MalformedFilesAreRejectedWithTheReason) {
+  auto bad = [](const char* text, const char* want) {
+    const auto r = parse_profile(text, "p.json");
+    EXPECT_FALSE(r.ok) << text;
+    EXPECT_NE(r.error.find(want), std::string::npos) << r.error;
+  };
+  bad("{", "p.json:1:");
+  bad("[]", "must be a JSON object");
+  bad(R"({"max_sped_mps": 3})", "unknown key 'max_sped_mps'");
+  bad(R"({"max_speed_mps": "fast"})", "must be a number");
+  bad(R"({"max_speed_mps": -1})", "out of range");
+  bad(R"({"floor_m": 50, "ceiling_m": 10})", "floor_m must be below ceiling_m");
+  bad(R"({"geofence": {"x_min_m": 5, "x_max_m": 1}})", "geofence box is empty");
+  bad(R"({"geofence": {"z": 5}})", "unknown key 'geofence.z'");
+  bad(R"({"cruise_speed_mps": 9, "max_speed_mps": 8})", "cruise_speed_mps exceeds max_speed_mps");
+}
+
+TEST(Profile, MissingFileIsAnIoError) {
+  const auto r = fms::profile::load_profile("/nonexistent/profile.json");
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.io_error);
+}
