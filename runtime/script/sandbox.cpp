@@ -199,6 +199,23 @@ int sandbox_table_move(lua_State* L) {
   return 1;
 }
 
+// A new coroutine starts its own hook countdown, so up to hook_count - 1 of its instructions
+// would never be seen if it finishes early; charging one tick per coroutine keeps the count
+// an upper bound.
+int sandbox_coroutine_new(lua_State* L) {
+  Sandbox& box = sandbox_of(L);
+  if (box.tripped || ++box.hook_ticks >= box.hook_tick_limit) {
+    box.tripped = true;
+    lua_sethook(L, count_hook, LUA_MASKCOUNT, 1);
+    return luaL_error(L, "instruction budget exceeded (%I instructions)",
+                      static_cast<lua_Integer>(box.limits().instructions));
+  }
+  lua_pushvalue(L, lua_upvalueindex(1));
+  lua_insert(L, 1);
+  lua_call(L, lua_gettop(L) - 1, 1);
+  return 1;
+}
+
 // Replaces lib[name] (lib at the top of the stack) by fn with the original as its upvalue.
 void wrap_field(lua_State* L, const char* name, lua_CFunction fn) {
   lua_getfield(L, -1, name);
@@ -247,6 +264,11 @@ int open_environment(lua_State* L) {
   remove_field(L, "gsub");
   wrap_field(L, "find", sandbox_string_find);
   wrap_field(L, "rep", sandbox_string_rep);
+  lua_pop(L, 1);
+
+  lua_getfield(L, -1, LUA_COLIBNAME);
+  wrap_field(L, "create", sandbox_coroutine_new);
+  wrap_field(L, "wrap", sandbox_coroutine_new);
   lua_pop(L, 1);
 
   lua_getfield(L, -1, LUA_TABLIBNAME);

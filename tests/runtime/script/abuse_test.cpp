@@ -107,6 +107,29 @@ TEST(Abuse, LoopsHitTheInstructionBudget) {
   act_error(
       "while true do coroutine.resume(coroutine.create(function() while true do end end)) end",
       K::kInstructionBudget, "instruction budget exceeded");
+  // Short-lived coroutines are charged: each new one counts as a full hook period.
+  std::vector<std::string> lines;
+  HostHooks hooks;
+  hooks.log = [&lines](std::string_view l) { lines.emplace_back(l); };
+  Limits fifty_ticks;
+  fifty_ticks.instructions = 50 * kInstructionGranularity;
+  auto many = Policy::load(acting("local n = 0\nwhile true do\n"
+                                  " coroutine.wrap(function() for i = 1, 900 do end end)()\n"
+                                  " n = n + 1\n if n % 10 == 0 then print(n) end\nend"),
+                           {}, fifty_ticks, hooks);
+  expect_script_error([&] { many->act(probe_view(), probe_uniform()); }, K::kInstructionBudget,
+                      "t.lua:4: instruction budget exceeded (50000 instructions)");
+  ASSERT_FALSE(lines.empty());
+  EXPECT_LE(std::stoi(lines.back()), 50);
+  // Deeply nested to-be-closed variables closing coroutines are cut off by Lua's C-stack
+  // limit instead of overflowing the C stack.
+  auto nest = Policy::load(acting(
+      "local function mk(n)\n return coroutine.create(function()\n"
+      "  local x <close> = setmetatable({}, {__close = function()\n"
+      "   if n > 0 then local co = mk(n - 1); coroutine.resume(co); coroutine.close(co) end end})\n"
+      "  coroutine.yield() end) end\n"
+      "local co = mk(100000); coroutine.resume(co); coroutine.close(co)"));
+  EXPECT_NO_THROW(nest->act(probe_view(), probe_uniform()));
   // Loops inside C functions that the count hook cannot see are closed off.
   auto p =
       Policy::load(acting("assert(string.rep('', 1 << 62) == '')\n"

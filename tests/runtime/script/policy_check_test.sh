@@ -1,0 +1,36 @@
+#!/bin/sh
+# `fms policy check` exit codes and messages: 0 valid, 1 invalid (FILE:LINE: message), 2 usage/I-O.
+# usage: policy_check_test.sh FMS SOURCE_DIR
+fms=$1
+src=$2
+fail() { echo "FAIL: $*"; exit 1; }
+
+out=$("$fms" policy check "$src/lua/greedy.lua") || fail "greedy: exit $?"
+echo "$out" | grep -q "ok: policy 'greedy'" || fail "greedy: $out"
+"$fms" policy check "$src/lua/boltzmann.lua" --json | grep -q '"valid":true' || fail "boltzmann --json"
+"$fms" policy check "$src/lua/reward_protect_area.lua" --kind reward >/dev/null || fail "reward"
+"$fms" policy check "$src/lua/prior_last_seen.lua" --kind prior >/dev/null || fail "prior"
+
+err=$("$fms" policy check "$src/tests/runtime/script/bad_policy.lua" 2>&1)
+rc=$?
+[ $rc -eq 1 ] || fail "bad policy: exit $rc"
+[ "$err" = "$src/tests/runtime/script/bad_policy.lua:5: attempt to index a nil value (field 'nothing')" ] ||
+  fail "bad policy message: $err"
+"$fms" policy check "$src/tests/runtime/script/bad_policy.lua" --json | grep -q '"line":5' ||
+  fail "bad policy --json"
+
+"$fms" policy check /nonexistent/x.lua 2>/dev/null
+rc=$?
+[ $rc -eq 2 ] || fail "missing file: exit $rc"
+"$fms" policy check 2>/dev/null
+rc=$?
+[ $rc -eq 2 ] || fail "no file: exit $rc"
+"$fms" policy check "$src/lua/greedy.lua" --bogus 2>/dev/null
+rc=$?
+[ $rc -eq 2 ] || fail "bad option: exit $rc"
+echo '{"nonsense": 1}' > "${TMPDIR:-/tmp}/fms_policy_params_$$.json"
+"$fms" policy check "$src/lua/greedy.lua" --params "${TMPDIR:-/tmp}/fms_policy_params_$$.json" 2>/dev/null
+rc=$?
+rm -f "${TMPDIR:-/tmp}/fms_policy_params_$$.json"
+[ $rc -eq 1 ] || fail "unknown parameter: exit $rc"
+echo "ok"
