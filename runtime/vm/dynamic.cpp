@@ -1,0 +1,32 @@
+#include "dynamic.h"
+
+namespace fms::vm {
+
+DynamicResult submit_vcl(Sequencer& sequencer, std::string_view source, Placement placement,
+                         const profile::VehicleProfile& profile, const std::string& name) {
+  const Status now = sequencer.status();
+  compiler::CompileOptions options;
+  options.file_name = name;
+  options.profile = profile;
+  options.fragment = true;
+  options.threads = 1;
+  options.start.x = now.position.x();
+  options.start.y = now.position.y();
+  options.start.z = now.position.z();
+  options.start.heading = now.heading;
+  options.start.position_given = true;
+  options.start.airborne = flight::kGroundZ - now.position.z() > kAirborneAboveM;
+
+  compiler::CompileResult compiled = compiler::compile(source, options);
+  DynamicResult result;
+  result.diagnostics = std::move(compiled.diagnostics);
+  if (!compiled.ok) {
+    result.error = name + ": rejected, " + std::to_string(compiled.error_count()) + " error(s)";
+    return result;
+  }
+  result.error = sequencer.submit(std::move(compiled.program), placement);
+  result.ok = result.error.empty();
+  return result;
+}
+
+}  // namespace fms::vm

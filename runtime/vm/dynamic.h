@@ -1,0 +1,29 @@
+// Dynamic VCL (paper Section 3.3): text arriving while the vehicle flies is compiled with the
+// same compiler and checks as a mission, against the vehicle's current state (position, heading,
+// airborne or not), and only then queued. A fragment that fails to compile changes nothing.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "compiler.h"
+#include "sequencer.h"
+
+namespace fms::vm {
+
+struct DynamicResult {
+  bool ok = false;
+  std::vector<compiler::Diagnostic> diagnostics;  // errors and warnings, as vclc reports them
+  std::string error;                              // a one-line summary when !ok
+};
+
+// Height above the ground below which a vehicle counts as landed for the compiler's
+// "first command must be TakeoffTo" rule.
+inline constexpr double kAirborneAboveM = 0.3;
+
+DynamicResult submit_vcl(Sequencer& sequencer, std::string_view source, Placement placement,
+                         const profile::VehicleProfile& profile,
+                         const std::string& name = "<dynamic>");
+
+}  // namespace fms::vm

@@ -1,0 +1,147 @@
+// The sequencer VM (paper Section 3.3): fetches one flight instruction, runs its flight mode
+// until the mode reports done, failed or timed out, then fetches the next. Control flow
+// (Repeat/Next) runs without taking a tick. Batch mode loads a whole mission; dynamic mode
+// queues verified fragments while flying (append, insert as next, replace the rest), and
+// pause / resume / abort. Failsafes (mode timeout, mode failure, persistent tracker fallback,
+// geofence breach) put the vehicle into hover and say why.
+//
+// Threads: tick(), reference() and report_tracker() belong to the control thread. submit(),
+// pause(), resume(), abort(), status() and take_events() may be called from any thread: commands
+// are queued under a mutex and applied at the start of the next tick, the status snapshot is
+// copied under its own mutex.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "bytecode.h"
+#include "events.h"
+#include "mode.h"
+#include "nmpc/tracker.h"
+#include "vehicle_profile.h"
+
+namespace fms::vm {
+
+enum class Placement {
+  kAppend,       // after everything queued
+  kInsertNext,   // right after the mode in progress
+  kReplaceRest,  // drop everything queued and cut the mode in progress short
+};
+
+using ModeFactory = std::function<std::unique_ptr<flight::Mode>(const bytecode::Instruction&,
+                                                                const profile::VehicleProfile&)>;
+
+struct SequencerOptions {
+  profile::VehicleProfile profile;
+  // A mode's timeout: timeout_factor x its nominal duration + timeout_margin_s.
+  double timeout_factor = 1.5;
+  double timeout_margin_s = 10.0;
+  // A tracker fallback lasting this long triggers the failsafe.
+  double fallback_persist_s = 1.0;
+  // Control-flow instructions allowed in one tick before the fetch yields to the next tick
+  // (a crafted nest of empty loops must not stall the control loop).
+  std::uint32_t max_control_steps_per_tick = 4096;
+  ModeFactory make_mode = flight::make_mode;  // tests inject failing modes here
+};
+
+class Sequencer {
+ public:
+  explicit Sequencer(SequencerOptions options = {});
+  ~Sequencer();
+  Sequencer(const Sequencer&) = delete;
+  Sequencer& operator=(const Sequencer&) = delete;
+
+  // Batch mode: the mission, replacing anything loaded or queued. Returns the verifier's
+  // complaint (and changes nothing) if the program is not valid bytecode.
+  std::string load(bytecode::Program program);
+
+  // One control tick at time t with the vehicle's (observed) state: applies queued commands,
+  // checks failsafes and the running mode's completion, fetches and starts the next mode.
+  void tick(const flight::Kinematics& now, double t);
+  // The reference over the horizon: out[k] = y_d(t + k dt), from the mode now in charge.
+  void reference(double t, double dt, std::span<flight::Setpoint> out) const;
+  // The tracker's statistics for the tick just flown (status and fallback failsafe).
+  void report_tracker(const nmpc::TrackerStats& stats, double t);
+
+  // Dynamic mode, any thread. submit() verifies the fragment first; an invalid one changes
+  // nothing and returns why.
+  std::string submit(bytecode::Program fragment, Placement placement);
+  void pause();
+  void resume();
+  void abort();
+
+  Status status() const;
+  std::vector<Event> take_events();
+
+  // Control thread: the program is finished (or ended by a failsafe/abort) and nothing is queued.
+  bool finished() const;
+  // Finished because every instruction completed, without failsafe or abort.
+  bool completed() const { return state_ == RunState::kIdle && !ended_abnormally_; }
+  RunState state() const { return state_; }
+
+ private:
+  struct Frame {
+    std::string source;
+    std::vector<bytecode::Instruction> code;
+    std::uint32_t pc = 0;
+    std::vector<std::uint32_t> loops;  // counters of the open Repeat loops, innermost last
+  };
+  struct Request {
+    enum Kind { kSubmit, kPause, kResume, kAbort } kind;
+    Placement placement = Placement::kAppend;
+    std::shared_ptr<Frame> frame;
+  };
+  // What the running mission mode came from, for events and the status.
+  struct Current {
+    std::string source;
+    std::uint32_t pc = 0, line = 0;
+    const char* command = "";
+    double deadline = 0, max_err_m = 0;
+  };
+
+  void apply(Request& request);
+  bool step();  // fetches and executes one instruction; false when there is nothing to run
+  void start_mode(const Frame& frame, std::uint32_t pc, const bytecode::Instruction& ins);
+  void end_mode(EventKind kind, const std::string& message);
+  void enter_failsafe(Failsafe why, const std::string& message);
+  void hold(std::unique_ptr<flight::Mode> mode);
+  void emit(EventKind kind, const std::string& message = {});
+  void publish();
+  const flight::Mode* in_charge() const;
+  std::uint32_t queued() const;
+
+  SequencerOptions options_;
+  // Control-thread state.
+  std::deque<Frame> frames_;
+  std::unique_ptr<flight::Mode> active_;  // the mission mode (suspended while paused)
+  std::unique_ptr<flight::Mode> hold_;    // flown when not running
+  Current current_;
+  RunState state_ = RunState::kEmpty;
+  bool ended_abnormally_ = false;
+  bool gap_hold_ = false;  // hold_ is bridging two modes the fetch budget kept apart
+  Failsafe last_failsafe_ = Failsafe::kNone;
+  Failsafe pending_failsafe_ = Failsafe::kNone;
+  double fallback_since_ = -1;
+  nmpc::TrackerStats tracker_;
+  flight::Kinematics now_;
+  double t_ = 0;
+  std::uint64_t ticks_ = 0;
+
+  // Shared with other threads.
+  std::atomic<bool> has_requests_{false};
+  std::mutex request_mutex_;
+  std::vector<Request> requests_;
+  mutable std::mutex status_mutex_;
+  Status status_;
+  std::mutex event_mutex_;
+  std::vector<Event> events_;
+};
+
+}  // namespace fms::vm

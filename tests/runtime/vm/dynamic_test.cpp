@@ -1,0 +1,82 @@
+// Dynamic VCL: text compiled against the vehicle's current state while it flies, then queued.
+#include "dynamic.h"
+
+#include <gtest/gtest.h>
+
+#include "harness.h"
+
+namespace fms::vm {
+namespace {
+
+using testing::PerfectTracking;
+using testing::ProgramBuilder;
+
+TEST(Dynamic, CompiledFragmentFliesFromWhereTheVehicleIs) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).build()), "");
+  PerfectTracking sim{seq};
+  while (seq.status().line != 2) sim.tick();
+  // Airborne now: the fragment may start with any command; rel is relative to where the
+  // vehicle will be when the command starts (after the FlyTo in progress).
+  const DynamicResult r =
+      submit_vcl(seq, "FlyTo (0, 5, 0) rel vel 2 mps\nLand\n", Placement::kAppend, profile, "op-1");
+  ASSERT_TRUE(r.ok) << r.error;
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  const auto started = sim.of(EventKind::kModeStarted);
+  ASSERT_EQ(started.size(), 4u);
+  EXPECT_EQ(started[2].source, "op-1");
+  EXPECT_EQ(started[2].line, 1u);
+  EXPECT_EQ(started[3].command, "Land");
+  EXPECT_NEAR(sim.vehicle.position.x(), 10, 0.5);
+  EXPECT_NEAR(sim.vehicle.position.y(), 5, 0.5);
+}
+
+TEST(Dynamic, FragmentThatFailsToCompileChangesNothing) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build()), "");
+  PerfectTracking sim{seq};
+  sim.run_for(2);
+  const DynamicResult r = submit_vcl(seq, "FlyTo (0, 5, 0) rel vel 2 mps\nFlyTo (1, 2) abs\n",
+                                     Placement::kReplaceRest, profile, "op-bad");
+  EXPECT_FALSE(r.ok);
+  ASSERT_FALSE(r.diagnostics.empty());
+  EXPECT_EQ(r.diagnostics[0].line, 2u);
+  EXPECT_EQ(r.diagnostics[0].file, "op-bad");
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 3u);
+  EXPECT_TRUE(sim.of(EventKind::kCommandsQueued).empty());
+}
+
+TEST(Dynamic, OnTheGroundTheFragmentMustTakeOffFirst) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  PerfectTracking sim{seq};
+  sim.tick();
+  const DynamicResult bad = submit_vcl(seq, "FlyTo (5, 0, -10) abs\n", Placement::kAppend, profile);
+  EXPECT_FALSE(bad.ok);
+  const DynamicResult good =
+      submit_vcl(seq, "TakeoffTo (0, 0, -5) abs\nLand\n", Placement::kAppend, profile);
+  ASSERT_TRUE(good.ok) << good.error;
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 2u);
+}
+
+TEST(Dynamic, FragmentIsCheckedAgainstTheProfile) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).hover(30).build()), "");
+  PerfectTracking sim{seq};
+  sim.run_for(12);
+  const DynamicResult r =
+      submit_vcl(seq, "FlyTo (10, 0, -10) abs vel 40 mps\n", Placement::kInsertNext, profile);
+  EXPECT_FALSE(r.ok);  // faster than the profile's maximum
+  EXPECT_EQ(seq.status().queued_instructions, 0u);
+}
+
+}  // namespace
+}  // namespace fms::vm

@@ -1,0 +1,405 @@
+#include "sequencer.h"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "harness.h"
+
+namespace fms::vm {
+namespace {
+
+using bytecode::Opcode;
+using testing::kDt;
+using testing::PerfectTracking;
+using testing::ProgramBuilder;
+
+bytecode::Program square_mission() {
+  return ProgramBuilder()
+      .takeoff(-10)            // line 1
+      .fly_to(20, 0, -10)      // 2
+      .fly_to(20, 20, -10, 4)  // 3
+      .hover(2)                // 4
+      .land()                  // 5
+      .build();
+}
+
+TEST(Sequencer, FliesAMissionModeByModeWithItsLines) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  sim.run();
+  ASSERT_TRUE(seq.completed());
+  const auto started = sim.of(EventKind::kModeStarted);
+  const auto done = sim.of(EventKind::kModeFinished);
+  ASSERT_EQ(started.size(), 5u);
+  ASSERT_EQ(done.size(), 5u);
+  const char* names[] = {"TakeoffTo", "FlyTo", "FlyTo", "Hover", "Land"};
+  for (std::uint32_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(started[i].command, names[i]);
+    EXPECT_EQ(started[i].line, i + 1);
+    EXPECT_EQ(started[i].pc, i);
+    EXPECT_EQ(started[i].source, "test.vcl");
+    EXPECT_EQ(done[i].line, i + 1);
+    EXPECT_LE(started[i].t, done[i].t);
+    if (i > 0) {
+      EXPECT_DOUBLE_EQ(started[i].t, done[i - 1].t);  // the next starts in that tick
+    }
+    EXPECT_LT(done[i].max_err_m, 1.0);  // the perfect tracker lags one tick at most
+  }
+  EXPECT_EQ(sim.of(EventKind::kMissionComplete).size(), 1u);
+  EXPECT_EQ(sim.of(EventKind::kFailsafe).size(), 0u);
+  EXPECT_NEAR(sim.vehicle.position.x(), 20, 0.5);
+  EXPECT_NEAR(sim.vehicle.position.y(), 20, 0.5);
+  EXPECT_NEAR(sim.vehicle.position.z(), 0, 0.2);
+  // After the mission the vehicle holds where it landed.
+  const Eigen::Vector3d landed = sim.vehicle.position;
+  sim.run_for(5);
+  EXPECT_LT((sim.vehicle.position - landed).norm(), 1e-6);
+  EXPECT_EQ(seq.status().state, RunState::kIdle);
+}
+
+TEST(Sequencer, RejectsUnverifiedBytecode) {
+  Sequencer seq;
+  auto bad = square_mission();
+  bad.code[1].vel = -3;
+  EXPECT_NE(seq.load(bad), "");
+  PerfectTracking sim{seq};
+  sim.tick();
+  EXPECT_EQ(seq.state(), RunState::kEmpty);
+  EXPECT_TRUE(sim.events.empty());
+}
+
+TEST(Sequencer, RepeatRunsTheBodyCountTimesWithoutTakingATick) {
+  ProgramBuilder b;
+  b.takeoff(-10);                                         // line 1
+  b.repeat(3, [&] {                                       // Repeat line 2
+    b.fly_to(10, 0, -10, 5, bytecode::Transit::kPassby);  // 3
+    b.repeat(2, [&] { b.fly_to(0, 0, -10); });            // Repeat 4, FlyTo 5, Next 6
+  });                                                     // Next 7
+  b.land();                                               // 8
+  Sequencer seq;
+  ASSERT_EQ(seq.load(b.build()), "");
+  PerfectTracking sim{seq};
+  sim.run();
+  ASSERT_TRUE(seq.completed());
+  std::vector<std::uint32_t> lines;
+  for (const Event& e : sim.of(EventKind::kModeStarted)) lines.push_back(e.line);
+  EXPECT_EQ(lines, (std::vector<std::uint32_t>{1, 3, 5, 5, 3, 5, 5, 3, 5, 5, 8}));
+  const auto started = sim.of(EventKind::kModeStarted);
+  const auto done = sim.of(EventKind::kModeFinished);
+  for (std::size_t i = 1; i < started.size(); ++i) EXPECT_DOUBLE_EQ(started[i].t, done[i - 1].t);
+}
+
+TEST(Sequencer, EmptyLoopNestsDoNotStallATick) {
+  ProgramBuilder b;
+  b.takeoff(-10);
+  b.repeat(100000, [&] { b.repeat(100000, [] {}); });
+  b.land();
+  SequencerOptions options;
+  options.max_control_steps_per_tick = 1000;
+  Sequencer seq(options);
+  ASSERT_EQ(seq.load(b.build()), "");
+  PerfectTracking sim{seq};
+  sim.run_for(15);  // takeoff done, now in the loops: each tick yields after 1000 steps
+  EXPECT_EQ(seq.state(), RunState::kRunning);
+  EXPECT_STREQ(seq.status().mode, "Hold");
+  EXPECT_GT(seq.status().queued_instructions, 0u);
+}
+
+// A mode that never completes, or fails at once: the failsafe paths.
+class StuckMode final : public flight::Mode {
+ public:
+  explicit StuckMode(bool fail) : fail_(fail) {}
+  const char* name() const override { return "Stuck"; }
+  void start(const flight::Kinematics& now, double) override { at_ = now; }
+  flight::Setpoint reference(double) const override {
+    return {at_.position, {0, 0, 0}, at_.heading};
+  }
+  flight::ModeStatus check(const flight::Kinematics&, double) override {
+    return fail_ ? flight::ModeStatus::kFailed : flight::ModeStatus::kRunning;
+  }
+  double nominal_duration_s() const override { return 4; }
+  double progress(double) const override { return 0; }
+  Eigen::Vector3d goal() const override { return at_.position; }
+
+ private:
+  bool fail_;
+  flight::Kinematics at_;
+};
+
+SequencerOptions with_stuck(Opcode which, bool fail) {
+  SequencerOptions o;
+  o.make_mode = [which, fail](const bytecode::Instruction& ins,
+                              const profile::VehicleProfile& p) -> std::unique_ptr<flight::Mode> {
+    if (ins.op == which) return std::make_unique<StuckMode>(fail);
+    return flight::make_mode(ins, p);
+  };
+  return o;
+}
+
+TEST(Sequencer, ModeTimeoutTriggersTheFailsafe) {
+  Sequencer seq(with_stuck(Opcode::kFlyTo, false));
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  sim.run();
+  EXPECT_FALSE(seq.completed());
+  EXPECT_EQ(seq.state(), RunState::kHolding);
+  const auto timeouts = sim.of(EventKind::kModeTimedOut);
+  ASSERT_EQ(timeouts.size(), 1u);
+  EXPECT_EQ(timeouts[0].line, 2u);
+  const auto started = sim.of(EventKind::kModeStarted);
+  ASSERT_EQ(started.size(), 2u);
+  // 1.5 x the nominal 4 s + 10 s margin.
+  EXPECT_NEAR(timeouts[0].t - started[1].t, 16, kDt + 1e-9);
+  const auto failsafes = sim.of(EventKind::kFailsafe);
+  ASSERT_EQ(failsafes.size(), 1u);
+  EXPECT_NE(failsafes[0].message.find("mode timeout"), std::string::npos);
+  EXPECT_EQ(failsafes[0].line, 2u);
+  EXPECT_EQ(seq.status().last_failsafe, Failsafe::kModeTimeout);
+  // Nothing after the failed mode runs; the vehicle hovers.
+  const Eigen::Vector3d p = sim.vehicle.position;
+  sim.run_for(5);
+  EXPECT_LT((sim.vehicle.position - p).norm(), 1e-6);
+  EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 2u);
+}
+
+TEST(Sequencer, FailingModeTriggersTheFailsafe) {
+  Sequencer seq(with_stuck(Opcode::kHover, true));
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  sim.run();
+  EXPECT_FALSE(seq.completed());
+  const auto failed = sim.of(EventKind::kModeFailed);
+  ASSERT_EQ(failed.size(), 1u);
+  EXPECT_EQ(failed[0].line, 4u);
+  EXPECT_EQ(failed[0].command, "Hover");
+  EXPECT_EQ(seq.status().last_failsafe, Failsafe::kModeFailed);
+  EXPECT_EQ(sim.of(EventKind::kFailsafe).size(), 1u);
+}
+
+TEST(Sequencer, PersistentTrackerFallbackTriggersTheFailsafeAShortOneDoesNot) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  nmpc::TrackerStats fallback;
+  fallback.status = nmpc::SolveStatus::kFallback;
+  nmpc::TrackerStats solved;
+  solved.status = nmpc::SolveStatus::kSolved;
+  sim.run_for(3);
+  for (int i = 0; i < 12; ++i) {  // 0.6 s of fallback, then recovered
+    seq.report_tracker(fallback, sim.t);
+    sim.tick();
+  }
+  seq.report_tracker(solved, sim.t);
+  sim.run_for(2);
+  EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
+  for (int i = 0; i < 30; ++i) {  // 1.5 s
+    seq.report_tracker(fallback, sim.t);
+    sim.tick();
+  }
+  const auto failsafes = sim.of(EventKind::kFailsafe);
+  ASSERT_EQ(failsafes.size(), 1u);
+  EXPECT_NE(failsafes[0].message.find("tracker fallback"), std::string::npos);
+  EXPECT_EQ(seq.state(), RunState::kHolding);
+}
+
+TEST(Sequencer, GeofenceBreachHoldsInsideTheFence) {
+  SequencerOptions o;
+  o.profile.geofence.x_max_m = 30;
+  Sequencer seq(o);
+  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).fly_to(60, 0, -10).land().build()), "");
+  PerfectTracking sim{seq};
+  sim.run();
+  const auto failsafes = sim.of(EventKind::kFailsafe);
+  ASSERT_EQ(failsafes.size(), 1u);
+  EXPECT_NE(failsafes[0].message.find("geofence"), std::string::npos);
+  EXPECT_EQ(failsafes[0].line, 2u);
+  sim.run_for(20);
+  EXPECT_LE(sim.vehicle.position.x(), 29 + 1e-6);
+  EXPECT_LT(sim.vehicle.velocity.norm(), 1e-6);
+  EXPECT_EQ(seq.status().last_failsafe, Failsafe::kGeofence);
+}
+
+TEST(Sequencer, PauseHoldsPositionAndResumeFinishesTheMode) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  while (seq.status().line != 2) sim.tick();
+  sim.run_for(4);  // under way on the first leg
+  ASSERT_GT(sim.vehicle.velocity.norm(), 1.0);
+  seq.pause();
+  sim.run_for(5);  // brakes to a stop
+  const Eigen::Vector3d held = sim.vehicle.position;
+  EXPECT_LT(sim.vehicle.velocity.norm(), 1e-6);
+  EXPECT_EQ(seq.status().state, RunState::kPaused);
+  EXPECT_STREQ(seq.status().mode, "Hold");
+  EXPECT_STREQ(seq.status().command, "FlyTo");
+  sim.run_for(40);  // far past the FlyTo's timeout: a pause must not time it out
+  EXPECT_LT((sim.vehicle.position - held).norm(), 1e-9);
+  EXPECT_EQ(sim.of(EventKind::kModeFinished).size(), 1u);  // only the takeoff
+  seq.resume();
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_EQ(sim.of(EventKind::kPaused).size(), 1u);
+  EXPECT_EQ(sim.of(EventKind::kResumed).size(), 1u);
+  EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
+  // The resumed leg still ended at its waypoint before the next one began.
+  const auto done = sim.of(EventKind::kModeFinished);
+  EXPECT_LT((done[1].goal - Eigen::Vector3d(20, 0, -10)).norm(), 1e-9);
+}
+
+TEST(Sequencer, AbortHoversThenWaitsForCommands) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  while (seq.status().line != 3) sim.tick();
+  sim.run_for(2);
+  seq.abort();
+  sim.run_for(10);
+  EXPECT_EQ(seq.state(), RunState::kHolding);
+  EXPECT_TRUE(seq.finished());
+  EXPECT_FALSE(seq.completed());
+  EXPECT_EQ(sim.of(EventKind::kModePreempted).size(), 1u);
+  EXPECT_EQ(sim.of(EventKind::kAborted).size(), 1u);
+  EXPECT_LT(sim.vehicle.velocity.norm(), 1e-6);
+  // New commands put it back to work.
+  ASSERT_EQ(seq.submit(ProgramBuilder("after-abort").land().build(), Placement::kAppend), "");
+  sim.run();
+  const auto started = sim.of(EventKind::kModeStarted);
+  EXPECT_EQ(started.back().command, "Land");
+  EXPECT_EQ(started.back().source, "after-abort");
+  EXPECT_NEAR(sim.vehicle.position.z(), 0, 0.2);
+}
+
+std::vector<std::string> started_sources(const PerfectTracking& sim) {
+  std::vector<std::string> out;
+  for (const Event& e : sim.of(EventKind::kModeStarted))
+    out.push_back(e.source + ":" + std::to_string(e.line));
+  return out;
+}
+
+TEST(Sequencer, DynamicAppendInsertAndReplace) {
+  // Append: runs after the mission.
+  {
+    Sequencer seq;
+    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).build()), "");
+    PerfectTracking sim{seq};
+    sim.run_for(1);
+    ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(0, 10, -10).land().build(), Placement::kAppend),
+              "");
+    sim.run();
+    EXPECT_TRUE(seq.completed());
+    EXPECT_EQ(started_sources(sim), (std::vector<std::string>{"m:1", "m:2", "a:1", "a:2"}));
+  }
+  // Insert next: runs after the mode in progress, before the rest of the mission.
+  {
+    Sequencer seq;
+    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build()), "");
+    PerfectTracking sim{seq};
+    sim.run_for(1);
+    ASSERT_EQ(seq.submit(ProgramBuilder("i").hover(1).build(), Placement::kInsertNext), "");
+    sim.run();
+    EXPECT_EQ(started_sources(sim), (std::vector<std::string>{"m:1", "i:1", "m:2", "m:3"}));
+  }
+  // Replace the rest: the mode in progress is cut short, the old rest never runs.
+  {
+    Sequencer seq;
+    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(50, 0, -10).land().build()), "");
+    PerfectTracking sim{seq};
+    while (seq.status().line != 2) sim.tick();
+    sim.run_for(3);
+    ASSERT_EQ(
+        seq.submit(ProgramBuilder("r").fly_to(0, 0, -12).land().build(), Placement::kReplaceRest),
+        "");
+    sim.run();
+    EXPECT_TRUE(seq.completed());
+    EXPECT_EQ(started_sources(sim), (std::vector<std::string>{"m:1", "m:2", "r:1", "r:2"}));
+    EXPECT_EQ(sim.of(EventKind::kModePreempted).size(), 1u);
+    EXPECT_NEAR(sim.vehicle.position.x(), 0, 0.5);
+  }
+}
+
+TEST(Sequencer, InvalidFragmentChangesNothing) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  sim.run_for(2);
+  ProgramBuilder bad("bad");
+  bad.fly_to(1, 1, -10);
+  bad.p.code[0].target = 7;  // a jump on a FlyTo: flags/loop structure are fine, range is not
+  bad.p.code[0].vel = std::nan("");
+  EXPECT_NE(seq.submit(bad.build(), Placement::kReplaceRest), "");
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 5u);
+  EXPECT_TRUE(sim.of(EventKind::kCommandsQueued).empty());
+}
+
+TEST(Sequencer, StatusAndCommandsFromOtherThreadsWhileFlying) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  std::atomic<bool> stop{false};
+  std::atomic<int> reads{0};
+  std::atomic<bool> consistent{true};
+  std::thread reader([&] {
+    double last_t = -1;
+    std::uint64_t last_ticks = 0;
+    while (!stop) {
+      const Status s = seq.status();
+      if (s.t < last_t || s.ticks < last_ticks || !s.position.allFinite() || s.progress < 0 ||
+          s.progress > 1 || s.line > 5) {
+        consistent = false;
+      }
+      last_t = s.t;
+      last_ticks = s.ticks;
+      ++reads;
+    }
+  });
+  std::atomic<bool> commander_done{false};
+  std::thread commander([&] {
+    // A pause and a resume from another thread, racing the control loop.
+    while (seq.status().line < 2 && !stop) std::this_thread::yield();
+    seq.pause();
+    while (seq.status().state != RunState::kPaused && !stop) std::this_thread::yield();
+    seq.resume();
+    commander_done = true;
+  });
+  PerfectTracking sim{seq};
+  // Slow enough that the other threads see the flight, and never done before the commander.
+  while (!(seq.finished() && commander_done) && sim.t < 600) {
+    sim.tick();
+    std::this_thread::sleep_for(std::chrono::microseconds(20));
+  }
+  stop = true;
+  commander.join();
+  stop = true;
+  reader.join();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_TRUE(consistent);
+  EXPECT_GT(reads.load(), 0);
+  EXPECT_EQ(sim.of(EventKind::kPaused).size(), 1u);
+  EXPECT_EQ(sim.of(EventKind::kResumed).size(), 1u);
+  EXPECT_EQ(seq.status().ticks, static_cast<std::uint64_t>(std::lround(sim.t / kDt)));
+}
+
+TEST(Sequencer, HorizonComesFromTheModeInCharge) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(square_mission()), "");
+  PerfectTracking sim{seq};
+  sim.run_for(1);
+  std::array<flight::Setpoint, 21> horizon;
+  seq.reference(sim.t, kDt, horizon);
+  for (std::size_t k = 1; k < horizon.size(); ++k) {
+    // Climbing: each point higher (more negative z) by at most climb rate x dt.
+    const double dz = horizon[k - 1].position.z() - horizon[k].position.z();
+    EXPECT_GE(dz, 0);
+    EXPECT_LE(dz, profile::VehicleProfile{}.max_climb_rate_mps * kDt + 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace fms::vm
