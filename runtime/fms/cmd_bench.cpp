@@ -30,7 +30,7 @@ constexpr const char* kBenchUsage =
     "  --json                 one JSON object on stdout\n"
     "  --horizon N            horizon steps (default 20)\n"
     "  --step S               controller step in s (default 0.05, i.e. 20 Hz)\n"
-    "  --hessian gn|lbfgs     Hessian of the tuned configuration (default gn)\n"
+    "  --hessian gn|exact|lbfgs  Hessian of the tuned configuration (default gn)\n"
     "  --max-iter K           Ipopt iterations per control step, 0 = no cap (default 2)\n"
     "  --deadline-ms D        real-time deadline per solve (default 25)\n"
     "  --warm-multipliers     also warm-start Ipopt's multipliers\n"
@@ -89,20 +89,31 @@ nlohmann::json to_json(const Summary& s) {
           {"inputs_valid", s.inputs_valid}};
 }
 
+const char* hessian_name(nmpc::HessianMode h) {
+  switch (h) {
+    case nmpc::HessianMode::kGaussNewton:
+      return "gauss-newton";
+    case nmpc::HessianMode::kExact:
+      return "exact";
+    case nmpc::HessianMode::kLimitedMemory:
+      return "limited-memory";
+  }
+  return "?";
+}
+
 nlohmann::json config_json(const nmpc::NmpcConfig& c, const sim::WorldConfig& w) {
-  return {
-      {"horizon", c.horizon},
-      {"step_s", c.step_s},
-      {"control_hz", 1.0 / c.step_s},
-      {"sim_dt_s", w.dt_s},
-      {"hessian", c.hessian == nmpc::HessianMode::kGaussNewton ? "gauss-newton" : "limited-memory"},
-      {"max_iterations", c.max_iterations},
-      {"deadline_ms", c.deadline_ms},
-      {"enforce_deadline", c.enforce_deadline},
-      {"warm_start", c.warm_start},
-      {"warm_start_multipliers", c.warm_start_multipliers},
-      {"tuned_options", c.tuned_options},
-      {"seed", w.seed}};
+  return {{"horizon", c.horizon},
+          {"step_s", c.step_s},
+          {"control_hz", 1.0 / c.step_s},
+          {"sim_dt_s", w.dt_s},
+          {"hessian", hessian_name(c.hessian)},
+          {"max_iterations", c.max_iterations},
+          {"deadline_ms", c.deadline_ms},
+          {"enforce_deadline", c.enforce_deadline},
+          {"warm_start", c.warm_start},
+          {"warm_start_multipliers", c.warm_start_multipliers},
+          {"tuned_options", c.tuned_options},
+          {"seed", w.seed}};
 }
 
 void print_header(const char* title) {
@@ -146,10 +157,12 @@ int bench_nmpc(const std::vector<std::string>& args) {
       const std::string& h = value(i);
       if (h == "gn")
         cfg.hessian = nmpc::HessianMode::kGaussNewton;
+      else if (h == "exact")
+        cfg.hessian = nmpc::HessianMode::kExact;
       else if (h == "lbfgs")
         cfg.hessian = nmpc::HessianMode::kLimitedMemory;
       else
-        throw std::invalid_argument("--hessian takes gn or lbfgs");
+        throw std::invalid_argument("--hessian takes gn, exact or lbfgs");
     } else if (a == "--max-iter") {
       cfg.max_iterations = std::stoi(value(i));
     } else if (a == "--deadline-ms") {

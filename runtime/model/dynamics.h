@@ -102,11 +102,13 @@ StateT<T> dynamics(const StateT<T>& x, const InputT<T>& in, const Params& p,
 template <typename T>
 StateT<T> rk4(const StateT<T>& x, const InputT<T>& u, double dt, const Params& p,
               const Eigen::Vector3d& wind_ned) {
+  // Scalars as T: Eigen has no double * Matrix<nested AutoDiff> product.
+  const T half(0.5 * dt), full(dt), sixth(dt / 6.0), two(2.0);
   const StateT<T> k1 = dynamics<T>(x, u, p, wind_ned);
-  const StateT<T> k2 = dynamics<T>(x + (0.5 * dt) * k1, u, p, wind_ned);
-  const StateT<T> k3 = dynamics<T>(x + (0.5 * dt) * k2, u, p, wind_ned);
-  const StateT<T> k4 = dynamics<T>(x + dt * k3, u, p, wind_ned);
-  return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+  const StateT<T> k2 = dynamics<T>(x + k1 * half, u, p, wind_ned);
+  const StateT<T> k3 = dynamics<T>(x + k2 * half, u, p, wind_ned);
+  const StateT<T> k4 = dynamics<T>(x + k3 * full, u, p, wind_ned);
+  return x + (k1 + k2 * two + k3 * two + k4) * sixth;
 }
 
 }  // namespace fms::model::detail

@@ -69,6 +69,28 @@ State step_rk4_jacobian(const State& x, const Input& u, double dt, const Params&
   return y;
 }
 
+void step_rk4_weighted_hessian(const State& x, const Input& u, double dt, const Params& p,
+                               const State& weights, StageHessian* h) {
+  // Outer derivatives carry inner derivatives: the outer gradient's own derivatives are the
+  // Hessian. Seeding both levels with the same unit directions gives the full 19 x 19 block.
+  using Outer = Eigen::AutoDiffScalar<Eigen::Matrix<Ad, kNumVars, 1>>;
+  detail::StateT<Outer> xo;
+  detail::InputT<Outer> uo;
+  auto seed_one = [](double v, int i) {
+    Outer o(Ad(v, kNumVars, i), kNumVars, i);
+    return o;
+  };
+  for (int i = 0; i < kNumStates; ++i) xo[i] = seed_one(x[i], i);
+  for (int j = 0; j < kNumInputs; ++j) uo[j] = seed_one(u[j], kNumStates + j);
+  const detail::StateT<Outer> y = detail::rk4<Outer>(xo, uo, dt, p, Eigen::Vector3d::Zero());
+  h->setZero();
+  for (int i = 0; i < kNumStates; ++i) {
+    if (weights[i] == 0.0) continue;
+    for (int a = 0; a < kNumVars; ++a)
+      h->row(a) += weights[i] * y[i].derivatives()[a].derivatives().transpose();
+  }
+}
+
 Eigen::Vector3d velocity_ned(const State& x) {
   return rotation_body_to_ned(x[kPhi], x[kTheta], x[kPsi]) * Eigen::Vector3d(x[kU], x[kV], x[kW]);
 }

@@ -42,6 +42,12 @@ State step_rk4(const State& x, const Input& u, double dt, const Params& p,
 State step_rk4_jacobian(const State& x, const Input& u, double dt, const Params& p, StateMatrix* a,
                         InputMatrix* b);
 
+// Hessian with respect to z = (x, u) of the scalar weights' * step_rk4(x, u, dt): the
+// constraints' curvature for an exact Lagrangian Hessian (forward-over-forward AutoDiff).
+using StageHessian = Eigen::Matrix<double, kNumStates + kNumInputs, kNumStates + kNumInputs>;
+void step_rk4_weighted_hessian(const State& x, const Input& u, double dt, const Params& p,
+                               const State& weights, StageHessian* h);
+
 struct Trim {
   State x = State::Zero();
   Input u = Input::Zero();

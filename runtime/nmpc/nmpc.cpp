@@ -269,15 +269,15 @@ class TrackingNlp final : public Ipopt::TNLP {
     return true;
   }
 
-  // The cost's Hessian (Gauss-Newton: the constraints' curvature is left out). Per step the
-  // lower triangle of: a diagonal over x_k and u_k, plus the x/y/z block of the collision term.
+  // Hessian of the Lagrangian, lower triangle. Gauss-Newton: the cost's Hessian only (per step
+  // a diagonal over x_k and u_k plus the x/y/z block of the collision term). Exact: per step
+  // k < N the dense (x_k, u_k) block, adding -d^2(lambda_k' F(x_k, u_k)) from g_k.
   bool eval_h(Index n, const Number* w, bool new_x, Number obj_factor, Index m,
               const Number* lambda, bool new_lambda, Index nele_hess, Index* i_row, Index* j_col,
               Number* values) override {
     (void)n;
     (void)new_x;
     (void)m;
-    (void)lambda;
     (void)new_lambda;
     std::size_t idx = 0;
     auto put = [&](int r, int c, double v) {
@@ -287,10 +287,29 @@ class TrackingNlp final : public Ipopt::TNLP {
         i_row[idx] = r, j_col[idx] = c;
       ++idx;
     };
+    const bool exact = cfg_.hessian == HessianMode::kExact;
     for (int k = 0; k <= lay_.n_steps; ++k) {
       const bool terminal = k == lay_.n_steps;
       Eigen::Matrix3d hc = Eigen::Matrix3d::Zero();
       if (values && k >= 1) collision(w, k, nullptr, &hc);
+      if (exact && !terminal) {
+        model::StageHessian hb = model::StageHessian::Zero();
+        if (values) {
+          const State lam = Eigen::Map<const State>(lambda + lay_.g_index(k, 0));
+          model::step_rk4_weighted_hessian(state(w, k), input(w, k), cfg_.step_s, cfg_.params, lam,
+                                           &hb);
+          hb = -hb;
+          for (int i = 0; i < kNx; ++i) hb(i, i) += obj_factor * state_weight(k, i);
+          hb.topLeftCorner<3, 3>() += obj_factor * hc;
+          for (int j = 0; j < kNu; ++j) hb(kNx + j, kNx + j) += obj_factor * cfg_.r_input[j];
+        }
+        auto var = [&](int zi) {
+          return zi < kNx ? lay_.x_index(k, zi) : lay_.u_index(k, zi - kNx);
+        };
+        for (int r = 0; r < kNx + kNu; ++r)
+          for (int c = 0; c <= r; ++c) put(var(r), var(c), values ? hb(r, c) : 0.0);
+        continue;
+      }
       for (int i = 0; i < kNx; ++i)
         put(lay_.x_index(k, i), lay_.x_index(k, i),
             values ? obj_factor * (state_weight(k, i) + (i < 3 ? hc(i, i) : 0.0)) : 0.0);
@@ -395,6 +414,9 @@ class TrackingNlp final : public Ipopt::TNLP {
     return cfg_.s_state[i];
   }
   std::size_t hess_nnz() const {
+    constexpr int kBlock = (kNx + kNu) * (kNx + kNu + 1) / 2;
+    if (cfg_.hessian == HessianMode::kExact)
+      return static_cast<std::size_t>(lay_.n_steps * kBlock + kNx + 3);
     return static_cast<std::size_t>((lay_.n_steps + 1) * (kNx + 3) + lay_.n_steps * kNu);
   }
 
@@ -482,7 +504,7 @@ void set_options(Ipopt::IpoptApplication& app, const NmpcConfig& c) {
   o.SetIntegerValue("print_level", 0);
   o.SetStringValue("sb", "yes");
   o.SetStringValue("hessian_approximation",
-                   c.hessian == HessianMode::kGaussNewton ? "exact" : "limited-memory");
+                   c.hessian == HessianMode::kLimitedMemory ? "limited-memory" : "exact");
   if (c.max_iterations > 0) o.SetIntegerValue("max_iter", c.max_iterations);
   if (!c.tuned_options) return;
   // Gradient-based scaling costs an extra Jacobian per solve and the problem is well scaled.
@@ -744,11 +766,12 @@ int NmpcTracker::derivative_test(const State& x, std::span<const ReferencePoint>
   o.SetStringValue("sb", "yes");
   o.SetStringValue("output_file", path);
   o.SetIntegerValue("file_print_level", 5);
-  o.SetStringValue("derivative_test", "first-order");
+  const bool second = m.cfg.hessian == HessianMode::kExact;
+  o.SetStringValue("derivative_test", second ? "second-order" : "first-order");
   o.SetNumericValue("derivative_test_tol", 1e-4);
   o.SetNumericValue("derivative_test_perturbation", 1e-7);
   o.SetIntegerValue("max_iter", 0);
-  o.SetStringValue("hessian_approximation", "limited-memory");
+  o.SetStringValue("hessian_approximation", second ? "exact" : "limited-memory");
   app->Initialize();
   app->OptimizeTNLP(m.nlp);
   app = nullptr;  // closes the output file

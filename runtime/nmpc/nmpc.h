@@ -18,8 +18,9 @@
 namespace fms::nmpc {
 
 enum class HessianMode {
-  kGaussNewton,   // the cost's exact Hessian, constraint curvature dropped (always PSD but for c)
-  kLimitedMemory  // Ipopt's L-BFGS
+  kGaussNewton,    // the cost's exact Hessian, constraint curvature dropped (PSD but for c)
+  kExact,          // exact Hessian of the Lagrangian (second derivatives of the RK4 map)
+  kLimitedMemory,  // Ipopt's L-BFGS
 };
 
 struct NmpcConfig {
@@ -74,9 +75,9 @@ class NmpcTracker final : public Tracker {
                      std::span<const NeighbourPrediction> neighbours) override;
 
   const NmpcConfig& config() const;
-  // Runs Ipopt's first-order derivative checker (gradient and constraint Jacobian) on the NLP
-  // at a perturbed cold start from x; returns the number of entries it flagged, -1 if it did
-  // not report.
+  // Runs Ipopt's derivative checker on the NLP at a perturbed cold start from x: first order
+  // (gradient, constraint Jacobian), plus second order in kExact mode. Returns the number of
+  // entries it flagged, -1 if it did not report.
   int derivative_test(const model::State& x, std::span<const ReferencePoint> reference,
                       std::span<const NeighbourPrediction> neighbours);
   // Largest entry of |H - FD(grad J)| for the Hessian handed to Ipopt (Gauss-Newton mode,

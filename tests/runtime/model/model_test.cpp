@@ -191,6 +191,47 @@ TEST(Jacobian, DiscreteMapMatchesFiniteDifferences) {
   }
 }
 
+TEST(Jacobian, WeightedSecondDerivativesMatchFiniteDifferences) {
+  // The exact Lagrangian Hessian block: d^2 (w' F(z)) / dz^2 against differences of the exact
+  // Jacobian (z = (x, u)).
+  const Params p;
+  const Trim t = trim_level_flight(p, 4.0, -0.3);
+  State x = t.x;
+  x[kP] = 0.2;
+  x[kQ] = -0.1;
+  x[kR] = 0.3;
+  x[kV] = 1.0;
+  State weights;
+  for (int i = 0; i < kNumStates; ++i) weights[i] = std::sin(1.0 + i);
+  StageHessian h;
+  const double dt = 0.05;
+  step_rk4_weighted_hessian(x, t.u, dt, p, weights, &h);
+  EXPECT_LT((h - h.transpose()).norm(), 1e-9);
+  const double step = 1e-6;
+  double worst = 0.0;
+  for (int c = 0; c < kNumStates + kNumInputs; ++c) {
+    State xp = x, xm = x;
+    Input up = t.u, um = t.u;
+    if (c < kNumStates) {
+      xp[c] += step;
+      xm[c] -= step;
+    } else {
+      up[c - kNumStates] += step;
+      um[c - kNumStates] -= step;
+    }
+    StateMatrix ap, am;
+    InputMatrix bp, bm;
+    step_rk4_jacobian(xp, up, dt, p, &ap, &bp);
+    step_rk4_jacobian(xm, um, dt, p, &am, &bm);
+    Eigen::Matrix<double, kNumStates + kNumInputs, 1> gp, gm;
+    gp << ap.transpose() * weights, bp.transpose() * weights;
+    gm << am.transpose() * weights, bm.transpose() * weights;
+    worst = std::max(worst, ((gp - gm) / (2 * step) - h.col(c)).lpNorm<Eigen::Infinity>());
+  }
+  EXPECT_LT(worst, 1e-6);
+  EXPECT_GT(h.lpNorm<Eigen::Infinity>(), 1e-3);  // the model is not linear
+}
+
 TEST(NoMalloc, ModelEvaluationsDoNotAllocate) {
   const Params p;
   const Trim t = trim_hover(p);
@@ -201,6 +242,8 @@ TEST(NoMalloc, ModelEvaluationsDoNotAllocate) {
   x = step_rk4(t.x, t.u, 0.05, p);
   x = step_rk4_jacobian(x, t.u, 0.05, p, &a, &b);
   f_c_jacobian(x, t.u, p, &a, &b);
+  StageHessian h;
+  step_rk4_weighted_hessian(x, t.u, 0.05, p, State::Ones(), &h);
   Eigen::internal::set_is_malloc_allowed(true);
   EXPECT_TRUE(all_finite(x));
 }

@@ -49,6 +49,23 @@ TEST(Nmpc, IpoptDerivativeCheckerFindsNoErrors) {
   EXPECT_EQ(t.derivative_test(x, ref, nbs), 0);
 }
 
+TEST(Nmpc, ExactHessianPassesSecondOrderDerivativeCheck) {
+  // Ipopt checks every constraint's Hessian separately: a short horizon keeps this fast.
+  NmpcConfig c = test_config();
+  c.horizon = 3;
+  c.hessian = HessianMode::kExact;
+  c.collision_weight = 50.0;
+  NmpcTracker t(c);
+  State x = model::trim_level_flight(c.params, 3.0, 0.4).x;
+  x[model::kR] = 0.3;
+  x[model::kZ] = -10.0;
+  const auto ref = constant_reference(c.horizon, {1.0, 0.5, -10.5, 0.2});
+  NeighbourPrediction nb;
+  for (int k = 0; k <= c.horizon; ++k) nb.positions.emplace_back(0.5, 0.5, -10.0);
+  const std::vector<NeighbourPrediction> nbs{nb};
+  EXPECT_EQ(t.derivative_test(x, ref, nbs), 0);
+}
+
 TEST(Nmpc, GaussNewtonHessianIsTheCostHessian) {
   // The Gauss-Newton Hessian drops the constraints' curvature by design, so Ipopt's
   // second-order checker (which weights each constraint) does not apply; instead the Hessian
