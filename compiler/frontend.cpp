@@ -6,9 +6,11 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <charconv>
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <limits>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -490,24 +492,23 @@ const char* command_options(std::size_t keyword) {
 std::string value_phrase(antlr4::RuleContext* ctx) {
   for (; ctx; ctx = dynamic_cast<antlr4::RuleContext*>(ctx->parent)) {
     switch (ctx->getRuleIndex()) {
-      case VclParser::RuleDuration:
+      case VclParser::RuleHover:
         return "a duration (e.g. '30 sec')";
-      case VclParser::RuleAngle:
+      case VclParser::RuleBankToTurn:
+      case VclParser::RuleHeadingSpec:
         return "an angle (e.g. '90 deg')";
       case VclParser::RuleVelocitySpec:
         return "a velocity (e.g. '5 mps')";
-      case VclParser::RuleLength:
-        return "a length (e.g. '20 m')";
       case VclParser::RuleBankOption:
         return "a radius (e.g. '20 m') or a velocity (e.g. '5 mps')";
       case VclParser::RuleRepeatBlock:
         return "a repeat count";
       case VclParser::RuleCoord:
         return "a coordinate value (m)";
-      case VclParser::RuleStatement:
-        return "a number";
+      case VclParser::RuleExpr:
+        continue;
       default:
-        break;
+        return "a number";
     }
   }
   return "a number";
@@ -541,8 +542,10 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
       case VclParser::K_WAYPOINT:
       case VclParser::K_REPEAT:
       case VclParser::NEWLINE:
-      case VclParser::SEMI: return;
-      default: break;
+      case VclParser::SEMI:
+        return;
+      default:
+        break;
     }
     const IntervalSet expected = parser->getExpectedTokens();
     if (expected.contains(tokens->LA(1))) return;
@@ -670,11 +673,9 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
       auto* ctx = parser->getContext();
       if (!ctx->children.empty()) {
         if (auto* st = dynamic_cast<VclParser::StatementContext*>(ctx->children.back())) {
-          if (st->command() && st->command()->getStart()) {
-            if (const char* opts = command_options(st->command()->getStart()->getType())) {
-              message += "; ";
-              message += opts;
-            }
+          if (const char* opts = command_options(st->getStart()->getType())) {
+            message += "; ";
+            message += opts;
           }
         }
       }
@@ -694,14 +695,30 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
 
 // ---- parse tree -> AST ---------------------------------------------------------------------
 
+// Positional access: a statement that parsed without an exception has exactly the shape its
+// rule spells out (every error unwinds to the statement), so children are taken by index and
+// static_cast. The generated accessors would dynamic_cast every child on every call, which
+// cost a third of the compile time.
+using antlr4::ParserRuleContext;
+using antlr4::tree::ParseTree;
+using antlr4::tree::TerminalNode;
+
+ParserRuleContext* rule_at(ParseTree* ctx, std::size_t i) {
+  return static_cast<ParserRuleContext*>(ctx->children[i]);
+}
+Token* token_at(ParseTree* ctx, std::size_t i) {
+  return static_cast<TerminalNode*>(ctx->children[i])->getSymbol();
+}
+
 class Converter {
  public:
-  Converter(const std::string& file, std::vector<Diagnostic>& diagnostics)
-      : file_(file), diagnostics_(diagnostics) {}
+  Converter(const std::string& file, std::vector<Diagnostic>& diagnostics, std::string_view text,
+            bool ascii)
+      : file_(file), diagnostics_(diagnostics), text_(text), ascii_(ascii) {}
 
   // chunk : (statement | sep)* EOF ;
   void chunk(VclParser::ChunkContext* ctx, std::vector<Statement>& out) {
-    items(ctx->children, out);
+    items(ctx, 0, ctx->children.size(), out);
   }
 
  private:
@@ -709,140 +726,178 @@ class Converter {
     return {static_cast<std::uint32_t>(t->getLine()),
             static_cast<std::uint32_t>(t->getCharPositionInLine()) + 1};
   }
-  static Span span_of(antlr4::ParserRuleContext* ctx) { return span_of(ctx->getStart()); }
+  static Span span_of(ParseTree* ctx) {
+    return span_of(static_cast<ParserRuleContext*>(ctx)->getStart());
+  }
 
   void error(Span at, std::string message) {
     diagnostics_.push_back({file_, at.line, at.col, Severity::kError, std::move(message)});
   }
 
-  // The (statement | sep)* of a chunk or a block. Two statements need a separator between them.
-  void items(const std::vector<antlr4::tree::ParseTree*>& children, std::vector<Statement>& out) {
+  std::string_view text_of(Token* t) {
+    if (!ascii_) {
+      scratch_ = t->getText();
+      return scratch_;
+    }
+    // Token indices count code points; in ASCII text they are byte offsets.
+    const std::size_t start = t->getStartIndex();
+    return text_.substr(start, t->getStopIndex() + 1 - start);
+  }
+
+  // The (statement | sep)* of a chunk or a block, children [begin, end). Two statements need a
+  // separator between them.
+  void items(ParseTree* ctx, std::size_t begin, std::size_t end, std::vector<Statement>& out) {
     bool need_separator = false;
-    for (antlr4::tree::ParseTree* child : children) {
-      if (auto* st = dynamic_cast<VclParser::StatementContext*>(child)) {
-        if (need_separator) {
-          error(span_of(st), "expected a newline or ';' before " + token_display(st->getStart()));
-        }
-        need_separator = true;
-        if (st->exception) {
-          // Already reported; the placeholder tells the checker that the flight state is now
-          // uncertain, so it does not pile consequential errors on the syntax error.
-          Statement invalid;
-          invalid.kind = Statement::Kind::kInvalid;
-          invalid.span = span_of(st);
-          out.push_back(std::move(invalid));
-          continue;
-        }
-        std::optional<Statement> s = statement(st);
-        if (s) out.push_back(std::move(*s));
-      } else if (dynamic_cast<VclParser::SepContext*>(child)) {
+    for (std::size_t i = begin; i < end; ++i) {
+      // Error recovery adds the tokens it skips to the list as terminals: skip them too.
+      auto* child = dynamic_cast<ParserRuleContext*>(ctx->children[i]);
+      if (!child || child->getRuleIndex() != VclParser::RuleStatement) {
         need_separator = false;
+        continue;
       }
+      if (need_separator) {
+        error(span_of(child),
+              "expected a newline or ';' before " + token_display(child->getStart()));
+      }
+      need_separator = true;
+      if (child->exception) {
+        // Already reported; the placeholder tells the checker that the flight state is now
+        // uncertain, so it does not pile consequential errors on the syntax error.
+        Statement invalid;
+        invalid.kind = Statement::Kind::kInvalid;
+        invalid.span = span_of(child);
+        out.push_back(std::move(invalid));
+        continue;
+      }
+      out.emplace_back();
+      if (!statement(child, out.back())) out.pop_back();
     }
   }
 
   // statement : constDecl | waypointDecl | repeatBlock | command ;
-  std::optional<Statement> statement(VclParser::StatementContext* ctx) {
-    Statement s;
+  bool statement(ParserRuleContext* ctx, Statement& s) {
     s.span = span_of(ctx);
-    if (auto* cd = ctx->constDecl()) {
-      // constDecl : K_CONST IDENT ASSIGN expr ;
-      s.kind = Statement::Kind::kConst;
-      s.name = cd->IDENT()->getText();
-      s.name_span = span_of(cd->IDENT()->getSymbol());
-      s.value = expr(cd->expr());
-    } else if (auto* w = ctx->waypointDecl()) {
-      // waypointDecl : K_WAYPOINT IDENT ASSIGN coord ;
-      s.kind = Statement::Kind::kWaypoint;
-      s.name = w->IDENT()->getText();
-      s.name_span = span_of(w->IDENT()->getSymbol());
-      s.coord = coord(w->coord());
-    } else if (auto* r = ctx->repeatBlock()) {
-      // repeatBlock : K_REPEAT expr NEWLINE* block ;
-      s.kind = Statement::Kind::kRepeat;
-      s.value = expr(r->expr());
-      items(r->block()->children, s.body);
-    } else if (auto* c = ctx->command()) {
-      s.kind = Statement::Kind::kCommand;
-      if (!command(c, s.command)) return std::nullopt;
-    } else {
-      return std::nullopt;
+    ParserRuleContext* alt = rule_at(ctx, 0);
+    switch (alt->getRuleIndex()) {
+      case VclParser::RuleConstDecl:
+        // constDecl : K_CONST IDENT ASSIGN expr ;
+        s.kind = Statement::Kind::kConst;
+        s.name = std::string(text_of(token_at(alt, 1)));
+        s.name_span = span_of(token_at(alt, 1));
+        s.value = expr(rule_at(alt, 3));
+        return true;
+      case VclParser::RuleWaypointDecl:
+        // waypointDecl : K_WAYPOINT IDENT ASSIGN coord ;
+        s.kind = Statement::Kind::kWaypoint;
+        s.name = std::string(text_of(token_at(alt, 1)));
+        s.name_span = span_of(token_at(alt, 1));
+        s.coord = coord(rule_at(alt, 3));
+        return true;
+      case VclParser::RuleRepeatBlock: {
+        // repeatBlock : K_REPEAT expr NEWLINE* block ;   block : LBRACE (statement | sep)* RBRACE ;
+        s.kind = Statement::Kind::kRepeat;
+        s.value = expr(rule_at(alt, 1));
+        ParseTree* block = alt->children.back();
+        items(block, 0, block->children.size(), s.body);
+        return true;
+      }
+      default:
+        s.kind = Statement::Kind::kCommand;
+        return command(alt, s.command);
     }
-    return s;
   }
 
-  // command : takeoffTo | hover | flyTo | moveTo | bankToTurn | land ;
-  bool command(VclParser::CommandContext* ctx, Command& cmd) {
+  // The command rules; ctx is the statement's alternative.
+  bool command(ParserRuleContext* ctx, Command& cmd) {
     using bytecode::Opcode;
-    if (auto* t = ctx->takeoffTo()) {
-      // takeoffTo : K_TAKEOFFTO coord frame ;
-      cmd.op = Opcode::kTakeoffTo;
-      cmd.coord = coord(t->coord());
-      cmd.frame = frame(t->frame());
-    } else if (auto* h = ctx->hover()) {
-      // hover : K_HOVER coord frame headingSpec? duration ;
-      cmd.op = Opcode::kHover;
-      cmd.coord = coord(h->coord());
-      cmd.frame = frame(h->frame());
-      if (h->headingSpec())
-        cmd.heading = quantity(h->headingSpec()->angle()->expr(),
-                               unit(h->headingSpec()->angle()->angleUnit()));
-      cmd.duration = quantity(h->duration()->expr(), unit(h->duration()->timeUnit()));
-    } else if (auto* f = ctx->flyTo()) {
-      // flyTo : K_FLYTO coord frame flyOption* ;
-      cmd.op = Opcode::kFlyTo;
-      cmd.coord = coord(f->coord());
-      cmd.frame = frame(f->frame());
-      for (auto* o : f->flyOption()) {
-        // flyOption : velocitySpec | K_PASSBY | K_STOPOVER | K_AUTOHEADING | headingSpec ;
-        if (o->velocitySpec()) set_vel(cmd, o->velocitySpec());
-        if (o->K_PASSBY()) set_transit(cmd, bytecode::Transit::kPassby, o->K_PASSBY()->getSymbol());
-        if (o->K_STOPOVER())
-          set_transit(cmd, bytecode::Transit::kStopover, o->K_STOPOVER()->getSymbol());
-        if (o->K_AUTOHEADING()) set_autoheading(cmd, o->K_AUTOHEADING()->getSymbol());
-        if (o->headingSpec()) set_heading(cmd, o->headingSpec());
-      }
-    } else if (auto* m = ctx->moveTo()) {
-      // moveTo : K_MOVETO coord frame moveOption* ;
-      cmd.op = Opcode::kMoveTo;
-      cmd.coord = coord(m->coord());
-      cmd.frame = frame(m->frame());
-      for (auto* o : m->moveOption()) {
-        // moveOption : velocitySpec | K_AUTOHEADING | headingSpec ;
-        if (o->velocitySpec()) set_vel(cmd, o->velocitySpec());
-        if (o->K_AUTOHEADING()) set_autoheading(cmd, o->K_AUTOHEADING()->getSymbol());
-        if (o->headingSpec()) set_heading(cmd, o->headingSpec());
-      }
-    } else if (auto* b = ctx->bankToTurn()) {
-      // bankToTurn : K_BANKTOTURN angle bankOption* ;
-      cmd.op = Opcode::kBankToTurn;
-      cmd.turn = quantity(b->angle()->expr(), unit(b->angle()->angleUnit()));
-      for (auto* o : b->bankOption()) {
-        // bankOption : K_RADIUS length | velocitySpec | expr (lengthUnit | velocityUnit) ;
-        if (o->length()) {
-          set_radius(cmd, quantity(o->length()->expr(), unit(o->length()->lengthUnit())));
-        } else if (o->velocitySpec()) {
-          set_vel(cmd, o->velocitySpec());
-        } else if (o->lengthUnit()) {
-          set_radius(cmd, quantity(o->expr(), unit(o->lengthUnit())));
-        } else if (o->velocityUnit()) {
-          set_vel_quantity(cmd, quantity(o->expr(), unit(o->velocityUnit())));
+    const std::size_t n = ctx->children.size();
+    switch (ctx->getRuleIndex()) {
+      case VclParser::RuleTakeoffTo:
+        // takeoffTo : K_TAKEOFFTO coord (K_ABS | K_REL) ;
+        cmd.op = Opcode::kTakeoffTo;
+        cmd.coord = coord(rule_at(ctx, 1));
+        cmd.frame = frame(token_at(ctx, 2));
+        return true;
+      case VclParser::RuleHover:
+        // hover : K_HOVER coord (K_ABS | K_REL) headingSpec? expr (K_SEC | K_MIN) ;
+        cmd.op = Opcode::kHover;
+        cmd.coord = coord(rule_at(ctx, 1));
+        cmd.frame = frame(token_at(ctx, 2));
+        if (n == 6) cmd.heading = quantity(rule_at(ctx, 3), 2);
+        cmd.duration = quantity(ctx, n - 2);
+        return true;
+      case VclParser::RuleFlyTo:
+      case VclParser::RuleMoveTo:
+        // flyTo : K_FLYTO coord (K_ABS | K_REL) flyOption* ;
+        // moveTo : K_MOVETO coord (K_ABS | K_REL) moveOption* ;
+        cmd.op = ctx->getRuleIndex() == VclParser::RuleFlyTo ? Opcode::kFlyTo : Opcode::kMoveTo;
+        cmd.coord = coord(rule_at(ctx, 1));
+        cmd.frame = frame(token_at(ctx, 2));
+        for (std::size_t i = 3; i < n; ++i) option(rule_at(ctx, i), cmd);
+        return true;
+      case VclParser::RuleBankToTurn:
+        // bankToTurn : K_BANKTOTURN expr (K_DEG | K_RAD) bankOption* ;
+        cmd.op = Opcode::kBankToTurn;
+        cmd.turn = quantity(ctx, 1);
+        for (std::size_t i = 3; i < n; ++i) bank_option(rule_at(ctx, i), cmd);
+        return true;
+      case VclParser::RuleLand:
+        // land : K_LAND ;
+        cmd.op = Opcode::kLand;
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  // flyOption : velocitySpec | K_PASSBY | K_STOPOVER | K_AUTOHEADING | headingSpec ;
+  // moveOption : velocitySpec | K_AUTOHEADING | headingSpec ;
+  void option(ParserRuleContext* ctx, Command& cmd) {
+    Token* first = ctx->getStart();
+    switch (first->getType()) {
+      case VclParser::K_VEL:
+        set_vel(cmd, quantity(rule_at(ctx, 0), 1));
+        break;
+      case VclParser::K_PASSBY:
+        set_transit(cmd, bytecode::Transit::kPassby, first);
+        break;
+      case VclParser::K_STOPOVER:
+        set_transit(cmd, bytecode::Transit::kStopover, first);
+        break;
+      case VclParser::K_AUTOHEADING:
+        set_autoheading(cmd, first);
+        break;
+      case VclParser::K_HEADING:
+        set_heading(cmd, rule_at(ctx, 0));
+        break;
+      default:
+        break;
+    }
+  }
+
+  // bankOption : K_RADIUS expr (K_M | K_FT) | velocitySpec | expr (K_M | K_FT | velocity unit) ;
+  void bank_option(ParserRuleContext* ctx, Command& cmd) {
+    switch (ctx->getStart()->getType()) {
+      case VclParser::K_RADIUS:
+        set_radius(cmd, quantity(ctx, 1));
+        break;
+      case VclParser::K_VEL:
+        set_vel(cmd, quantity(rule_at(ctx, 0), 1));
+        break;
+      default: {
+        Quantity q = quantity(ctx, 0);
+        if (dimension_is_length(q.unit)) {
+          set_radius(cmd, std::move(q));
+        } else {
+          set_vel(cmd, std::move(q));
         }
       }
-    } else if (ctx->land()) {
-      // land : K_LAND ;
-      cmd.op = Opcode::kLand;
-    } else {
-      return false;
     }
-    return true;
   }
 
-  void set_vel(Command& cmd, VclParser::VelocitySpecContext* v) {
-    // velocitySpec : K_VEL expr velocityUnit ;
-    set_vel_quantity(cmd, quantity(v->expr(), unit(v->velocityUnit())));
-  }
-  void set_vel_quantity(Command& cmd, Quantity q) {
+  static bool dimension_is_length(Unit u) { return u == Unit::kM || u == Unit::kFt; }
+
+  void set_vel(Command& cmd, Quantity q) {
     if (cmd.vel) {
       error(q.span, "the velocity is given twice");
       return;
@@ -874,136 +929,179 @@ class Converter {
     cmd.autoheading = true;
     cmd.autoheading_span = span_of(tok);
   }
-  void set_heading(Command& cmd, VclParser::HeadingSpecContext* h) {
-    // headingSpec : K_HEADING ASSIGN angle ;
+  // headingSpec : K_HEADING ASSIGN expr (K_DEG | K_RAD) ;
+  void set_heading(Command& cmd, ParserRuleContext* h) {
     if (cmd.autoheading || cmd.heading) {
       error(span_of(h), cmd.heading ? "heading= is given twice"
                                     : "autoheading and heading= exclude each other");
       return;
     }
-    cmd.heading = quantity(h->angle()->expr(), unit(h->angle()->angleUnit()));
+    cmd.heading = quantity(h, 2);
   }
 
   // coord : LPAREN expr COMMA expr COMMA expr RPAREN | IDENT ;
-  Coord coord(VclParser::CoordContext* ctx) {
+  Coord coord(ParserRuleContext* ctx) {
     Coord c;
     c.span = span_of(ctx);
-    if (ctx->IDENT()) {
-      c.waypoint = ctx->IDENT()->getText();
+    if (ctx->children.size() == 1) {
+      c.waypoint = std::string(text_of(token_at(ctx, 0)));
     } else {
-      c.x = expr(ctx->expr(0));
-      c.y = expr(ctx->expr(1));
-      c.z = expr(ctx->expr(2));
+      c.x = expr(rule_at(ctx, 1));
+      c.y = expr(rule_at(ctx, 3));
+      c.z = expr(rule_at(ctx, 5));
     }
     return c;
   }
 
-  // frame : K_ABS | K_REL ;
-  static bytecode::Frame frame(VclParser::FrameContext* ctx) {
-    return ctx->K_REL() ? bytecode::Frame::kRel : bytecode::Frame::kAbs;
+  static bytecode::Frame frame(Token* t) {
+    return t->getType() == VclParser::K_REL ? bytecode::Frame::kRel : bytecode::Frame::kAbs;
   }
 
-  Quantity quantity(VclParser::ExprContext* value, std::pair<Unit, Span> u) {
+  // The value at child i of ctx (an expr) and the unit token right after it.
+  Quantity quantity(ParserRuleContext* ctx, std::size_t i) {
     Quantity q;
-    q.value = expr(value);
+    q.value = expr(rule_at(ctx, i));
     q.span = q.value.span;
-    q.unit = u.first;
-    q.unit_span = u.second;
+    Token* t = token_at(ctx, i + 1);
+    q.unit_span = span_of(t);
+    q.unit = unit(t->getType());
     return q;
   }
 
-  // velocityUnit, angleUnit, timeUnit, lengthUnit : one keyword each.
-  static std::pair<Unit, Span> unit(antlr4::ParserRuleContext* ctx) {
-    Token* t = ctx->getStart();
-    switch (t->getType()) {
+  static Unit unit(std::size_t token) {
+    switch (token) {
       case VclParser::K_MPS:
-        return {Unit::kMps, span_of(t)};
+        return Unit::kMps;
       case VclParser::K_KMPS:
       case VclParser::K_KMPH:
-        return {Unit::kKmph, span_of(t)};
+        return Unit::kKmph;
       case VclParser::K_FPS:
-        return {Unit::kFps, span_of(t)};
+        return Unit::kFps;
       case VclParser::K_KNOTS:
-        return {Unit::kKnots, span_of(t)};
+        return Unit::kKnots;
       case VclParser::K_MPH:
-        return {Unit::kMph, span_of(t)};
+        return Unit::kMph;
       case VclParser::K_DEG:
-        return {Unit::kDeg, span_of(t)};
+        return Unit::kDeg;
       case VclParser::K_RAD:
-        return {Unit::kRad, span_of(t)};
+        return Unit::kRad;
       case VclParser::K_SEC:
-        return {Unit::kSec, span_of(t)};
+        return Unit::kSec;
       case VclParser::K_MIN:
-        return {Unit::kMin, span_of(t)};
+        return Unit::kMin;
       case VclParser::K_FT:
-        return {Unit::kFt, span_of(t)};
+        return Unit::kFt;
       default:
-        return {Unit::kM, span_of(t)};
+        return Unit::kM;
     }
   }
 
-  // expr : term ((PLUS | MINUS) term)* ;
-  Expr expr(VclParser::ExprContext* ctx) {
-    const auto& ch = ctx->children;
-    Expr acc = term(dynamic_cast<VclParser::TermContext*>(ch[0]));
-    for (std::size_t i = 1; i + 1 < ch.size(); i += 2) {
-      auto* op = dynamic_cast<antlr4::tree::TerminalNode*>(ch[i]);
+  // expr : (PLUS | MINUS)* operand (binop (PLUS | MINUS)* operand)* ;
+  //        operand : NUMBER | IDENT | LPAREN expr RPAREN
+  // Precedence climbing over the flat children: * and / bind tighter than + and -, both left to
+  // right; signs bind tightest.
+  Expr expr(ParserRuleContext* ctx) {
+    std::size_t i = 0;
+    return binary(ctx, i, 1);
+  }
+
+  static int precedence(std::size_t token) {
+    switch (token) {
+      case VclParser::PLUS:
+      case VclParser::MINUS:
+        return 1;
+      case VclParser::STAR:
+      case VclParser::SLASH:
+        return 2;
+      default:
+        return 0;
+    }
+  }
+
+  Expr binary(ParserRuleContext* ctx, std::size_t& i, int min_precedence) {
+    Expr lhs = signed_operand(ctx, i);
+    // After an operand the next child, if any, is a binary operator.
+    while (i < ctx->children.size()) {
+      Token* op = token_at(ctx, i);
+      const int p = precedence(op->getType());
+      if (p < min_precedence) break;
+      ++i;
+      Expr rhs = binary(ctx, i, p + 1);
       Expr e;
-      e.kind = op->getSymbol()->getType() == VclParser::PLUS ? Expr::Kind::kAdd : Expr::Kind::kSub;
-      e.span = acc.span;
-      e.operands.push_back(std::move(acc));
-      e.operands.push_back(term(dynamic_cast<VclParser::TermContext*>(ch[i + 1])));
-      acc = std::move(e);
-    }
-    return acc;
-  }
-
-  // term : factor ((STAR | SLASH) factor)* ;
-  Expr term(VclParser::TermContext* ctx) {
-    const auto& ch = ctx->children;
-    Expr acc = factor(dynamic_cast<VclParser::FactorContext*>(ch[0]));
-    for (std::size_t i = 1; i + 1 < ch.size(); i += 2) {
-      auto* op = dynamic_cast<antlr4::tree::TerminalNode*>(ch[i]);
-      Expr e;
-      e.kind = op->getSymbol()->getType() == VclParser::STAR ? Expr::Kind::kMul : Expr::Kind::kDiv;
-      e.span = span_of(op->getSymbol());
-      e.operands.push_back(std::move(acc));
-      e.operands.push_back(factor(dynamic_cast<VclParser::FactorContext*>(ch[i + 1])));
-      acc = std::move(e);
-    }
-    return acc;
-  }
-
-  // factor : MINUS factor | PLUS factor | NUMBER | IDENT | LPAREN expr RPAREN ;
-  Expr factor(VclParser::FactorContext* ctx) {
-    Expr e;
-    e.span = span_of(ctx);
-    if (ctx->NUMBER()) {
-      e.kind = Expr::Kind::kNumber;
-      e.number = parse_number(ctx->NUMBER()->getSymbol());
-    } else if (ctx->IDENT()) {
-      e.kind = Expr::Kind::kName;
-      e.name = ctx->IDENT()->getText();
-    } else if (ctx->expr()) {
-      e = expr(ctx->expr());
-    } else if (ctx->factor()) {
-      if (ctx->MINUS()) {
-        e.kind = Expr::Kind::kNeg;
-        e.operands.push_back(factor(ctx->factor()));
-      } else {
-        e = factor(ctx->factor());
+      switch (op->getType()) {
+        case VclParser::PLUS:
+          e.kind = Expr::Kind::kAdd;
+          break;
+        case VclParser::MINUS:
+          e.kind = Expr::Kind::kSub;
+          break;
+        case VclParser::STAR:
+          e.kind = Expr::Kind::kMul;
+          break;
+        default:
+          e.kind = Expr::Kind::kDiv;
+          break;
       }
+      e.span = p == 1 ? lhs.span : span_of(op);
+      e.operands.push_back(std::move(lhs));
+      e.operands.push_back(std::move(rhs));
+      lhs = std::move(e);
+    }
+    return lhs;
+  }
+
+  // (PLUS | MINUS)* (NUMBER | IDENT | LPAREN expr RPAREN), starting at child i; i ends past it.
+  Expr signed_operand(ParserRuleContext* ctx, std::size_t& i) {
+    const std::size_t signs_begin = i;
+    while (precedence(token_at(ctx, i)->getType()) == 1) ++i;
+    const std::size_t signs_end = i;
+    Token* t = token_at(ctx, i);
+    Expr e;
+    switch (t->getType()) {
+      case VclParser::NUMBER:
+        e.number = parse_number(text_of(t));
+        i += 1;
+        break;
+      case VclParser::IDENT:
+        e.kind = Expr::Kind::kName;
+        e.name = std::string(text_of(t));
+        i += 1;
+        break;
+      default:  // LPAREN expr RPAREN
+        e = expr(rule_at(ctx, i + 1));
+        i += 3;
+        break;
+    }
+    e.span = span_of(t);
+    // Signs apply innermost first: - + - 1 is -(+(-(1))).
+    for (std::size_t k = signs_end; k-- > signs_begin;) {
+      Token* sign = token_at(ctx, k);
+      if (sign->getType() == VclParser::MINUS) {
+        Expr neg;
+        neg.kind = Expr::Kind::kNeg;
+        neg.operands.push_back(std::move(e));
+        e = std::move(neg);
+      }
+      e.span = span_of(sign);
     }
     return e;
   }
 
-  static double parse_number(Token* t) {
-    const std::string text = t->getText();
-    return std::strtod(text.c_str(), nullptr);  // the lexer admits only valid literals
+  static double parse_number(std::string_view text) {
+    double v = 0;
+    // The lexer admits only valid literals; out-of-range ones become +-inf and are rejected
+    // by the checker as "too large".
+    const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec == std::errc::result_out_of_range) return std::numeric_limits<double>::infinity();
+    (void)ptr;
+    return v;
   }
 
   const std::string& file_;
   std::vector<Diagnostic>& diagnostics_;
+  std::string_view text_;
+  bool ascii_;
+  std::string scratch_;
 };
 
 ChunkAst parse_chunk(std::string_view text, std::uint32_t first_line, const std::string& file) {
@@ -1027,7 +1125,7 @@ ChunkAst parse_chunk(std::string_view text, std::uint32_t first_line, const std:
         {file, first_line, 1, Severity::kError, std::string("internal parser error: ") + e.what()});
     return result;
   }
-  Converter(file, result.diagnostics).chunk(tree, result.statements);
+  Converter(file, result.diagnostics, text, ascii).chunk(tree, result.statements);
   return result;
 }
 

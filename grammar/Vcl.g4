@@ -26,7 +26,12 @@ statement
   : constDecl
   | waypointDecl
   | repeatBlock
-  | command
+  | takeoffTo
+  | hover
+  | flyTo
+  | moveTo
+  | bankToTurn
+  | land
   ;
 
 constDecl    : K_CONST IDENT ASSIGN expr ;
@@ -35,21 +40,14 @@ repeatBlock  : K_REPEAT expr NEWLINE* block ;
 block        : LBRACE (statement | sep)* RBRACE ;
 
 // ---- the flight commands of Figure 5 ----------------------------------------------------
+// Units and frames are written inline rather than as rules of their own: a rule costs a parse
+// tree node per use, and the error messages name the expected set just the same.
 
-command
-  : takeoffTo
-  | hover
-  | flyTo
-  | moveTo
-  | bankToTurn
-  | land
-  ;
-
-takeoffTo  : K_TAKEOFFTO coord frame ;
-hover      : K_HOVER coord frame headingSpec? duration ;
-flyTo      : K_FLYTO coord frame flyOption* ;
-moveTo     : K_MOVETO coord frame moveOption* ;
-bankToTurn : K_BANKTOTURN angle bankOption* ;
+takeoffTo  : K_TAKEOFFTO coord (K_ABS | K_REL) ;
+hover      : K_HOVER coord (K_ABS | K_REL) headingSpec? expr (K_SEC | K_MIN) ;
+flyTo      : K_FLYTO coord (K_ABS | K_REL) flyOption* ;
+moveTo     : K_MOVETO coord (K_ABS | K_REL) moveOption* ;
+bankToTurn : K_BANKTOTURN expr (K_DEG | K_RAD) bankOption* ;
 land       : K_LAND ;
 
 flyOption
@@ -68,30 +66,24 @@ moveOption
 
 // Figure 5 writes the keywords as optional: {{radius} (radius) {m,ft}} {{vel} (velocity) ...}.
 bankOption
-  : K_RADIUS length
+  : K_RADIUS expr (K_M | K_FT)
   | velocitySpec
-  | expr (lengthUnit | velocityUnit)
+  | expr (K_M | K_FT | K_MPS | K_KMPS | K_KMPH | K_FPS | K_KNOTS | K_MPH)
   ;
 
 // ---- operands ---------------------------------------------------------------------------
 
 coord        : LPAREN expr COMMA expr COMMA expr RPAREN | IDENT ;
-frame        : K_ABS | K_REL ;
-headingSpec  : K_HEADING ASSIGN angle ;
-velocitySpec : K_VEL expr velocityUnit ;
-duration     : expr timeUnit ;
-angle        : expr angleUnit ;
-length       : expr lengthUnit ;
+headingSpec  : K_HEADING ASSIGN expr (K_DEG | K_RAD) ;
+velocitySpec : K_VEL expr (K_MPS | K_KMPS | K_KMPH | K_FPS | K_KNOTS | K_MPH) ;
 
-velocityUnit : K_MPS | K_KMPS | K_KMPH | K_FPS | K_KNOTS | K_MPH ;
-angleUnit    : K_DEG | K_RAD ;
-timeUnit     : K_SEC | K_MIN ;
-lengthUnit   : K_M | K_FT ;
-
-// Constant expressions, precedence climbing written out so every decision is LL(1).
-expr   : term ((PLUS | MINUS) term)* ;
-term   : factor ((STAR | SLASH) factor)* ;
-factor : MINUS factor | PLUS factor | NUMBER | IDENT | LPAREN expr RPAREN ;
+// A constant expression: operands with optional signs, joined by + - * /. The grammar fixes
+// what is valid; precedence (* / over + -, left to right, signs binding tightest) is applied
+// when the front end builds the AST, so a literal costs one parse tree node, not three.
+expr
+  : (PLUS | MINUS)* (NUMBER | IDENT | LPAREN expr RPAREN)
+    ((PLUS | MINUS | STAR | SLASH) (PLUS | MINUS)* (NUMBER | IDENT | LPAREN expr RPAREN))*
+  ;
 
 // ---- lexer ------------------------------------------------------------------------------
 

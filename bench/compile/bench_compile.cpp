@@ -35,11 +35,22 @@ std::string generate_mission(std::size_t commands) {
       case 2:
         std::snprintf(line, sizeof line, "FlyTo (%.1f, %.1f, -12.5) abs vel 5 mps passby\n", x, y);
         break;
-      case 3: std::snprintf(line, sizeof line, "FlyTo (%.1f, %.1f, -15) abs stopover heading=45 deg\n", x, y); break;
-      case 4: std::snprintf(line, sizeof line, "Hover (%.1f, %.1f, -12) abs 2 sec\n", x, y); break;
-      case 5: std::snprintf(line, sizeof line, "MoveTo (%.1f, %.1f, -12) abs vel 3 mps\n", x, y); break;
-      case 6: std::snprintf(line, sizeof line, "FlyTo (2, -1.5, 0) rel vel 4 mps autoheading\n"); break;
-      default: std::snprintf(line, sizeof line, "FlyTo (%.1f, %.1f, -10) abs\n", x, y); break;
+      case 3:
+        std::snprintf(line, sizeof line, "FlyTo (%.1f, %.1f, -15) abs stopover heading=45 deg\n", x,
+                      y);
+        break;
+      case 4:
+        std::snprintf(line, sizeof line, "Hover (%.1f, %.1f, -12) abs 2 sec\n", x, y);
+        break;
+      case 5:
+        std::snprintf(line, sizeof line, "MoveTo (%.1f, %.1f, -12) abs vel 3 mps\n", x, y);
+        break;
+      case 6:
+        std::snprintf(line, sizeof line, "FlyTo (2, -1.5, 0) rel vel 4 mps autoheading\n");
+        break;
+      default:
+        std::snprintf(line, sizeof line, "FlyTo (%.1f, %.1f, -10) abs\n", x, y);
+        break;
     }
     s += line;
   }
@@ -81,11 +92,11 @@ void child(std::size_t commands, unsigned threads, int fd) {
   s.ok = r.ok;
   s.instructions = r.program.code.size();
   s.commands_per_s = static_cast<double>(commands) / s.seconds;
-  const std::string out = nlohmann::json{{"commands", s.commands}, {"bytes", s.bytes},
-                                         {"seconds", s.seconds}, {"ok", s.ok},
-                                         {"instructions", s.instructions},
-                                         {"baseline_rss_mib", s.baseline_rss_mib}}
-                              .dump();
+  const std::string out =
+      nlohmann::json{{"commands", s.commands},         {"bytes", s.bytes},
+                     {"seconds", s.seconds},           {"ok", s.ok},
+                     {"instructions", s.instructions}, {"baseline_rss_mib", s.baseline_rss_mib}}
+          .dump();
   if (write(fd, out.data(), out.size()) < 0) std::_Exit(3);
   std::_Exit(r.ok ? 0 : 4);
 }
@@ -102,7 +113,8 @@ bool run_one(std::size_t commands, unsigned threads, Sample& s) {
   close(fds[1]);
   std::string text;
   char buf[4096];
-  for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n; (n = read(fds[0], buf, sizeof buf)) > 0;)
+    text.append(buf, static_cast<std::size_t>(n));
   close(fds[0]);
   int status = 0;
   rusage ru{};
@@ -158,10 +170,17 @@ int main(int argc, char** argv) {
                   s.peak_rss_mib, s.baseline_rss_mib);
       std::fflush(stdout);
     }
-    results.push_back({{"commands", s.commands}, {"source_bytes", s.bytes}, {"seconds", s.seconds},
-                       {"commands_per_s", s.commands_per_s}, {"peak_rss_mib", s.peak_rss_mib},
-                       {"rss_before_compile_mib", s.baseline_rss_mib}, {"instructions", s.instructions}});
+    results.push_back({{"commands", s.commands},
+                       {"source_bytes", s.bytes},
+                       {"seconds", s.seconds},
+                       {"commands_per_s", s.commands_per_s},
+                       {"peak_rss_mib", s.peak_rss_mib},
+                       {"rss_before_compile_mib", s.baseline_rss_mib},
+                       {"instructions", s.instructions}});
   }
-  if (json) std::printf("%s\n", nlohmann::json{{"benchmark", "vclc compile"}, {"results", results}}.dump(2).c_str());
+  if (json)
+    std::printf(
+        "%s\n",
+        nlohmann::json{{"benchmark", "vclc compile"}, {"results", results}}.dump(2).c_str());
   return 0;
 }

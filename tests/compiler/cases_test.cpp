@@ -36,10 +36,12 @@ std::vector<Expectation> expectations(const std::string& source) {
   std::istringstream in(source);
   std::string line;
   std::uint32_t n = 0;
-  const auto eof_line = static_cast<std::uint32_t>(std::count(source.begin(), source.end(), '\n') + 1);
+  const auto eof_line =
+      static_cast<std::uint32_t>(std::count(source.begin(), source.end(), '\n') + 1);
   while (std::getline(in, line)) {
     ++n;
-    for (auto it = std::sregex_iterator(line.begin(), line.end(), re); it != std::sregex_iterator(); ++it) {
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), re); it != std::sregex_iterator();
+         ++it) {
       Expectation e;
       e.severity = (*it)[1];
       if ((*it)[2] == "EOF") {
@@ -58,7 +60,8 @@ std::vector<Expectation> expectations(const std::string& source) {
 
 std::vector<fs::path> case_files() {
   std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(fs::path(FMS_SOURCE_DIR) / "tests/compiler/cases")) {
+  for (const auto& entry :
+       fs::directory_iterator(fs::path(FMS_SOURCE_DIR) / "tests/compiler/cases")) {
     if (entry.path().extension() == ".vcl") files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
@@ -85,16 +88,16 @@ TEST_P(CaseTest, DiagnosticsMatchInlineExpectations) {
       matched[i] = found = true;
       break;
     }
-    EXPECT_TRUE(found) << options.file_name << ":" << e.line << ":" << e.col << ": expected " << e.severity
-                       << " containing \"" << e.text << "\"";
+    EXPECT_TRUE(found) << options.file_name << ":" << e.line << ":" << e.col << ": expected "
+                       << e.severity << " containing \"" << e.text << "\"";
   }
   for (std::size_t i = 0; i < result.diagnostics.size(); ++i) {
     const Diagnostic& d = result.diagnostics[i];
     EXPECT_TRUE(matched[i]) << "unexpected " << fms::compiler::severity_name(d.severity) << " at "
                             << d.file << ":" << d.line << ":" << d.col << ": " << d.message;
   }
-  const bool expects_error = std::any_of(expected.begin(), expected.end(),
-                                         [](const Expectation& e) { return e.severity == "error"; });
+  const bool expects_error = std::any_of(
+      expected.begin(), expected.end(), [](const Expectation& e) { return e.severity == "error"; });
   EXPECT_EQ(result.ok, !expects_error);
   EXPECT_EQ(result.program.code.empty(), expects_error);
 }

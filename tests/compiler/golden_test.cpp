@@ -37,7 +37,8 @@ TEST_P(GoldenTest, DisassemblyMatchesGolden) {
   options.file_name = "missions/" + GetParam().filename().string();
   const auto result = fms::compiler::compile(read(GetParam()), options);
   ASSERT_TRUE(result.ok) << "missions must compile cleanly";
-  for (const auto& d : result.diagnostics) ADD_FAILURE() << "missions compile without warnings: " << d.message;
+  for (const auto& d : result.diagnostics)
+    ADD_FAILURE() << "missions compile without warnings: " << d.message;
 
   // Through the encoder and the loader, so the golden file covers the round trip.
   const auto loaded = fms::bytecode::load(fms::bytecode::encode(result.program), options.file_name);
@@ -45,12 +46,14 @@ TEST_P(GoldenTest, DisassemblyMatchesGolden) {
   const std::string text = fms::bytecode::disassemble(loaded.program) +
                            fms::bytecode::program_json(loaded.program).dump(1) + "\n";
 
-  const fs::path golden = fs::path(FMS_SOURCE_DIR) / "tests/compiler/golden" / (GetParam().stem().string() + ".disasm");
+  const fs::path golden =
+      fs::path(FMS_SOURCE_DIR) / "tests/compiler/golden" / (GetParam().stem().string() + ".disasm");
   if (std::getenv("FMS_UPDATE_GOLDEN")) {
     std::ofstream(golden, std::ios::binary) << text;
     GTEST_SKIP() << "golden file rewritten: " << golden;
   }
-  ASSERT_TRUE(fs::exists(golden)) << "missing golden file " << golden << " (run with FMS_UPDATE_GOLDEN=1)";
+  ASSERT_TRUE(fs::exists(golden)) << "missing golden file " << golden
+                                  << " (run with FMS_UPDATE_GOLDEN=1)";
   EXPECT_EQ(text, read(golden));
 }
 

@@ -29,9 +29,10 @@ std::vector<std::string> seeds() {
   return out;
 }
 
-const char* const kTokens[] = {"FlyTo", "(", ")", ",", "abs", "rel", "vel", "mps", "{", "}",
-                               "repeat", "\n", ";", "-", "*", "/", "1e308", "0", "heading=", "deg",
-                               "BankToTurn", "Land", "const", "waypoint", "#", "\xc3", "\x00", "9999999"};
+const char* const kTokens[] = {
+    "FlyTo",      "(",    ")",     ",",        "abs", "rel",  "vel",   "mps",    "{",        "}",
+    "repeat",     "\n",   ";",     "-",        "*",   "/",    "1e308", "0",      "heading=", "deg",
+    "BankToTurn", "Land", "const", "waypoint", "#",   "\xc3", "\x00",  "9999999"};
 
 std::string mutate(std::string s, std::mt19937& rng) {
   std::uniform_int_distribution<int> kind(0, 4);
@@ -39,11 +40,21 @@ std::string mutate(std::string s, std::mt19937& rng) {
   for (int e = 0; e < edits && !s.empty(); ++e) {
     const std::size_t at = rng() % s.size();
     switch (kind(rng)) {
-      case 0: s.erase(at, 1 + rng() % 8); break;
-      case 1: s.insert(at, kTokens[rng() % std::size(kTokens)]); break;
-      case 2: s[at] = static_cast<char>(rng() & 0xFF); break;
-      case 3: s.insert(at, s.substr(rng() % s.size(), rng() % 40)); break;
-      default: s.resize(at); break;
+      case 0:
+        s.erase(at, 1 + rng() % 8);
+        break;
+      case 1:
+        s.insert(at, kTokens[rng() % std::size(kTokens)]);
+        break;
+      case 2:
+        s[at] = static_cast<char>(rng() & 0xFF);
+        break;
+      case 3:
+        s.insert(at, s.substr(rng() % s.size(), rng() % 40));
+        break;
+      default:
+        s.resize(at);
+        break;
     }
   }
   return s;
@@ -92,9 +103,15 @@ TEST(Mutation, LoaderAcceptsOrRejectsCleanly) {
     for (int e = 0; e < edits; ++e) {
       const std::size_t at = rng() % bytes.size();
       switch (rng() % 3) {
-        case 0: bytes[at] = static_cast<std::uint8_t>(rng()); break;
-        case 1: bytes.resize(at); break;
-        default: bytes.insert(bytes.begin() + static_cast<long>(at), static_cast<std::uint8_t>(rng())); break;
+        case 0:
+          bytes[at] = static_cast<std::uint8_t>(rng());
+          break;
+        case 1:
+          bytes.resize(at);
+          break;
+        default:
+          bytes.insert(bytes.begin() + static_cast<long>(at), static_cast<std::uint8_t>(rng()));
+          break;
       }
       if (bytes.empty()) break;
     }
@@ -103,7 +120,8 @@ TEST(Mutation, LoaderAcceptsOrRejectsCleanly) {
       const std::span<const std::uint8_t> body(bytes.data() + fms::bytecode::kHeaderSize,
                                                bytes.size() - fms::bytecode::kHeaderSize);
       const std::uint32_t crc = fms::bytecode::crc32(body);
-      for (int k = 0; k < 4; ++k) bytes[28 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(crc >> (8 * k));
+      for (int k = 0; k < 4; ++k)
+        bytes[28 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(crc >> (8 * k));
     }
     fms::bytecode::LoadResult r;
     ASSERT_NO_THROW(r = fms::bytecode::load(bytes, "mutant.vclb"));

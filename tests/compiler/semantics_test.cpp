@@ -46,7 +46,8 @@ TEST(Units, VelocitiesConvertToMetresPerSecond) {
 TEST(Units, AnglesDurationsAndLengths) {
   EXPECT_NEAR(only("Hover (0,0,-10) abs heading=90 deg 1 sec").heading, kPi / 2, 1e-12);
   EXPECT_NEAR(only("Hover (0,0,-10) abs heading=1 rad 1 sec").heading, 1.0, 1e-12);
-  EXPECT_NEAR(only("Hover (0,0,-10) abs heading=270 deg 1 sec").heading, -kPi / 2, 1e-12);  // wrapped
+  EXPECT_NEAR(only("Hover (0,0,-10) abs heading=270 deg 1 sec").heading, -kPi / 2,
+              1e-12);  // wrapped
   EXPECT_DOUBLE_EQ(only("Hover (0,0,-10) abs 2 min").duration, 120.0);
   EXPECT_NEAR(only("BankToTurn 90 deg radius 50 ft").radius, 15.24, 1e-12);
   EXPECT_NEAR(only("BankToTurn -45 deg 20 m").turn, -kPi / 4, 1e-12);
@@ -80,7 +81,8 @@ TEST(Frames, RelAndAbsAreEncoded) {
 }
 
 TEST(Expressions, FoldWithPrecedenceAndConstants) {
-  const auto r = compile("const A = 2\nconst B = -(A + 1) * 2 - 4 / 2\nFlyTo (B, A * A, -10 + 1) abs");
+  const auto r =
+      compile("const A = 2\nconst B = -(A + 1) * 2 - 4 / 2\nFlyTo (B, A * A, -10 + 1) abs");
   ASSERT_TRUE(r.ok);
   EXPECT_DOUBLE_EQ(r.program.code[0].x, -8.0);
   EXPECT_DOUBLE_EQ(r.program.code[0].y, 4.0);
@@ -94,7 +96,8 @@ TEST(Waypoints, StandWhereverACoordinateGoes) {
 }
 
 TEST(Repeat, EncodesLoopWithTargetsAndLines) {
-  const auto r = compile("repeat 3 {\n  FlyTo (1,0,0) rel\n  repeat 2 { Hover (0,0,0) rel 1 sec }\n}");
+  const auto r =
+      compile("repeat 3 {\n  FlyTo (1,0,0) rel\n  repeat 2 { Hover (0,0,0) rel 1 sec }\n}");
   ASSERT_TRUE(r.ok);
   const auto& c = r.program.code;
   ASSERT_EQ(c.size(), 6u);
@@ -111,7 +114,8 @@ TEST(Repeat, EncodesLoopWithTargetsAndLines) {
 }
 
 TEST(Separators, NewlinesSemicolonsAndComments) {
-  const auto r = compile("FlyTo (1,0,-10) abs; Hover (1,0,-10) abs 1 sec # c\n\n// c\n\r\nLand\r\n");
+  const auto r =
+      compile("FlyTo (1,0,-10) abs; Hover (1,0,-10) abs 1 sec # c\n\n// c\n\r\nLand\r\n");
   ASSERT_TRUE(r.ok);
   EXPECT_EQ(r.program.code.size(), 3u);
   EXPECT_EQ(r.program.code[2].line, 5u);

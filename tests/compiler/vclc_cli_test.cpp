@@ -30,7 +30,9 @@ ToolRun vclc(const std::string& args) {
   return r;
 }
 
-std::string src(const std::string& rel) { return std::string(FMS_SOURCE_DIR) + "/" + rel; }
+std::string src(const std::string& rel) {
+  return std::string(FMS_SOURCE_DIR) + "/" + rel;
+}
 
 fs::path tmp_dir() {
   fs::path d = fs::temp_directory_path() / ("vclc_cli_" + std::to_string(getpid()));
@@ -53,7 +55,8 @@ TEST(Vclc, CompilesEveryMissionAndDisassemblesTheBytecode) {
       EXPECT_TRUE(ins.contains("command"));
     }
     // The disassembly of the source and of its bytecode agree.
-    const auto from_source = nlohmann::json::parse(vclc("--disasm --json " + e.path().string()).out);
+    const auto from_source =
+        nlohmann::json::parse(vclc("--disasm --json " + e.path().string()).out);
     EXPECT_EQ(from_source["instructions"], j["instructions"]);
   }
   fs::remove_all(dir);
@@ -105,7 +108,8 @@ TEST(Vclc, RejectsCorruptedBytecodeWithTheVerifiersMessage) {
   f.close();
   const ToolRun r = vclc("--disasm --json " + out.string());
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(nlohmann::json::parse(r.out)["error"].get<std::string>().find("bad bytecode (checksum mismatch"),
+  EXPECT_NE(nlohmann::json::parse(r.out)["error"].get<std::string>().find(
+                "bad bytecode (checksum mismatch"),
             std::string::npos);
   fs::remove_all(dir);
 }
@@ -114,9 +118,11 @@ TEST(Vclc, VehicleProfileChangesTheVerdict) {
   const fs::path dir = tmp_dir();
   const fs::path profile = dir / "slow.json";
   std::ofstream(profile) << R"({"name": "slow", "max_speed_mps": 3, "cruise_speed_mps": 2})";
-  EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status, 1);
+  EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status,
+            1);
   std::ofstream(profile) << R"({"max_speed_mps": 3,)";
-  EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status, 1);
+  EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status,
+            1);
   fs::remove_all(dir);
 }
 

@@ -12,7 +12,7 @@ Hover (0, 0, ALT) abs 0 sec            # error@23: the duration must be positive
 Hover (0, 0, ALT) abs -2 min           # error@23: the duration must be positive, got -2
 FlyTo (0, 0, ALT) abs vel 0 mps        # error@27: the velocity must be positive, got 0
 FlyTo (0, 0, ALT) abs vel 30 mps       # error@27: velocity 30 m/s exceeds the vehicle's maximum speed of 10 m/s
-FlyTo (0, 0, 10 / (2 - 2)) abs         # error@20: division by zero
+FlyTo (0, 0, 10 / (2 - 2)) abs         # error@19: division by zero
 BankToTurn 0 deg                       # error@12: a heading change of 0 turns nothing
 BankToTurn 90 deg radius -3 m          # error@26: the radius must be positive, got -3
 BankToTurn 90 deg radius 2 m vel 6 mps # error@26: radius 2 m is tighter than the vehicle can turn at 6 m/s

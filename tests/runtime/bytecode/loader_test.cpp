@@ -42,8 +42,10 @@ Program sample() {
 }
 
 std::vector<std::uint8_t> with_crc(std::vector<std::uint8_t> b) {
-  const std::uint32_t crc = crc32(std::span<const std::uint8_t>(b.data() + kHeaderSize, b.size() - kHeaderSize));
-  for (int k = 0; k < 4; ++k) b[28 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(crc >> (8 * k));
+  const std::uint32_t crc =
+      crc32(std::span<const std::uint8_t>(b.data() + kHeaderSize, b.size() - kHeaderSize));
+  for (int k = 0; k < 4; ++k)
+    b[28 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(crc >> (8 * k));
   return b;
 }
 
@@ -183,7 +185,8 @@ TEST(Loader, ImpossibleInstructionCountDoesNotAllocate) {
 
 TEST(Crc32, KnownValue) {
   const std::string s = "123456789";
-  EXPECT_EQ(crc32(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()), s.size())),
+  EXPECT_EQ(crc32(std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(s.data()),
+                                                s.size())),
             0xCBF43926u);
 }
 

@@ -14,7 +14,8 @@ TEST(Profile, EmptyObjectGivesDefaults) {
 }
 
 TEST(Profile, OverridesAndGeofence) {
-  const auto r = parse_profile(R"({"name": "x", "max_speed_mps": 7, "geofence": {"x_max_m": 50}})", "p.json");
+  const auto r =
+      parse_profile(R"({"name": "x", "max_speed_mps": 7, "geofence": {"x_max_m": 50}})", "p.json");
   ASSERT_TRUE(r.ok) << r.error;
   EXPECT_EQ(r.profile.name, "x");
   EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, 7);
