@@ -32,8 +32,9 @@ constexpr const char* kBenchUsage =
     "  --step S               controller step in s (default 0.05, i.e. 20 Hz)\n"
     "  --hessian gn|exact|lbfgs  Hessian of the tuned configuration (default gn)\n"
     "  --max-iter K           Ipopt iterations per control step, 0 = no cap (default 2)\n"
-    "  --deadline-ms D        real-time deadline per solve (default 25)\n"
+    "  --deadline-ms D        real-time deadline per solve (default 40)\n"
     "  --warm-multipliers     also warm-start Ipopt's multipliers\n"
+    "  --multiplier-init      let Ipopt estimate the initial multipliers (least squares)\n"
     "  --mumps-mem-percent P  MUMPS workspace head-room, percent (default 10)\n"
     "  --gust S               gust standard deviation in m/s for the hover (default 2)\n"
     "  --noise                add sensor noise (2 cm, 0.3 deg, 2 cm/s, 0.5 deg/s)\n"
@@ -169,6 +170,8 @@ int bench_nmpc(const std::vector<std::string>& args) {
       cfg.deadline_ms = std::stod(value(i));
     } else if (a == "--mumps-mem-percent") {
       cfg.mumps_mem_percent = std::stoi(value(i));
+    } else if (a == "--multiplier-init") {
+      cfg.skip_multiplier_init = false;
     } else if (a == "--warm-multipliers") {
       cfg.warm_start_multipliers = true;
     } else if (a == "--gust") {

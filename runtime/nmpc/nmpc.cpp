@@ -515,6 +515,11 @@ void set_options(Ipopt::IpoptApplication& app, const NmpcConfig& c) {
   o.SetStringValue("check_derivatives_for_naninf", "no");
   // MUMPS's default reserves 10x its workspace estimate, allocated afresh per factorisation.
   o.SetIntegerValue("mumps_mem_percent", c.mumps_mem_percent);
+  if (c.skip_multiplier_init) {
+    // The least-squares estimate of the initial constraint multipliers costs one extra KKT
+    // factorisation per solve; the multipliers start at zero instead.
+    o.SetNumericValue("constr_mult_init_max", 0.0);
+  }
   if (c.warm_start) {
     // A shifted plan is already close: start the barrier small and do not push it far inside.
     o.SetNumericValue("mu_init", 1e-3);

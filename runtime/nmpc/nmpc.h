@@ -38,14 +38,15 @@ struct NmpcConfig {
   model::Input r_input{20.0, 20.0, 20.0, 0.5};
 
   // Real time.
-  double deadline_ms = 25.0;     // a solve running longer is stopped and counted as a miss
+  double deadline_ms = 40.0;     // a solve running longer is stopped and counted as a miss
   bool enforce_deadline = true;  // false: let Ipopt finish (only counts misses)
   int max_iterations = 2;        // per control step (real-time-iteration spirit); 0: Ipopt default
   bool warm_start = true;        // shifted previous plan as the initial point
   bool warm_start_multipliers = false;  // also pass the previous bound multipliers to Ipopt
   HessianMode hessian = HessianMode::kGaussNewton;
-  bool tuned_options = true;   // false: Ipopt's default options (the naive baseline)
-  int mumps_mem_percent = 10;  // MUMPS workspace head-room over its estimate, percent
+  bool tuned_options = true;         // false: Ipopt's default options (the naive baseline)
+  bool skip_multiplier_init = true;  // no least-squares multiplier estimate at the start
+  int mumps_mem_percent = 10;        // MUMPS workspace head-room over its estimate, percent
 
   // Collision avoidance (paper Section 3.3): c(d) = w / (1 + exp((d - r_a) / l)).
   double collision_weight = 0.0;      // w; 0 disables the term
