@@ -273,7 +273,8 @@ std::vector<std::uint8_t> encode(const Program& program) {
   for (const Instruction& ins : program.code) w.u32(ins.line);
   const std::span<const std::uint8_t> body(out.data() + kHeaderSize, out.size() - kHeaderSize);
   const auto patch_u32 = [&](std::size_t at, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) out[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      out[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
   };
   const std::uint32_t crc = crc32(body);
   patch_u32(kHeaderSize - 8, static_cast<std::uint32_t>(body.size()));

@@ -1,6 +1,7 @@
 #include "disasm.h"
 
 #include <cinttypes>
+#include <cstdarg>
 #include <cstdio>
 #include <numbers>
 
@@ -32,9 +33,12 @@ bool has_operand(const OpcodeInfo& oi, Operand kind) {
   return false;
 }
 
-void appendf(std::string& out, const char* fmt, auto... args) {
+__attribute__((format(printf, 2, 3))) void appendf(std::string& out, const char* fmt, ...) {
   char buf[160];
-  const int n = std::snprintf(buf, sizeof buf, fmt, args...);
+  va_list args;
+  va_start(args, fmt);
+  const int n = std::vsnprintf(buf, sizeof buf, fmt, args);
+  va_end(args);
   if (n > 0) out.append(buf, std::min<std::size_t>(static_cast<std::size_t>(n), sizeof buf - 1));
 }
 

@@ -50,3 +50,17 @@ TEST(Profile, MissingFileIsAnIoError) {
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.io_error);
 }
+
+TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
+  const auto r =
+      fms::profile::load_profile(std::string(FMS_SOURCE_DIR) + "/docs/vehicle-profile.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  const fms::profile::VehicleProfile d;
+  EXPECT_EQ(r.profile.name, d.name);
+  EXPECT_DOUBLE_EQ(r.profile.cruise_speed_mps, d.cruise_speed_mps);
+  EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, d.max_speed_mps);
+  EXPECT_DOUBLE_EQ(r.profile.max_bank_deg, d.max_bank_deg);
+  EXPECT_DOUBLE_EQ(r.profile.floor_m, d.floor_m);
+  EXPECT_DOUBLE_EQ(r.profile.pass_radius_m, d.pass_radius_m);
+  EXPECT_DOUBLE_EQ(r.profile.geofence.y_min_m, d.geofence.y_min_m);
+}

@@ -1,0 +1,19 @@
+// libFuzzer target: the bytecode loader on arbitrary bytes. It must never crash, and whatever
+// it accepts must verify and re-encode to the same bytes.
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+
+#include "bytecode.h"
+#include "disasm.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const auto r = fms::bytecode::load(std::span<const std::uint8_t>(data, size), "fuzz.vclb");
+  if (r.ok) {
+    if (!fms::bytecode::verify(r.program).empty()) std::abort();
+    const auto again = fms::bytecode::encode(r.program);
+    if (again.size() != size || !std::equal(again.begin(), again.end(), data)) std::abort();
+    (void)fms::bytecode::disassemble(r.program);
+  }
+  return 0;
+}
