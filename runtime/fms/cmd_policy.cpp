@@ -144,6 +144,7 @@ int cmd_policy(const std::vector<std::string>& args) {
                       {"distribution", dist}};
       const long long upper = (r.stats.last_call_instructions + 1) * fs::kInstructionGranularity;
       out["act_instructions_below"] = upper;
+      out["probe_vcl"] = r.probe_vcl;
       out["memory_bytes"] = r.stats.memory_bytes;
       out["peak_memory_bytes"] = r.stats.peak_memory_bytes;
       summary = "policy '" + r.name + "'\n  params: " + params_text(r.params) +
@@ -152,6 +153,7 @@ int cmd_policy(const std::vector<std::string>& args) {
                 std::to_string(upper) + " instructions; memory " +
                 std::to_string(r.stats.memory_bytes) + " bytes (peak " +
                 std::to_string(r.stats.peak_memory_bytes) + ")";
+      for (const std::string& v : r.probe_vcl) summary += "\n  probe VCL (not sent; not compiled, no compiler linked yet): " + v;
     } else if (opt.kind == "reward") {
       auto r = fs::RewardScript::load(source, overrides, {}, hooks);
       const std::vector<double> w = r->weights(10, 10, 0);

@@ -481,8 +481,15 @@ Uniform01 probe_uniform(std::uint64_t seed) {
 
 CheckResult check_policy(const Source& source, const Params& overrides, Limits limits,
                          HostHooks hooks) {
-  std::unique_ptr<Policy> p = Policy::load(source, overrides, limits, std::move(hooks));
   CheckResult r;
+  // The dry run must never command the vehicle: fms.vcl only checks and records.
+  HostHooks dry;
+  dry.log = std::move(hooks.log);
+  dry.vcl = [&r, check = std::move(hooks.vcl_check)](std::string_view text) {
+    if (check) check(text);
+    r.probe_vcl.emplace_back(text);
+  };
+  std::unique_ptr<Policy> p = Policy::load(source, overrides, limits, std::move(dry));
   r.name = p->name();
   r.params = p->params();
   r.probe_decision = p->act(probe_view(), probe_uniform());

@@ -123,8 +123,11 @@ Source read_source(const std::string& path);
 // Services the embedding code offers to scripts. With no vcl handler, fms.vcl raises
 // "fms.vcl: no vehicle link in this context". The vcl handler reports a rejected command by
 // throwing std::runtime_error with the compiler's diagnostic; the script sees a Lua error.
+// Dry runs (check_policy, and so every swap) never call vcl: they call vcl_check (compile
+// and check only, same error convention) if set, and otherwise accept the text unchecked.
 struct HostHooks {
   std::function<void(std::string_view)> vcl;
+  std::function<void(std::string_view)> vcl_check;
   std::function<void(std::string_view)> log;  // print() and fms.log(); null discards
 };
 
@@ -182,6 +185,7 @@ struct CheckResult {
   Params params;
   Decision probe_decision;
   ScriptStats stats;
+  std::vector<std::string> probe_vcl;  // what the dry run passed to fms.vcl (not sent)
 };
 CheckResult check_policy(const Source& source, const Params& overrides = {}, Limits limits = {},
                          HostHooks hooks = {});

@@ -50,6 +50,33 @@ TEST(PolicySlot, SwapValidatesFirstAndKeepsTheRunningPolicyOnFailure) {
                       K::kApi, "declares no parameter 'z'");
 }
 
+TEST(PolicySlot, TheDryRunChecksVclButNeverSendsIt) {
+  std::vector<std::string> sent, checked;
+  HostHooks hooks;
+  hooks.vcl = [&sent](std::string_view t) { sent.emplace_back(t); };
+  hooks.vcl_check = [&checked](std::string_view t) {
+    if (t.find("Land") == std::string_view::npos)
+      throw std::runtime_error("1:1: error: expected a command");
+    checked.emplace_back(t);
+  };
+  PolicySlot slot({}, hooks);
+  slot.swap(src("return {name='lander', act=function() fms.vcl('Land') return 0 end}"));
+  EXPECT_TRUE(sent.empty());  // validation did not reach the vehicle
+  EXPECT_EQ(checked.size(), 1u);
+  slot.act(probe_view(), probe_uniform());
+  ASSERT_EQ(sent.size(), 1u);
+  EXPECT_EQ(sent[0], "Land");
+  expect_script_error(
+      [&] { slot.swap(src("return {name='x', act=function()\n fms.vcl('Jump') end}")); },
+      K::kRuntime, "t.lua:2: fms.vcl: 1:1: error: expected a command");
+  EXPECT_EQ(slot.running_name(), "lander");
+  EXPECT_EQ(sent.size(), 1u);
+  const CheckResult r =
+      check_policy(src("return {name='v', act=function() fms.vcl('Hover') return 0 end}"));
+  ASSERT_EQ(r.probe_vcl.size(), 1u);  // no checker: accepted, recorded, not sent
+  EXPECT_EQ(r.probe_vcl[0], "Hover");
+}
+
 TEST(PolicySlot, RollbackRestoresThePreviousPolicy) {
   PolicySlot slot;
   EXPECT_FALSE(slot.rollback());
