@@ -153,7 +153,8 @@ int cmd_policy(const std::vector<std::string>& args) {
                 std::to_string(upper) + " instructions; memory " +
                 std::to_string(r.stats.memory_bytes) + " bytes (peak " +
                 std::to_string(r.stats.peak_memory_bytes) + ")";
-      for (const std::string& v : r.probe_vcl) summary += "\n  probe VCL (not sent; not compiled, no compiler linked yet): " + v;
+      for (const std::string& v : r.probe_vcl)
+        summary += "\n  probe VCL (not sent; not compiled, no compiler linked yet): " + v;
     } else if (opt.kind == "reward") {
       auto r = fs::RewardScript::load(source, overrides, {}, hooks);
       const std::vector<double> w = r->weights(10, 10, 0);
