@@ -264,7 +264,7 @@ TEST(Abuse, ScriptsCannotSeeEachOthersGlobals) {
   EXPECT_EQ(b->act(probe_view(), probe_uniform()).action, Action::kN);
 }
 
-TEST(Abuse, CtxIsOnlyUsableDuringACall) {
+TEST(Abuse, CtxIsOneObjectAcrossCallsAndCoroutines) {
   auto p =
       Policy::load(src("local saved\nreturn {name='c', act=function(ctx)\n"
                        "if saved then return saved.belief(1, 1) > 0 and 0 or 1 end\n"
