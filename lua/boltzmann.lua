@@ -7,6 +7,7 @@
 --   f3: evader mass over the region R(x, u) ahead of the move (cells less than 45 degrees off
 --       u's heading), weighted gamma3^d / n_d by distance d from the next cell (n_d: cells of R at
 --       distance d), so that smaller heading changes are preferred.
+-- f2 uses ctx.frontier_mass and f3 is ctx.heading_mass, both computed in C++.
 -- The host samples the returned distribution with its own random stream. With alpha2 = alpha4
 -- = alpha5 = alpha6 = 0 and T = 1 the policy is stochastic greedy with respect to p_e.
 local P = {
@@ -16,9 +17,6 @@ local P = {
     beta = 20.0, gamma2 = 0.8, gamma3 = 0.8, T = 3,
   },
 }
-
-local DX = { [0] = 0, 0, 1, 1, 1, 0, -1, -1, -1 }
-local DY = { [0] = 0, -1, -1, 0, 1, 1, 1, 0, -1 }
 
 local function f1(ctx, nx, ny)
   local s = 0
@@ -51,31 +49,6 @@ local function f2(ctx, nx, ny)
   return sum
 end
 
-local function f3(ctx, x, y, a, nx, ny)
-  if a == fms.STAY then
-    return 0.0
-  end
-  local ux, uy = DX[a], DY[a]
-  local ulen = math.sqrt(ux * ux + uy * uy)
-  local mass_at, count_at = {}, {}
-  for cy = 1, ctx.height do
-    for cx = 1, ctx.width do
-      local vx, vy = cx - x, cy - y
-      local vlen = math.sqrt(vx * vx + vy * vy)
-      if vlen > 0 and (vx * ux + vy * uy) > 0.70711 * vlen * ulen then
-        local d = ctx.dist(nx, ny, cx, cy)
-        mass_at[d] = (mass_at[d] or 0.0) + ctx.belief(cx, cy)
-        count_at[d] = (count_at[d] or 0) + 1
-      end
-    end
-  end
-  local g, s = P.params.gamma3, 0.0
-  for d, m in pairs(mass_at) do
-    s = s + g ^ d / count_at[d] * m
-  end
-  return s
-end
-
 function P.act(ctx)
   local p = P.params
   local x, y = ctx.pursuer(ctx.me)
@@ -83,7 +56,7 @@ function P.act(ctx)
   for a = 0, 8 do
     local nx, ny = ctx.move(x, y, a)
     local v2 = f2(ctx, nx, ny) / (1 - p.gamma2)
-    local v3 = f3(ctx, x, y, a, nx, ny) / (1 - p.gamma3)
+    local v3 = ctx.heading_mass(x, y, a, p.gamma3) / (1 - p.gamma3)
     local v = p.alpha2 * f1(ctx, nx, ny) + p.alpha3 * v2 + p.alpha4 * math.sqrt(v2)
       + p.alpha5 * v3 + p.alpha6 * math.sqrt(v3)
     phi[a] = v

@@ -103,6 +103,7 @@ const HelperCase kHelpers[] = {
     {"visible_mass", "local f = ctx.visible_mass", "local v = f(5, 5)"},
     {"visible_cells", "local f = ctx.visible_cells", "local v = f(5, 5)"},
     {"frontier_mass", "local f = ctx.frontier_mass", "local v = f(5, 5, 6, 6)"},
+    {"heading_mass_20x20", "local f = ctx.heading_mass", "local v = f(5, 5, 2, 0.8)"},
     {"dist", "local f = ctx.dist", "local v = f(1, 1, 7, 9)"},
     {"euclid", "local f = ctx.euclid", "local v = f(1, 1, 7, 9)"},
     {"pursuer", "local f = ctx.pursuer", "local x, y = f(2)"},

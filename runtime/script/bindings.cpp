@@ -80,6 +80,30 @@ int ctx_frontier_mass(lua_State* L) {
   return 1;
 }
 
+// heading_mass allocates: any exception stays in this frame, away from Lua's.
+bool heading_mass_noexcept(const PlannerView& view, Cell from, Action a, double gamma,
+                           double* out) noexcept {
+  try {
+    *out = heading_mass(view, from, a, gamma);
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+int ctx_heading_mass(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  const Cell from = check_cell(L, 1);
+  const Action a = check_action(L, 3);
+  const lua_Number gamma = luaL_checknumber(L, 4);
+  if (!(gamma >= 0.0 && gamma <= 1.0)) luaL_argerror(L, 4, "gamma must be in [0, 1]");
+  double sum = 0.0;
+  if (!heading_mass_noexcept(view, from, a, gamma, &sum))
+    return luaL_error(L, "ctx.heading_mass: out of host memory");
+  lua_pushnumber(L, sum);
+  return 1;
+}
+
 int ctx_visible(lua_State* L) {
   lua_pushboolean(L, visible_from(view_of(L), check_cell(L, 1), check_cell(L, 3)));
   return 1;
@@ -273,6 +297,7 @@ void push_ctx(lua_State* L, Sandbox* box) {
       {"mass_disc", ctx_mass_disc},
       {"visible_mass", ctx_visible_mass},
       {"frontier_mass", ctx_frontier_mass},
+      {"heading_mass", ctx_heading_mass},
       {"visible", ctx_visible},
       {"visible_cells", ctx_visible_cells},
       {"dist", ctx_dist},

@@ -71,7 +71,7 @@ TEST(Abuse, BinaryChunksAreRefused) {
 TEST(Abuse, MemoryBombsHitTheBudget) {
   Limits limits;
   limits.instructions = 100'000'000;  // let memory run out first
-  auto e = act_error("local s = string.rep('x', 1 << 30)", K::kMemoryBudget,
+  act_error("local s = string.rep('x', 1 << 30)", K::kMemoryBudget,
                      "memory budget exceeded (4194304 bytes)", limits);
   act_error("local s = 'x'\nwhile true do s = s .. s end", K::kMemoryBudget, "memory budget",
             limits);
@@ -79,13 +79,24 @@ TEST(Abuse, MemoryBombsHitTheBudget) {
             limits);
   act_error("local t = {}\nwhile true do t[#t + 1] = {} end", K::kMemoryBudget, "memory budget",
             limits);
-  // A script that catches the memory error still cannot get past the budget (each refused
-  // allocation costs an emergency collection: keep the heap small to keep the test fast).
+  // A script that catches memory errors still cannot get past the budgets: it ends on the
+  // instruction budget, or on a memory error outside its pcall (Lua's emergency collection
+  // frees cached call frames, so even calling pcall may need memory).
   Limits small;
   small.memory_bytes = 256 * 1024;
-  act_error(
-      "local t = {}\nwhile true do pcall(function() t[#t + 1] = string.rep('y', 4096) end) end",
-      K::kInstructionBudget, "instruction budget exceeded", small);
+  auto p = Policy::load(
+      acting("local t = {}\nlocal f = function() t[#t + 1] = string.rep('y', 4096) end\n"
+             "while true do pcall(f) end"),
+      {}, small);
+  try {
+    p->act(probe_view(), probe_uniform());
+    ADD_FAILURE() << "the memory-catching loop returned";
+  } catch (const ScriptError& err) {
+    EXPECT_TRUE(err.kind() == K::kMemoryBudget || err.kind() == K::kInstructionBudget)
+        << err.what();
+  }
+  EXPECT_TRUE(p->disabled());
+  expect_host_unharmed();
 }
 
 TEST(Abuse, LoopsHitTheInstructionBudget) {

@@ -41,6 +41,54 @@ TEST(PlannerView, GeometryHelpers) {
   EXPECT_FALSE(action_from_name("north").has_value());
 }
 
+TEST(PlannerView, HeadingMassIsThePapersF3) {
+  Grid g(5, 5);
+  const PlannerView v = g.view();
+  // R({3,3}, N) = (3,2) at d = 0 from next = (3,2); (2,1), (3,1), (4,1) at d = 1; (1,1) and
+  // (5,1) lie exactly on the 45-degree boundary and are out.
+  EXPECT_NEAR(heading_mass(v, {3, 3}, Action::kN, 0.5), (1.0 + 0.5 / 3 * 3) / 25, 1e-12);
+  EXPECT_DOUBLE_EQ(heading_mass(v, {3, 3}, Action::kStay, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(heading_mass(v, {3, 1}, Action::kN, 0.5), 0.0);  // nothing north of row 1
+}
+
+// The C++ helper against a plain Lua transcription of the same sum, on a non-uniform map.
+TEST(PlannerView, HeadingMassMatchesALuaReference) {
+  Grid g(9, 7);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < g.belief.size(); ++i)
+    sum += g.belief[i] = 1.0 + static_cast<double>((i * 7) % 11);
+  for (double& b : g.belief) b /= sum;
+  g.pursuers = {{4, 3}};
+  auto p = Policy::load(src(R"(
+    local DX = { [0] = 0, 0, 1, 1, 1, 0, -1, -1, -1 }
+    local DY = { [0] = 0, -1, -1, 0, 1, 1, 1, 0, -1 }
+    local function f3(ctx, x, y, a, gamma)
+      if a == 0 then return 0 end
+      local nx, ny = ctx.move(x, y, a)
+      local ux, uy = DX[a], DY[a]
+      local ulen = math.sqrt(ux * ux + uy * uy)
+      local m, n = {}, {}
+      for cy = 1, ctx.height do for cx = 1, ctx.width do
+        local vx, vy = cx - x, cy - y
+        local vlen = math.sqrt(vx * vx + vy * vy)
+        if vlen > 0 and vx * ux + vy * uy > 0.70711 * vlen * ulen then
+          local d = ctx.dist(nx, ny, cx, cy)
+          m[d] = (m[d] or 0) + ctx.belief(cx, cy); n[d] = (n[d] or 0) + 1
+        end
+      end end
+      local s = 0
+      for d, md in pairs(m) do s = s + gamma ^ d / n[d] * md end
+      return s
+    end
+    return { name = 'ref', act = function(ctx)
+      for a = 0, 8 do
+        local want, got = f3(ctx, 4, 3, a, 0.7), ctx.heading_mass(4, 3, a, 0.7)
+        assert(math.abs(want - got) < 1e-12, 'action ' .. a .. ': ' .. want .. ' vs ' .. got)
+      end
+      return 0 end })"));
+  EXPECT_NO_THROW(p->act(g.view(), probe_uniform()));
+}
+
 TEST(PlannerView, ValidateRejectsInconsistentViews) {
   Grid g(3, 3);
   PlannerView v = g.view();
