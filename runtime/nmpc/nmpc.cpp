@@ -703,7 +703,8 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
   if (!model::all_finite(out.input)) out.input = model::clamp_input(nlp.trim_input(), c.params);
   out.stats.solve_ms = seconds_since(t0) * 1e3;
   out.stats.cpu_ms = (thread_cpu_s() - cpu0) * 1e3;
-  out.stats.deadline_missed = nlp.deadline_hit() || out.stats.solve_ms > c.deadline_ms;
+  out.stats.deadline_missed =
+      (measured_ok && nlp.deadline_hit()) || out.stats.solve_ms > c.deadline_ms;
   return out;
 }
 
