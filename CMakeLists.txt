@@ -38,6 +38,11 @@ function(fms_warnings target)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12)
     target_compile_options(${target} PRIVATE -Wno-restrict -Wno-stringop-overflow)
   endif()
+  # GCC documents that -fsanitize=address makes -Wmaybe-uninitialized report false positives
+  # (here inside libstdc++'s std::regex); the plain build keeps the warning.
+  if(FMS_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${target} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   if(FMS_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
