@@ -86,6 +86,16 @@ const Keyword* keyword_by_token(std::size_t token) {
   return nullptr;
 }
 
+// Tokens carry the blanks that follow them (see the lexer in Vcl.g4); this is their text.
+std::string_view trim_blanks(std::string_view s) {
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\f'))
+    s.remove_suffix(1);
+  return s;
+}
+std::string token_text(antlr4::Token* t) {
+  return std::string(trim_blanks(t->getText()));
+}
+
 // ---- pre-scan ------------------------------------------------------------------------------
 
 constexpr std::size_t kMaxLineBytes = 4096;
@@ -325,9 +335,9 @@ class KeywordLexer : public VclLexer {
       if (ascii_) {
         // Token indices count code points; in ASCII text they are byte offsets.
         const std::size_t start = t->getStartIndex();
-        kw = keyword_token(text_.substr(start, t->getStopIndex() + 1 - start));
+        kw = keyword_token(trim_blanks(text_.substr(start, t->getStopIndex() + 1 - start)));
       } else {
-        kw = keyword_token(t->getText());
+        kw = keyword_token(trim_blanks(t->getText()));
       }
       if (kw != 0) static_cast<antlr4::CommonToken*>(t.get())->setType(kw);
     }
@@ -353,7 +363,7 @@ std::string token_display(Token* t) {
     default:
       break;
   }
-  std::string text = t->getText();
+  std::string text = token_text(t);
   if (text.size() > 24) text = text.substr(0, 21) + "...";
   return "'" + text + "'";
 }
@@ -607,7 +617,10 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
     std::uint32_t col = static_cast<std::uint32_t>(where->getCharPositionInLine()) + 1;
     if (after_prev && prev && prev->getType() != VclParser::NEWLINE) {
       line = static_cast<std::uint32_t>(prev->getLine());
-      const std::size_t len = prev->getStopIndex() + 1 - prev->getStartIndex();
+      const std::string text = token_text(prev);
+      const auto len = static_cast<std::size_t>(std::count_if(text.begin(), text.end(), [](char c) {
+        return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+      }));
       col = static_cast<std::uint32_t>(prev->getCharPositionInLine() + len) + 1;
     }
     out_.push_back({file_, line, col, Severity::kError, std::move(message)});
@@ -635,7 +648,7 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
       }
       if (!at_end) message += ", found " + token_display(offending);
       if (offending->getType() == VclParser::IDENT) {
-        const std::string hint = nearest_keyword(offending->getText());
+        const std::string hint = nearest_keyword(token_text(offending));
         if (!hint.empty()) message += " (did you mean '" + hint + "'?)";
       }
     }
@@ -662,7 +675,7 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
       message =
           "unknown command " + token_display(t) +
           "; expected TakeoffTo, Hover, FlyTo, MoveTo, BankToTurn, Land, const, waypoint or repeat";
-      const std::string hint = nearest_keyword(t->getText());
+      const std::string hint = nearest_keyword(token_text(t));
       if (!hint.empty()) message += " (did you mean '" + hint + "'?)";
     } else if (at_statement_start) {
       message = "expected " + describe_expected(expected, VclParser::RuleChunk) + ", found " +
@@ -680,7 +693,7 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
         }
       }
       if (t->getType() == VclParser::IDENT) {
-        const std::string hint = nearest_keyword(t->getText());
+        const std::string hint = nearest_keyword(token_text(t));
         if (!hint.empty()) message += " (did you mean '" + hint + "'?)";
       } else if (keyword_by_token(t->getType()) && parser->getContext()->children.size() > 0) {
         message += "; put a newline or ';' between statements";
@@ -736,12 +749,12 @@ class Converter {
 
   std::string_view text_of(Token* t) {
     if (!ascii_) {
-      scratch_ = t->getText();
+      scratch_ = token_text(t);
       return scratch_;
     }
     // Token indices count code points; in ASCII text they are byte offsets.
     const std::size_t start = t->getStartIndex();
-    return text_.substr(start, t->getStopIndex() + 1 - start);
+    return trim_blanks(text_.substr(start, t->getStopIndex() + 1 - start));
   }
 
   // The (statement | sep)* of a chunk or a block, children [begin, end). Two statements need a
@@ -749,10 +762,13 @@ class Converter {
   void items(ParseTree* ctx, std::size_t begin, std::size_t end, std::vector<Statement>& out) {
     bool need_separator = false;
     for (std::size_t i = begin; i < end; ++i) {
-      // Error recovery adds the tokens it skips to the list as terminals: skip them too.
       auto* child = dynamic_cast<ParserRuleContext*>(ctx->children[i]);
-      if (!child || child->getRuleIndex() != VclParser::RuleStatement) {
-        need_separator = false;
+      if (!child) {
+        // A separator, a brace, or a token that error recovery skipped (never a separator:
+        // recovery stops at them).
+        const std::size_t type =
+            static_cast<TerminalNode*>(ctx->children[i])->getSymbol()->getType();
+        if (type == VclParser::NEWLINE || type == VclParser::SEMI) need_separator = false;
         continue;
       }
       if (need_separator) {
@@ -913,7 +929,7 @@ class Converter {
   }
   void set_transit(Command& cmd, bytecode::Transit t, Token* tok) {
     if (cmd.transit) {
-      error(span_of(tok), *cmd.transit == t ? "'" + tok->getText() + "' is given twice"
+      error(span_of(tok), *cmd.transit == t ? "'" + token_text(tok) + "' is given twice"
                                             : "passby and stopover exclude each other");
       return;
     }

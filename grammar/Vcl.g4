@@ -18,9 +18,9 @@ tokens {
 
 // A chunk is a run of whole top-level statements; the front end splits large files into
 // chunks at top-level line breaks and parses them independently.
-chunk : (statement | sep)* EOF ;
-
-sep : NEWLINE | SEMI ;
+// Statements end at a newline or ';' (written inline: a rule per line break would cost a parse
+// tree node each).
+chunk : (statement | NEWLINE | SEMI)* EOF ;
 
 statement
   : constDecl
@@ -37,7 +37,7 @@ statement
 constDecl    : K_CONST IDENT ASSIGN expr ;
 waypointDecl : K_WAYPOINT IDENT ASSIGN coord ;
 repeatBlock  : K_REPEAT expr NEWLINE* block ;
-block        : LBRACE (statement | sep)* RBRACE ;
+block        : LBRACE (statement | NEWLINE | SEMI)* RBRACE ;
 
 // ---- the flight commands of Figure 5 ----------------------------------------------------
 // Units and frames are written inline rather than as rules of their own: a rule costs a parse
@@ -86,25 +86,29 @@ expr
   ;
 
 // ---- lexer ------------------------------------------------------------------------------
+// Every token takes the blanks after it (SP), so that a blank costs no lexer round of its own:
+// a skipped WS token runs a lexer action each time, about a sixth of all lexing. The front end
+// trims token text, and WS remains for blanks at the very start of a chunk or a line.
 
-NUMBER  : DIGITS ('.' DIGITS?)? EXPONENT? | '.' DIGITS EXPONENT? ;
-IDENT   : [a-zA-Z_] [a-zA-Z_0-9]* ;
-NEWLINE : '\r'? '\n' | '\r' ;
-LPAREN  : '(' ;
-RPAREN  : ')' ;
-LBRACE  : '{' ;
-RBRACE  : '}' ;
-COMMA   : ',' ;
-SEMI    : ';' ;
-ASSIGN  : '=' ;
-PLUS    : '+' ;
-MINUS   : '-' ;
-STAR    : '*' ;
-SLASH   : '/' ;
+NUMBER  : (DIGITS ('.' DIGITS?)? EXPONENT? | '.' DIGITS EXPONENT?) SP ;
+IDENT   : [a-zA-Z_] [a-zA-Z_0-9]* SP ;
+NEWLINE : ('\r'? '\n' | '\r') SP ;
+LPAREN  : '(' SP ;
+RPAREN  : ')' SP ;
+LBRACE  : '{' SP ;
+RBRACE  : '}' SP ;
+COMMA   : ',' SP ;
+SEMI    : ';' SP ;
+ASSIGN  : '=' SP ;
+PLUS    : '+' SP ;
+MINUS   : '-' SP ;
+STAR    : '*' SP ;
+SLASH   : '/' SP ;
 WS      : [ \t\f]+ -> skip ;
 COMMENT : ('#' | '//') ~[\r\n]* -> skip ;
 // Anything else becomes a token of its own, so that the parser reports it in context.
 BAD_CHAR : . ;
 
+fragment SP       : [ \t\f]* ;
 fragment DIGITS   : [0-9]+ ;
 fragment EXPONENT : [eE] [+-]? DIGITS ;
