@@ -4,7 +4,9 @@
 # The compiler has no libFuzzer target: clang 14 rejects Debian's ANTLR 4.9 runtime headers
 # (dfa::Vocabulary's const members make InterpreterData's constructor ill-formed), so nothing
 # that includes the generated parser builds with clang. The compiler is fuzzed by the
-# deterministic mutation test in tests/compiler/mutation_test.cpp instead.
+# deterministic mutation test in tests/compiler/mutation_test.cpp instead. (AFL++'s GCC plugin,
+# the other coverage-guided route, is unusable too: Debian 12's afl++ 4.04c plugin refuses the
+# updated gcc 12.2.0-14+deb12u1, "GCC and plugin have incompatible versions".)
 if(FMS_FUZZ)
   add_executable(fuzz_load fuzz_load.cpp)
   fms_warnings(fuzz_load)
