@@ -72,7 +72,7 @@ TEST(Abuse, MemoryBombsHitTheBudget) {
   Limits limits;
   limits.instructions = 100'000'000;  // let memory run out first
   act_error("local s = string.rep('x', 1 << 30)", K::kMemoryBudget,
-                     "memory budget exceeded (4194304 bytes)", limits);
+            "memory budget exceeded (4194304 bytes)", limits);
   act_error("local s = 'x'\nwhile true do s = s .. s end", K::kMemoryBudget, "memory budget",
             limits);
   act_error("local t = {}\nfor i = 1, 1e9 do t[i] = i end", K::kMemoryBudget, "memory budget",
