@@ -127,6 +127,8 @@ class Checker {
     state_.pos = {options.start.x, options.start.y, options.start.z};
     state_.heading = options.start.heading;
     state_.position_known = options.start.position_given || options.start.airborne;
+    // Airborne somewhere unknown: rel targets cannot be checked until an abs command.
+    state_.uncertain = options.start.airborne && !options.start.position_given;
   }
 
   void chunk(ChunkAst&& ast) {
@@ -373,6 +375,7 @@ class Checker {
     const FlightState before = state_;
     const std::size_t errors_before_body = errors_;
     for (const Statement& inner : s.body) statement(inner, depth + 1);
+    if (size_error_ || head >= code.size()) return;  // the mission outgrew the format
     if (code.size() == head + 1) {
       // Nothing to repeat: drop the Repeat again rather than emit an empty loop.
       code.pop_back();

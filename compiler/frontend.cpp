@@ -160,6 +160,13 @@ void pre_scan(std::string_view source, const std::string& file, PreScan& out) {
     out.diagnostics.push_back({file, line, col, Severity::kError, std::move(message)});
   };
 
+  // A UTF-8 byte order mark, as some editors write, is not part of the mission.
+  if (source.substr(0, 3) == "\xEF\xBB\xBF") {
+    out.sanitised.assign(source);
+    out.sanitised.replace(0, 3, " ");
+    source = out.sanitised;
+  }
+
   // Pass 1: UTF-8. Invalid bytes become '?' so the parser reports them as stray characters.
   bool ascii = true;
   for (char c : source) {

@@ -121,6 +121,24 @@ TEST(Separators, NewlinesSemicolonsAndComments) {
   EXPECT_EQ(r.program.code[2].line, 5u);
 }
 
+TEST(Structure, AirborneAtAnUnknownPlaceChecksRelTargetsOnlyAfterAnAbsOne) {
+  fms::compiler::CompileOptions o;
+  o.start.airborne = true;  // as vclc --airborne: where is not known
+  EXPECT_TRUE(fms::compiler::compile("FlyTo (10, 0, 0) rel\nLand", o).ok);
+  EXPECT_FALSE(fms::compiler::compile("FlyTo (10, 0, -10) abs\nFlyTo (0, 0, 20) rel\nLand", o).ok);
+}
+
+TEST(Lexical, ByteOrderMarkIsIgnored) {
+  const auto r = compile(
+      "\xEF\xBB\xBF"
+      "FlyTo (1, 0, -10) abs\nFlyTo (1, 2) abs");
+  ASSERT_EQ(r.diagnostics.size(), 1u);
+  EXPECT_EQ(r.diagnostics[0].line, 2u);
+  EXPECT_TRUE(compile("\xEF\xBB\xBF"
+                      "FlyTo (1, 0, -10) abs")
+                  .ok);
+}
+
 TEST(Structure, AirborneFlagAllowsAnyFirstCommand) {
   EXPECT_TRUE(compile("FlyTo (1,0,-10) abs", true).ok);
   EXPECT_FALSE(compile("FlyTo (1,0,-10) abs", false).ok);
