@@ -144,6 +144,13 @@ void apply_overrides(lua_State* L, LoadArgs* a, int params, int last_line) {
   }
 }
 
+// Reads t[name] without metamethods: no script code runs while the host takes the table
+// apart, so nothing it has read (the name string) can be changed or collected meanwhile.
+int raw_field(lua_State* L, int table, const char* name) {
+  lua_pushstring(L, name);
+  return lua_rawget(L, table);
+}
+
 int load_tramp(lua_State* L) {
   auto* a = static_cast<LoadArgs*>(lua_touserdata(L, 1));
   const int last_line = a->box->whole_script_line();
@@ -157,18 +164,18 @@ int load_tramp(lua_State* L) {
     api_error(L, a, last_line, "the script must return a table (it returned %s)",
               luaL_typename(L, table));
 
-  if (lua_getfield(L, table, "name") != LUA_TSTRING || lua_rawlen(L, -1) == 0)
+  if (raw_field(L, table, "name") != LUA_TSTRING || lua_rawlen(L, -1) == 0)
     api_error(L, a, last_line, "the returned table needs a non-empty string 'name'");
   a->name = lua_tostring(L, -1);
   lua_pop(L, 1);
 
-  if (lua_getfield(L, table, a->entry) != LUA_TFUNCTION)
+  if (raw_field(L, table, a->entry) != LUA_TFUNCTION)
     api_error(L, a, last_line, "the returned table needs a function '%s' (it is %s)", a->entry,
               luaL_typename(L, -1));
   lua_pop(L, 1);
 
   if (a->with_init) {
-    const int t = lua_getfield(L, table, "init");
+    const int t = raw_field(L, table, "init");
     if (t != LUA_TNIL && t != LUA_TFUNCTION)
       api_error(L, a, last_line, "'init' must be a function or absent (it is %s)",
                 luaL_typename(L, -1));
@@ -177,12 +184,13 @@ int load_tramp(lua_State* L) {
 
   // params: a table of number/boolean/string defaults, created if absent so that the script
   // and the host always share one table.
-  int t = lua_getfield(L, table, "params");
+  int t = raw_field(L, table, "params");
   if (t == LUA_TNIL) {
     lua_pop(L, 1);
     lua_newtable(L);
-    lua_pushvalue(L, -1);
-    lua_setfield(L, table, "params");
+    lua_pushliteral(L, "params");
+    lua_pushvalue(L, -2);
+    lua_rawset(L, table);
   } else if (t != LUA_TTABLE) {
     api_error(L, a, last_line, "'params' must be a table (it is %s)", luaL_typename(L, -1));
   }
@@ -200,10 +208,10 @@ int load_tramp(lua_State* L) {
   // Everything the host calls later is pinned in the registry: the script cannot swap it.
   lua_pushvalue(L, params);
   a->params_ref = luaL_ref(L, LUA_REGISTRYINDEX);
-  lua_getfield(L, table, a->entry);
+  raw_field(L, table, a->entry);
   a->entry_ref = luaL_ref(L, LUA_REGISTRYINDEX);
   if (a->with_init) {
-    lua_getfield(L, table, "init");
+    raw_field(L, table, "init");
     a->init_ref = lua_isnil(L, -1) ? LUA_NOREF : luaL_ref(L, LUA_REGISTRYINDEX);
     if (a->init_ref == LUA_NOREF) lua_pop(L, 1);
   }

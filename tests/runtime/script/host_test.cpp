@@ -199,6 +199,14 @@ TEST(Policy, LoadErrorsNameTheFileAndLine) {
   EXPECT_EQ(e.line(), 2);  // the last non-blank line
   expect_script_error([] { Policy::load(src("return {act=function() end}")); }, K::kApi,
                       "needs a non-empty string 'name'");
+  // The table's fields are read raw: metamethods cannot feed the host.
+  expect_script_error(
+      [] {
+        Policy::load(
+            src("return setmetatable({act=print}, {__index=function(t, k)"
+                " return k == 'name' and string.rep('n', 64) or nil end})"));
+      },
+      K::kApi, "needs a non-empty string 'name'");
   expect_script_error([] { Policy::load(src("return {name='n'}")); }, K::kApi,
                       "needs a function 'act' (it is nil)");
   expect_script_error([] { Policy::load(src("return {name='n', act=print, init=3}")); }, K::kApi,
