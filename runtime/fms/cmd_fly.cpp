@@ -480,8 +480,9 @@ int cmd_fly(const std::vector<std::string>& args) {
   const double dt = vehicles.front().tracker->step_s();
   double min_separation = std::numeric_limits<double>::infinity();
   bool timed_out = false;
-  double vm_ns = 0;  // the sequencer's own time: tick + reference, summed over all ticks
-  std::uint64_t vm_ticks = 0;
+  // The sequencer's own time per tick (tick + reference). The median is the honest figure: a
+  // mean on a loaded machine is dominated by the rare tick the scheduler preempts.
+  std::vector<double> vm_us;
   const auto wall0 = std::chrono::steady_clock::now();
   std::vector<nmpc::NeighbourPrediction> neighbours(vehicles.size() - 1);
 
@@ -494,9 +495,9 @@ int cmd_fly(const std::vector<std::string>& args) {
       const auto c0 = std::chrono::steady_clock::now();
       v.seq->tick(kinematics(x), t);
       v.seq->reference(t, dt, v.setpoints);
-      vm_ns +=
-          std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - c0).count();
-      ++vm_ticks;
+      vm_us.push_back(
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0)
+              .count());
       for (vm::Event& e : v.seq->take_events()) {
         using vm::EventKind;
         const std::string who = many ? "[" + std::to_string(i) + "] " : "";
@@ -635,7 +636,7 @@ int cmd_fly(const std::vector<std::string>& args) {
            {"deadline_misses", v.deadline_misses}}}});
   }
   const double flight_time = world.time_s();
-  const double vm_us_per_tick = vm_ticks ? vm_ns / 1000.0 / static_cast<double>(vm_ticks) : 0.0;
+  const double vm_us_per_tick = percentile(vm_us, 0.5);
 
   if (!opt.svg.empty()) {
     try {
@@ -655,7 +656,7 @@ int cmd_fly(const std::vector<std::string>& args) {
         {"flight_time_s", flight_time},
         {"wall_time_s", wall_s},
         {"realtime_factor", wall_s > 0 ? flight_time / wall_s : 0.0},
-        {"vm_us_per_tick", vm_us_per_tick},
+        {"vm_us_per_tick_median", vm_us_per_tick},
         {"timed_out", timed_out}};
     std::printf("%s\n", j.dump(2).c_str());
   } else {
@@ -676,7 +677,7 @@ int cmd_fly(const std::vector<std::string>& args) {
       std::printf("closest approach between vehicles: %.2f m\n", min_separation);
     }
     if (timed_out) std::printf("stopped at the --max-time limit of %.0f s\n", opt.max_time_s);
-    std::printf("flew %.1f s in %.2f s wall time (%.1fx real time); sequencer %.3f us/tick\n",
+    std::printf("flew %.1f s in %.2f s wall time (%.1fx real time); sequencer %.2f us/tick (median)\n",
                 flight_time, wall_s, wall_s > 0 ? flight_time / wall_s : 0.0, vm_us_per_tick);
     if (!opt.svg.empty()) std::printf("wrote %s\n", opt.svg.c_str());
   }

@@ -1,0 +1,3 @@
+# End to end: the real fms binary flies the real missions with the NMPC and the model.
+fms_add_test(e2e_fly_test SOURCES fly_test.cpp LIBS vcl_compiler fms_bytecode nlohmann_json::nlohmann_json)
+add_dependencies(e2e_fly_test fms)

@@ -1,0 +1,209 @@
+// `fms fly` end to end: every mission in missions/ compiles and flies with the NMPC in the
+// simulator and lands where it should; two vehicles crossing head-on keep the safety distance;
+// a corrupted .vclb is rejected with the verifier's message and nothing flies.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "bytecode.h"
+#include "compiler.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kFms = std::string(FMS_BINARY_DIR) + "/runtime/fms/fms";
+const std::string kSource = FMS_SOURCE_DIR;
+
+struct ToolRun {
+  int status = -1;
+  std::string out, err;
+};
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string temp_path(const std::string& name) {
+  // Unique per test and process: ctest runs tests of several build trees side by side.
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string test = std::string(info->test_suite_name()) + "_" + info->name();
+  for (char& c : test) {
+    if (c == '/') c = '_';
+  }
+  return (fs::temp_directory_path() /
+          ("fms_e2e_" + std::to_string(getpid()) + "_" + test + "_" + name))
+      .string();
+}
+
+ToolRun fms(const std::string& args) {
+  const std::string err = temp_path("stderr.txt");
+  ToolRun r;
+  FILE* p = popen((kFms + " " + args + " 2>" + err).c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int raw = pclose(p);
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.err = slurp(err);
+  return r;
+}
+
+// Where each mission must end: on the ground at (x, y), within tol metres. The circuit, the
+// survey, the patrol and the demo all close their loop at the origin. The relative mission's
+// offsets also sum to zero, but its rel legs start from where the vehicle is when each begins,
+// and the pass-by before its MoveTo hands over up to the pass radius (3 m) short: hence 3.5 m.
+struct Expect {
+  const char* mission;
+  double x, y, tol;
+};
+void PrintTo(const Expect& e, std::ostream* os) {
+  *os << e.mission;
+}
+
+class Missions : public ::testing::TestWithParam<Expect> {};
+
+TEST_P(Missions, FliesToCompletionAndLandsWhereItShould) {
+  const Expect e = GetParam();
+  const std::string svg = temp_path("flight.svg");
+  const ToolRun r = fms("fly " + kSource + "/missions/" + e.mission + " --json --svg " + svg);
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());
+  ASSERT_EQ(j["vehicles"].size(), 1u);
+  const auto& v = j["vehicles"][0];
+  EXPECT_TRUE(v["completed"].get<bool>());
+  EXPECT_TRUE(v["failsafe"].is_null());
+  ASSERT_FALSE(v["modes"].empty());
+  for (const auto& m : v["modes"]) {
+    EXPECT_EQ(m["status"], "done") << m.dump();
+    // The NMPC keeps within a metre of every reference these missions produce.
+    EXPECT_LT(m["max_err_m"].get<double>(), 1.0) << m.dump();
+    EXPECT_GE(m["t_end"].get<double>(), m["t_start"].get<double>());
+    EXPECT_GT(m["line"].get<int>(), 0);
+  }
+  EXPECT_EQ(v["modes"].front()["command"], "TakeoffTo");
+  EXPECT_EQ(v["modes"].back()["command"], "Land");
+  const auto& f = v["final"];
+  EXPECT_TRUE(f["landed"].get<bool>());
+  EXPECT_NEAR(f["x"].get<double>(), e.x, e.tol);
+  EXPECT_NEAR(f["y"].get<double>(), e.y, e.tol);
+  EXPECT_NEAR(f["z"].get<double>(), 0.0, 0.2);
+  EXPECT_GT(j["flight_time_s"].get<double>(), 10.0);
+
+  const std::string picture = slurp(svg);
+  EXPECT_NE(picture.find("<svg"), std::string::npos);
+  EXPECT_NE(picture.find("</svg>"), std::string::npos);
+  EXPECT_NE(picture.find("TakeoffTo"), std::string::npos);  // waypoints are labelled
+  fs::remove(svg);
+}
+
+INSTANTIATE_TEST_SUITE_P(AllMissions, Missions,
+                         ::testing::Values(Expect{"demo.vcl", 0, 0, 0.5},
+                                           Expect{"survey.vcl", 0, 0, 0.5},
+                                           Expect{"circuit.vcl", 0, 0, 0.5},
+                                           Expect{"relative.vcl", 0, 0, 3.5},
+                                           Expect{"patrol.vcl", 0, 0, 0.5}),
+                         [](const auto& param_info) {
+                           std::string n = param_info.param.mission;
+                           return n.substr(0, n.find('.'));
+                         });
+
+TEST(Missions, EveryMissionInTheFolderIsCovered) {
+  std::vector<std::string> found;
+  for (const auto& entry : fs::directory_iterator(kSource + "/missions")) {
+    if (entry.path().extension() == ".vcl") found.push_back(entry.path().filename().string());
+  }
+  for (const std::string& m : found) {
+    EXPECT_TRUE(m == "demo.vcl" || m == "survey.vcl" || m == "circuit.vcl" || m == "relative.vcl" ||
+                m == "patrol.vcl")
+        << m << " has no end-to-end flight in tests/e2e/fly_test.cpp";
+  }
+}
+
+TEST(TwoVehicles, HeadOnCrossingKeepsTheSafetyDistance) {
+  const std::string dir = kSource + "/tests/e2e/";
+  const ToolRun r = fms("fly " + dir + "crossing_north.vcl " + dir + "crossing_south.vcl --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());
+  // The NMPC's collision term keeps 3 m (its safety radius); the references pass through
+  // each other at the origin.
+  EXPECT_GE(j["min_separation_m"].get<double>(), 3.0);
+  ASSERT_EQ(j["vehicles"].size(), 2u);
+  // Each ends where the other began, back on its reference after the encounter.
+  EXPECT_NEAR(j["vehicles"][0]["final"]["y"].get<double>(), 15, 0.5);
+  EXPECT_NEAR(j["vehicles"][1]["final"]["y"].get<double>(), -15, 0.5);
+  EXPECT_NEAR(j["vehicles"][0]["final"]["x"].get<double>(), 0, 0.5);
+  EXPECT_NEAR(j["vehicles"][1]["final"]["x"].get<double>(), 0, 0.5);
+}
+
+TEST(Bytecode, CorruptedFileIsRejectedAndNothingFlies) {
+  fms::compiler::CompileOptions options;
+  options.file_name = "demo.vcl";
+  const auto compiled = fms::compiler::compile(slurp(kSource + "/missions/demo.vcl"), options);
+  ASSERT_TRUE(compiled.ok);
+  std::vector<std::uint8_t> bytes = fms::bytecode::encode(compiled.program);
+  bytes[bytes.size() / 2] ^= 0x5a;  // one flipped byte in the body: the checksum catches it
+  const std::string path = temp_path("demo.vclb");
+  {
+    std::ofstream out(path, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  }
+  const ToolRun r = fms("fly " + path);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find(path + ": bad bytecode ("), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("started"), std::string::npos) << r.out;
+  fs::remove(path);
+
+  // The intact file flies (the same loader path, not the compiler).
+  const std::string good = temp_path("good.vclb");
+  bytes[bytes.size() / 2] ^= 0x5a;
+  {
+    std::ofstream out(good, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  }
+  const ToolRun ok = fms("fly " + good + " --quiet --max-time 12");
+  // 12 s is not enough for the demo: it must stop, not complete, and say so.
+  EXPECT_EQ(ok.status, 1) << ok.err;
+  EXPECT_NE(ok.out.find("--max-time"), std::string::npos) << ok.out;
+  fs::remove(good);
+}
+
+TEST(Usage, BadArgumentsExitTwo) {
+  EXPECT_EQ(fms("fly").status, 2);
+  EXPECT_EQ(fms("fly " + kSource + "/missions/demo.vcl --seed x").status, 2);
+  EXPECT_EQ(fms("fly /nonexistent/mission.vcl").status, 2);
+  const std::string dir = kSource + "/tests/e2e/";
+  EXPECT_EQ(
+      fms("fly " + dir + "crossing_north.vcl " + dir + "crossing_south.vcl --start 1,2").status, 2);
+}
+
+TEST(Rejected, MissionWithErrorsPrintsDiagnosticsAndDoesNotFly) {
+  const std::string path = temp_path("bad.vcl");
+  {
+    std::ofstream out(path);
+    out << "TakeoffTo (0, 0, -10) abs\nFlyTo (10, 0, -10) abs vel 3\nLand\n";
+  }
+  const ToolRun r = fms("fly " + path);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find(path + ":2:"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out.find("started"), std::string::npos);
+  fs::remove(path);
+}
+
+}  // namespace
