@@ -3,10 +3,12 @@
 // would. Exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O.
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "commands.h"
+#include "compiler.h"
 #include "script_host.h"
 
 namespace fms {
@@ -125,6 +127,21 @@ int cmd_policy(const std::vector<std::string>& args) {
   hooks.log = [&log](std::string_view line) {
     if (log.size() < 100) log.emplace_back(line);
   };
+  // The probe's fms.vcl text goes through the real compiler and its checks, as a dynamic-mode
+  // fragment for a vehicle in flight at an unknown position; nothing is sent.
+  hooks.vcl_check = [](std::string_view text) {
+    fms::compiler::CompileOptions options;
+    options.file_name = "fms.vcl";
+    options.start.airborne = true;
+    options.fragment = true;
+    options.threads = 1;
+    const fms::compiler::CompileResult r = fms::compiler::compile(text, options);
+    for (const fms::compiler::Diagnostic& d : r.diagnostics) {
+      if (d.severity != fms::compiler::Severity::kError) continue;
+      throw std::runtime_error(std::to_string(d.line) + ":" + std::to_string(d.col) +
+                               ": error: " + d.message);
+    }
+  };
   nlohmann::json out;
   out["file"] = opt.file;
   out["kind"] = opt.kind;
@@ -154,7 +171,7 @@ int cmd_policy(const std::vector<std::string>& args) {
                 std::to_string(r.stats.memory_bytes) + " bytes (peak " +
                 std::to_string(r.stats.peak_memory_bytes) + ")";
       for (const std::string& v : r.probe_vcl)
-        summary += "\n  probe VCL (not sent; not compiled, no compiler linked yet): " + v;
+        summary += "\n  probe VCL (compiled and checked, not sent): " + v;
     } else if (opt.kind == "reward") {
       auto r = fs::RewardScript::load(source, overrides, {}, hooks);
       const std::vector<double> w = r->weights(10, 10, 0);

@@ -33,4 +33,13 @@ echo '{"nonsense": 1}' > "${TMPDIR:-/tmp}/fms_policy_params_$$.json"
 rc=$?
 rm -f "${TMPDIR:-/tmp}/fms_policy_params_$$.json"
 [ $rc -eq 1 ] || fail "unknown parameter: exit $rc"
+# fms.vcl text in the probe run goes through the real compiler (not sent to any vehicle).
+out=$("$fms" policy check "$src/tests/runtime/script/vcl_policy.lua") || fail "vcl policy: exit $?"
+echo "$out" | grep -q "compiled and checked, not sent): FlyTo (1, 2, -10) abs" || fail "vcl policy: $out"
+echo '{"good": 0}' > "${TMPDIR:-/tmp}/fms_policy_vcl_$$.json"
+err=$("$fms" policy check "$src/tests/runtime/script/vcl_policy.lua" --params "${TMPDIR:-/tmp}/fms_policy_vcl_$$.json" 2>&1)
+rc=$?
+rm -f "${TMPDIR:-/tmp}/fms_policy_vcl_$$.json"
+[ $rc -eq 1 ] || fail "bad vcl: exit $rc"
+echo "$err" | grep -q "vcl_policy.lua:10: fms.vcl: 1:12: error: expected ',' after '2', found ')'" || fail "bad vcl: $err"
 echo "ok"
