@@ -1,5 +1,4 @@
 // Physics sign checks, trim, linearisation modes, discretisation and Jacobians of the model.
-#define EIGEN_RUNTIME_NO_MALLOC
 #include "model/model.h"
 
 #include <algorithm>
