@@ -22,6 +22,7 @@
 #include "bytecode.h"
 #include "commands.h"
 #include "compiler.h"
+#include "dynamic.h"
 #include "events.h"
 #include "mode.h"
 #include "model/model.h"
@@ -54,6 +55,9 @@ constexpr const char* kFlyUsage =
     "  --log OUT.csv      per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)\n"
     "  --realtime         fly at wall-clock speed (default: as fast as it computes)\n"
     "  --max-time S       give up after S simulated seconds (default 1800)\n"
+    "  --at T,[V:]ACTION  dynamic mode: at simulated time T, for vehicle V (default 0): pause,\n"
+    "                     resume, abort, or append:VCL, next:VCL, replace:VCL (the VCL is\n"
+    "                     compiled against the vehicle's state then; ';' separates commands)\n"
     "  --quiet            no per-mode lines\n"
     "  --json             one JSON object on stdout instead of the text report\n";
 
@@ -94,6 +98,15 @@ struct Vehicle {
   int fallbacks = 0, deadline_misses = 0;
 };
 
+// --at T,[V:]ACTION: a dynamic-mode command for vehicle V (default 0) at simulated time T.
+struct Scheduled {
+  double t = 0;
+  std::size_t vehicle = 0;
+  std::string action;  // pause | resume | abort | append:VCL | next:VCL | replace:VCL
+  std::string vcl;
+  bool done = false;
+};
+
 struct Options {
   std::vector<std::string> missions;
   std::string vehicle_file, svg, log;
@@ -102,6 +115,7 @@ struct Options {
   std::vector<Eigen::Vector2d> starts;
   bool realtime = false, json = false, quiet = false;
   double max_time_s = 1800;
+  std::vector<Scheduled> commands;  // --at
 };
 
 [[noreturn]] void usage_error(const std::string& why) {
@@ -166,6 +180,31 @@ Options parse_options(const std::vector<std::string>& args) {
       o.realtime = true;
     } else if (a == "--json") {
       o.json = true;
+    } else if (a == "--at") {
+      const std::string& spec = value();
+      const std::size_t comma = spec.find(',');
+      if (comma == std::string::npos) usage_error("--at takes T,[V:]ACTION");
+      const auto tv = parse_numbers(spec.substr(0, comma), "--at");
+      if (tv.size() != 1 || tv[0] < 0) usage_error("--at: T must be a time >= 0 s");
+      Scheduled c;
+      c.t = tv[0];
+      std::string rest = spec.substr(comma + 1);
+      if (const std::size_t colon = rest.find(':'); colon != std::string::npos && colon > 0 &&
+                                                    rest.find_first_not_of("0123456789") == colon) {
+        c.vehicle = std::stoul(rest.substr(0, colon));
+        rest = rest.substr(colon + 1);
+      }
+      const std::size_t colon = rest.find(':');
+      c.action = rest.substr(0, colon);
+      if (colon != std::string::npos) c.vcl = rest.substr(colon + 1);
+      const bool vcl_action = c.action == "append" || c.action == "next" || c.action == "replace";
+      const bool plain = c.action == "pause" || c.action == "resume" || c.action == "abort";
+      if (!(vcl_action && !c.vcl.empty()) && !(plain && colon == std::string::npos)) {
+        usage_error("--at: unknown action '" + rest +
+                    "' (pause, resume, abort, append:VCL, next:VCL, replace:VCL)");
+      }
+      // ';' separates statements in VCL, so one argument can carry several commands.
+      o.commands.push_back(c);
     } else if (a == "--quiet") {
       o.quiet = true;
     } else if (!a.empty() && a[0] == '-') {
@@ -175,6 +214,12 @@ Options parse_options(const std::vector<std::string>& args) {
     }
   }
   if (o.missions.empty()) usage_error("no mission given");
+  for (const Scheduled& c : o.commands) {
+    if (c.vehicle >= o.missions.size()) {
+      usage_error("--at: no vehicle " + std::to_string(c.vehicle) + " (vehicles are 0.." +
+                  std::to_string(o.missions.size() - 1) + ")");
+    }
+  }
   if (!o.starts.empty() && o.starts.size() != o.missions.size()) {
     usage_error("--start given " + std::to_string(o.starts.size()) + " times for " +
                 std::to_string(o.missions.size()) + " missions (one per mission, in order)");
@@ -386,6 +431,40 @@ void write_svg(const std::string& path, const std::vector<Vehicle>& vehicles, bo
 
 }  // namespace
 
+namespace {
+
+// Hands one --at command to the sequencer, as an operator's console would; false if its VCL
+// was rejected (it then changes nothing, and its diagnostics are printed).
+bool run_scheduled(const Scheduled& c, vm::Sequencer& seq, const profile::VehicleProfile& profile,
+                   std::size_t vehicle, bool json) {
+  if (!json)
+    std::printf("          --at %.2f s, vehicle %zu: %s%s%s\n", c.t, vehicle, c.action.c_str(),
+                c.vcl.empty() ? "" : ": ", c.vcl.c_str());
+  if (c.action == "pause") {
+    seq.pause();
+  } else if (c.action == "resume") {
+    seq.resume();
+  } else if (c.action == "abort") {
+    seq.abort();
+  } else {
+    const vm::Placement placement = c.action == "append" ? vm::Placement::kAppend
+                                    : c.action == "next" ? vm::Placement::kInsertNext
+                                                         : vm::Placement::kReplaceRest;
+    const std::string name = "--at " + fmt("%g", c.t);
+    const vm::DynamicResult r = vm::submit_vcl(seq, c.vcl, placement, profile, name);
+    for (const compiler::Diagnostic& d : r.diagnostics) {
+      std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, c.vcl).c_str());
+    }
+    if (!r.ok) {
+      std::fprintf(stderr, "fms fly: %s\n", r.error.c_str());
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 int cmd_fly(const std::vector<std::string>& args) {
   for (const std::string& a : args) {
     if (a == "--help" || a == "-h") {
@@ -480,6 +559,7 @@ int cmd_fly(const std::vector<std::string>& args) {
   const double dt = vehicles.front().tracker->step_s();
   double min_separation = std::numeric_limits<double>::infinity();
   bool timed_out = false;
+  bool dynamic_rejected = false;  // an --at fragment failed to compile
   // The sequencer's own time per tick (tick + reference). The median is the honest figure: a
   // mean on a loaded machine is dominated by the rare tick the scheduler preempts.
   std::vector<double> vm_us;
@@ -493,11 +573,15 @@ int cmd_fly(const std::vector<std::string>& args) {
       Vehicle& v = vehicles[i];
       const model::State& x = world.observed_state(static_cast<int>(i));
       const auto c0 = std::chrono::steady_clock::now();
+      for (Scheduled& c : opt.commands) {
+        if (c.done || c.vehicle != i || t < c.t) continue;
+        c.done = true;
+        if (!run_scheduled(c, *v.seq, profile, i, opt.json)) dynamic_rejected = true;
+      }
       v.seq->tick(kinematics(x), t);
       v.seq->reference(t, dt, v.setpoints);
       vm_us.push_back(
-          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0)
-              .count());
+          std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count());
       for (vm::Event& e : v.seq->take_events()) {
         using vm::EventKind;
         const std::string who = many ? "[" + std::to_string(i) + "] " : "";
@@ -532,11 +616,24 @@ int cmd_fly(const std::vector<std::string>& args) {
                            e.line, e.message.c_str());
             }
             break;
-          default:
+          case EventKind::kPaused:
+          case EventKind::kResumed:
+          case EventKind::kAborted:
+          case EventKind::kCommandsQueued:
+            if (text) {
+              std::printf("%s%7.2f s  %s%s%s\n", who.c_str(), e.t, vm::to_string(e.kind),
+                          e.message.empty() ? "" : " ", e.message.c_str());
+            }
+            break;
+          case EventKind::kMissionComplete:
             break;
         }
       }
-      v.done = v.seq->finished();
+      // A vehicle waiting for an --at command still to come is not done.
+      const bool waiting =
+          std::any_of(opt.commands.begin(), opt.commands.end(),
+                      [&](const Scheduled& c) { return !c.done && c.vehicle == i; });
+      v.done = v.seq->finished() && !waiting;
       all_done = all_done && v.done;
     }
     if (all_done) break;
@@ -600,7 +697,7 @@ int cmd_fly(const std::vector<std::string>& args) {
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
-  bool all_completed = !timed_out;
+  bool all_completed = !timed_out && !dynamic_rejected;
   nlohmann::json jv = nlohmann::json::array();
   for (std::size_t i = 0; i < vehicles.size(); ++i) {
     Vehicle& v = vehicles[i];
@@ -677,8 +774,9 @@ int cmd_fly(const std::vector<std::string>& args) {
       std::printf("closest approach between vehicles: %.2f m\n", min_separation);
     }
     if (timed_out) std::printf("stopped at the --max-time limit of %.0f s\n", opt.max_time_s);
-    std::printf("flew %.1f s in %.2f s wall time (%.1fx real time); sequencer %.2f us/tick (median)\n",
-                flight_time, wall_s, wall_s > 0 ? flight_time / wall_s : 0.0, vm_us_per_tick);
+    std::printf(
+        "flew %.1f s in %.2f s wall time (%.1fx real time); sequencer %.2f us/tick (median)\n",
+        flight_time, wall_s, wall_s > 0 ? flight_time / wall_s : 0.0, vm_us_per_tick);
     if (!opt.svg.empty()) std::printf("wrote %s\n", opt.svg.c_str());
   }
   return all_completed ? kExitOk : kExitRejected;

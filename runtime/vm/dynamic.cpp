@@ -15,7 +15,11 @@ DynamicResult submit_vcl(Sequencer& sequencer, std::string_view source, Placemen
   options.start.z = now.position.z();
   options.start.heading = now.heading;
   options.start.position_given = true;
-  options.start.airborne = flight::kGroundZ - now.position.z() > kAirborneAboveM;
+  // The fragment starts after what it is placed behind: after a queued Land it must take off.
+  bool on_ground = flight::kGroundZ - now.position.z() <= kAirborneAboveM;
+  if (placement == Placement::kAppend) on_ground = now.on_ground_after_queue;
+  if (placement == Placement::kInsertNext) on_ground = now.on_ground_after_current;
+  options.start.airborne = !on_ground;
 
   compiler::CompileResult compiled = compiler::compile(source, options);
   DynamicResult result;

@@ -65,6 +65,11 @@ struct Status {
   nmpc::TrackerStats tracker;
   Failsafe last_failsafe = Failsafe::kNone;
   std::uint32_t queued_instructions = 0;  // not yet fetched
+  // Where the vehicle will be for a command queued now (dynamic mode compiles against it): on
+  // the ground once the mode in progress is over (it is a Land, or nothing runs and the vehicle
+  // stands on the ground), and once everything queued has run.
+  bool on_ground_after_current = true;
+  bool on_ground_after_queue = true;
 };
 
 }  // namespace fms::vm

@@ -9,6 +9,9 @@ namespace fms::vm {
 
 using bytecode::Opcode;
 
+// Height below which a vehicle with no mode running counts as standing on the ground.
+constexpr double kOnGroundBelowM = 0.3;
+
 namespace {
 // Local, so that the VM needs the tracker's types but none of its code.
 const char* solve_status_name(nmpc::SolveStatus s) {
@@ -150,6 +153,7 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
 // Executes the instruction at the front frame's pc. The pc moves before a mode starts, so a
 // fragment inserted while the mode runs is fetched next.
 bool Sequencer::step() {
+  queue_changed_ = true;
   while (!frames_.empty() && frames_.front().pc >= frames_.front().code.size()) {
     frames_.pop_front();
   }
@@ -196,7 +200,8 @@ void Sequencer::start_mode(const Frame& frame, std::uint32_t pc, const bytecode:
       ins.line,
       bytecode::info(ins.op).name,
       t_ + options_.timeout_factor * active_->nominal_duration_s() + options_.timeout_margin_s,
-      0.0};
+      0.0,
+      ins.op};
   emit(EventKind::kModeStarted);
 }
 
@@ -213,6 +218,7 @@ void Sequencer::enter_failsafe(Failsafe why, const std::string& message) {
              message);
   }
   frames_.clear();
+  queue_changed_ = true;
   last_failsafe_ = why;
   ended_abnormally_ = true;
   state_ = RunState::kHolding;
@@ -233,6 +239,8 @@ void Sequencer::enter_failsafe(Failsafe why, const std::string& message) {
 void Sequencer::apply(Request& r) {
   switch (r.kind) {
     case Request::kSubmit: {
+      queue_changed_ = true;
+      const std::string source = r.frame->source;
       const bool replace = r.placement == Placement::kReplaceRest;
       if (replace) {
         frames_.clear();
@@ -243,7 +251,7 @@ void Sequencer::apply(Request& r) {
       } else {
         frames_.push_back(std::move(*r.frame));
       }
-      if (state_ != RunState::kEmpty) emit(EventKind::kCommandsQueued, frames_.back().source);
+      if (state_ != RunState::kEmpty) emit(EventKind::kCommandsQueued, source);
       // New commands put an idle, aborted or failsafe-holding vehicle back to work; a paused
       // one stays paused until resumed.
       if (state_ != RunState::kPaused) state_ = RunState::kRunning;
@@ -270,6 +278,7 @@ void Sequencer::apply(Request& r) {
     case Request::kAbort:
       if (active_) end_mode(EventKind::kModePreempted, "aborted");
       frames_.clear();
+      queue_changed_ = true;
       ended_abnormally_ = true;
       state_ = RunState::kHolding;
       hold(flight::make_hold(options_.profile));
@@ -314,6 +323,21 @@ std::uint32_t Sequencer::queued() const {
   return static_cast<std::uint32_t>(n);
 }
 
+const bytecode::Instruction* Sequencer::last_queued_flight() {
+  if (!queue_changed_) return last_queued_flight_;
+  queue_changed_ = false;
+  last_queued_flight_ = nullptr;
+  for (auto f = frames_.rbegin(); f != frames_.rend() && !last_queued_flight_; ++f) {
+    for (std::size_t i = f->code.size(); i > f->pc; --i) {
+      if (bytecode::is_flight(f->code[i - 1].op)) {
+        last_queued_flight_ = &f->code[i - 1];
+        break;
+      }
+    }
+  }
+  return last_queued_flight_;
+}
+
 void Sequencer::emit(EventKind kind, const std::string& message) {
   Event e;
   e.kind = kind;
@@ -337,7 +361,13 @@ void Sequencer::emit(EventKind kind, const std::string& message) {
 void Sequencer::publish() {
   const flight::Mode* mode = in_charge();
   const bool running = state_ == RunState::kRunning && active_;
+  const bool on_ground_now = flight::kGroundZ - now_.position.z() <= kOnGroundBelowM;
+  const bool ground_after_current = active_ ? current_.op == Opcode::kLand : on_ground_now;
+  const bytecode::Instruction* last = last_queued_flight();
+  const bool ground_after_queue = last ? last->op == Opcode::kLand : ground_after_current;
   std::lock_guard lock(status_mutex_);
+  status_.on_ground_after_current = ground_after_current;
+  status_.on_ground_after_queue = ground_after_queue;
   status_.t = t_;
   status_.ticks = ticks_;
   status_.state = state_;

@@ -104,6 +104,7 @@ class Sequencer {
     std::uint32_t pc = 0, line = 0;
     const char* command = "";
     double deadline = 0, max_err_m = 0;
+    bytecode::Opcode op = bytecode::Opcode::kLand;
   };
 
   void apply(Request& request);
@@ -116,6 +117,8 @@ class Sequencer {
   void publish();
   const flight::Mode* in_charge() const;
   std::uint32_t queued() const;
+  // The last flight instruction not yet fetched, if any (cached: the queue changes rarely).
+  const bytecode::Instruction* last_queued_flight();
 
   SequencerOptions options_;
   // Control-thread state.
@@ -125,7 +128,10 @@ class Sequencer {
   Current current_;
   RunState state_ = RunState::kEmpty;
   bool ended_abnormally_ = false;
-  bool gap_hold_ = false;  // hold_ is bridging two modes the fetch budget kept apart
+  bool gap_hold_ = false;
+  bool queue_changed_ = true;
+  const bytecode::Instruction* last_queued_flight_ =
+      nullptr;  // hold_ is bridging two modes the fetch budget kept apart
   Failsafe last_failsafe_ = Failsafe::kNone;
   Failsafe pending_failsafe_ = Failsafe::kNone;
   double fallback_since_ = -1;

@@ -184,10 +184,57 @@ TEST(Bytecode, CorruptedFileIsRejectedAndNothingFlies) {
   fs::remove(good);
 }
 
+// Dynamic mode with the real tracker: pause, resume, a command inserted next and one appended
+// behind the mission's Land (so it must take off again), compiled while flying.
+TEST(Dynamic, PauseResumeInsertAppendWhileFlying) {
+  const ToolRun r = fms("fly " + kSource +
+                        "/missions/demo.vcl --json --at 14,pause --at 24,resume"
+                        " --at '30,next:Hover (0, 0, -3) rel 2 sec'"
+                        " --at '35,append:TakeoffTo (5, 5, -8) abs; Land'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& modes = j["vehicles"][0]["modes"];
+  std::vector<std::string> got;
+  for (const auto& m : modes) {
+    EXPECT_EQ(m["status"], "done") << m.dump();
+    got.push_back(m["command"].get<std::string>() + ":" + std::to_string(m["line"].get<int>()));
+  }
+  // demo.vcl lines 7-13, the Hover (line 1 of its fragment) after the FlyTo in progress at
+  // 30 s (line 10), the appended TakeoffTo and Land (one line, ';') after the mission's Land.
+  EXPECT_EQ(
+      got, (std::vector<std::string>{"TakeoffTo:7", "Hover:8", "FlyTo:9", "FlyTo:10", "Hover:1",
+                                     "MoveTo:11", "FlyTo:12", "Land:13", "TakeoffTo:1", "Land:1"}));
+  // The paused FlyTo (line 9) took its 6.5 s plus the 10 s pause, and still finished.
+  EXPECT_GT(modes[2]["t_end"].get<double>() - modes[2]["t_start"].get<double>(), 15.0);
+  const auto& f = j["vehicles"][0]["final"];
+  EXPECT_NEAR(f["x"].get<double>(), 5, 0.5);
+  EXPECT_NEAR(f["y"].get<double>(), 5, 0.5);
+  EXPECT_TRUE(f["landed"].get<bool>());
+}
+
+TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
+  const ToolRun r = fms("fly " + kSource +
+                        "/tests/e2e/crossing_north.vcl --json --at 10,abort --at 14,append:Land");
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["completed"].get<bool>());
+  const auto& modes = j["vehicles"][0]["modes"];
+  ASSERT_EQ(modes.size(), 3u);
+  EXPECT_EQ(modes[1]["status"], "preempted");
+  EXPECT_NEAR(modes[1]["t_end"].get<double>(), 10, 0.06);
+  EXPECT_EQ(modes[2]["command"], "Land");
+  EXPECT_EQ(modes[2]["status"], "done");
+  // It stopped short of the FlyTo's goal (0, 15): aborted about 2.3 s into a 3 m/s leg.
+  EXPECT_LT(j["vehicles"][0]["final"]["y"].get<double>(), 0);
+  EXPECT_TRUE(j["vehicles"][0]["final"]["landed"].get<bool>());
+}
+
 TEST(Usage, BadArgumentsExitTwo) {
   EXPECT_EQ(fms("fly").status, 2);
   EXPECT_EQ(fms("fly " + kSource + "/missions/demo.vcl --seed x").status, 2);
   EXPECT_EQ(fms("fly /nonexistent/mission.vcl").status, 2);
+  EXPECT_EQ(fms("fly " + kSource + "/missions/demo.vcl --at 3,jump").status, 2);
+  EXPECT_EQ(fms("fly " + kSource + "/missions/demo.vcl --at 3,1:pause").status, 2);
   const std::string dir = kSource + "/tests/e2e/";
   EXPECT_EQ(
       fms("fly " + dir + "crossing_north.vcl " + dir + "crossing_south.vcl --start 1,2").status, 2);

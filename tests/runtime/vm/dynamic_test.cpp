@@ -66,6 +66,26 @@ TEST(Dynamic, OnTheGroundTheFragmentMustTakeOffFirst) {
   EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 2u);
 }
 
+TEST(Dynamic, AppendedBehindALandMustTakeOffAgain) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build()), "");
+  PerfectTracking sim{seq};
+  sim.run_for(3);  // airborne, but the queue ends on the ground
+  EXPECT_TRUE(seq.status().on_ground_after_queue);
+  EXPECT_FALSE(seq.status().on_ground_after_current);
+  EXPECT_FALSE(submit_vcl(seq, "FlyTo (0, 5, -10) abs\n", Placement::kAppend, profile).ok);
+  // Inserted next it runs while still airborne: no takeoff needed.
+  EXPECT_TRUE(submit_vcl(seq, "Hover (0, 0, 0) rel 1 sec\n", Placement::kInsertNext, profile).ok);
+  const DynamicResult again =
+      submit_vcl(seq, "TakeoffTo (0, 0, -6) rel\nLand\n", Placement::kAppend, profile, "again");
+  ASSERT_TRUE(again.ok) << again.error;
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 6u);
+  EXPECT_NEAR(sim.vehicle.position.x(), 10, 0.5);
+}
+
 TEST(Dynamic, FragmentIsCheckedAgainstTheProfile) {
   Sequencer seq;
   profile::VehicleProfile profile;
