@@ -519,6 +519,10 @@ int cmd_fly(const std::vector<std::string>& args) {
   nmpc::NmpcConfig nc;
   nc.params = params;
   if (vehicles.size() > 1) nc.collision_weight = kCollisionWeight;
+  // Faster than real time the solver's wall-clock deadline would make a flight depend on the
+  // machine's load (and fail under sanitizers): it is enforced only with --realtime. Misses are
+  // still counted, and each solve is bounded by the iteration cap either way.
+  nc.enforce_deadline = opt.realtime;
   const model::Trim hover = model::trim_hover(params, 0.0);
   for (Vehicle& v : vehicles) {
     model::State x0 = hover.x;
