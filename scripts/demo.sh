@@ -13,5 +13,7 @@ echo
 echo "== vclc: compiling missions/demo.vcl =="
 "$build/compiler/vclc" missions/demo.vcl -o "$build/demo.vclb"
 echo
-echo "== vclc --disasm $build/demo.vclb =="
-"$build/compiler/vclc" --disasm "$build/demo.vclb"
+echo "== fms fly: the demo mission in the simulator, with the NMPC tracker =="
+"$build/runtime/fms/fms" fly "$build/demo.vclb" --svg "$build/demo.svg"
+echo
+echo "open $build/demo.svg for the top view and altitude profile of the flight"
