@@ -386,8 +386,10 @@ void write_svg(const std::string& path, const std::vector<Vehicle>& vehicles, bo
     const auto top_flown = [&](const TrackPoint& p) {
       return std::pair{sx(p.flown.y()), sy(p.flown.x())};
     };
-    polyline(top_ref, "stroke-width=\"1.2\" stroke-dasharray=\"5,4\" opacity=\"0.7\"");
-    polyline(top_flown, "stroke-width=\"2\"");
+    // The reference goes on top, thin and dashed, over a broad pale flown path: where tracking
+    // is good the two coincide, and the reference would vanish underneath it.
+    polyline(top_flown, "stroke-width=\"3.5\" opacity=\"0.35\"");
+    polyline(top_ref, "stroke-width=\"1.2\" stroke-dasharray=\"4,3\"");
     polyline(
         [&](const TrackPoint& p) {
           return std::pair{px(p.t), pz(-p.reference.z())};
@@ -398,14 +400,34 @@ void write_svg(const std::string& path, const std::vector<Vehicle>& vehicles, bo
           return std::pair{px(p.t), pz(-p.flown.z())};
         },
         "stroke-width=\"2\"");
-    // Waypoints: each mode's goal, labelled with its line; the failed one in red.
+    // Waypoints: each mode's goal, labelled with its line; the failed one in red. Goals that
+    // coincide (take-off, hover and land over one spot; every lap of a repeat) share one
+    // circle and one label, so their labels do not print over each other.
+    struct GoalMark {
+      Eigen::Vector2d at;
+      std::string label;
+      bool bad = false;
+    };
+    std::vector<GoalMark> marks;
     for (const ModeRecord& m : v.modes) {
-      const bool bad = m.status != "done";
-      out << "<circle cx=\"" << sx(m.goal.y()) << "\" cy=\"" << sy(m.goal.x())
-          << "\" r=\"4\" fill=\"" << (bad ? "#e00" : "white") << "\" stroke=\"" << c << "\"/>"
-          << "<text x=\"" << sx(m.goal.y()) + 6 << "\" y=\"" << sy(m.goal.x()) - 6
-          << "\" font-size=\"10\" fill=\"" << c << "\">L" << m.line << ' ' << m.command
-          << "</text>\n";
+      const Eigen::Vector2d at(m.goal.x(), m.goal.y());
+      const std::string name = "L" + std::to_string(m.line) + " " + m.command;
+      auto same = std::find_if(marks.begin(), marks.end(),
+                               [&](const GoalMark& g) { return (g.at - at).norm() < 1.0; });
+      if (same == marks.end()) {
+        marks.push_back({at, name, m.status != "done"});
+      } else {
+        if (same->label.find(name) == std::string::npos) same->label += ", " + name;
+        same->bad = same->bad || m.status != "done";
+      }
+    }
+    for (const GoalMark& g : marks) {
+      out << "<circle cx=\"" << sx(g.at.y()) << "\" cy=\"" << sy(g.at.x()) << "\" r=\"4\" fill=\""
+          << (g.bad ? "#e00" : "white") << "\" stroke=\"" << c << "\"/>"
+          << "<text x=\"" << sx(g.at.y()) + 6 << "\" y=\"" << sy(g.at.x()) - 6
+          << "\" font-size=\"10\" fill=\"" << c << "\">" << g.label << "</text>\n";
+    }
+    for (const ModeRecord& m : v.modes) {
       out << "<line x1=\"" << px(m.t_start) << "\" y1=\"" << py0 << "\" x2=\"" << px(m.t_start)
           << "\" y2=\"" << py0 + prof_h << "\" stroke=\"" << c
           << "\" stroke-opacity=\"0.15\"/><text x=\"" << px(m.t_start) + 2 << "\" y=\""
