@@ -1249,13 +1249,4 @@ void parse(std::string_view source, const std::string& file_name, unsigned threa
   for (std::thread& t : pool) t.join();
 }
 
-ChunkAst parse_all(std::string_view source, const std::string& file_name) {
-  ChunkAst all;
-  parse(source, file_name, 1, [&](ChunkAst&& chunk) {
-    for (Statement& s : chunk.statements) all.statements.push_back(std::move(s));
-    for (Diagnostic& d : chunk.diagnostics) all.diagnostics.push_back(std::move(d));
-  });
-  return all;
-}
-
 }  // namespace fms::compiler

@@ -23,9 +23,6 @@ struct ChunkAst {
 void parse(std::string_view source, const std::string& file_name, unsigned threads,
            const std::function<void(ChunkAst&&)>& on_chunk);
 
-// Convenience for tests and the disassembler: the whole program at once.
-ChunkAst parse_all(std::string_view source, const std::string& file_name);
-
 // Edit distance, for "did you mean" hints.
 std::size_t edit_distance(std::string_view a, std::string_view b);
 
