@@ -59,6 +59,15 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
 # The ANTLR runtime's headers carry warnings we do not own: include them as system headers.
 add_library(antlr4_runtime_sys INTERFACE)
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # clang rejects the 4.9 umbrella header: misc/InterpreterDataReader.h default-constructs a
+  # dfa::Vocabulary whose const members delete that constructor (GCC never instantiates it).
+  # Nothing here reads interpreter data, so clang builds get the umbrella header without it.
+  file(READ ${ANTLR4_INCLUDE_DIR}/antlr4-runtime.h antlr4_umbrella)
+  string(REPLACE "#include \"misc/InterpreterDataReader.h\"" "" antlr4_umbrella "${antlr4_umbrella}")
+  file(CONFIGURE OUTPUT ${CMAKE_BINARY_DIR}/antlr4-clang/antlr4-runtime.h CONTENT "${antlr4_umbrella}")
+  target_include_directories(antlr4_runtime_sys SYSTEM INTERFACE ${CMAKE_BINARY_DIR}/antlr4-clang)
+endif()
 target_include_directories(antlr4_runtime_sys SYSTEM INTERFACE ${ANTLR4_INCLUDE_DIR})
 target_link_libraries(antlr4_runtime_sys INTERFACE antlr4_shared)
 
