@@ -27,8 +27,8 @@ using vcl::gen::VclParser;
 // ---- keywords ------------------------------------------------------------------------------
 
 struct Keyword {
-  const char* lower;     // how it is looked up
-  const char* spelling;  // how messages write it
+  std::string_view lower;  // how it is looked up
+  const char* spelling;    // how messages write it
   std::size_t token;
 };
 
@@ -74,7 +74,7 @@ std::size_t keyword_token(std::string_view word) {
   }
   const std::string_view key(lower, word.size());
   for (const Keyword& k : kKeywords) {
-    if (key.size() == std::strlen(k.lower) && key == k.lower) return k.token;
+    if (key == k.lower) return k.token;
   }
   return 0;
 }
@@ -101,7 +101,7 @@ std::string token_text(antlr4::Token* t) {
 constexpr std::size_t kMaxLineBytes = 4096;
 constexpr int kMaxParenDepth = 64;
 constexpr int kMaxBraceDepth = 32;
-constexpr std::size_t kChunkTargetBytes = 64 * 1024;
+constexpr std::size_t kChunkTargetBytes = 4 * 1024;
 
 struct ChunkSpan {
   std::size_t begin = 0, end = 0;  // byte offsets into the (sanitised) text
@@ -143,6 +143,21 @@ std::size_t utf8_sequence_length(std::string_view s, std::size_t i) {
   static constexpr std::uint32_t kMinForLength[5] = {0, 0, 0x80, 0x800, 0x10000};
   if (cp < kMinForLength[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
   return n;
+}
+
+// Where the next thing after blanks, line breaks and comments starts (text.size() if none).
+std::size_t next_significant(std::string_view text, std::size_t i) {
+  while (i < text.size()) {
+    const char c = text[i];
+    if (c == ' ' || c == '\t' || c == '\f' || c == '\r' || c == '\n') {
+      ++i;
+    } else if (c == '#' || (c == '/' && i + 1 < text.size() && text[i + 1] == '/')) {
+      i = std::min(text.find('\n', i), text.size());
+    } else {
+      return i;
+    }
+  }
+  return text.size();
 }
 
 // Validates UTF-8, guards the parser's recursion (line length, nesting), and cuts the text
@@ -211,6 +226,7 @@ void pre_scan(std::string_view source, const std::string& file, PreScan& out) {
   std::size_t region_begin = 0;
   bool region_bad = false;
   ChunkSpan current{0, 0, 1};
+  std::size_t no_cut_before = 0;
   std::vector<std::pair<std::size_t, std::size_t>> blank;  // [begin, end) byte ranges
 
   auto close_region = [&](std::size_t end) {
@@ -257,7 +273,18 @@ void pre_scan(std::string_view source, const std::string& file, PreScan& out) {
     line_begin = i;
     if (brace_depth == 0) {
       close_region(i);
-      if (i - current.begin >= kChunkTargetBytes || i == n) {
+      bool cut = i == n;
+      if (!cut && i - current.begin >= kChunkTargetBytes && i >= no_cut_before) {
+        // A repeat's block may open lines after its head (repeat N NEWLINE* block): never
+        // cut between them. Remember the '{', so blank lines before it are not rescanned.
+        const std::size_t next = next_significant(text, i);
+        if (next < n && text[next] == '{') {
+          no_cut_before = next;
+        } else {
+          cut = true;
+        }
+      }
+      if (cut) {
         current.end = i;
         out.chunks.push_back(current);
         current = {i, i, line};
@@ -324,6 +351,85 @@ class CachedLexerSimulator : public antlr4::atn::LexerATNSimulator {
   ThreadLexerCache& cache_;
 };
 
+// ANTLR 4.9's CommonToken constructor asks the lexer for its line and column through two
+// dynamic_casts, which CommonTokenFactory then overwrites; and every token is a heap object.
+// This token takes its position from the factory as given, and reuses freed tokens from a
+// per-thread list (not under ASan, which must see every free).
+#if defined(__SANITIZE_ADDRESS__)
+#define FMS_POOL_TOKENS 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define FMS_POOL_TOKENS 0
+#endif
+#endif
+#ifndef FMS_POOL_TOKENS
+#define FMS_POOL_TOKENS 1
+#endif
+
+class PooledToken final : public antlr4::CommonToken {
+ public:
+  PooledToken(std::pair<antlr4::TokenSource*, antlr4::CharStream*> source, std::size_t type,
+              std::size_t channel, std::size_t start, std::size_t stop, std::size_t line,
+              std::size_t column)
+      : CommonToken(type) {
+    _source = source;
+    _channel = channel;
+    _start = start;
+    _stop = stop;
+    _line = line;
+    _charPositionInLine = column;
+  }
+
+#if FMS_POOL_TOKENS
+  static void* operator new(std::size_t size) {
+    FreeList& list = free_list();
+    if (size == sizeof(PooledToken) && !list.blocks.empty()) {
+      void* p = list.blocks.back();
+      list.blocks.pop_back();
+      return p;
+    }
+    return ::operator new(size);
+  }
+  static void operator delete(void* p, std::size_t size) {
+    if (size == sizeof(PooledToken) && !thread_exiting && free_list().blocks.size() < kMaxFree) {
+      free_list().blocks.push_back(p);
+      return;
+    }
+    ::operator delete(p);
+  }
+
+ private:
+  static constexpr std::size_t kMaxFree = 8192;  // a 4 KiB chunk has about 1,500 tokens
+  struct FreeList {
+    std::vector<void*> blocks;
+    ~FreeList() {
+      thread_exiting = true;
+      for (void* p : blocks) ::operator delete(p);
+    }
+  };
+  static FreeList& free_list() {
+    thread_local FreeList list;
+    return list;
+  }
+  static inline thread_local bool thread_exiting = false;
+#endif
+};
+
+class PooledTokenFactory final : public antlr4::TokenFactory<antlr4::CommonToken> {
+ public:
+  std::unique_ptr<antlr4::CommonToken> create(
+      std::pair<antlr4::TokenSource*, antlr4::CharStream*> source, std::size_t type,
+      const std::string& text, std::size_t channel, std::size_t start, std::size_t stop,
+      std::size_t line, std::size_t column) override {
+    auto t = std::make_unique<PooledToken>(source, type, channel, start, stop, line, column);
+    if (!text.empty()) t->setText(text);  // the error strategy's "<missing ...>" tokens
+    return t;
+  }
+  std::unique_ptr<antlr4::CommonToken> create(std::size_t type, const std::string& text) override {
+    return std::make_unique<antlr4::CommonToken>(type, text);
+  }
+};
+
 // The generated lexer with keywords folded in: one IDENT rule keeps its DFA small; an IDENT
 // whose lower-cased text is a keyword is retyped here.
 class KeywordLexer : public VclLexer {
@@ -332,28 +438,117 @@ class KeywordLexer : public VclLexer {
       : VclLexer(input), text_(text), ascii_(ascii) {
     thread_local ThreadLexerCache cache(getATN());
     delete _interpreter;  // the generated one shares the process-wide DFA
-    _interpreter = new CachedLexerSimulator(this, cache);
+    simulator_ = new CachedLexerSimulator(this, cache);
+    _interpreter = simulator_;
+    setTokenFactory(&factory_);
   }
 
+  // Lexer::nextToken, with the simulator held by its type: the runtime's version looks it up
+  // through a dynamic_cast three times per token. The input is an ANTLRInputStream, whose
+  // mark/release do nothing, so they are left out.
   std::unique_ptr<antlr4::Token> nextToken() override {
-    std::unique_ptr<antlr4::Token> t = VclLexer::nextToken();
-    if (t->getType() == IDENT) {
-      std::size_t kw = 0;
-      if (ascii_) {
-        // Token indices count code points; in ASCII text they are byte offsets.
-        const std::size_t start = t->getStartIndex();
-        kw = keyword_token(trim_blanks(text_.substr(start, t->getStopIndex() + 1 - start)));
-      } else {
-        kw = keyword_token(trim_blanks(t->getText()));
+    for (;;) {
+      if (hitEOF) {
+        emitEOF();
+        return std::move(token);
       }
-      if (kw != 0) static_cast<antlr4::CommonToken*>(t.get())->setType(kw);
+      token.reset();
+      channel = antlr4::Token::DEFAULT_CHANNEL;
+      tokenStartCharIndex = _input->index();
+      tokenStartCharPositionInLine = simulator_->getCharPositionInLine();
+      tokenStartLine = simulator_->getLine();
+      _text.clear();
+      do {
+        type = antlr4::Token::INVALID_TYPE;
+        std::size_t matched = 0;
+        try {
+          matched = simulator_->match(_input, mode);
+        } catch (antlr4::LexerNoViableAltException& e) {
+          notifyListeners(e);
+          recover(e);
+          matched = SKIP;
+        }
+        if (_input->LA(1) == antlr4::Token::EOF) hitEOF = true;
+        if (type == antlr4::Token::INVALID_TYPE) type = matched;
+      } while (type == MORE);
+      if (type == SKIP) continue;
+      if (!token) emit();
+      retype_keyword(static_cast<antlr4::CommonToken&>(*token));
+      return std::move(token);
     }
-    return t;
   }
 
  private:
+  void retype_keyword(antlr4::CommonToken& t) const {
+    if (t.getType() != IDENT) return;
+    std::size_t kw = 0;
+    if (ascii_) {
+      // Token indices count code points; in ASCII text they are byte offsets.
+      const std::size_t start = t.getStartIndex();
+      kw = keyword_token(trim_blanks(text_.substr(start, t.getStopIndex() + 1 - start)));
+    } else {
+      kw = keyword_token(trim_blanks(t.getText()));
+    }
+    if (kw != 0) t.setType(kw);
+  }
+
   std::string_view text_;
   bool ascii_;
+  CachedLexerSimulator* simulator_ = nullptr;  // owned by Lexer::_interpreter
+  PooledTokenFactory factory_;
+};
+
+// BufferedTokenStream::fetch, less its dynamic_cast<WritableToken*> per token: every token
+// this front end's lexer makes is a CommonToken.
+class LexedTokenStream final : public antlr4::CommonTokenStream {
+ public:
+  using CommonTokenStream::CommonTokenStream;
+
+ protected:
+  std::size_t fetch(std::size_t n) override {
+    if (_fetchedEOF) return 0;
+    for (std::size_t i = 0; i < n;) {
+      std::unique_ptr<antlr4::Token> t = _tokenSource->nextToken();
+      static_cast<antlr4::CommonToken*>(t.get())->setTokenIndex(_tokens.size());
+      _tokens.push_back(std::move(t));
+      ++i;
+      if (_tokens.back()->getType() == antlr4::Token::EOF) {
+        _fetchedEOF = true;
+        return i;
+      }
+    }
+    return n;
+  }
+};
+
+// The generated parser, with two costs of ANTLR 4.9 taken out of every rule invocation: the
+// dynamic_cast that finds the parent context (in a generated parser it is always a
+// ParserRuleContext), and the growth of each context's child vector one doubling at a time
+// (each rule's usual child count is known from the grammar).
+class TunedParser final : public VclParser {
+ public:
+  using VclParser::VclParser;
+
+  void enterRule(antlr4::ParserRuleContext* ctx, std::size_t state, std::size_t rule) override {
+    if (rule < std::size(kChildrenReserved) && kChildrenReserved[rule] > 1)
+      ctx->children.reserve(kChildrenReserved[rule]);
+    VclParser::enterRule(ctx, state, rule);
+  }
+
+ protected:
+  void addContextToParseTree() override {
+    if (auto* parent = static_cast<antlr4::ParserRuleContext*>(_ctx->parent))
+      parent->addChild(_ctx);
+  }
+
+ private:
+  // By rule index (VclParser::Rule*): the children of the rule's common form in Vcl.g4.
+  static constexpr std::uint8_t kChildrenReserved[] = {
+      0, 1, 4, 4, 4, 0,  // chunk statement constDecl waypointDecl repeatBlock block
+      3, 6, 6, 5, 4, 1,  // takeoffTo hover flyTo moveTo bankToTurn land
+      1, 1, 3, 7, 4, 3,  // flyOption moveOption bankOption coord headingSpec velocitySpec
+      2};                // expr (a literal, often signed)
+  static_assert(std::size(kChildrenReserved) == VclParser::RuleExpr + 1);
 };
 
 // ---- syntax errors -------------------------------------------------------------------------
@@ -738,6 +933,7 @@ class Converter {
 
   // chunk : (statement | sep)* EOF ;
   void chunk(VclParser::ChunkContext* ctx, std::vector<Statement>& out) {
+    out.reserve(ctx->children.size() / 2 + 1);  // statements alternate with line breaks
     items(ctx, 0, ctx->children.size(), out);
   }
 
@@ -1099,7 +1295,9 @@ class Converter {
     // Signs apply innermost first: - + - 1 is -(+(-(1))).
     for (std::size_t k = signs_end; k-- > signs_begin;) {
       Token* sign = token_at(ctx, k);
-      if (sign->getType() == VclParser::MINUS) {
+      if (sign->getType() == VclParser::MINUS && e.kind == Expr::Kind::kNumber) {
+        e.number = -e.number;  // a negative literal needs no node of its own
+      } else if (sign->getType() == VclParser::MINUS) {
         Expr neg;
         neg.kind = Expr::Kind::kNeg;
         neg.operands.push_back(std::move(e));
@@ -1135,8 +1333,8 @@ ChunkAst parse_chunk(std::string_view text, std::uint32_t first_line, const std:
   KeywordLexer lexer(&input, text, ascii);
   lexer.removeErrorListeners();
   lexer.setLine(first_line);
-  antlr4::CommonTokenStream tokens(&lexer);
-  VclParser parser(&tokens);
+  LexedTokenStream tokens(&lexer);
+  TunedParser parser(&tokens);
   parser.removeErrorListeners();
   parser.setErrorHandler(std::make_shared<VclErrorStrategy>(file, result.diagnostics));
   VclParser::ChunkContext* tree = nullptr;

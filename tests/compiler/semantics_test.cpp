@@ -180,6 +180,36 @@ TEST(FrontEnd, ThreadsAndChunksDoNotChangeTheResult) {
   EXPECT_EQ(c.program.code.back().line, 6000u + 6u * 3u + 3u);
 }
 
+// A block may open lines after its repeat (repeat N NEWLINE* block): no chunk may be cut
+// between them. Long repeat lines make cuts land right after them at any chunk size.
+TEST(FrontEnd, ChunksNeverSplitARepeatFromItsBlock) {
+  std::string src = "TakeoffTo (0, 0, -10) abs\n";
+  const std::string comment(150, '-');
+  const int blocks = 3000;
+  for (int i = 0; i < blocks; ++i) {
+    src += "repeat 2  # " + comment.substr(0, static_cast<std::size_t>(i % 150)) + "\n";
+    if (i % 3 == 0) src += "\n# between\n";
+    src += "{\n  FlyTo (" + std::to_string(i % 40) + ", 1, -10) abs\n}\n";
+  }
+  src += "Land\n";
+  for (unsigned threads : {1u, 2u}) {
+    fms::compiler::CompileOptions o;
+    o.threads = threads;
+    const auto r = fms::compiler::compile(src, o);
+    ASSERT_TRUE(r.ok) << (r.diagnostics.empty() ? "" : r.diagnostics[0].message) << " at line "
+                      << (r.diagnostics.empty() ? 0 : r.diagnostics[0].line);
+    ASSERT_EQ(r.program.code.size(), 2u + blocks * 3u);  // each repeat: begin, body, end
+  }
+  // However many blank lines (here far more than a chunk) lie between a repeat and its block.
+  std::string comments;
+  for (int i = 0; i < 100; ++i) comments += "# " + std::string(78, '-') + "\n";
+  const std::string far = "TakeoffTo (0, 0, -10) abs\n" + comments + "repeat 2" +
+                          std::string(300000, '\n') + "{\n  Hover (0, 0, 0) rel 1 sec\n}\nLand\n";
+  const auto r = fms::compiler::compile(far, {});
+  ASSERT_TRUE(r.ok) << r.diagnostics[0].message;
+  EXPECT_EQ(r.program.code.size(), 5u);
+}
+
 TEST(Diagnostics, FormatHasSourceLineAndCaret) {
   const std::string src = "TakeoffTo (0, 0, -10)\n";
   fms::compiler::CompileOptions o;
