@@ -4,8 +4,9 @@
 #   build-fuzz/tests/fuzz/fuzz_compile -dict=tests/fuzz/vcl.dict -max_total_time=60 CORPUS_DIR missions
 # fuzz_load: the bytecode loader on arbitrary bytes. fuzz_compile: the whole compiler (ANTLR
 # front end, checks, code generation, verifier) on arbitrary text; seed it with missions/.
-# The deterministic mutation test in tests/compiler/mutation_test.cpp keeps a sample of both in
-# every test run.
+# Without FMS_FUZZ both harnesses are built against replay_test.cpp instead and run on the
+# missions (and the bytecode compiled from them) in every test run, so that their oracles
+# hold; the mutation test in tests/compiler/mutation_test.cpp adds thousands of mutants.
 if(FMS_FUZZ)
   add_executable(fuzz_load fuzz_load.cpp)
   fms_warnings(fuzz_load)
@@ -16,4 +17,8 @@ if(FMS_FUZZ)
   fms_warnings(fuzz_compile)
   target_link_options(fuzz_compile PRIVATE -fsanitize=fuzzer)
   target_link_libraries(fuzz_compile PRIVATE vcl_compiler)
+else()
+  fms_add_test(fuzz_compile_replay SOURCES fuzz_compile.cpp replay_test.cpp LIBS vcl_compiler)
+  fms_add_test(fuzz_load_replay SOURCES fuzz_load.cpp replay_test.cpp LIBS vcl_compiler)
+  target_compile_definitions(fuzz_load_replay PRIVATE FMS_REPLAY_BYTECODE)
 endif()
