@@ -113,9 +113,13 @@ struct FlightState {
   bool has_landed = false;  // a Land has been flown
   bool position_known = false;
   bool uncertain = false;  // after a syntax error: position and phase unknown
+  // The velocity the next mode starts from: zero after a command that stops at its target,
+  // the leg's or the arc's velocity after a pass-by or a turn (m/s, NED).
+  Vec3 velocity;
   bool operator==(const FlightState& o) const {
     return pos.x == o.pos.x && pos.y == o.pos.y && pos.z == o.pos.z && heading == o.heading &&
-           airborne == o.airborne && has_landed == o.has_landed;
+           airborne == o.airborne && has_landed == o.has_landed && velocity.x == o.velocity.x &&
+           velocity.y == o.velocity.y && velocity.z == o.velocity.z;
   }
 };
 
@@ -591,6 +595,58 @@ class Checker {
     return false;
   }
 
+  // The speed a leg along `dir` is flown at, within the climb and descent rates (as the flight
+  // modes do, runtime/flight/leg.cpp).
+  double rate_limited(const Vec3& dir, double v) const {
+    const double rate = dir.z < 0 ? profile_.max_climb_rate_mps : profile_.max_descent_rate_mps;
+    return std::fabs(dir.z) * v > rate ? rate / std::fabs(dir.z) : v;
+  }
+
+  // A straight-leg mode that starts while the vehicle still moves (after a pass-by or a turn)
+  // keeps the velocity's part along the new leg and blends the rest, e0, out over
+  // T = max(1 s, 4 |e0| / (0.8 a)) (runtime/flight/leg.cpp): its reference swings out from the
+  // leg by e0 t (1 - t/T)^2, at most e0 4T/27, while covering at most the leg's first
+  // v T metres. That swing lies in the parallelogram those two span from the leg's start; the
+  // fence is a box, so the reference stays inside iff the parallelogram's far corners do.
+  // The start is taken at the waypoint itself (the mode actually starts up to the pass radius
+  // short of it), which also covers the tracking lag.
+  void check_entry_swing(const Vec3& from, const Vec3& to, double v_cruise, Span at) {
+    const Vec3& v = state_.velocity;
+    const Vec3 d{to.x - from.x, to.y - from.y, to.z - from.z};
+    const double length = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    if (length < 1e-9) return;
+    const Vec3 dir{d.x / length, d.y / length, d.z / length};
+    const double v_entry = std::max(0.0, v.x * dir.x + v.y * dir.y + v.z * dir.z);
+    const Vec3 e0{v.x - v_entry * dir.x, v.y - v_entry * dir.y, v.z - v_entry * dir.z};
+    const double e0_norm = std::sqrt(e0.x * e0.x + e0.y * e0.y + e0.z * e0.z);
+    if (e0_norm < 1e-9) return;
+    const double blend_s = std::max(1.0, 4 * e0_norm / (0.8 * profile_.max_accel_mps2));
+    const double swing_s = 4 * blend_s / 27;
+    const double along = std::min(length, std::max(v_entry, rate_limited(dir, v_cruise)) * blend_s);
+    for (const double s : {0.0, along}) {
+      const Vec3 corner{from.x + dir.x * s + e0.x * swing_s, from.y + dir.y * s + e0.y * swing_s,
+                        from.z + dir.z * s + e0.z * swing_s};
+      if (std::string why = fence_violation(corner.x, corner.y); !why.empty()) {
+        const double speed = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+        error(at, "turning onto the leg to " + point(to) + " from " + num(speed) +
+                      " m/s, the vehicle swings out to about (" + num(corner.x) + ", " +
+                      num(corner.y) + "), outside the geofence: " + why +
+                      " (fly the previous leg slower, stop over instead of passing by, or move "
+                      "the waypoint inward)" +
+                      lap_note_);
+        return;
+      }
+    }
+  }
+
+  // Land brakes to a stop first, at the profile's acceleration (runtime/flight/land.cpp).
+  Vec3 stopping_point() const {
+    const double vh = std::hypot(state_.velocity.x, state_.velocity.y);
+    const double k = vh / (2 * profile_.max_accel_mps2);
+    return {state_.pos.x + state_.velocity.x * k, state_.pos.y + state_.velocity.y * k,
+            state_.pos.z};
+  }
+
   Vec3 target_of(const Instruction& ins) const {
     if (ins.frame == Frame::kRel)
       return {state_.pos.x + ins.x, state_.pos.y + ins.y, state_.pos.z + ins.z};
@@ -610,6 +666,7 @@ class Checker {
         error(at, "the target " + point(to) + " is outside the geofence: " + why);
       }
       state_.pos = to;
+      state_.velocity = {};
       state_.airborne = true;
       return;
     }
@@ -636,8 +693,13 @@ class Checker {
           state_.position_known = true;
         }
         const Vec3 to = target_of(ins);
-        if (check_altitude(to, at)) check_leg(state_.pos, to, at);
+        if (check_altitude(to, at) && check_leg(state_.pos, to, at) && state_.airborne) {
+          // In the air it climbs straight up first (runtime/flight/takeoff_to.cpp).
+          check_entry_swing(state_.pos, {state_.pos.x, state_.pos.y, to.z},
+                            profile_.max_climb_rate_mps, at);
+        }
         state_.pos = to;
+        state_.velocity = {};
         state_.airborne = true;
         break;
       }
@@ -645,12 +707,25 @@ class Checker {
       case Opcode::kFlyTo:
       case Opcode::kMoveTo: {
         const Vec3 to = target_of(ins);
-        if (check_altitude(to, at)) check_leg(state_.pos, to, at);
+        // Hover flies to its point at the cruise speed (runtime/flight/hover.cpp).
+        const double v_cruise = ins.op == Opcode::kHover ? profile_.cruise_speed_mps : ins.vel;
+        if (check_altitude(to, at) && check_leg(state_.pos, to, at))
+          check_entry_swing(state_.pos, to, v_cruise, at);
         const double dx = to.x - state_.pos.x, dy = to.y - state_.pos.y;
         if (ins.heading_mode == HeadingMode::kFixed) {
           state_.heading = ins.heading;
         } else if (ins.heading_mode == HeadingMode::kAuto && std::hypot(dx, dy) > 1e-6) {
           state_.heading = std::atan2(dy, dx);
+        }
+        state_.velocity = {};
+        if (ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby) {
+          const double length =
+              std::sqrt(dx * dx + dy * dy + (to.z - state_.pos.z) * (to.z - state_.pos.z));
+          if (length > 1e-9) {
+            const Vec3 dir{dx / length, dy / length, (to.z - state_.pos.z) / length};
+            const double v = rate_limited(dir, ins.vel);
+            state_.velocity = {dir.x * v, dir.y * v, dir.z * v};
+          }
         }
         state_.pos = to;
         break;
@@ -658,11 +733,21 @@ class Checker {
       case Opcode::kBankToTurn:
         bank_to_turn(ins, at);
         break;
-      case Opcode::kLand:
-        state_.pos.z = 0;
+      case Opcode::kLand: {
+        Vec3 stop = stopping_point();
+        if (std::string why = fence_violation(stop.x, stop.y);
+            !why.empty() && fence_violation(state_.pos.x, state_.pos.y).empty()) {
+          error(at, "braking from " + num(std::hypot(state_.velocity.x, state_.velocity.y)) +
+                        " m/s to land, the vehicle stops at (" + num(stop.x) + ", " + num(stop.y) +
+                        "), outside the geofence: " + why + lap_note_);
+          stop = state_.pos;  // reported once; later legs are checked from inside
+        }
+        state_.pos = {stop.x, stop.y, 0};
+        state_.velocity = {};
         state_.airborne = false;
         state_.has_landed = true;
         break;
+      }
       case Opcode::kRepeat:
       case Opcode::kNext:
         break;
@@ -672,7 +757,10 @@ class Checker {
   // An arc of the given radius, turning right for a positive turn (NED: heading increases).
   void bank_to_turn(const Instruction& ins, Span at) {
     const double side = ins.turn > 0 ? 1.0 : -1.0;
-    const double psi = state_.heading;
+    // The arc is tangent to the vehicle's course when it moves, else to its heading
+    // (runtime/flight/bank_to_turn.cpp).
+    const double vh = std::hypot(state_.velocity.x, state_.velocity.y);
+    const double psi = vh > 0.5 ? std::atan2(state_.velocity.y, state_.velocity.x) : state_.heading;
     const double cx = state_.pos.x - side * ins.radius * std::sin(psi);
     const double cy = state_.pos.y + side * ins.radius * std::cos(psi);
     const double phi0 = std::atan2(state_.pos.y - cy, state_.pos.x - cx);
@@ -700,6 +788,8 @@ class Checker {
     state_.pos.x = ex;
     state_.pos.y = ey;
     state_.heading = wrap_angle(psi + ins.turn);
+    // Past the arc the reference runs straight on at speed: the next mode starts moving.
+    state_.velocity = {ins.vel * std::cos(state_.heading), ins.vel * std::sin(state_.heading), 0};
   }
 
   const CompileOptions& opt_;

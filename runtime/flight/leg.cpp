@@ -40,7 +40,8 @@ StraightLeg::StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
   const bool blending = blend_velocity_.norm() > 1e-9;
   speed_ = SpeedProfile::plan(length, v_entry, v_cruise_, pass_by ? v_cruise_ : 0.0,
                               blending ? 0.6 * a : a);
-  // |e''| is largest at t = 0, 4 |e0| / T.
+  // |e''| is largest at t = 0, 4 |e0| / T. The compiler bounds the swing this causes against
+  // the geofence (compiler/compiler.cpp, check_entry_swing): change the two together.
   blend_s_ = blending ? std::max(1.0, 4 * blend_velocity_.norm() / (0.8 * a)) : 0.0;
 }
 

@@ -1,6 +1,7 @@
 // `fms fly` end to end: every mission in missions/ compiles and flies with the NMPC in the
 // simulator and lands where it should; two vehicles crossing head-on keep the safety distance;
 // a corrupted .vclb is rejected with the verifier's message and nothing flies.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -227,6 +228,50 @@ TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
   // It stopped short of the FlyTo's goal (0, 15): aborted about 2.3 s into a 3 m/s leg.
   EXPECT_LT(j["vehicles"][0]["final"]["y"].get<double>(), 0);
   EXPECT_TRUE(j["vehicles"][0]["final"]["landed"].get<bool>());
+}
+
+// After a pass-by the next mode starts at speed and swings out past the corner; Land brakes
+// first. The compiler bounds both against the geofence (compiler.cpp, check_entry_swing): the
+// bound must hold for the path actually flown, and not be far off where the swing is largest.
+TEST(Geofence, CompilerBoundsTheSwingPastAPassByCorner) {
+  struct Corner {
+    const char* after;  // what follows FlyTo (40, 0, -10) abs vel 5 mps passby
+    double slack_m;     // at most this much room the compiler may ask for beyond the flown path
+  };
+  for (const Corner c : {Corner{"FlyTo (40, 40, -10) abs\n", 2.5},  // 90 deg: the widest swing
+                         Corner{"FlyTo (0, 0, -10) abs\n", 10.0},   // U-turn: the bound is loose
+                         Corner{"", 4.0}}) {                        // straight into Land
+    const std::string mission = std::string("TakeoffTo (0, 0, -10) abs\n") +
+                                "FlyTo (40, 0, -10) abs vel 5 mps passby\n" + c.after + "Land\n";
+    const std::string path = temp_path("corner.vcl");
+    const std::string log = temp_path("corner.csv");
+    std::ofstream(path) << mission;
+    const ToolRun r = fms("fly " + path + " --quiet --log " + log);
+    ASSERT_EQ(r.status, 0) << r.err << mission;
+    std::ifstream in(log);
+    std::string line;
+    std::getline(in, line);
+    ASSERT_EQ(line.rfind("t,vehicle,x,", 0), 0u) << line;
+    double flown_max_x = -1e9;
+    while (std::getline(in, line)) {
+      const std::size_t a = line.find(',', line.find(',') + 1) + 1;
+      flown_max_x = std::max(flown_max_x, std::stod(line.substr(a, line.find(',', a) - a)));
+    }
+    ASSERT_GT(flown_max_x, 40.0) << mission;
+
+    fms::compiler::CompileOptions tight;
+    tight.profile.geofence.x_max_m = flown_max_x - 0.1;
+    const auto rejected = fms::compiler::compile(mission, tight);
+    EXPECT_FALSE(rejected.ok) << mission << "flown to x = " << flown_max_x;
+    fms::compiler::CompileOptions roomy;
+    roomy.profile.geofence.x_max_m = flown_max_x + c.slack_m;
+    const auto accepted = fms::compiler::compile(mission, roomy);
+    EXPECT_TRUE(accepted.ok) << mission << "flown to x = " << flown_max_x << ": "
+                             << (accepted.diagnostics.empty() ? ""
+                                                              : accepted.diagnostics[0].message);
+    fs::remove(path);
+    fs::remove(log);
+  }
 }
 
 TEST(Usage, BadArgumentsExitTwo) {
