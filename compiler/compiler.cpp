@@ -130,6 +130,8 @@ class Checker {
     state_.airborne = options.start.airborne;
     state_.pos = {options.start.x, options.start.y, options.start.z};
     state_.heading = options.start.heading;
+    if (options.start.airborne)
+      state_.velocity = {options.start.vx, options.start.vy, options.start.vz};
     state_.position_known = options.start.position_given || options.start.airborne;
     // Airborne somewhere unknown: rel targets cannot be checked until an abs command.
     state_.uncertain = options.start.airborne && !options.start.position_given;

@@ -30,6 +30,9 @@ struct StartState {
   // If false (and not airborne), the vehicle is taken to stand on the ground below the
   // mission's first TakeoffTo target when abs, at the origin when rel.
   bool position_given = false;
+  // Dynamic mode, a fragment that starts at once: the vehicle's velocity (NED m/s). Its first
+  // leg then swings out as after a pass-by, and is checked against the geofence so.
+  double vx = 0, vy = 0, vz = 0;
 };
 
 struct CompileOptions {

@@ -20,6 +20,12 @@ DynamicResult submit_vcl(Sequencer& sequencer, std::string_view source, Placemen
   if (placement == Placement::kAppend) on_ground = now.on_ground_after_queue;
   if (placement == Placement::kInsertNext) on_ground = now.on_ground_after_current;
   options.start.airborne = !on_ground;
+  if (placement == Placement::kReplaceRest) {
+    // It starts now, from the vehicle's velocity; the others start after a mode that may stop.
+    options.start.vx = now.velocity.x();
+    options.start.vy = now.velocity.y();
+    options.start.vz = now.velocity.z();
+  }
 
   compiler::CompileResult compiled = compiler::compile(source, options);
   DynamicResult result;

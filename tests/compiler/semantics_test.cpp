@@ -155,6 +155,24 @@ TEST(Profile, LimitsComeFromTheVehicleProfile) {
   EXPECT_TRUE(fms::compiler::compile("FlyTo (40,0,-10) abs vel 2 mps", o).ok);
 }
 
+// A fragment that starts at once (dynamic mode, replace) starts from the vehicle's velocity:
+// its first leg swings out past where the vehicle is, as after a pass-by.
+TEST(DynamicFragment, StartVelocitySwingsTheFirstLegOut) {
+  fms::compiler::CompileOptions o;
+  o.fragment = true;
+  o.start.airborne = true;
+  o.start.position_given = true;
+  o.start.x = 490;
+  o.start.z = -10;
+  const std::string turn_north = "FlyTo (490, 100, -10) abs";
+  EXPECT_TRUE(fms::compiler::compile(turn_north, o).ok);
+  o.start.vx = 5;  // heading for the fence at x = 500 at 5 m/s
+  const auto r = fms::compiler::compile(turn_north, o);
+  ASSERT_FALSE(r.ok);
+  EXPECT_NE(r.diagnostics[0].message.find("swings out"), std::string::npos)
+      << r.diagnostics[0].message;
+}
+
 // Big files are cut into chunks parsed on several threads; the result must not depend on it.
 TEST(FrontEnd, ThreadsAndChunksDoNotChangeTheResult) {
   std::string src = "TakeoffTo (0, 0, -10) abs\n";
