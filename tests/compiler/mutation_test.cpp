@@ -3,31 +3,12 @@
 // fuzz/ explore further; this keeps a deterministic sample in every test run.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
 #include <random>
-#include <sstream>
 
+#include "../seed_missions.h"
 #include "compiler.h"
 
-namespace fs = std::filesystem;
-
 namespace {
-
-std::vector<std::string> seeds() {
-  std::vector<std::string> out;
-  for (const char* dir : {"missions", "tests/compiler/cases"}) {
-    for (const auto& e : fs::directory_iterator(fs::path(FMS_SOURCE_DIR) / dir)) {
-      if (e.path().extension() != ".vcl") continue;
-      std::ifstream in(e.path(), std::ios::binary);
-      std::ostringstream s;
-      s << in.rdbuf();
-      out.push_back(s.str());
-    }
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
 
 const char* const kTokens[] = {
     "FlyTo",      "(",    ")",     ",",        "abs", "rel",  "vel",   "mps",    "{",        "}",
@@ -62,7 +43,7 @@ std::string mutate(std::string s, std::mt19937& rng) {
 
 TEST(Mutation, CompilerAcceptsOrRejectsCleanly) {
   std::mt19937 rng(20021213);
-  const auto base = seeds();
+  const auto base = seed_missions();
   ASSERT_FALSE(base.empty());
   int rejected = 0;
   for (int i = 0; i < 3000; ++i) {
@@ -91,7 +72,7 @@ TEST(Mutation, CompilerAcceptsOrRejectsCleanly) {
 TEST(Mutation, LoaderAcceptsOrRejectsCleanly) {
   std::mt19937 rng(1234);
   std::vector<std::vector<std::uint8_t>> base;
-  for (const auto& src : seeds()) {
+  for (const auto& src : seed_missions()) {
     const auto r = fms::compiler::compile(src, {});
     if (r.ok) base.push_back(fms::bytecode::encode(r.program));
   }

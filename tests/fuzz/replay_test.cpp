@@ -4,33 +4,15 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "../seed_missions.h"
 #include "compiler.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 
 namespace {
-
-namespace fs = std::filesystem;
-
-std::vector<std::string> seed_missions() {
-  std::vector<std::string> out;
-  for (const char* dir : {"missions", "tests/compiler/cases"}) {
-    for (const auto& e : fs::directory_iterator(fs::path(FMS_SOURCE_DIR) / dir)) {
-      if (e.path().extension() != ".vcl") continue;
-      std::ifstream in(e.path(), std::ios::binary);
-      std::ostringstream s;
-      s << in.rdbuf();
-      out.push_back(s.str());
-    }
-  }
-  return out;
-}
 
 void run(const std::string& bytes) {
   LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
