@@ -92,6 +92,13 @@ double si_factor(Unit u) {
 
 struct Vec3 {
   double x = 0, y = 0, z = 0;
+  Vec3 operator+(const Vec3& o) const { return {x + o.x, y + o.y, z + o.z}; }
+  Vec3 operator-(const Vec3& o) const { return {x - o.x, y - o.y, z - o.z}; }
+  Vec3 operator*(double k) const { return {x * k, y * k, z * k}; }
+  double dot(const Vec3& o) const { return x * o.x + y * o.y + z * o.z; }
+  double norm() const { return std::sqrt(dot(*this)); }
+  double horizontal_norm() const { return std::hypot(x, y); }
+  bool operator==(const Vec3& o) const { return x == o.x && y == o.y && z == o.z; }
 };
 
 std::string point(const Vec3& p) {
@@ -117,9 +124,8 @@ struct FlightState {
   // the leg's or the arc's velocity after a pass-by or a turn (m/s, NED).
   Vec3 velocity;
   bool operator==(const FlightState& o) const {
-    return pos.x == o.pos.x && pos.y == o.pos.y && pos.z == o.pos.z && heading == o.heading &&
-           airborne == o.airborne && has_landed == o.has_landed && velocity.x == o.velocity.x &&
-           velocity.y == o.velocity.y && velocity.z == o.velocity.z;
+    return pos == o.pos && heading == o.heading && airborne == o.airborne &&
+           has_landed == o.has_landed && velocity == o.velocity;
   }
 };
 
@@ -614,23 +620,19 @@ class Checker {
   // short of it), which also covers the tracking lag.
   void check_entry_swing(const Vec3& from, const Vec3& to, double v_cruise, Span at) {
     const Vec3& v = state_.velocity;
-    const Vec3 d{to.x - from.x, to.y - from.y, to.z - from.z};
-    const double length = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    const double length = (to - from).norm();
     if (length < 1e-9) return;
-    const Vec3 dir{d.x / length, d.y / length, d.z / length};
-    const double v_entry = std::max(0.0, v.x * dir.x + v.y * dir.y + v.z * dir.z);
-    const Vec3 e0{v.x - v_entry * dir.x, v.y - v_entry * dir.y, v.z - v_entry * dir.z};
-    const double e0_norm = std::sqrt(e0.x * e0.x + e0.y * e0.y + e0.z * e0.z);
-    if (e0_norm < 1e-9) return;
-    const double blend_s = std::max(1.0, 4 * e0_norm / (0.8 * profile_.max_accel_mps2));
-    const double swing_s = 4 * blend_s / 27;
+    const Vec3 dir = (to - from) * (1 / length);
+    const double v_entry = std::max(0.0, v.dot(dir));
+    const Vec3 e0 = v - dir * v_entry;
+    if (e0.norm() < 1e-9) return;
+    const double blend_s = std::max(1.0, 4 * e0.norm() / (0.8 * profile_.max_accel_mps2));
+    const Vec3 swing = e0 * (4 * blend_s / 27);
     const double along = std::min(length, std::max(v_entry, rate_limited(dir, v_cruise)) * blend_s);
     for (const double s : {0.0, along}) {
-      const Vec3 corner{from.x + dir.x * s + e0.x * swing_s, from.y + dir.y * s + e0.y * swing_s,
-                        from.z + dir.z * s + e0.z * swing_s};
+      const Vec3 corner = from + dir * s + swing;
       if (std::string why = fence_violation(corner.x, corner.y); !why.empty()) {
-        const double speed = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
-        error(at, "turning onto the leg to " + point(to) + " from " + num(speed) +
+        error(at, "turning onto the leg to " + point(to) + " from " + num(v.norm()) +
                       " m/s, the vehicle swings out to about (" + num(corner.x) + ", " +
                       num(corner.y) + "), outside the geofence: " + why +
                       " (fly the previous leg slower, stop over instead of passing by, or move "
@@ -643,10 +645,9 @@ class Checker {
 
   // Land brakes to a stop first, at the profile's acceleration (runtime/flight/land.cpp).
   Vec3 stopping_point() const {
-    const double vh = std::hypot(state_.velocity.x, state_.velocity.y);
-    const double k = vh / (2 * profile_.max_accel_mps2);
-    return {state_.pos.x + state_.velocity.x * k, state_.pos.y + state_.velocity.y * k,
-            state_.pos.z};
+    Vec3 horizontal = state_.velocity;
+    horizontal.z = 0;
+    return state_.pos + horizontal * (horizontal.norm() / (2 * profile_.max_accel_mps2));
   }
 
   Vec3 target_of(const Instruction& ins) const {
@@ -720,14 +721,10 @@ class Checker {
           state_.heading = std::atan2(dy, dx);
         }
         state_.velocity = {};
-        if (ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby) {
-          const double length =
-              std::sqrt(dx * dx + dy * dy + (to.z - state_.pos.z) * (to.z - state_.pos.z));
-          if (length > 1e-9) {
-            const Vec3 dir{dx / length, dy / length, (to.z - state_.pos.z) / length};
-            const double v = rate_limited(dir, ins.vel);
-            state_.velocity = {dir.x * v, dir.y * v, dir.z * v};
-          }
+        if (const double length = (to - state_.pos).norm();
+            ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby && length > 1e-9) {
+          const Vec3 dir = (to - state_.pos) * (1 / length);
+          state_.velocity = dir * rate_limited(dir, ins.vel);
         }
         state_.pos = to;
         break;
@@ -739,7 +736,7 @@ class Checker {
         Vec3 stop = stopping_point();
         if (std::string why = fence_violation(stop.x, stop.y);
             !why.empty() && fence_violation(state_.pos.x, state_.pos.y).empty()) {
-          error(at, "braking from " + num(std::hypot(state_.velocity.x, state_.velocity.y)) +
+          error(at, "braking from " + num(state_.velocity.horizontal_norm()) +
                         " m/s to land, the vehicle stops at (" + num(stop.x) + ", " + num(stop.y) +
                         "), outside the geofence: " + why + lap_note_);
           stop = state_.pos;  // reported once; later legs are checked from inside
@@ -761,8 +758,9 @@ class Checker {
     const double side = ins.turn > 0 ? 1.0 : -1.0;
     // The arc is tangent to the vehicle's course when it moves, else to its heading
     // (runtime/flight/bank_to_turn.cpp).
-    const double vh = std::hypot(state_.velocity.x, state_.velocity.y);
-    const double psi = vh > 0.5 ? std::atan2(state_.velocity.y, state_.velocity.x) : state_.heading;
+    const double psi = state_.velocity.horizontal_norm() > 0.5
+                           ? std::atan2(state_.velocity.y, state_.velocity.x)
+                           : state_.heading;
     const double cx = state_.pos.x - side * ins.radius * std::sin(psi);
     const double cy = state_.pos.y + side * ins.radius * std::cos(psi);
     const double phi0 = std::atan2(state_.pos.y - cy, state_.pos.x - cx);
