@@ -352,25 +352,14 @@ class CachedLexerSimulator : public antlr4::atn::LexerATNSimulator {
 };
 
 // ANTLR 4.9's CommonToken constructor asks the lexer for its line and column through two
-// dynamic_casts, which CommonTokenFactory then overwrites; and every token is a heap object.
-// This token takes its position from the factory as given, and reuses freed tokens from a
-// per-thread list (not under ASan, which must see every free).
-#if defined(__SANITIZE_ADDRESS__)
-#define FMS_POOL_TOKENS 0
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define FMS_POOL_TOKENS 0
-#endif
-#endif
-#ifndef FMS_POOL_TOKENS
-#define FMS_POOL_TOKENS 1
-#endif
-
-class PooledToken final : public antlr4::CommonToken {
+// dynamic_casts, which CommonTokenFactory then overwrites. This token takes its position from
+// the factory as given. (Reusing freed tokens from a per-thread list saved 8% of the
+// instructions but no measurable time, so tokens stay plain heap objects.)
+class PositionedToken final : public antlr4::CommonToken {
  public:
-  PooledToken(std::pair<antlr4::TokenSource*, antlr4::CharStream*> source, std::size_t type,
-              std::size_t channel, std::size_t start, std::size_t stop, std::size_t line,
-              std::size_t column)
+  PositionedToken(std::pair<antlr4::TokenSource*, antlr4::CharStream*> source, std::size_t type,
+                  std::size_t channel, std::size_t start, std::size_t stop, std::size_t line,
+                  std::size_t column)
       : CommonToken(type) {
     _source = source;
     _channel = channel;
@@ -379,49 +368,15 @@ class PooledToken final : public antlr4::CommonToken {
     _line = line;
     _charPositionInLine = column;
   }
-
-#if FMS_POOL_TOKENS
-  static void* operator new(std::size_t size) {
-    FreeList& list = free_list();
-    if (size == sizeof(PooledToken) && !list.blocks.empty()) {
-      void* p = list.blocks.back();
-      list.blocks.pop_back();
-      return p;
-    }
-    return ::operator new(size);
-  }
-  static void operator delete(void* p, std::size_t size) {
-    if (size == sizeof(PooledToken) && !thread_exiting && free_list().blocks.size() < kMaxFree) {
-      free_list().blocks.push_back(p);
-      return;
-    }
-    ::operator delete(p);
-  }
-
- private:
-  static constexpr std::size_t kMaxFree = 8192;  // a 4 KiB chunk has about 1,500 tokens
-  struct FreeList {
-    std::vector<void*> blocks;
-    ~FreeList() {
-      thread_exiting = true;
-      for (void* p : blocks) ::operator delete(p);
-    }
-  };
-  static FreeList& free_list() {
-    thread_local FreeList list;
-    return list;
-  }
-  static inline thread_local bool thread_exiting = false;
-#endif
 };
 
-class PooledTokenFactory final : public antlr4::TokenFactory<antlr4::CommonToken> {
+class PositionedTokenFactory final : public antlr4::TokenFactory<antlr4::CommonToken> {
  public:
   std::unique_ptr<antlr4::CommonToken> create(
       std::pair<antlr4::TokenSource*, antlr4::CharStream*> source, std::size_t type,
       const std::string& text, std::size_t channel, std::size_t start, std::size_t stop,
       std::size_t line, std::size_t column) override {
-    auto t = std::make_unique<PooledToken>(source, type, channel, start, stop, line, column);
+    auto t = std::make_unique<PositionedToken>(source, type, channel, start, stop, line, column);
     if (!text.empty()) t->setText(text);  // the error strategy's "<missing ...>" tokens
     return t;
   }
@@ -495,7 +450,7 @@ class KeywordLexer : public VclLexer {
   std::string_view text_;
   bool ascii_;
   CachedLexerSimulator* simulator_ = nullptr;  // owned by Lexer::_interpreter
-  PooledTokenFactory factory_;
+  PositionedTokenFactory factory_;
 };
 
 // BufferedTokenStream::fetch, less its dynamic_cast<WritableToken*> per token: every token
