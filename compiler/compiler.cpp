@@ -605,14 +605,11 @@ class Checker {
 
   // The speed a leg along `dir` is flown at, within the climb and descent rates (as the flight
   // modes do, runtime/flight/leg.cpp).
-  double rate_limited(const Vec3& dir, double v) const {
-    const double rate = dir.z < 0 ? profile_.max_climb_rate_mps : profile_.max_descent_rate_mps;
-    return std::fabs(dir.z) * v > rate ? rate / std::fabs(dir.z) : v;
-  }
+  double rate_limited(const Vec3& dir, double v) const { return profile_.leg_speed_mps(dir.z, v); }
 
   // A straight-leg mode that starts while the vehicle still moves (after a pass-by or a turn)
   // keeps the velocity's part along the new leg and blends the rest, e0, out over
-  // T = max(1 s, 4 |e0| / (0.8 a)) (runtime/flight/leg.cpp): its reference swings out from the
+  // T = profile.entry_blend_s(|e0|) (runtime/flight/leg.cpp): its reference swings out from the
   // leg by e0 t (1 - t/T)^2, at most e0 4T/27, while covering at most the leg's first
   // v T metres. That swing lies in the parallelogram those two span from the leg's start; the
   // fence is a box, so the reference stays inside iff the parallelogram's far corners do.
@@ -626,7 +623,7 @@ class Checker {
     const double v_entry = std::max(0.0, v.dot(dir));
     const Vec3 e0 = v - dir * v_entry;
     if (e0.norm() < 1e-9) return;
-    const double blend_s = std::max(1.0, 4 * e0.norm() / (0.8 * profile_.max_accel_mps2));
+    const double blend_s = profile_.entry_blend_s(e0.norm());
     const Vec3 swing = e0 * (4 * blend_s / 27);
     const double along = std::min(length, std::max(v_entry, rate_limited(dir, v_cruise)) * blend_s);
     for (const double s : {0.0, along}) {

@@ -12,10 +12,7 @@ double wrap_angle(double a) {
 }
 
 double rate_limited_speed(const Eigen::Vector3d& dir, double v, const profile::VehicleProfile& p) {
-  // NED: a negative z component climbs.
-  const double rate = dir.z() < 0 ? p.max_climb_rate_mps : p.max_descent_rate_mps;
-  const double vz = std::abs(dir.z()) * v;
-  return vz > rate ? rate / std::abs(dir.z()) : v;
+  return p.leg_speed_mps(dir.z(), v);
 }
 
 StraightLeg::StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
@@ -41,8 +38,9 @@ StraightLeg::StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
   speed_ = SpeedProfile::plan(length, v_entry, v_cruise_, pass_by ? v_cruise_ : 0.0,
                               blending ? 0.6 * a : a);
   // |e''| is largest at t = 0, 4 |e0| / T. The compiler bounds the swing this causes against
-  // the geofence (compiler/compiler.cpp, check_entry_swing): change the two together.
-  blend_s_ = blending ? std::max(1.0, 4 * blend_velocity_.norm() / (0.8 * a)) : 0.0;
+  // the geofence (compiler/compiler.cpp, check_entry_swing) with the same T and offset shape:
+  // change the two together.
+  blend_s_ = blending ? profile.entry_blend_s(blend_velocity_.norm()) : 0.0;
 }
 
 Eigen::Vector3d StraightLeg::position(double t) const {

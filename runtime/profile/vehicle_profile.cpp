@@ -22,6 +22,16 @@ double VehicleProfile::default_radius_m(double speed_mps) const {
   return std::max(default_turn_radius_m, 1.25 * min_turn_radius_m(speed_mps));
 }
 
+double VehicleProfile::leg_speed_mps(double dir_z, double speed_mps) const {
+  // NED: a negative z component climbs.
+  const double rate = dir_z < 0 ? max_climb_rate_mps : max_descent_rate_mps;
+  return std::abs(dir_z) * speed_mps > rate ? rate / std::abs(dir_z) : speed_mps;
+}
+
+double VehicleProfile::entry_blend_s(double e0_mps) const {
+  return std::max(1.0, 4 * e0_mps / (0.8 * max_accel_mps2));
+}
+
 namespace {
 
 struct Field {

@@ -34,6 +34,14 @@ struct VehicleProfile {
   double min_turn_radius_m(double speed_mps) const;
   // BankToTurn's radius when the mission gives none: the default, or 1.25x the minimum at v.
   double default_radius_m(double speed_mps) const;
+  // The flight modes' kinematics, which the compiler's checks follow too:
+  // the speed of a straight leg whose unit direction has NED z component dir_z, within the
+  // climb and descent rates;
+  double leg_speed_mps(double dir_z, double speed_mps) const;
+  // how long a mode that starts while the vehicle moves takes to blend out the part e0 of the
+  // velocity not along its leg, max(1 s, 4 |e0| / (0.8 a)): 0.8 a is the blend's share of the
+  // acceleration budget, the leg's speed profile keeps 0.6 a;
+  double entry_blend_s(double e0_mps) const;
 };
 
 struct ProfileResult {

@@ -28,6 +28,22 @@ TEST(Profile, MinimumTurnRadius) {
   EXPECT_NEAR(p.min_turn_radius_m(10), 100 / fms::profile::kGravityMps2, 1e-9);
 }
 
+TEST(Profile, LegSpeedKeepsTheClimbAndDescentRates) {
+  const fms::profile::VehicleProfile p;             // climb 1.5 m/s, descent 1.0 m/s
+  EXPECT_DOUBLE_EQ(p.leg_speed_mps(0, 5), 5);       // level: as commanded
+  EXPECT_DOUBLE_EQ(p.leg_speed_mps(-1, 5), 1.5);    // straight up
+  EXPECT_DOUBLE_EQ(p.leg_speed_mps(1, 5), 1.0);     // straight down
+  EXPECT_DOUBLE_EQ(p.leg_speed_mps(-0.5, 5), 3.0);  // 30 deg climb: 1.5 / 0.5
+  EXPECT_DOUBLE_EQ(p.leg_speed_mps(-0.2, 5), 5);    // shallow: 1 m/s vertical
+}
+
+TEST(Profile, EntryBlendTimeUsesItsShareOfTheAcceleration) {
+  fms::profile::VehicleProfile p;
+  p.max_accel_mps2 = 2.0;
+  EXPECT_DOUBLE_EQ(p.entry_blend_s(4), 10);   // 4 * 4 / (0.8 * 2)
+  EXPECT_DOUBLE_EQ(p.entry_blend_s(0.1), 1);  // never shorter than a second
+}
+
 TEST(Profile, MalformedFilesAreRejectedWithTheReason) {
   auto bad = [](const char* text, const char* want) {
     const auto r = parse_profile(text, "p.json");
