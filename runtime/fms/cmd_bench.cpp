@@ -10,8 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "nmpc/closed_loop.h"
+#include "host/maneuvers.h"
 #include "nmpc/nmpc.h"
+#include "report/report.h"
 #include "sim/sim.h"
 
 namespace fms {
@@ -53,19 +54,19 @@ struct Summary {
   bool inputs_valid;
 };
 
-Summary summarise(const nmpc::LoopResult& r) {
+Summary summarise(const host::LoopResult& r) {
   std::vector<double> iters(r.iterations.begin(), r.iterations.end());
   double mx = 0.0;
   for (double v : r.solve_ms) mx = std::max(mx, v);
   return {r.name,
           r.rms_m,
           r.max_err_m,
-          nmpc::median(r.solve_ms),
-          nmpc::percentile(r.solve_ms, 0.99),
+          host::median(r.solve_ms),
+          host::percentile(r.solve_ms, 0.99),
           mx,
-          nmpc::median(iters),
-          nmpc::median(r.cpu_ms),
-          nmpc::percentile(r.cpu_ms, 0.99),
+          host::median(iters),
+          host::median(r.cpu_ms),
+          host::percentile(r.cpu_ms, 0.99),
           r.deadline_misses,
           r.fallbacks,
           r.hover_fallbacks,
@@ -130,10 +131,10 @@ void print_table(const std::vector<Summary>& rows) {
                 s.inputs_valid ? "" : "  INVALID INPUT");
 }
 
-double overall_median(const std::vector<nmpc::LoopResult>& runs) {
+double overall_median(const std::vector<host::LoopResult>& runs) {
   std::vector<double> all;
   for (const auto& r : runs) all.insert(all.end(), r.solve_ms.begin(), r.solve_ms.end());
-  return nmpc::median(all);
+  return host::median(all);
 }
 
 int bench_nmpc(const std::vector<std::string>& args) {
@@ -208,14 +209,14 @@ int bench_nmpc(const std::vector<std::string>& args) {
   }
 
   const model::Params& p = cfg.params;
-  std::vector<nmpc::Maneuver> maneuvers = {
-      nmpc::hover_in_gusts(p, 20.0 * duration_scale, gust),
-      nmpc::hover_step(p, 10.0 * duration_scale, 10.0),
-      nmpc::circle(p, 16.0 * duration_scale, 10.0, 5.0),
-      nmpc::figure_eight(p, 24.0 * duration_scale, 10.0, 4.0),
+  std::vector<host::Maneuver> maneuvers = {
+      host::hover_in_gusts(p, 20.0 * duration_scale, gust),
+      host::hover_step(p, 10.0 * duration_scale, 10.0),
+      host::circle(p, 16.0 * duration_scale, 10.0, 5.0),
+      host::figure_eight(p, 24.0 * duration_scale, 10.0, 4.0),
   };
   if (only) {
-    std::erase_if(maneuvers, [&](const nmpc::Maneuver& m) { return m.name != *only; });
+    std::erase_if(maneuvers, [&](const host::Maneuver& m) { return m.name != *only; });
     if (maneuvers.empty()) {
       std::fprintf(stderr, "fms bench nmpc: unknown manoeuvre '%s'\n", only->c_str());
       return kExitUsage;
@@ -223,16 +224,15 @@ int bench_nmpc(const std::vector<std::string>& args) {
   }
 
   std::ofstream tel_file;
-  std::unique_ptr<sim::TelemetryWriter> tel;
+  std::unique_ptr<report::TelemetryObserver> tel;
   if (telemetry_path) {
     tel_file.open(*telemetry_path);
     if (!tel_file) {
       std::fprintf(stderr, "fms bench nmpc: cannot write %s\n", telemetry_path->c_str());
       return kExitUsage;
     }
-    const bool jsonl = telemetry_path->ends_with(".jsonl");
-    tel = std::make_unique<sim::TelemetryWriter>(
-        tel_file, jsonl ? sim::TelemetryFormat::kJsonLines : sim::TelemetryFormat::kCsv);
+    tel = std::make_unique<report::TelemetryObserver>(
+        tel_file, report::telemetry_format_for(*telemetry_path));
   }
 
   // The naive configuration: what one gets by handing the NLP to Ipopt as it comes.
@@ -244,11 +244,13 @@ int bench_nmpc(const std::vector<std::string>& args) {
   naive.max_iterations = 0;
   naive.enforce_deadline = false;
 
-  std::vector<nmpc::LoopResult> tuned_runs, naive_runs;
+  std::vector<host::LoopResult> tuned_runs, naive_runs;
   std::vector<Summary> tuned_rows, naive_rows;
-  for (const nmpc::Maneuver& m : maneuvers) {
-    nmpc::NmpcTracker t(cfg);
-    tuned_runs.push_back(nmpc::run_closed_loop(t, m, world, tel.get()));
+  for (const host::Maneuver& m : maneuvers) {
+    auto tuned = [&](std::size_t, std::size_t) { return std::make_unique<nmpc::NmpcTracker>(cfg); };
+    std::vector<host::Observer*> observers;
+    if (tel) observers.push_back(tel.get());
+    tuned_runs.push_back(host::fly_maneuver(tuned, m, world, observers));
     tuned_rows.push_back(summarise(tuned_runs.back()));
     if (!json) {
       if (tuned_runs.size() == 1) print_header("tuned:");
@@ -256,8 +258,10 @@ int bench_nmpc(const std::vector<std::string>& args) {
       std::fflush(stdout);
     }
     if (baseline) {
-      nmpc::NmpcTracker tn(naive);
-      naive_runs.push_back(nmpc::run_closed_loop(tn, m, world));
+      auto untuned = [&](std::size_t, std::size_t) {
+        return std::make_unique<nmpc::NmpcTracker>(naive);
+      };
+      naive_runs.push_back(host::fly_maneuver(untuned, m, world));
       naive_rows.push_back(summarise(naive_runs.back()));
     }
   }
@@ -283,7 +287,7 @@ int bench_nmpc(const std::vector<std::string>& args) {
       j["speedup_median"] = speedup;
     }
     j["solve_ms_median"] = tuned_median;
-    j["cpu_ms_median"] = nmpc::median(tuned_cpu);
+    j["cpu_ms_median"] = host::median(tuned_cpu);
     std::printf("%s\n", j.dump(2).c_str());
   } else if (baseline) {
     print_header("naive (cold start, L-BFGS, Ipopt defaults, no iteration cap):");

@@ -35,18 +35,6 @@ using model::kNumStates;
 using model::State;
 using model::StateMatrix;
 
-const char* to_string(SolveStatus s) {
-  switch (s) {
-    case SolveStatus::kSolved:
-      return "solved";
-    case SolveStatus::kFallback:
-      return "fallback";
-    case SolveStatus::kHoverFallback:
-      return "hover_fallback";
-  }
-  return "?";
-}
-
 namespace {
 
 constexpr int kNx = kNumStates;

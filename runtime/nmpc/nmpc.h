@@ -13,9 +13,18 @@
 #include <memory>
 #include <span>
 
-#include "nmpc/tracker.h"
+#include "tracker/tracker.h"
 
 namespace fms::nmpc {
+
+// The tracker interface's names, as the NMPC implements them.
+using tracker::NeighbourPrediction;
+using tracker::ReferencePoint;
+using tracker::SolveStatus;
+using tracker::to_string;
+using tracker::Tracker;
+using tracker::TrackerOutput;
+using tracker::TrackerStats;
 
 enum class HessianMode {
   kGaussNewton,    // the cost's exact Hessian, constraint curvature dropped (PSD but for c)

@@ -4,7 +4,6 @@
 #pragma once
 
 #include <cstdint>
-#include <ostream>
 #include <random>
 #include <string>
 #include <vector>
@@ -75,32 +74,6 @@ class World {
   Eigen::Vector3d gust_ = Eigen::Vector3d::Zero();
   double time_s_ = 0.0;
   std::vector<Vehicle> vehicles_;
-};
-
-// One telemetry record per vehicle per control tick.
-struct TelemetryRecord {
-  double t_s = 0.0;
-  int vehicle = 0;
-  model::State x = model::State::Zero();
-  model::Input u = model::Input::Zero();
-  Eigen::Vector4d reference = Eigen::Vector4d::Zero();  // x, y, z, psi
-  double solve_ms = 0.0;
-  int iterations = 0;
-  std::string status;
-};
-
-enum class TelemetryFormat { kCsv, kJsonLines };
-
-// Writes records as CSV (header first) or JSON lines, one record per line.
-class TelemetryWriter {
- public:
-  TelemetryWriter(std::ostream& out, TelemetryFormat format);
-  void write(const TelemetryRecord& r);
-
- private:
-  std::ostream& out_;
-  TelemetryFormat format_;
-  bool header_written_ = false;
 };
 
 }  // namespace fms::sim

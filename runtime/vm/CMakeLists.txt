@@ -2,8 +2,8 @@
 add_library(fms_vm STATIC sequencer.cpp events.cpp)
 fms_warnings(fms_vm)
 target_include_directories(fms_vm PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-# fms_model only for the tracker interface's types (nmpc/tracker.h); the VM never calls a tracker.
-target_link_libraries(fms_vm PUBLIC fms_flight fms_bytecode fms_profile fms_model Threads::Threads)
+# The tracker interface (tracker/tracker.h) for the solve statistics; the VM never calls a tracker.
+target_link_libraries(fms_vm PUBLIC fms_flight fms_bytecode fms_profile fms_tracker Threads::Threads)
 
 # Dynamic mode: VCL text compiled against the vehicle's current state, then queued.
 add_library(fms_vm_dynamic STATIC dynamic.cpp)

@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-#include "nmpc/tracker.h"
+#include "tracker/tracker.h"
 
 namespace fms::vm {
 
@@ -62,7 +62,7 @@ struct Status {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   double heading = 0;
-  nmpc::TrackerStats tracker;
+  tracker::TrackerStats tracker;
   Failsafe last_failsafe = Failsafe::kNone;
   std::uint32_t queued_instructions = 0;  // not yet fetched
   // Where the vehicle will be for a command queued now (dynamic mode compiles against it): on

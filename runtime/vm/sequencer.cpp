@@ -14,13 +14,13 @@ constexpr double kOnGroundBelowM = 0.3;
 
 namespace {
 // Local, so that the VM needs the tracker's types but none of its code.
-const char* solve_status_name(nmpc::SolveStatus s) {
+const char* solve_status_name(tracker::SolveStatus s) {
   switch (s) {
-    case nmpc::SolveStatus::kSolved:
+    case tracker::SolveStatus::kSolved:
       return "solved";
-    case nmpc::SolveStatus::kFallback:
+    case tracker::SolveStatus::kFallback:
       return "fallback";
-    case nmpc::SolveStatus::kHoverFallback:
+    case tracker::SolveStatus::kHoverFallback:
       return "hover fallback";
   }
   return "?";
@@ -287,9 +287,9 @@ void Sequencer::apply(Request& r) {
   }
 }
 
-void Sequencer::report_tracker(const nmpc::TrackerStats& stats, double t) {
+void Sequencer::report_tracker(const tracker::TrackerStats& stats, double t) {
   tracker_ = stats;
-  if (stats.status == nmpc::SolveStatus::kSolved) {
+  if (stats.status == tracker::SolveStatus::kSolved) {
     fallback_since_ = -1;
     return;
   }

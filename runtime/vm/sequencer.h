@@ -24,7 +24,7 @@
 #include "bytecode.h"
 #include "events.h"
 #include "mode.h"
-#include "nmpc/tracker.h"
+#include "tracker/tracker.h"
 #include "vehicle_profile.h"
 
 namespace fms::vm {
@@ -68,7 +68,7 @@ class Sequencer {
   // The reference over the horizon: out[k] = y_d(t + k dt), from the mode now in charge.
   void reference(double t, double dt, std::span<flight::Setpoint> out) const;
   // The tracker's statistics for the tick just flown (status and fallback failsafe).
-  void report_tracker(const nmpc::TrackerStats& stats, double t);
+  void report_tracker(const tracker::TrackerStats& stats, double t);
 
   // Dynamic mode, any thread. submit() verifies the fragment first; an invalid one changes
   // nothing and returns why.
@@ -135,7 +135,7 @@ class Sequencer {
   Failsafe last_failsafe_ = Failsafe::kNone;
   Failsafe pending_failsafe_ = Failsafe::kNone;
   double fallback_since_ = -1;
-  nmpc::TrackerStats tracker_;
+  tracker::TrackerStats tracker_;
   flight::Kinematics now_;
   double t_ = 0;
   std::uint64_t ticks_ = 0;

@@ -8,12 +8,17 @@
 
 #include <gtest/gtest.h>
 
-#include "nmpc/closed_loop.h"
+#include "host/maneuvers.h"
 #include "sim/sim.h"
 
 namespace fms::nmpc {
 namespace {
 
+using host::circle;
+using host::hover_in_gusts;
+using host::hover_step;
+using host::LoopResult;
+using host::Maneuver;
 using model::Input;
 using model::State;
 
@@ -186,11 +191,15 @@ TEST(Nmpc, HeadingErrorIsWrapped) {
   EXPECT_LT(turned, 0.4);
 }
 
+// The NMPC with this configuration for every vehicle the host flies.
+host::TrackerFactory nmpc_factory(const NmpcConfig& c) {
+  return [c](std::size_t, std::size_t) { return std::make_unique<NmpcTracker>(c); };
+}
+
 TEST(ClosedLoop, StepOfThreeMetresSettles) {
   const NmpcConfig c = test_config();
-  NmpcTracker t(c);
   const Maneuver m = hover_step(c.params, 5.0, 3.0);
-  const LoopResult r = run_closed_loop(t, m, sim::WorldConfig{});
+  const LoopResult r = host::fly_maneuver(nmpc_factory(c), m, sim::WorldConfig{});
   EXPECT_TRUE(r.inputs_valid);
   EXPECT_EQ(r.fallbacks + r.hover_fallbacks, 0);
   EXPECT_LT(r.final_err_m, 0.2);
@@ -199,22 +208,20 @@ TEST(ClosedLoop, StepOfThreeMetresSettles) {
 
 TEST(ClosedLoop, CircleIsTrackedClosely) {
   const NmpcConfig c = test_config();
-  NmpcTracker t(c);
   const Maneuver m = circle(c.params, 4.0, 10.0, 5.0);
-  const LoopResult r = run_closed_loop(t, m, sim::WorldConfig{});
+  const LoopResult r = host::fly_maneuver(nmpc_factory(c), m, sim::WorldConfig{});
   EXPECT_TRUE(r.inputs_valid);
   EXPECT_LT(r.rms_m, 0.3);
 }
 
 TEST(ClosedLoop, HoverInGustsWithNoiseStaysClose) {
   const NmpcConfig c = test_config();
-  NmpcTracker t(c);
   const Maneuver m = hover_in_gusts(c.params, 4.0, 2.0);
   sim::WorldConfig w;
   w.seed = 3;
   w.noise.position_m = 0.02;
   w.noise.angle_rad = 0.005;
-  const LoopResult r = run_closed_loop(t, m, w);
+  const LoopResult r = host::fly_maneuver(nmpc_factory(c), m, w);
   EXPECT_TRUE(r.inputs_valid);
   EXPECT_LT(r.max_err_m, 0.5);
 }

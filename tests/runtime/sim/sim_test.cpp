@@ -97,38 +97,5 @@ TEST(World, SeveralVehiclesAndClampedInputs) {
   EXPECT_TRUE(model::all_finite(w.true_state(0)));
 }
 
-TEST(Telemetry, CsvAndJsonLines) {
-  TelemetryRecord r;
-  r.t_s = 0.25;
-  r.vehicle = 1;
-  r.x[model::kZ] = -5.0;
-  r.u[model::kUthetaM] = 0.13;
-  r.reference << 1, 2, -5, 0.1;
-  r.solve_ms = 3.5;
-  r.iterations = 4;
-  r.status = "solved";
-  std::ostringstream csv;
-  TelemetryWriter wc(csv, TelemetryFormat::kCsv);
-  wc.write(r);
-  wc.write(r);
-  std::istringstream lines(csv.str());
-  std::string header, row;
-  std::getline(lines, header);
-  std::getline(lines, row);
-  EXPECT_EQ(header.rfind("t,vehicle,x,y,z,phi", 0), 0u);
-  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
-
-  std::ostringstream js;
-  TelemetryWriter wj(js, TelemetryFormat::kJsonLines);
-  r.solve_ms = std::nan("");
-  wj.write(r);
-  const auto j = nlohmann::json::parse(js.str());
-  EXPECT_EQ(j["vehicle"], 1);
-  EXPECT_DOUBLE_EQ(j["z"].get<double>(), -5.0);
-  EXPECT_DOUBLE_EQ(j["ref_y"].get<double>(), 2.0);
-  EXPECT_TRUE(j["solve_ms"].is_null());
-  EXPECT_EQ(j["status"], "solved");
-}
-
 }  // namespace
 }  // namespace fms::sim

@@ -185,10 +185,10 @@ TEST(Sequencer, PersistentTrackerFallbackTriggersTheFailsafeAShortOneDoesNot) {
   Sequencer seq;
   ASSERT_EQ(seq.load(square_mission()), "");
   PerfectTracking sim{seq};
-  nmpc::TrackerStats fallback;
-  fallback.status = nmpc::SolveStatus::kFallback;
-  nmpc::TrackerStats solved;
-  solved.status = nmpc::SolveStatus::kSolved;
+  tracker::TrackerStats fallback;
+  fallback.status = tracker::SolveStatus::kFallback;
+  tracker::TrackerStats solved;
+  solved.status = tracker::SolveStatus::kSolved;
   sim.run_for(3);
   for (int i = 0; i < 12; ++i) {  // 0.6 s of fallback, then recovered
     seq.report_tracker(fallback, sim.t);

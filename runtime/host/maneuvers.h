@@ -1,15 +1,19 @@
-// Closed-loop runs of a Tracker in the simulator: the benchmark manoeuvres and the loop that
-// flies them. Used by `fms bench nmpc` and by the tracker's tests.
+// The tracker benchmark's manoeuvres (reference trajectories flown from hover) and a closed-loop
+// run of one on the vehicle host, with its tracking statistics. Used by `fms bench nmpc` and by
+// the tracker's tests.
 #pragma once
 
 #include <functional>
 #include <string>
 #include <vector>
 
-#include "nmpc/tracker.h"
+#include "host/host.h"
 #include "sim/sim.h"
+#include "tracker/tracker.h"
 
-namespace fms::nmpc {
+namespace fms::host {
+
+using tracker::ReferencePoint;
 
 struct Maneuver {
   std::string name;
@@ -42,10 +46,11 @@ struct LoopResult {
   double final_err_m = 0.0;
 };
 
-// Flies one manoeuvre with `tracker` at its step, the simulator at world.dt_s. When `telemetry`
-// is given, one record per tick is written to it.
-LoopResult run_closed_loop(Tracker& tracker, const Maneuver& m, const sim::WorldConfig& world,
-                           sim::TelemetryWriter* telemetry = nullptr);
+// Flies one manoeuvre on a vehicle host (one vehicle tracking the manoeuvre's reference with the
+// tracker `make_tracker` makes, the simulator at world.dt_s, the manoeuvre's wind) for
+// round(duration / step) ticks. `observers` (telemetry, say) are attached to the host.
+LoopResult fly_maneuver(const TrackerFactory& make_tracker, const Maneuver& m,
+                        const sim::WorldConfig& world, std::vector<Observer*> observers = {});
 
 // The reference over the tracker's horizon starting at t.
 void reference_window(const Maneuver& m, double t_s, double step_s, int horizon,
@@ -54,4 +59,4 @@ void reference_window(const Maneuver& m, double t_s, double step_s, int horizon,
 double median(std::vector<double> v);
 double percentile(std::vector<double> v, double q);
 
-}  // namespace fms::nmpc
+}  // namespace fms::host

@@ -1,10 +1,10 @@
-#include "nmpc/closed_loop.h"
+#include "host/maneuvers.h"
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 
-namespace fms::nmpc {
+namespace fms::host {
 
 namespace {
 
@@ -85,58 +85,65 @@ void reference_window(const Maneuver& m, double t_s, double step_s, int horizon,
   for (int k = 0; k <= horizon; ++k) (*out)[k] = m.reference(t_s + k * step_s);
 }
 
-LoopResult run_closed_loop(Tracker& tracker, const Maneuver& m, const sim::WorldConfig& world,
-                           sim::TelemetryWriter* telemetry) {
-  sim::WorldConfig wc = world;
-  wc.wind = m.wind;
-  sim::World w(wc);
-  const model::Params& p = wc.params;
-  w.add_vehicle(m.start, model::trim_hover(p, m.start[model::kPsi]).u);
-  tracker.reset(m.start);
+namespace {
+
+// Collects the manoeuvre's statistics from the host's ticks.
+class LoopStats : public Observer {
+ public:
+  LoopStats(LoopResult* r, const model::Params& p) : r_(r), p_(p) {}
+  void on_tick(const TickSample& s) override {
+    const model::Input& u = *s.input;
+    const bool valid = model::all_finite(u) && (u.array() >= p_.input_min.array()).all() &&
+                       (u.array() <= p_.input_max.array()).all();
+    r_->inputs_valid = r_->inputs_valid && valid;
+    const Eigen::Vector3d err = model::position_ned(*s.truth) -
+                                Eigen::Vector3d(s.reference->x, s.reference->y, s.reference->z);
+    const double e = model::all_finite(*s.truth) ? err.norm() : 1e9;
+    sum2_ += e * e;
+    r_->max_err_m = std::max(r_->max_err_m, e);
+    r_->final_err_m = e;
+    const tracker::TrackerStats& st = s.output->stats;
+    r_->solve_ms.push_back(st.solve_ms);
+    r_->cpu_ms.push_back(st.cpu_ms);
+    r_->iterations.push_back(st.iterations);
+    r_->deadline_misses += st.deadline_missed;
+    r_->fallbacks += st.status == tracker::SolveStatus::kFallback;
+    r_->hover_fallbacks += st.status == tracker::SolveStatus::kHoverFallback;
+    ++r_->ticks;
+  }
+  double sum2() const { return sum2_; }
+
+ private:
+  LoopResult* r_;
+  const model::Params& p_;
+  double sum2_ = 0.0;
+};
+
+}  // namespace
+
+LoopResult fly_maneuver(const TrackerFactory& make_tracker, const Maneuver& m,
+                        const sim::WorldConfig& world, std::vector<Observer*> observers) {
+  HostConfig hc;
+  hc.world = world;
+  hc.world.wind = m.wind;
+  hc.make_tracker = make_tracker;
+  VehicleHost host(hc);
+  VehicleSpec spec;
+  spec.name = m.name;
+  spec.reference = m.reference;
+  spec.initial = m.start;
+  host.add_vehicle(std::move(spec));
 
   LoopResult r;
   r.name = m.name;
-  const double dt = tracker.step_s();
-  const int ticks = static_cast<int>(std::lround(m.duration_s / dt));
-  std::vector<ReferencePoint> ref;
-  double sum2 = 0.0;
-  for (int i = 0; i < ticks; ++i) {
-    const double t = w.time_s();
-    reference_window(m, t, dt, tracker.horizon(), &ref);
-    const TrackerOutput out = tracker.step(w.observed_state(0), ref, {});
-    const bool valid = model::all_finite(out.input) &&
-                       (out.input.array() >= p.input_min.array()).all() &&
-                       (out.input.array() <= p.input_max.array()).all();
-    r.inputs_valid = r.inputs_valid && valid;
-    w.set_input(0, out.input);
-
-    const Eigen::Vector3d err =
-        model::position_ned(w.true_state(0)) - Eigen::Vector3d(ref[0].x, ref[0].y, ref[0].z);
-    const double e = model::all_finite(w.true_state(0)) ? err.norm() : 1e9;
-    sum2 += e * e;
-    r.max_err_m = std::max(r.max_err_m, e);
-    r.final_err_m = e;
-    r.solve_ms.push_back(out.stats.solve_ms);
-    r.cpu_ms.push_back(out.stats.cpu_ms);
-    r.iterations.push_back(out.stats.iterations);
-    r.deadline_misses += out.stats.deadline_missed;
-    r.fallbacks += out.stats.status == SolveStatus::kFallback;
-    r.hover_fallbacks += out.stats.status == SolveStatus::kHoverFallback;
-    if (telemetry) {
-      sim::TelemetryRecord rec;
-      rec.t_s = t;
-      rec.x = w.true_state(0);
-      rec.u = out.input;
-      rec.reference << ref[0].x, ref[0].y, ref[0].z, ref[0].psi;
-      rec.solve_ms = out.stats.solve_ms;
-      rec.iterations = out.stats.iterations;
-      rec.status = to_string(out.stats.status);
-      telemetry->write(rec);
-    }
-    w.step(dt);
-  }
-  r.ticks = ticks;
-  r.rms_m = ticks > 0 ? std::sqrt(sum2 / ticks) : 0.0;
+  LoopStats stats(&r, hc.world.params);
+  for (Observer* o : observers) host.add_observer(o);
+  host.add_observer(&stats);
+  // The first tick makes the tracker, whose step fixes the tick count.
+  host.step();
+  const int ticks = static_cast<int>(std::lround(m.duration_s / host.step_s()));
+  for (int i = 1; i < ticks; ++i) host.step();
+  r.rms_m = r.ticks > 0 ? std::sqrt(stats.sum2() / r.ticks) : 0.0;
   return r;
 }
 
@@ -157,4 +164,4 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-}  // namespace fms::nmpc
+}  // namespace fms::host

@@ -1,5 +1,6 @@
 // The tracking layer's interface: state + reference over the horizon -> input, predicted
-// trajectory and solve statistics. Flight modes see only this header, never Ipopt.
+// trajectory and solve statistics. The VM, the flight modes and the vehicle host see only this
+// header, never Ipopt; the NMPC (runtime/nmpc) is one implementation, tests plug in others.
 #pragma once
 
 #include <span>
@@ -9,7 +10,7 @@
 
 #include "model/model.h"
 
-namespace fms::nmpc {
+namespace fms::tracker {
 
 // Desired output y_d at one horizon step: NED metres, heading rad.
 struct ReferencePoint {
@@ -53,6 +54,16 @@ class Tracker {
                              std::span<const NeighbourPrediction> neighbours) = 0;
 };
 
-const char* to_string(SolveStatus s);
+inline const char* to_string(SolveStatus s) {
+  switch (s) {
+    case SolveStatus::kSolved:
+      return "solved";
+    case SolveStatus::kFallback:
+      return "fallback";
+    case SolveStatus::kHoverFallback:
+      return "hover_fallback";
+  }
+  return "?";
+}
 
-}  // namespace fms::nmpc
+}  // namespace fms::tracker

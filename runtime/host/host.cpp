@@ -1,0 +1,386 @@
+#include "host/host.h"
+
+#include <algorithm>
+#include <cassert>
+#include <chrono>
+#include <fstream>
+#include <iterator>
+#include <stdexcept>
+#include <thread>
+
+#include "flight/mode.h"
+#include "nmpc/nmpc.h"
+#include "vm/dynamic.h"
+
+namespace fms::host {
+
+struct VehicleHost::Vehicle {
+  std::string name;
+  profile::VehicleProfile profile;
+  model::State initial;
+  ReferenceFunction reference_fn;
+  std::unique_ptr<vm::Sequencer> seq;  // null for a reference vehicle
+  std::unique_ptr<tracker::Tracker> tracker;
+  int world_id = -1;
+  // Sized when the vehicle joins; reused every tick.
+  std::vector<flight::Setpoint> setpoints;
+  std::vector<tracker::ReferencePoint> reference;
+  std::vector<Eigen::Vector3d> predicted;  // the last plan's positions, for the others
+  tracker::TrackerOutput output;
+  double sequencer_us = 0;
+};
+
+namespace {
+
+flight::Kinematics kinematics(const model::State& x) {
+  return {model::position_ned(x), model::velocity_ned(x), model::heading(x)};
+}
+
+std::unique_ptr<tracker::Tracker> default_tracker(const HostConfig& config, std::size_t count) {
+  nmpc::NmpcConfig nc;
+  nc.params = config.world.params;
+  if (count > 1) nc.collision_weight = config.collision_weight;
+  nc.enforce_deadline = config.enforce_deadline;
+  return std::make_unique<nmpc::NmpcTracker>(nc);
+}
+
+}  // namespace
+
+VehicleHost::VehicleHost(HostConfig config) : config_(std::move(config)), world_(config_.world) {}
+
+VehicleHost::~VehicleHost() = default;
+
+std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
+  auto v = std::make_unique<Vehicle>();
+  v->name = std::move(spec.name);
+  v->profile = spec.profile;
+  v->reference_fn = std::move(spec.reference);
+  if (spec.initial) {
+    v->initial = *spec.initial;
+  } else {
+    v->initial = model::trim_hover(config_.world.params, spec.start_heading_rad).x;
+    v->initial[model::kX] = spec.start.x();
+    v->initial[model::kY] = spec.start.y();
+    v->initial[model::kZ] = flight::kGroundZ;
+  }
+  if (!v->reference_fn) {
+    vm::SequencerOptions so = config_.sequencer;
+    so.profile = spec.profile;
+    v->seq = std::make_unique<vm::Sequencer>(so);
+    if (spec.program) {
+      if (std::string why = v->seq->load(std::move(*spec.program)); !why.empty()) {
+        throw std::invalid_argument(v->name + ": bad bytecode (" + why + ")");
+      }
+    }
+  }
+  std::lock_guard lock(vehicles_mutex_);
+  for (const auto& other : vehicles_) {
+    if (!v->name.empty() && other->name == v->name) {
+      throw std::invalid_argument("a vehicle named '" + v->name + "' exists already");
+    }
+  }
+  vehicles_.push_back(std::move(v));
+  return vehicles_.size() - 1;
+}
+
+std::size_t VehicleHost::vehicle_count() const {
+  std::lock_guard lock(vehicles_mutex_);
+  return vehicles_.size();
+}
+
+std::optional<std::size_t> VehicleHost::find(std::string_view name) const {
+  std::lock_guard lock(vehicles_mutex_);
+  for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+    if (vehicles_[i]->name == name) return i;
+  }
+  return std::nullopt;
+}
+
+VehicleHost::Vehicle& VehicleHost::at(std::size_t vehicle) const {
+  std::lock_guard lock(vehicles_mutex_);
+  if (vehicle >= vehicles_.size()) {
+    throw std::out_of_range("no vehicle " + std::to_string(vehicle) + " (there are " +
+                            std::to_string(vehicles_.size()) + ")");
+  }
+  return *vehicles_[vehicle];
+}
+
+std::string VehicleHost::name(std::size_t vehicle) const {
+  return at(vehicle).name;
+}
+
+const profile::VehicleProfile& VehicleHost::profile(std::size_t vehicle) const {
+  return at(vehicle).profile;
+}
+
+void VehicleHost::add_observer(Observer* observer) {
+  observers_.push_back(observer);
+}
+
+void VehicleHost::remove_observer(Observer* observer) {
+  std::erase(observers_, observer);
+}
+
+CommandResult VehicleHost::submit_vcl(std::size_t vehicle, std::string_view text,
+                                      vm::Placement placement, const std::string& name) {
+  Vehicle& v = at(vehicle);
+  CommandResult r;
+  if (!v.seq) {
+    r.error = v.name + ": flies a fixed reference and takes no commands";
+    return r;
+  }
+  vm::DynamicResult d = vm::submit_vcl(*v.seq, text, placement, v.profile, name);
+  r.ok = d.ok;
+  r.diagnostics = std::move(d.diagnostics);
+  r.error = std::move(d.error);
+  return r;
+}
+
+CommandResult VehicleHost::submit(std::size_t vehicle, bytecode::Program program,
+                                  vm::Placement placement) {
+  Vehicle& v = at(vehicle);
+  CommandResult r;
+  if (!v.seq) {
+    r.error = v.name + ": flies a fixed reference and takes no commands";
+    return r;
+  }
+  r.error = v.seq->submit(std::move(program), placement);
+  r.ok = r.error.empty();
+  return r;
+}
+
+CommandResult VehicleHost::load(std::size_t vehicle, bytecode::Program program) {
+  Vehicle& v = at(vehicle);
+  CommandResult r;
+  if (!v.seq) {
+    r.error = v.name + ": flies a fixed reference and takes no commands";
+    return r;
+  }
+  r.error = v.seq->load(std::move(program));
+  r.ok = r.error.empty();
+  return r;
+}
+
+void VehicleHost::pause(std::size_t vehicle) {
+  if (auto& s = at(vehicle).seq) s->pause();
+}
+
+void VehicleHost::resume(std::size_t vehicle) {
+  if (auto& s = at(vehicle).seq) s->resume();
+}
+
+void VehicleHost::abort(std::size_t vehicle) {
+  if (auto& s = at(vehicle).seq) s->abort();
+}
+
+vm::Status VehicleHost::status(std::size_t vehicle) const {
+  const Vehicle& v = at(vehicle);
+  if (v.seq) return v.seq->status();
+  vm::Status s;
+  s.state = vm::RunState::kRunning;
+  s.mode = "Reference";
+  return s;
+}
+
+double VehicleHost::time_s() const {
+  return world_.time_s();
+}
+
+double VehicleHost::step_s() const {
+  return step_s_;
+}
+
+const sim::World& VehicleHost::world() const {
+  return world_;
+}
+
+const vm::Sequencer* VehicleHost::sequencer(std::size_t vehicle) const {
+  return at(vehicle).seq.get();
+}
+
+const model::State& VehicleHost::true_state(std::size_t vehicle) const {
+  return world_.true_state(at(vehicle).world_id);
+}
+
+bool VehicleHost::all_done() const {
+  std::lock_guard lock(vehicles_mutex_);
+  if (joined_ < vehicles_.size()) return false;
+  for (const auto& v : vehicles_) {
+    if (v->seq && !v->seq->finished()) return false;
+  }
+  for (const Observer* o : observers_) {
+    if (o->pending()) return false;
+  }
+  return true;
+}
+
+// Vehicles added since the last tick join the world, with their trackers and buffers.
+void VehicleHost::join_pending() {
+  std::lock_guard lock(vehicles_mutex_);
+  if (joined_ == vehicles_.size()) return;
+  const std::size_t count = vehicles_.size();
+  for (; joined_ < count; ++joined_) {
+    Vehicle& v = *vehicles_[joined_];
+    active_.push_back(&v);
+    v.tracker = config_.make_tracker ? config_.make_tracker(joined_, count)
+                                     : default_tracker(config_, count);
+    if (!v.tracker) throw std::logic_error("the tracker factory returned no tracker");
+    v.world_id = world_.add_vehicle(
+        v.initial, model::trim_hover(config_.world.params, v.initial[model::kPsi]).u);
+    v.tracker->reset(v.initial);
+    step_s_ = v.tracker->step_s();
+    const auto n = static_cast<std::size_t>(v.tracker->horizon()) + 1;
+    v.setpoints.resize(n);
+    v.reference.resize(n);
+    v.predicted.assign(n, v.initial.segment<3>(model::kX));
+  }
+  neighbours_.resize(count > 0 ? count - 1 : 0);
+}
+
+bool VehicleHost::tick_sequencers() {
+  bool done = true;
+  const double t = world_.time_s();
+  const double dt = step_s_;
+  for (std::size_t i = 0; i < active_.size(); ++i) {
+    Vehicle& v = *active_[i];
+    if (!v.seq) {
+      for (std::size_t k = 0; k < v.reference.size(); ++k) {
+        v.reference[k] = v.reference_fn(t + static_cast<double>(k) * dt);
+      }
+      v.sequencer_us = 0;
+      continue;
+    }
+    const model::State& x = world_.observed_state(v.world_id);
+    const auto c0 = std::chrono::steady_clock::now();
+    v.seq->tick(kinematics(x), t);
+    v.seq->reference(t, dt, v.setpoints);
+    v.sequencer_us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
+    for (std::size_t k = 0; k < v.setpoints.size(); ++k) {
+      const flight::Setpoint& s = v.setpoints[k];
+      v.reference[k] = {s.position.x(), s.position.y(), s.position.z(), s.heading};
+    }
+    for (const vm::Event& e : v.seq->take_events()) {
+      for (Observer* o : observers_) o->on_event(*this, i, e);
+    }
+    done = done && v.seq->finished();
+  }
+  return done;
+}
+
+void VehicleHost::fly() {
+  const double t = world_.time_s();
+  const std::size_t count = active_.size();
+  for (std::size_t i = 0; i < count; ++i) {
+    Vehicle& v = *active_[i];
+    // The others' plans from the previous tick, shifted one step to line up with this horizon.
+    for (std::size_t j = 0, n = 0; j < count; ++j) {
+      if (j == i) continue;
+      auto& positions = neighbours_[n++].positions;
+      const auto& p = active_[j]->predicted;
+      positions.resize(p.size());
+      for (std::size_t k = 0; k < p.size(); ++k) positions[k] = p[std::min(k + 1, p.size() - 1)];
+    }
+    const model::State& x = world_.observed_state(v.world_id);
+    v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(count - 1));
+    if (v.seq) v.seq->report_tracker(v.output.stats, t);
+    world_.set_input(v.world_id, v.output.input);
+    for (std::size_t k = 0; k < v.predicted.size() && k < v.output.predicted.size(); ++k) {
+      v.predicted[k] = v.output.predicted[k].segment<3>(model::kX);
+    }
+    TickSample s;
+    s.t_s = t;
+    s.vehicle = i;
+    s.truth = &world_.true_state(v.world_id);
+    s.observed = &x;
+    s.input = &v.output.input;
+    s.reference = &v.reference[0];
+    s.output = &v.output;
+    s.sequencer_us = v.sequencer_us;
+    for (Observer* o : observers_) o->on_tick(s);
+  }
+  for (Observer* o : observers_) o->after_tick(*this);
+  world_.step(step_s_);
+}
+
+void VehicleHost::step() {
+  for (Observer* o : observers_) o->before_tick(*this, world_.time_s());
+  join_pending();
+  tick_sequencers();
+  fly();
+}
+
+RunEnd VehicleHost::run(const RunOptions& options, std::stop_token stop) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double sim0 = world_.time_s();
+  for (;;) {
+    if (stop.stop_requested()) return RunEnd::kStopped;
+    const double t = world_.time_s();
+    for (Observer* o : observers_) o->before_tick(*this, t);
+    join_pending();
+    tick_sequencers();
+    if (options.stop_when_done && all_done()) return RunEnd::kDone;
+    if (t >= options.max_time_s) return RunEnd::kMaxTime;
+    fly();
+    if (options.speed > 0) {
+      const double wall_s = (world_.time_s() - sim0) / options.speed;
+      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                std::chrono::duration<double>(wall_s)));
+    }
+  }
+}
+
+LoadedMission load_mission(const std::string& path, const profile::VehicleProfile& profile,
+                           const std::optional<Eigen::Vector2d>& start) {
+  LoadedMission m;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    m.io_error = true;
+    m.error = "cannot read " + path;
+    return m;
+  }
+  m.source.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(m.source.data());
+  if (bytecode::looks_like_bytecode({bytes, m.source.size()})) {
+    bytecode::LoadResult r = bytecode::load({bytes, m.source.size()}, path);
+    if (!r.ok) {
+      m.error = r.error;
+      return m;
+    }
+    m.program = std::move(r.program);
+    m.ok = true;
+    return m;
+  }
+  compiler::CompileOptions options;
+  options.file_name = path;
+  options.profile = profile;
+  if (start) {
+    options.start.x = start->x();
+    options.start.y = start->y();
+    options.start.position_given = true;
+  }
+  compiler::CompileResult r = compiler::compile(m.source, options);
+  m.diagnostics = std::move(r.diagnostics);
+  if (!r.ok) return m;
+  m.program = std::move(r.program);
+  m.ok = true;
+  return m;
+}
+
+Eigen::Vector2d default_start(const bytecode::Program& program) {
+  for (const bytecode::Instruction& ins : program.code) {
+    if (!bytecode::is_flight(ins.op)) continue;
+    if (ins.op == bytecode::Opcode::kTakeoffTo && ins.frame == bytecode::Frame::kAbs) {
+      return {ins.x, ins.y};
+    }
+    break;
+  }
+  return Eigen::Vector2d::Zero();
+}
+
+bool has_flight(const bytecode::Program& program) {
+  return std::any_of(program.code.begin(), program.code.end(),
+                     [](const bytecode::Instruction& i) { return bytecode::is_flight(i.op); });
+}
+
+}  // namespace fms::host

@@ -1,0 +1,210 @@
+// The vehicle host: the one closed loop of the FMS. It owns the simulated world and its
+// vehicles (each a sequencer VM running its flight modes, and a tracker), and flies them tick
+// by tick. Every front end drives it: `fms fly`, the operator console and `fms serve`, the
+// pursuit-evasion game and the benchmarks. Nothing that draws, logs or serves runs inside it:
+// front ends attach observers (events and one sample per vehicle per tick, on the control
+// thread) and issue commands through the command set (any thread).
+//
+// One tick, at simulated time t (step()):
+//   1. observers' before_tick (scheduled commands are issued here);
+//   2. vehicles added since the last tick join the world;
+//   3. every sequencer ticks on its vehicle's observed state and yields the reference over the
+//      horizon; its events go to the observers;
+//   4. every tracker solves from the observed state, the reference and the other vehicles'
+//      predictions, all taken from the previous tick (the same moment for every vehicle,
+//      whatever its place in the list), shifted one step to line up with this horizon;
+//   5. observers' on_tick per vehicle, then after_tick; the world advances by the tracker step.
+//
+// Memory is sized when a vehicle joins; a tick allocates nothing that outlives it, so the host
+// runs for hours with bounded memory.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bytecode/bytecode.h"
+#include "compiler/compiler.h"
+#include "model/model.h"
+#include "profile/vehicle_profile.h"
+#include "sim/sim.h"
+#include "tracker/tracker.h"
+#include "vm/events.h"
+#include "vm/sequencer.h"
+
+namespace fms::host {
+
+// What flies a vehicle: its sequencer (a mission or dynamic commands), or, for benchmarks, a
+// reference trajectory y_d(t) given directly.
+using ReferenceFunction = std::function<tracker::ReferencePoint(double t_s)>;
+
+struct VehicleSpec {
+  std::string name;  // mission file or operator's name; events and reports carry it
+  // A verified program (bytecode::load or the compiler), or none: the vehicle waits on the
+  // ground for commands.
+  std::optional<bytecode::Program> program;
+  Eigen::Vector2d start = Eigen::Vector2d::Zero();  // north, east on the ground, m
+  double start_heading_rad = 0.0;
+  profile::VehicleProfile profile;
+  // Instead of a sequencer: the vehicle tracks this reference from `initial` until the run's
+  // max time (the tracker benchmarks).
+  ReferenceFunction reference;
+  // The full initial state; default: hover trim standing on the ground at `start`.
+  std::optional<model::State> initial;
+};
+
+// Makes the tracker of vehicle `index` when it joins a world of `count` vehicles.
+using TrackerFactory =
+    std::function<std::unique_ptr<tracker::Tracker>(std::size_t index, std::size_t count)>;
+
+struct HostConfig {
+  sim::WorldConfig world;
+  // Empty: the NMPC (runtime/nmpc), its collision-avoidance term on when the world holds more
+  // than one vehicle at the first tick, its wall-clock deadline enforced only when
+  // enforce_deadline is set (faster than real time, a deadline would make a seeded flight
+  // depend on the machine's load).
+  TrackerFactory make_tracker;
+  bool enforce_deadline = false;
+  double collision_weight = 200.0;
+  // Sequencer settings other than the profile (which comes with each vehicle).
+  vm::SequencerOptions sequencer;
+};
+
+// One vehicle's tick, as observers see it (valid during the call only).
+struct TickSample {
+  double t_s = 0;
+  std::size_t vehicle = 0;
+  const model::State* truth = nullptr;                 // the simulator's state
+  const model::State* observed = nullptr;              // what the tracker was given
+  const model::Input* input = nullptr;                 // what the tracker commanded
+  const tracker::ReferencePoint* reference = nullptr;  // y_d(t)
+  const tracker::TrackerOutput* output = nullptr;      // input, plan and solve statistics
+  double sequencer_us = 0;  // the sequencer's own time this tick (tick + reference)
+};
+
+class VehicleHost;
+
+// Called on the control thread. Observers must not block: a printer or a recorder copies what
+// it needs; a server hands it to another thread.
+class Observer {
+ public:
+  virtual ~Observer() = default;
+  virtual void before_tick(VehicleHost& /*host*/, double /*t_s*/) {}
+  virtual void on_event(const VehicleHost& /*host*/, std::size_t /*vehicle*/,
+                        const vm::Event& /*event*/) {}
+  virtual void on_tick(const TickSample& /*sample*/) {}
+  virtual void after_tick(const VehicleHost& /*host*/) {}
+  // True while this observer still has commands to give (a run that stops when done waits).
+  virtual bool pending() const { return false; }
+};
+
+// The result of a command that carries VCL or bytecode.
+struct CommandResult {
+  bool ok = false;
+  std::vector<compiler::Diagnostic> diagnostics;  // errors and warnings, as vclc reports them
+  std::string error;                              // a one-line reason when !ok
+};
+
+struct RunOptions {
+  double speed = 0.0;          // 0: as fast as it computes; otherwise real time times this factor
+  double max_time_s = 1800.0;  // stop at this simulated time
+  bool stop_when_done = true;  // stop once every vehicle is done (else fly until stopped)
+};
+
+enum class RunEnd { kDone, kMaxTime, kStopped };
+
+class VehicleHost {
+ public:
+  explicit VehicleHost(HostConfig config = {});
+  ~VehicleHost();
+  VehicleHost(const VehicleHost&) = delete;
+  VehicleHost& operator=(const VehicleHost&) = delete;
+
+  // Any thread. The vehicle joins the world at the next tick; returns its index. Throws
+  // std::invalid_argument if the program fails the verifier or the name is taken.
+  std::size_t add_vehicle(VehicleSpec spec);
+  std::size_t vehicle_count() const;
+  // The index of the vehicle with this name, if any. Any thread.
+  std::optional<std::size_t> find(std::string_view name) const;
+  std::string name(std::size_t vehicle) const;
+  const profile::VehicleProfile& profile(std::size_t vehicle) const;
+
+  // Control thread, before running. The host does not own observers.
+  void add_observer(Observer* observer);
+  void remove_observer(Observer* observer);
+
+  // The command set, any thread; applied at the start of the vehicle's next tick. VCL is
+  // compiled against the vehicle's state (position, heading, airborne) then, with the same
+  // compiler and checks as a mission; a rejected command changes nothing.
+  CommandResult submit_vcl(std::size_t vehicle, std::string_view text, vm::Placement placement,
+                           const std::string& name = "<dynamic>");
+  CommandResult submit(std::size_t vehicle, bytecode::Program program, vm::Placement placement);
+  // Batch mode: replaces the vehicle's program (verified first; a bad one changes nothing).
+  CommandResult load(std::size_t vehicle, bytecode::Program program);
+  void pause(std::size_t vehicle);
+  void resume(std::size_t vehicle);
+  void abort(std::size_t vehicle);
+  vm::Status status(std::size_t vehicle) const;
+
+  // Control thread.
+  void step();  // one control tick for every vehicle
+  double time_s() const;
+  double step_s() const;  // the control tick
+  // Every vehicle's sequencer is finished (or it flies a reference) and nothing is queued.
+  bool all_done() const;
+  const sim::World& world() const;
+  const vm::Sequencer* sequencer(std::size_t vehicle) const;  // null for a reference vehicle
+  const model::State& true_state(std::size_t vehicle) const;
+
+  // Runs step() with pacing until done, the max time or the stop token, whichever comes first.
+  // The control thread is the caller's.
+  RunEnd run(const RunOptions& options, std::stop_token stop = {});
+
+ private:
+  struct Vehicle;
+  void join_pending();
+  bool tick_sequencers();  // phase 3; true when every vehicle is done
+  void fly();              // phases 4 and 5
+  Vehicle& at(std::size_t vehicle) const;
+
+  HostConfig config_;
+  sim::World world_;
+  double step_s_ = 0.05;
+  std::vector<Observer*> observers_;
+  mutable std::mutex vehicles_mutex_;  // guards the list, not the vehicles' control state
+  std::vector<std::unique_ptr<Vehicle>> vehicles_;
+  std::size_t joined_ = 0;        // vehicles_[0, joined_) are in the world
+  std::vector<Vehicle*> active_;  // the joined ones, for the control thread without the lock
+  std::vector<tracker::NeighbourPrediction> neighbours_;
+};
+
+// Loads a mission for a vehicle with `profile`, led by the file's name: a `.vclb` is always
+// read as bytecode and verified; anything else is compiled as VCL source (with `start` as the
+// vehicle's position when given). Diagnostics are returned, not printed.
+struct LoadedMission {
+  bool ok = false;
+  bool io_error = false;  // the file could not be read (exit status 2, not 1)
+  bytecode::Program program;
+  std::vector<compiler::Diagnostic> diagnostics;
+  std::string source;  // the text, for formatting diagnostics
+  std::string error;   // a one-line reason when !ok and there are no diagnostics
+};
+LoadedMission load_mission(const std::string& path, const profile::VehicleProfile& profile,
+                           const std::optional<Eigen::Vector2d>& start = std::nullopt);
+
+// Where a mission's vehicle starts by default: on the ground below its first flight command
+// when that is an abs TakeoffTo, else at the origin.
+Eigen::Vector2d default_start(const bytecode::Program& program);
+
+// True when the program has at least one flight instruction.
+bool has_flight(const bytecode::Program& program);
+
+}  // namespace fms::host

@@ -1,0 +1,173 @@
+// Reports of a flight, as observers of the vehicle host and pure functions over what they
+// recorded: the flight recorder (mode records, a decimated track, solve statistics, minimum
+// separation), the per-mode text printer, the SVG picture, the text and JSON summary, and the
+// telemetry writer (CSV or JSON lines). Everything here has bounded memory however long the
+// host runs.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <limits>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "host/host.h"
+
+namespace fms::report {
+
+// Quantiles of a stream of non-negative samples in bounded memory: exact (nearest rank, as a
+// sorted list would give) up to kExactSamples, then from a log-spaced histogram with 1 %
+// relative resolution.
+class Quantiles {
+ public:
+  static constexpr std::size_t kExactSamples = 1 << 16;
+  void add(double v);
+  double quantile(double q) const;  // 0 with no samples
+  std::size_t count() const { return count_; }
+  double max() const { return max_; }
+
+ private:
+  void fold();
+  std::vector<double> exact_;
+  std::vector<std::uint32_t> bins_;  // empty while exact
+  std::size_t count_ = 0;
+  double max_ = 0;
+};
+
+struct ModeRecord {
+  std::uint32_t line = 0;
+  std::string command;
+  double t_start = 0, t_end = -1;  // t_end < 0 while running
+  std::string status = "running";
+  double max_err_m = 0;
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+};
+
+struct TrackPoint {
+  double t = 0;
+  Eigen::Vector3d flown = Eigen::Vector3d::Zero(), reference = Eigen::Vector3d::Zero();
+};
+
+// What one vehicle's flight left behind.
+struct VehicleRecord {
+  std::string name;
+  std::deque<ModeRecord> modes;  // the latest kMaxModes
+  std::size_t modes_dropped = 0;
+  std::vector<TrackPoint> track;  // every track_stride-th tick, at most kMaxTrack points
+  std::size_t track_stride = 1;
+  std::size_t ticks = 0;
+  std::string failsafe;  // the last failsafe's reason, if any
+  Quantiles solve_ms;
+  int fallbacks = 0, deadline_misses = 0;
+};
+
+class FlightRecorder : public host::Observer {
+ public:
+  static constexpr std::size_t kMaxModes = 4096;
+  static constexpr std::size_t kMaxTrack = 1 << 16;
+
+  void on_event(const host::VehicleHost& host, std::size_t vehicle,
+                const vm::Event& event) override;
+  void on_tick(const host::TickSample& sample) override;
+  void after_tick(const host::VehicleHost& host) override;
+
+  const std::vector<VehicleRecord>& vehicles() const { return vehicles_; }
+  // Closest approach between two vehicles' true positions; infinite with fewer than two.
+  double min_separation_m() const { return min_separation_m_; }
+  const Quantiles& sequencer_us() const { return sequencer_us_; }
+
+ private:
+  VehicleRecord& record(std::size_t vehicle);
+  std::vector<VehicleRecord> vehicles_;
+  double min_separation_m_ = std::numeric_limits<double>::infinity();
+  Quantiles sequencer_us_;
+};
+
+// One line per mode as it starts and ends, per dynamic-mode event, and failsafes on stderr:
+// what `fms fly` prints while flying. Vehicle names are prefixed ("[1] ") when several fly.
+class EventPrinter : public host::Observer {
+ public:
+  EventPrinter(std::FILE* out, std::FILE* err, bool modes, bool failsafes, bool many)
+      : out_(out), err_(err), modes_(modes), failsafes_(failsafes), many_(many) {}
+  void on_event(const host::VehicleHost& host, std::size_t vehicle,
+                const vm::Event& event) override;
+
+ private:
+  std::FILE* out_;
+  std::FILE* err_;
+  bool modes_, failsafes_, many_;
+  std::vector<double> mode_start_;  // per vehicle, for "after X s"
+};
+
+// Telemetry: one record per vehicle per control tick.
+struct TelemetryRecord {
+  double t_s = 0.0;
+  int vehicle = 0;
+  model::State x = model::State::Zero();
+  model::Input u = model::Input::Zero();
+  Eigen::Vector4d reference = Eigen::Vector4d::Zero();  // x, y, z, psi
+  double solve_ms = 0.0;
+  int iterations = 0;
+  std::string status;
+};
+
+enum class TelemetryFormat { kCsv, kJsonLines };
+// .jsonl names JSON lines; anything else is CSV.
+TelemetryFormat telemetry_format_for(const std::string& path);
+
+// Writes records as CSV (header first) or JSON lines, one record per line.
+class TelemetryWriter {
+ public:
+  TelemetryWriter(std::ostream& out, TelemetryFormat format);
+  void write(const TelemetryRecord& r);
+
+ private:
+  std::ostream& out_;
+  TelemetryFormat format_;
+  bool header_written_ = false;
+};
+
+// The host's ticks as telemetry records (the true state, the input, y_d(t), the solve).
+class TelemetryObserver : public host::Observer {
+ public:
+  TelemetryObserver(std::ostream& out, TelemetryFormat format) : writer_(out, format) {}
+  void on_tick(const host::TickSample& sample) override;
+
+ private:
+  TelemetryWriter writer_;
+};
+
+// How a run ended, for the summary.
+struct RunInfo {
+  bool timed_out = false;
+  bool commands_rejected = false;  // a scheduled dynamic command failed to compile
+  double max_time_s = 0;
+  double wall_s = 0;
+  // Per vehicle: its sequencer finished with nothing left to do (the SVG's legend marks the
+  // others "(failed)").
+  std::vector<bool> finished;
+};
+
+// Height above the ground that counts as landed in the summary.
+inline constexpr double kLandedBelowM = 0.2;
+
+// The JSON summary `fms fly --json` prints: {"completed", "vehicles": [...],
+// "min_separation_m", "flight_time_s", "wall_time_s", "realtime_factor",
+// "vm_us_per_tick_median", "timed_out"}; docs/operator-guide.md lists the keys.
+nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& recorder,
+                         const RunInfo& run);
+// The text summary printed after the per-mode lines.
+void print_summary(std::FILE* out, const nlohmann::json& summary, double max_time_s);
+
+// Top view (north up) and altitude over time; reference dashed, flown path solid, mode goals
+// labelled with their mission lines. Throws std::runtime_error if the file cannot be written.
+void write_svg(const std::string& path, const FlightRecorder& recorder,
+               const nlohmann::json& summary, const RunInfo& run);
+
+}  // namespace fms::report

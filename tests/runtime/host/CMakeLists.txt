@@ -1,0 +1,1 @@
+fms_add_test(host_test SOURCES host_test.cpp LIBS fms_host)

@@ -1,0 +1,237 @@
+// The vehicle host with a tracker double (no optimiser): vehicles join, commands from other
+// threads, observers, the neighbours' predictions, pacing and the stop token, the loader.
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "bytecode/bytecode.h"
+#include "host/host.h"
+#include "model/model.h"
+
+namespace fms::host {
+namespace {
+
+constexpr int kHorizon = 4;
+
+// Holds the hover trim; its plan encodes (vehicle, tick) in the positions so that a test can
+// tell which tick's plan a neighbour saw. Records what it was given.
+class TrimTracker : public tracker::Tracker {
+ public:
+  TrimTracker(std::size_t id, std::vector<std::vector<double>>* seen) : id_(id), seen_(seen) {}
+  double step_s() const override { return 0.05; }
+  int horizon() const override { return kHorizon; }
+  void reset(const model::State& x) override { trim_ = model::trim_hover({}, x[model::kPsi]); }
+  tracker::TrackerOutput step(const model::State& /*x*/,
+                              std::span<const tracker::ReferencePoint> reference,
+                              std::span<const tracker::NeighbourPrediction> neighbours) override {
+    EXPECT_EQ(reference.size(), static_cast<std::size_t>(kHorizon + 1));
+    for (const auto& n : neighbours) {
+      if (seen_) (*seen_)[id_].push_back(n.positions.at(0).x());
+    }
+    tracker::TrackerOutput out;
+    out.input = trim_.u;
+    out.predicted.assign(kHorizon + 1, trim_.x);
+    // Plan position k at tick n of vehicle id: x = 1000 id + 10 n + k.
+    for (int k = 0; k <= kHorizon; ++k) {
+      out.predicted[k][model::kX] = 1000.0 * static_cast<double>(id_) + 10.0 * ticks_ + k;
+    }
+    ++ticks_;
+    out.stats.status = tracker::SolveStatus::kSolved;
+    return out;
+  }
+
+ private:
+  std::size_t id_;
+  std::vector<std::vector<double>>* seen_;
+  model::Trim trim_ = model::trim_hover({}, 0.0);
+  int ticks_ = 0;
+};
+
+HostConfig trim_config(std::vector<std::vector<double>>* seen = nullptr) {
+  HostConfig c;
+  c.make_tracker = [seen](std::size_t i, std::size_t) {
+    return std::make_unique<TrimTracker>(i, seen);
+  };
+  return c;
+}
+
+// A program that hovers where it is for `seconds` (the trim holds the vehicle still).
+bytecode::Program hover_program(double seconds) {
+  bytecode::Program p;
+  p.source_name = "hover.vcl";
+  bytecode::Instruction h;
+  h.op = bytecode::Opcode::kHover;
+  h.frame = bytecode::Frame::kRel;
+  h.duration = seconds;
+  h.line = 1;
+  p.code.push_back(h);
+  return p;
+}
+
+struct Counting : Observer {
+  int before = 0, after = 0, ticks = 0, events = 0, started = 0;
+  std::vector<std::string> order;
+  void before_tick(VehicleHost&, double) override {
+    ++before;
+    order.push_back("before");
+  }
+  void on_event(const VehicleHost&, std::size_t, const vm::Event& e) override {
+    ++events;
+    started += e.kind == vm::EventKind::kModeStarted;
+  }
+  void on_tick(const TickSample& s) override {
+    ++ticks;
+    EXPECT_NE(s.truth, nullptr);
+    EXPECT_NE(s.output, nullptr);
+    order.push_back("tick" + std::to_string(s.vehicle));
+  }
+  void after_tick(const VehicleHost&) override {
+    ++after;
+    order.push_back("after");
+  }
+};
+
+TEST(VehicleHost, RunsAMissionToTheEndAndCallsObserversInOrder) {
+  VehicleHost host(trim_config());
+  VehicleSpec s;
+  s.name = "a";
+  s.program = hover_program(1.0);
+  host.add_vehicle(std::move(s));
+  Counting c;
+  host.add_observer(&c);
+  EXPECT_EQ(host.run({}), RunEnd::kDone);
+  EXPECT_TRUE(host.sequencer(0)->completed());
+  // 1 s of hover at 20 Hz, then the tick that finds it done.
+  EXPECT_GE(c.ticks, 20);
+  EXPECT_LE(c.ticks, 23);
+  EXPECT_EQ(c.before, c.ticks + 1);
+  EXPECT_EQ(c.after, c.ticks);
+  EXPECT_EQ(c.started, 1);
+  ASSERT_GE(c.order.size(), 3u);
+  EXPECT_EQ(c.order[0], "before");
+  EXPECT_EQ(c.order[1], "tick0");
+  EXPECT_EQ(c.order[2], "after");
+}
+
+TEST(VehicleHost, RejectsABadProgramAndATakenName) {
+  VehicleHost host(trim_config());
+  VehicleSpec bad;
+  bad.name = "x";
+  bad.program = hover_program(1.0);
+  bad.program->code[0].duration = -1;  // the verifier's range
+  EXPECT_THROW(host.add_vehicle(std::move(bad)), std::invalid_argument);
+  EXPECT_EQ(host.vehicle_count(), 0u);
+  VehicleSpec a;
+  a.name = "x";
+  host.add_vehicle(std::move(a));
+  VehicleSpec b;
+  b.name = "x";
+  EXPECT_THROW(host.add_vehicle(std::move(b)), std::invalid_argument);
+  EXPECT_EQ(host.find("x"), std::optional<std::size_t>(0));
+  EXPECT_FALSE(host.find("y"));
+  EXPECT_THROW(host.status(3), std::out_of_range);
+}
+
+TEST(VehicleHost, CommandsFromAnotherThreadReachTheVehicle) {
+  VehicleHost host(trim_config());
+  VehicleSpec s;
+  s.name = "a";  // no program: waits on the ground for commands
+  host.add_vehicle(std::move(s));
+  std::stop_source stop;
+  std::atomic<bool> queued{false};
+  struct Watch : Observer {
+    std::atomic<bool>* queued;
+    std::stop_source* stop;
+    void on_event(const VehicleHost&, std::size_t, const vm::Event& e) override {
+      // A vehicle with nothing loaded starts the first commands it is given at once.
+      if (e.kind == vm::EventKind::kModeStarted && e.command == "TakeoffTo") {
+        *queued = true;
+        stop->request_stop();
+      }
+    }
+  } watch;
+  watch.queued = &queued;
+  watch.stop = &stop;
+  host.add_observer(&watch);
+  std::thread operator_thread([&] {
+    // Airborne checks aside, a vehicle on the ground must take off first.
+    const CommandResult bad = host.submit_vcl(0, "FlyTo (1, 1, -5) abs", vm::Placement::kAppend);
+    EXPECT_FALSE(bad.ok);
+    EXPECT_FALSE(bad.diagnostics.empty());
+    const CommandResult ok =
+        host.submit_vcl(0, "Hover (0, 0, 0) rel 0.5 sec; Land", vm::Placement::kAppend, "console");
+    EXPECT_FALSE(ok.ok);  // still on the ground: TakeoffTo must come first
+    const CommandResult good =
+        host.submit_vcl(0, "TakeoffTo (0, 0, -3) rel", vm::Placement::kAppend);
+    EXPECT_TRUE(good.ok) << good.error;
+  });
+  RunOptions ro;
+  ro.stop_when_done = false;
+  ro.max_time_s = 120;
+  const RunEnd end = host.run(ro, stop.get_token());
+  operator_thread.join();
+  EXPECT_TRUE(queued.load());
+  EXPECT_EQ(end, RunEnd::kStopped);
+}
+
+TEST(VehicleHost, StopsAtTheMaxTimeAndPacesRealTime) {
+  VehicleHost host(trim_config());
+  VehicleSpec s;
+  s.name = "a";
+  host.add_vehicle(std::move(s));
+  RunOptions ro;
+  ro.stop_when_done = false;
+  ro.max_time_s = 1.0;
+  ro.speed = 20.0;  // 1 s of flight in at least 50 ms
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(host.run(ro), RunEnd::kMaxTime);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(wall, 0.045);  // sleeping never ends early; an upper bound would be load-dependent
+  EXPECT_NEAR(host.time_s(), 1.0, 0.051);
+}
+
+TEST(VehicleHost, ReferenceVehiclesTakeNoCommands) {
+  VehicleHost host(trim_config());
+  VehicleSpec s;
+  s.name = "ref";
+  s.reference = [](double) { return tracker::ReferencePoint{0, 0, -10, 0}; };
+  host.add_vehicle(std::move(s));
+  EXPECT_FALSE(host.submit_vcl(0, "Land", vm::Placement::kAppend).ok);
+  EXPECT_EQ(host.sequencer(0), nullptr);
+  host.step();
+  EXPECT_TRUE(host.all_done());
+}
+
+std::string write_file(const std::string& name, const std::string& bytes) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+TEST(LoadMission, CompilesSourceAndReportsDiagnostics) {
+  const LoadedMission ok =
+      load_mission(write_file("ok.vcl", "TakeoffTo (0, 0, -5) abs\nLand\n"), {});
+  EXPECT_TRUE(ok.ok);
+  EXPECT_TRUE(has_flight(ok.program));
+  const LoadedMission bad = load_mission(write_file("bad.vcl", "FlyTo (0, 0) abs\n"), {});
+  EXPECT_FALSE(bad.ok);
+  ASSERT_FALSE(bad.diagnostics.empty());
+  EXPECT_EQ(bad.diagnostics[0].line, 1u);
+  const LoadedMission missing = load_mission(::testing::TempDir() + "no-such.vcl", {});
+  EXPECT_FALSE(missing.ok);
+  EXPECT_TRUE(missing.io_error);
+}
+
+TEST(LoadMission, DefaultStartIsBelowTheFirstAbsTakeoff) {
+  const LoadedMission m =
+      load_mission(write_file("start.vcl", "TakeoffTo (12, -3, -5) abs\nLand\n"), {});
+  ASSERT_TRUE(m.ok);
+  EXPECT_EQ(default_start(m.program), Eigen::Vector2d(12, -3));
+}
+
+}  // namespace
+}  // namespace fms::host

@@ -1,0 +1,241 @@
+// The flight reports: bounded quantiles and track, the recorder, the telemetry writer, and the
+// summary, text and SVG of a flight compared with golden files.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "host/host.h"
+#include "report/report.h"
+
+namespace fms::report {
+namespace {
+
+TEST(Quantiles, ExactUpToTheCapThenWithinOnePercent) {
+  Quantiles q;
+  EXPECT_EQ(q.quantile(0.5), 0.0);
+  for (int i = 1; i <= 100; ++i) q.add(i);
+  EXPECT_EQ(q.quantile(0.5), 50.0);  // nearest rank
+  EXPECT_EQ(q.quantile(0.99), 99.0);
+  EXPECT_EQ(q.quantile(1.0), 100.0);
+  EXPECT_EQ(q.max(), 100.0);
+
+  Quantiles big;
+  std::mt19937 rng(7);
+  std::lognormal_distribution<double> d(1.0, 0.8);
+  std::vector<double> all;
+  for (std::size_t i = 0; i < 3 * Quantiles::kExactSamples; ++i) {
+    all.push_back(d(rng));
+    big.add(all.back());
+  }
+  std::sort(all.begin(), all.end());
+  for (double p : {0.5, 0.9, 0.99}) {
+    const double exact = all[static_cast<std::size_t>(std::ceil(p * all.size())) - 1];
+    EXPECT_NEAR(big.quantile(p), exact, 0.011 * exact) << p;
+  }
+  EXPECT_EQ(big.count(), all.size());
+}
+
+host::TickSample sample(std::size_t vehicle, double t, const model::State& x,
+                        const tracker::ReferencePoint& ref, const tracker::TrackerOutput& out) {
+  host::TickSample s;
+  s.t_s = t;
+  s.vehicle = vehicle;
+  s.truth = &x;
+  s.observed = &x;
+  s.input = &out.input;
+  s.reference = &ref;
+  s.output = &out;
+  s.sequencer_us = 1.0;
+  return s;
+}
+
+TEST(FlightRecorder, TrackStaysBoundedAndSpansTheWholeFlight) {
+  FlightRecorder rec;
+  model::State x = model::State::Zero();
+  const tracker::ReferencePoint ref{0, 0, -5, 0};
+  tracker::TrackerOutput out;
+  out.input.setZero();
+  const std::size_t ticks = 3 * FlightRecorder::kMaxTrack + 17;
+  for (std::size_t k = 0; k < ticks; ++k) {
+    x[model::kX] = static_cast<double>(k);
+    rec.on_tick(sample(0, 0.05 * static_cast<double>(k), x, ref, out));
+  }
+  const VehicleRecord& v = rec.vehicles().at(0);
+  EXPECT_LE(v.track.size(), FlightRecorder::kMaxTrack);
+  EXPECT_GE(v.track.size(), FlightRecorder::kMaxTrack / 2);
+  EXPECT_EQ(v.track.front().flown.x(), 0.0);
+  // Evenly spaced and reaching the last stride of the flight.
+  EXPECT_GT(v.track.back().flown.x(), static_cast<double>(ticks - 1 - v.track_stride));
+  for (std::size_t k = 1; k < v.track.size(); ++k) {
+    ASSERT_EQ(v.track[k].flown.x() - v.track[k - 1].flown.x(), static_cast<double>(v.track_stride));
+  }
+  EXPECT_EQ(v.solve_ms.count(), ticks);
+}
+
+TEST(FlightRecorder, KeepsTheLatestModes) {
+  FlightRecorder rec;
+  host::VehicleHost host;
+  host::VehicleSpec s;
+  s.name = "v";
+  host.add_vehicle(std::move(s));
+  vm::Event e;
+  for (std::size_t k = 0; k < FlightRecorder::kMaxModes + 10; ++k) {
+    e.kind = vm::EventKind::kModeStarted;
+    e.line = static_cast<std::uint32_t>(k);
+    e.command = "Hover";
+    rec.on_event(host, 0, e);
+    e.kind = vm::EventKind::kModeFinished;
+    rec.on_event(host, 0, e);
+  }
+  const VehicleRecord& v = rec.vehicles().at(0);
+  EXPECT_EQ(v.modes.size(), FlightRecorder::kMaxModes);
+  EXPECT_EQ(v.modes_dropped, 10u);
+  EXPECT_EQ(v.modes.front().line, 10u);
+  EXPECT_EQ(v.modes.back().status, "done");
+  EXPECT_EQ(v.name, "v");
+}
+
+TEST(Telemetry, CsvAndJsonLines) {
+  TelemetryRecord r;
+  r.t_s = 0.25;
+  r.vehicle = 1;
+  r.x[model::kZ] = -5.0;
+  r.u[model::kUthetaM] = 0.13;
+  r.reference << 1, 2, -5, 0.1;
+  r.solve_ms = 3.5;
+  r.iterations = 4;
+  r.status = "solved";
+  std::ostringstream csv;
+  TelemetryWriter wc(csv, TelemetryFormat::kCsv);
+  wc.write(r);
+  wc.write(r);
+  std::istringstream lines(csv.str());
+  std::string header, row;
+  std::getline(lines, header);
+  std::getline(lines, row);
+  EXPECT_EQ(header.rfind("t,vehicle,x,y,z,phi", 0), 0u);
+  EXPECT_EQ(std::count(header.begin(), header.end(), ','), std::count(row.begin(), row.end(), ','));
+
+  std::ostringstream js;
+  TelemetryWriter wj(js, TelemetryFormat::kJsonLines);
+  r.solve_ms = std::nan("");
+  wj.write(r);
+  const auto j = nlohmann::json::parse(js.str());
+  EXPECT_EQ(j["vehicle"], 1);
+  EXPECT_DOUBLE_EQ(j["z"].get<double>(), -5.0);
+  EXPECT_DOUBLE_EQ(j["ref_y"].get<double>(), 2.0);
+  EXPECT_TRUE(j["solve_ms"].is_null());
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_EQ(telemetry_format_for("a.jsonl"), TelemetryFormat::kJsonLines);
+  EXPECT_EQ(telemetry_format_for("a.csv"), TelemetryFormat::kCsv);
+  EXPECT_EQ(telemetry_format_for("jsonl"), TelemetryFormat::kCsv);
+}
+
+// Deterministic flights for the golden files: a tracker double that holds the hover trim and
+// plans nothing, so no optimiser's last bits and no wall-clock figures enter the reports.
+class TrimTracker : public tracker::Tracker {
+ public:
+  double step_s() const override { return 0.05; }
+  int horizon() const override { return 3; }
+  void reset(const model::State& x) override { trim_ = model::trim_hover({}, x[model::kPsi]); }
+  tracker::TrackerOutput step(const model::State&, std::span<const tracker::ReferencePoint>,
+                              std::span<const tracker::NeighbourPrediction>) override {
+    tracker::TrackerOutput out;
+    out.input = trim_.u;
+    out.predicted.assign(4, trim_.x);
+    out.stats.status =
+        ++n_ % 7 == 0 ? tracker::SolveStatus::kFallback : tracker::SolveStatus::kSolved;
+    out.stats.solve_ms = 1.0 + n_ % 5;
+    return out;
+  }
+
+ private:
+  model::Trim trim_ = model::trim_hover({}, 0.0);
+  int n_ = 0;
+};
+
+bytecode::Program hovers(double first_s, double second_s) {
+  bytecode::Program p;
+  p.source_name = "golden.vcl";
+  for (double d : {first_s, second_s}) {
+    bytecode::Instruction h;
+    h.op = bytecode::Opcode::kHover;
+    h.frame = bytecode::Frame::kRel;
+    h.duration = d;
+    h.line = static_cast<std::uint32_t>(p.code.size() + 3);
+    p.code.push_back(h);
+  }
+  return p;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Compares with tests/runtime/report/golden/NAME; on a difference the new text is written
+// beside the build's test binary for review, and the test fails.
+void expect_golden(const std::string& name, const std::string& actual) {
+  const std::string golden = std::string(FMS_SOURCE_DIR) + "/tests/runtime/report/golden/" + name;
+  const std::string expected = read(golden);
+  if (actual != expected || expected.empty()) {
+    const std::string out = std::string(FMS_BINARY_DIR) + "/" + name + ".actual";
+    std::ofstream(out, std::ios::binary) << actual;
+    ADD_FAILURE() << name << " differs from " << golden << "; the new text is in " << out;
+  }
+}
+
+// The trim's residual leaves values of 1e-25 m that the last bits of a build could flip.
+nlohmann::json rounded(const nlohmann::json& j) {
+  if (j.is_number_float()) return std::round(j.get<double>() * 1e9) / 1e9 + 0.0;
+  if (!j.is_structured()) return j;
+  nlohmann::json out = j;
+  for (auto it = out.begin(); it != out.end(); ++it) *it = rounded(*it);
+  return out;
+}
+
+TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
+  host::HostConfig hc;
+  hc.make_tracker = [](std::size_t, std::size_t) { return std::make_unique<TrimTracker>(); };
+  host::VehicleHost host(hc);
+  for (int i = 0; i < 2; ++i) {
+    host::VehicleSpec s;
+    s.name = i == 0 ? "north.vcl" : "south.vcl";
+    s.start = {i == 0 ? 20.0 : -20.0, 5.0 * i};
+    s.program = hovers(1.0 + i, 0.5);
+    host.add_vehicle(std::move(s));
+  }
+  FlightRecorder rec;
+  host.add_observer(&rec);
+  ASSERT_EQ(host.run({}), host::RunEnd::kDone);
+  RunInfo run;
+  run.wall_s = 0.5;  // fixed: the golden files must not depend on the machine
+  run.max_time_s = 1800;
+  run.finished = {true, true};
+  nlohmann::json summary = rounded(summarise(host, rec, run));
+  EXPECT_TRUE(summary["completed"].get<bool>());
+  ASSERT_TRUE(summary["vm_us_per_tick_median"].get<double>() >= 0.0);
+  summary["vm_us_per_tick_median"] = 1.0;  // the one wall-clock figure
+
+  expect_golden("summary.json", summary.dump(2) + "\n");
+  char* text = nullptr;
+  std::size_t size = 0;
+  std::FILE* mem = open_memstream(&text, &size);
+  print_summary(mem, summary, run.max_time_s);
+  std::fclose(mem);
+  expect_golden("summary.txt", std::string(text, size));
+  std::free(text);
+  const std::string svg = ::testing::TempDir() + "golden.svg";
+  write_svg(svg, rec, summary, run);
+  expect_golden("flight.svg", read(svg));
+  EXPECT_THROW(write_svg("/nonexistent-dir/x.svg", rec, summary, run), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace fms::report
