@@ -26,6 +26,7 @@ struct VehicleHost::Vehicle {
   std::vector<flight::Setpoint> setpoints;
   std::vector<tracker::ReferencePoint> reference;
   std::vector<Eigen::Vector3d> predicted;  // the last plan's positions, for the others
+  std::vector<Eigen::Vector3d> shifted;    // the previous tick's plan, one step on
   tracker::TrackerOutput output;
   double sequencer_us = 0;
 };
@@ -233,6 +234,7 @@ void VehicleHost::join_pending() {
     v.setpoints.resize(n);
     v.reference.resize(n);
     v.predicted.assign(n, v.initial.segment<3>(model::kX));
+    v.shifted = v.predicted;
   }
   neighbours_.resize(count > 0 ? count - 1 : 0);
 }
@@ -271,15 +273,16 @@ bool VehicleHost::tick_sequencers() {
 void VehicleHost::fly() {
   const double t = world_.time_s();
   const std::size_t count = active_.size();
+  // Every vehicle sees the others' plans from the previous tick, shifted one step to line up
+  // with this horizon, whatever its place in the list (not a neighbour re-solved this tick).
+  for (Vehicle* v : active_) {
+    const auto& p = v->predicted;
+    for (std::size_t k = 0; k < p.size(); ++k) v->shifted[k] = p[std::min(k + 1, p.size() - 1)];
+  }
   for (std::size_t i = 0; i < count; ++i) {
     Vehicle& v = *active_[i];
-    // The others' plans from the previous tick, shifted one step to line up with this horizon.
     for (std::size_t j = 0, n = 0; j < count; ++j) {
-      if (j == i) continue;
-      auto& positions = neighbours_[n++].positions;
-      const auto& p = active_[j]->predicted;
-      positions.resize(p.size());
-      for (std::size_t k = 0; k < p.size(); ++k) positions[k] = p[std::min(k + 1, p.size() - 1)];
+      if (j != i) neighbours_[n++].positions = active_[j]->shifted;
     }
     const model::State& x = world_.observed_state(v.world_id);
     v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(count - 1));

@@ -117,6 +117,32 @@ TEST(VehicleHost, RunsAMissionToTheEndAndCallsObserversInOrder) {
   EXPECT_EQ(c.order[2], "after");
 }
 
+TEST(VehicleHost, EveryVehicleSeesTheOthersPlansFromThePreviousTick) {
+  std::vector<std::vector<double>> seen(3);
+  VehicleHost host(trim_config(&seen));
+  for (int i = 0; i < 3; ++i) {
+    VehicleSpec s;
+    s.name = "v" + std::to_string(i);
+    s.start = {10.0 * i, 0};
+    s.program = hover_program(5.0);
+    host.add_vehicle(std::move(s));
+  }
+  for (int n = 0; n < 5; ++n) host.step();
+  // At tick n >= 1 each vehicle is given the others' plans of tick n-1 shifted one step:
+  // x = 1000 j + 10 (n-1) + 1, whether j comes before or after it in the list.
+  for (std::size_t i = 0; i < 3; ++i) {
+    ASSERT_EQ(seen[i].size(), 10u) << i;
+    for (int n = 1; n < 5; ++n) {
+      std::vector<double> expect;
+      for (std::size_t j = 0; j < 3; ++j) {
+        if (j != i) expect.push_back(1000.0 * static_cast<double>(j) + 10.0 * (n - 1) + 1);
+      }
+      EXPECT_DOUBLE_EQ(seen[i][2 * n], expect[0]) << "vehicle " << i << " tick " << n;
+      EXPECT_DOUBLE_EQ(seen[i][2 * n + 1], expect[1]) << "vehicle " << i << " tick " << n;
+    }
+  }
+}
+
 TEST(VehicleHost, RejectsABadProgramAndATakenName) {
   VehicleHost host(trim_config());
   VehicleSpec bad;
