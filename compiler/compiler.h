@@ -59,4 +59,8 @@ CompileResult compile(std::string_view source, const CompileOptions& options);
 std::string format_diagnostic(const Diagnostic& d, std::string_view source);
 const char* severity_name(Severity s);
 
+// Empty if the ANTLR runtime loaded at run time is the version the front end was written
+// against (checked once, at the first call); else why compile() refuses every source.
+const std::string& antlr_runtime_problem();
+
 }  // namespace fms::compiler

@@ -70,8 +70,28 @@ std::string nearest_keyword(std::string_view word) {
   return nearest_keyword_spelling(word);
 }
 
+const std::string& antlr_runtime_problem() {
+  // A different runtime behind the same shared-library name would change the internals that
+  // frontend/antlr_tuning.h overrides: refuse to parse rather than parse wrongly.
+  static const std::string problem = [] {
+    const std::string loaded = antlr4::RuntimeMetaData::getRuntimeVersion();
+    const std::string built = VCL_ANTLR_RUNTIME_VERSION;
+    if (loaded == built || loaded.rfind(built + ".", 0) == 0) return std::string();
+    return "the ANTLR C++ runtime loaded is version " + loaded +
+           ", but this front end was built and tested for " + built +
+           " (see grammar/CMakeLists.txt); refusing to parse";
+  }();
+  return problem;
+}
+
 void parse(std::string_view source, const std::string& file_name, unsigned threads,
            const std::function<void(ChunkAst&&)>& on_chunk) {
+  if (const std::string& problem = antlr_runtime_problem(); !problem.empty()) {
+    ChunkAst failed;
+    failed.diagnostics.push_back({file_name, 1, 1, Severity::kError, problem});
+    on_chunk(std::move(failed));
+    return;
+  }
   PreScan scan;
   pre_scan(source, file_name, scan);
   if (!scan.diagnostics.empty()) {

@@ -1,5 +1,6 @@
 #include "frontend/converter.h"
 
+#include <cassert>
 #include <charconv>
 #include <limits>
 
@@ -20,11 +21,21 @@ using antlr4::ParserRuleContext;
 using antlr4::tree::ParseTree;
 using antlr4::tree::TerminalNode;
 
+// Debug builds check each of those assumptions as it is relied on: a grammar change that moves a
+// child fails here, not as a wrong AST.
 ParserRuleContext* rule_at(ParseTree* ctx, std::size_t i) {
+  assert(i < ctx->children.size() && "the converter expected more children");
+  assert(dynamic_cast<ParserRuleContext*>(ctx->children[i]) && "expected a rule, not a token");
   return static_cast<ParserRuleContext*>(ctx->children[i]);
 }
 Token* token_at(ParseTree* ctx, std::size_t i) {
+  assert(i < ctx->children.size() && "the converter expected more children");
+  assert(dynamic_cast<TerminalNode*>(ctx->children[i]) && "expected a token, not a rule");
   return static_cast<TerminalNode*>(ctx->children[i])->getSymbol();
+}
+// The rule the converter is about to read as `rule` (debug builds only).
+void expect_rule([[maybe_unused]] ParserRuleContext* ctx, [[maybe_unused]] std::size_t rule) {
+  assert(ctx->getRuleIndex() == rule && "the converter met a different rule than it reads");
 }
 
 class Converter {
@@ -252,6 +263,7 @@ class Converter {
   }
   // headingSpec : K_HEADING ASSIGN expr (K_DEG | K_RAD) ;
   void set_heading(Command& cmd, ParserRuleContext* h) {
+    expect_rule(h, VclParser::RuleHeadingSpec);
     if (cmd.autoheading || cmd.heading) {
       error(span_of(h), cmd.heading ? "heading= is given twice"
                                     : "autoheading and heading= exclude each other");
@@ -262,6 +274,7 @@ class Converter {
 
   // coord : LPAREN expr COMMA expr COMMA expr RPAREN | IDENT ;
   Coord coord(ParserRuleContext* ctx) {
+    expect_rule(ctx, VclParser::RuleCoord);
     Coord c;
     c.span = span_of(ctx);
     if (ctx->children.size() == 1) {
@@ -322,6 +335,7 @@ class Converter {
   // Precedence climbing over the flat children: * and / bind tighter than + and -, both left to
   // right; signs bind tightest.
   Expr expr(ParserRuleContext* ctx) {
+    expect_rule(ctx, VclParser::RuleExpr);
     std::size_t i = 0;
     return binary(ctx, i, 1);
   }

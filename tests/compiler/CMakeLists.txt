@@ -3,3 +3,8 @@ fms_add_test(compiler_test
   LIBS vcl_compiler nlohmann_json::nlohmann_json)
 target_compile_definitions(compiler_test PRIVATE VCLC_PATH="$<TARGET_FILE:vclc>")
 add_dependencies(compiler_test vclc)
+
+# The tuned ANTLR lexer/parser against the stock runtime classes (reads the front end's internals).
+fms_add_test(compiler_differential_test
+  SOURCES differential_test.cpp
+  LIBS vcl_compiler vcl_grammar)
