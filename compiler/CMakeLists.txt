@@ -1,7 +1,7 @@
 # The VCL compiler library (front end, checks, codegen) and the vclc tool.
 add_library(vcl_compiler STATIC
   frontend.cpp frontend/keywords.cpp frontend/prescan.cpp frontend/syntax_errors.cpp
-  frontend/converter.cpp compiler.cpp)
+  frontend/converter.cpp compiler.cpp lower.cpp envelope.cpp gate.cpp)
 fms_warnings(vcl_compiler)
 target_include_directories(vcl_compiler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vcl_compiler PUBLIC fms_bytecode fms_profile PRIVATE vcl_grammar Threads::Threads)

@@ -55,9 +55,28 @@ struct CompileResult {
 
 CompileResult compile(std::string_view source, const CompileOptions& options);
 
-// "file:line:col: error: message", then the source line and a caret under the column.
-std::string format_diagnostic(const Diagnostic& d, std::string_view source);
+// "file:line:col: error: message", then the source line and a caret under the column. A
+// diagnostic of the gate (col 0) reads "file: instruction 3 (line 7, FlyTo): message".
+std::string format_diagnostic(const Diagnostic& d, std::string_view source = {});
 const char* severity_name(Severity s);
+
+// ---- the gate before flight --------------------------------------------------------------
+//
+// Checks a program against the vehicle that will fly it, whatever made the program (this
+// compiler, a .vclb file, an upload, the planner): the bytecode verifier first, then the same
+// envelope and structure rules that compile() applies to source (envelope.cpp, the one
+// definition): speed, altitude band (floor and ceiling), geofence on every leg, arc, entry swing
+// and braking distance, turn radius, TakeoffTo first, only TakeoffTo after Land, every lap of
+// every loop. start is where the vehicle is now (airborne or on the ground, its velocity for a
+// fragment that replaces the rest of a mission). A fragment skips the end-of-mission warnings.
+// Each diagnostic has file = file_name, line = the instruction's source line from the line
+// table (0 if none), col = 0, and a message "instruction 3 (line 7, FlyTo): ..." (index as in
+// the disassembly). Any error means: do not fly it.
+std::vector<Diagnostic> check_program(const fms::bytecode::Program& program,
+                                      const fms::profile::VehicleProfile& profile,
+                                      const StartState& start, const std::string& file_name,
+                                      bool fragment = false);
+std::size_t error_count(const std::vector<Diagnostic>& diagnostics);
 
 // Empty if the ANTLR runtime loaded at run time is the version the front end was written
 // against (checked once, at the first call); else why compile() refuses every source.
