@@ -58,6 +58,10 @@ const char* to_string(Failsafe f) {
       return "tracker fallback persisted";
     case Failsafe::kGeofence:
       return "geofence breach";
+    case Failsafe::kAltitudeFloor:
+      return "altitude floor breach";
+    case Failsafe::kOverspeed:
+      return "overspeed";
   }
   return "?";
 }

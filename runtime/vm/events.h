@@ -46,7 +46,15 @@ enum class RunState {
 };
 const char* to_string(RunState s);
 
-enum class Failsafe { kNone, kModeTimeout, kModeFailed, kTrackerFallback, kGeofence };
+enum class Failsafe {
+  kNone,
+  kModeTimeout,
+  kModeFailed,
+  kTrackerFallback,
+  kGeofence,       // outside the fence or above the ceiling
+  kAltitudeFloor,  // below the profile's floor outside take-off and landing
+  kOverspeed,      // persistently faster than the profile's maximum speed
+};
 const char* to_string(Failsafe f);
 
 // A copy of the sequencer's state, cheap to take from any thread (no heap).

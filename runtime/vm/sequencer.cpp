@@ -104,13 +104,9 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
   }
 
   if (state_ == RunState::kRunning || state_ == RunState::kPaused) {
-    const auto& fence = options_.profile.geofence;
-    const Eigen::Vector3d& p = now.position;
-    if (p.x() < fence.x_min_m || p.x() > fence.x_max_m || p.y() < fence.y_min_m ||
-        p.y() > fence.y_max_m || -p.z() > options_.profile.ceiling_m) {
-      enter_failsafe(Failsafe::kGeofence, "outside the geofence at (" + std::to_string(p.x()) +
-                                              ", " + std::to_string(p.y()) + ", " +
-                                              std::to_string(p.z()) + ")");
+    std::string why;
+    if (const Failsafe breach = envelope_breach(now, t, why); breach != Failsafe::kNone) {
+      enter_failsafe(breach, why);
     } else if (pending_failsafe_ == Failsafe::kTrackerFallback) {
       enter_failsafe(Failsafe::kTrackerFallback,
                      "tracker fell back for " + std::to_string(options_.fallback_persist_s) +
@@ -210,6 +206,43 @@ void Sequencer::end_mode(EventKind kind, const std::string& message) {
   active_.reset();
 }
 
+Failsafe Sequencer::envelope_breach(const flight::Kinematics& now, double t, std::string& why) {
+  const profile::VehicleProfile& profile = options_.profile;
+  const auto& fence = profile.geofence;
+  const Eigen::Vector3d& p = now.position;
+  auto at = [&] {
+    return " at (" + std::to_string(p.x()) + ", " + std::to_string(p.y()) + ", " +
+           std::to_string(p.z()) + ")";
+  };
+  if (p.x() < fence.x_min_m || p.x() > fence.x_max_m || p.y() < fence.y_min_m ||
+      p.y() > fence.y_max_m || -p.z() > profile.ceiling_m) {
+    why = "outside the geofence" + at();
+    return Failsafe::kGeofence;
+  }
+  // Take-off starts and landing ends on the ground; every other mode stays above the floor.
+  const bool near_ground_allowed =
+      current_.op == bytecode::Opcode::kTakeoffTo || current_.op == bytecode::Opcode::kLand;
+  if (!near_ground_allowed && -p.z() < profile.floor_m - options_.floor_margin_m) {
+    why = "altitude " + std::to_string(-p.z()) + " m is below the floor of " +
+          std::to_string(profile.floor_m) + " m" + at();
+    return Failsafe::kAltitudeFloor;
+  }
+  const double speed = now.velocity.norm();
+  if (speed > options_.overspeed_factor * profile.max_speed_mps) {
+    if (overspeed_since_ < 0) overspeed_since_ = t;
+    if (t - overspeed_since_ >= options_.overspeed_persist_s) {
+      why = "speed " + std::to_string(speed) + " m/s above the maximum of " +
+            std::to_string(profile.max_speed_mps) + " m/s for " +
+            std::to_string(t - overspeed_since_) + " s" + at();
+      overspeed_since_ = -1;
+      return Failsafe::kOverspeed;
+    }
+  } else {
+    overspeed_since_ = -1;
+  }
+  return Failsafe::kNone;
+}
+
 void Sequencer::enter_failsafe(Failsafe why, const std::string& message) {
   if (active_) {
     end_mode(why == Failsafe::kModeTimeout  ? EventKind::kModeTimedOut
@@ -230,6 +263,11 @@ void Sequencer::enter_failsafe(Failsafe why, const std::string& message) {
     in.y() = std::clamp(in.y(), fence.y_min_m + 1, fence.y_max_m - 1);
     in.z() = std::max(in.z(), -(options_.profile.ceiling_m - 1));
     hold(flight::make_hold_at(options_.profile, in));
+  } else if (why == Failsafe::kAltitudeFloor) {
+    // Climb back to a metre above the floor, where it is.
+    Eigen::Vector3d up = now_.position;
+    up.z() = std::min(up.z(), -(options_.profile.floor_m + 1));
+    hold(flight::make_hold_at(options_.profile, up));
   } else {
     hold(flight::make_hold(options_.profile));
   }

@@ -3,7 +3,8 @@
 // (Repeat/Next) runs without taking a tick. Batch mode loads a whole mission; dynamic mode
 // queues verified fragments while flying (append, insert as next, replace the rest), and
 // pause / resume / abort. Failsafes (mode timeout, mode failure, persistent tracker fallback,
-// geofence breach) put the vehicle into hover and say why.
+// geofence or ceiling breach, altitude floor breach, persistent overspeed) put the vehicle into
+// hover and say why.
 //
 // Threads: tick(), reference() and report_tracker() belong to the control thread. submit(),
 // pause(), resume(), abort(), status() and take_events() may be called from any thread: commands
@@ -45,6 +46,12 @@ struct SequencerOptions {
   double timeout_margin_s = 10.0;
   // A tracker fallback lasting this long triggers the failsafe.
   double fallback_persist_s = 1.0;
+  // The envelope in flight (the gate checked the program against it before it flew): below
+  // profile.floor_m by more than this margin outside TakeoffTo and Land, and faster than
+  // overspeed_factor x profile.max_speed_mps for overspeed_persist_s, trigger failsafes.
+  double floor_margin_m = 0.5;
+  double overspeed_factor = 1.1;
+  double overspeed_persist_s = 1.0;
   // Control-flow instructions allowed in one tick before the fetch yields to the next tick
   // (a crafted nest of empty loops must not stall the control loop).
   std::uint32_t max_control_steps_per_tick = 4096;
@@ -112,6 +119,9 @@ class Sequencer {
   void start_mode(const Frame& frame, std::uint32_t pc, const bytecode::Instruction& ins);
   void end_mode(EventKind kind, const std::string& message);
   void enter_failsafe(Failsafe why, const std::string& message);
+  // The envelope failsafes (fence, ceiling, floor, speed) for the state seen this tick: the
+  // one to enter and why, or kNone.
+  Failsafe envelope_breach(const flight::Kinematics& now, double t, std::string& why);
   void hold(std::unique_ptr<flight::Mode> mode);
   void emit(EventKind kind, const std::string& message = {});
   void publish();
@@ -135,6 +145,7 @@ class Sequencer {
   Failsafe last_failsafe_ = Failsafe::kNone;
   Failsafe pending_failsafe_ = Failsafe::kNone;
   double fallback_since_ = -1;
+  double overspeed_since_ = -1;
   nmpc::TrackerStats tracker_;
   flight::Kinematics now_;
   double t_ = 0;

@@ -98,5 +98,54 @@ TEST(Dynamic, FragmentIsCheckedAgainstTheProfile) {
   EXPECT_EQ(seq.status().queued_instructions, 0u);
 }
 
+// Bytecode fragments (an upload, the planner) pass the same gate as compiled ones.
+TEST(Dynamic, BytecodeFragmentPassesTheGateBeforeItIsQueued) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).hover(30).build()), "");
+  PerfectTracking sim{seq};
+  while (seq.status().line != 2) sim.tick();
+  const std::uint32_t queued = seq.status().queued_instructions;
+
+  // 120 m/s: valid bytecode, outside the vehicle's envelope.
+  DynamicResult fast = submit(seq, ProgramBuilder("up-1").fly_to(20, 0, -10, 120).build(),
+                              Placement::kAppend, profile, "up-1");
+  EXPECT_FALSE(fast.ok);
+  ASSERT_EQ(compiler::error_count(fast.diagnostics), 1u);
+  EXPECT_EQ(compiler::format_diagnostic(fast.diagnostics[0]),
+            "up-1: instruction 0 (line 1, FlyTo): velocity 120 m/s exceeds the vehicle's "
+            "maximum speed of 10 m/s\n");
+  EXPECT_NE(fast.error.find("refused by the gate"), std::string::npos);
+
+  // Into the ground, from where the vehicle is (rel: 10 m below it is z = 0).
+  bytecode::Program down = ProgramBuilder("up-2").fly_to(0, 0, 10).build();
+  down.code[0].frame = bytecode::Frame::kRel;
+  DynamicResult ground = submit(seq, down, Placement::kInsertNext, profile, "up-2");
+  EXPECT_FALSE(ground.ok);
+  ASSERT_FALSE(ground.diagnostics.empty());
+  EXPECT_NE(ground.diagnostics[0].message.find("is below the floor of 2 m"), std::string::npos)
+      << ground.diagnostics[0].message;
+  sim.tick();
+  EXPECT_EQ(seq.status().queued_instructions, queued);  // nothing queued
+
+  DynamicResult fine = submit(seq, ProgramBuilder("up-3").fly_to(20, 0, -10).land().build(),
+                              Placement::kAppend, profile, "up-3");
+  EXPECT_TRUE(fine.ok) << fine.error;
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_NEAR(sim.vehicle.position.x(), 20, 0.5);
+}
+
+TEST(Dynamic, BytecodeFragmentOnTheGroundMustTakeOffFirst) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  DynamicResult r = submit(seq, ProgramBuilder("up").fly_to(20, 0, -10).build(), Placement::kAppend,
+                           profile, "up");
+  EXPECT_FALSE(r.ok);
+  ASSERT_FALSE(r.diagnostics.empty());
+  EXPECT_NE(r.diagnostics[0].message.find("the first flight command must be TakeoffTo"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace fms::vm
