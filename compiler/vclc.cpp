@@ -22,7 +22,7 @@ constexpr std::size_t kMaxPrintedDiagnostics = 50;
 
 const char* kUsage =
     "usage: vclc MISSION.vcl [-o OUT.vclb] [--vehicle FILE] [--airborne]\n"
-    "       vclc --check MISSION.vcl [--vehicle FILE] [--airborne] [--json]\n"
+    "       vclc --check MISSION.vcl|FILE.vclb [--vehicle FILE] [--airborne] [--json]\n"
     "       vclc --disasm FILE.vcl|FILE.vclb [--vehicle FILE] [--airborne] [--json]\n"
     "\n"
     "Compiles a Vehicle Control Language mission into verified bytecode.\n"
@@ -30,7 +30,8 @@ const char* kUsage =
     "  --vehicle FILE   vehicle profile (JSON, see docs/vehicle-profile.md); default: built-in\n"
     "                   small helicopter\n"
     "  --airborne       the vehicle is already flying: the mission need not start with TakeoffTo\n"
-    "  --check          report diagnostics only, write nothing\n"
+    "  --check          report diagnostics only, write nothing; a .vclb file is checked by the\n"
+    "                   gate before flight against the vehicle (docs/vehicle-profile.md)\n"
     "  --disasm         print the instructions of a mission or a bytecode file\n"
     "  --json           one JSON object on stdout (with --check or --disasm)\n"
     "exit status: 0 compiled (warnings allowed), 1 mission rejected, 2 usage or I/O error\n";
@@ -191,7 +192,22 @@ int run(int argc, char** argv) {
     }
     options.profile = p.profile;
   }
-  const fms::compiler::CompileResult r = fms::compiler::compile(source, options);
+  fms::compiler::CompileResult r;
+  if (a.mode == Args::Mode::kCheck && fms::bytecode::looks_like_bytecode(byte_span)) {
+    // Bytecode is checked by the gate before flight: the same envelope, placed at instructions.
+    fms::bytecode::LoadResult loaded = fms::bytecode::load(byte_span, a.input);
+    if (!loaded.ok) {
+      if (a.json) std::cout << nlohmann::json{{"error", loaded.error}}.dump(2) << "\n";
+      std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
+      return kExitRejected;
+    }
+    r.diagnostics =
+        fms::compiler::check_program(loaded.program, options.profile, options.start, a.input);
+    r.ok = r.error_count() == 0;
+    r.program = std::move(loaded.program);
+  } else {
+    r = fms::compiler::compile(source, options);
+  }
 
   if (a.json) {
     nlohmann::json out = {{"ok", r.ok},

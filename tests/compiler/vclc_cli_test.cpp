@@ -9,6 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vclb_writer.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -124,6 +126,43 @@ TEST(Vclc, VehicleProfileChangesTheVerdict) {
   EXPECT_EQ(vclc("--check --vehicle " + profile.string() + " " + src("missions/demo.vcl")).status,
             1);
   fs::remove_all(dir);
+}
+
+// A bytecode file written by hand from docs/bytecode.md: valid for the verifier, refused by the
+// gate (vclc --check on a .vclb), with the instruction and its line.
+TEST(Vclc, CheckRunsTheGateOnABytecodeFile) {
+  const fs::path dir = tmp_dir();
+  vclb_writer::Writer w("crafted.vcl");
+  w.takeoff_to(0, 0, -10, 1).fly_to(20, 0, 30, 5, 2).land(3);
+  const fs::path file = dir / "underground.vclb";
+  {
+    const std::vector<std::uint8_t> bytes = w.bytes();
+    std::ofstream out(file, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  }
+  ASSERT_EQ(vclc("--disasm " + file.string()).status, 0);  // the verifier accepts it
+  const ToolRun r = vclc("--check --json " + file.string());
+  EXPECT_EQ(r.status, 1);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["ok"].get<bool>());
+  ASSERT_EQ(j["errors"], 1);
+  const std::string m = j["diagnostics"][0]["message"];
+  EXPECT_EQ(m.rfind("instruction 1 (line 2, FlyTo): altitude -30 m (z = 30) is below the floor", 0),
+            0u)
+      << m;
+  EXPECT_EQ(j["diagnostics"][0]["line"], 2);
+
+  vclb_writer::Writer ok("fine.vcl");
+  ok.takeoff_to(0, 0, -10, 1).land(2);
+  const fs::path fine = dir / "fine.vclb";
+  {
+    const std::vector<std::uint8_t> bytes = ok.bytes();
+    std::ofstream out(fine, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  }
+  EXPECT_EQ(vclc("--check " + fine.string()).status, 0);
 }
 
 }  // namespace
