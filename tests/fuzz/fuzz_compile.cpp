@@ -1,6 +1,7 @@
 // libFuzzer target: the VCL compiler on arbitrary text. It must never crash or throw; a
 // rejection must be explained by an error at a real line; whatever it accepts must be bytecode
-// that the loader accepts byte for byte; and a formatted diagnostic must never fail.
+// that the loader accepts byte for byte and the gate before flight passes (one envelope: what
+// the compiler accepts, the gate accepts); and a formatted diagnostic must never fail.
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
@@ -27,6 +28,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto bytes = fms::bytecode::encode(r.program);
     const auto back = fms::bytecode::load(bytes, "fuzz.vclb");
     if (!back.ok || fms::bytecode::encode(back.program) != bytes) std::abort();
+    const auto gate =
+        fms::compiler::check_program(back.program, options.profile, options.start, "fuzz.vclb");
+    if (fms::compiler::error_count(gate) != 0) std::abort();
   }
   return 0;
 }
