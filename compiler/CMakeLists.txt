@@ -4,6 +4,8 @@ fms_warnings(vcl_compiler)
 target_include_directories(vcl_compiler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vcl_compiler PUBLIC fms_bytecode fms_profile PRIVATE vcl_grammar Threads::Threads)
 
+add_subdirectory(exchange)
+
 add_executable(vclc vclc.cpp)
 fms_warnings(vclc)
-target_link_libraries(vclc PRIVATE vcl_compiler nlohmann_json::nlohmann_json)
+target_link_libraries(vclc PRIVATE vcl_compiler vcl_exchange nlohmann_json::nlohmann_json)

@@ -1,10 +1,12 @@
 // vclc: the VCL compiler tool. See `vclc --help` and docs/vcl.md.
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,7 @@
 
 #include "compiler.h"
 #include "disasm.h"
+#include "exchange/exchange.h"
 
 namespace {
 
@@ -24,8 +27,11 @@ const char* kUsage =
     "usage: vclc MISSION.vcl [-o OUT.vclb] [--vehicle FILE] [--airborne]\n"
     "       vclc --check MISSION.vcl [--vehicle FILE] [--airborne] [--json]\n"
     "       vclc --disasm FILE.vcl|FILE.vclb [--vehicle FILE] [--airborne] [--json]\n"
+    "       vclc MISSION --emit plan|wpl [-o OUT] [--home LAT,LON,ALT] [--vehicle FILE]\n"
+    "       vclc --emit vcl MISSION.plan|MISSION.waypoints [-o OUT.vcl] [--home LAT,LON,ALT]\n"
     "\n"
-    "Compiles a Vehicle Control Language mission into verified bytecode.\n"
+    "Compiles a Vehicle Control Language mission into verified bytecode. MISSION may also be a\n"
+    "QGroundControl .plan or a QGC WPL 110 .waypoints file (docs/mission-exchange.md).\n"
     "  -o OUT.vclb      output file (default: the mission's name with .vclb)\n"
     "  --vehicle FILE   vehicle profile (JSON, see docs/vehicle-profile.md); default: built-in\n"
     "                   small helicopter\n"
@@ -33,6 +39,10 @@ const char* kUsage =
     "  --check          report diagnostics only, write nothing\n"
     "  --disasm         print the instructions of a mission or a bytecode file\n"
     "  --json           one JSON object on stdout (with --check or --disasm)\n"
+    "  --emit FORMAT    write the mission as a QGroundControl .plan (plan), a QGC WPL 110 file\n"
+    "                   (wpl), or print an imported .plan/.waypoints file as VCL (vcl)\n"
+    "  --home LAT,LON,ALT  the local frame's origin (degrees, degrees, m AMSL); default: the\n"
+    "                   vehicle profile's home (imports: the file's own home first)\n"
     "exit status: 0 compiled (warnings allowed), 1 mission rejected, 2 usage or I/O error\n";
 
 struct Args {
@@ -42,7 +52,21 @@ struct Args {
   std::string vehicle;
   bool airborne = false;
   bool json = false;
+  std::string emit;  // "", "plan", "wpl", "vcl"
+  std::optional<fms::profile::Home> home;
 };
+
+// "LAT,LON,ALT" in degrees, degrees, metres AMSL.
+std::optional<fms::profile::Home> parse_home(const std::string& text) {
+  fms::profile::Home h;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &h.lat_deg, &h.lon_deg, &h.alt_m, &tail) != 3)
+    return std::nullopt;
+  if (!std::isfinite(h.lat_deg) || !std::isfinite(h.lon_deg) || !std::isfinite(h.alt_m) ||
+      std::fabs(h.lat_deg) > 90 || std::fabs(h.lon_deg) > 180 || std::fabs(h.alt_m) > 1e4)
+    return std::nullopt;
+  return h;
+}
 
 bool read_file(const std::string& path, std::string& out) {
   std::ifstream in(path, std::ios::binary);
@@ -121,6 +145,22 @@ int parse_args(int argc, char** argv, Args& a) {
       a.json = true;
     } else if (arg == "--airborne") {
       a.airborne = true;
+    } else if (arg == "--emit") {
+      const char* v = value("--emit");
+      if (!v) return kExitUsage;
+      a.emit = v;
+      if (a.emit != "plan" && a.emit != "wpl" && a.emit != "vcl") {
+        std::fprintf(stderr, "vclc: --emit takes plan, wpl or vcl, not '%s'\n", v);
+        return kExitUsage;
+      }
+    } else if (arg == "--home") {
+      const char* v = value("--home");
+      if (!v) return kExitUsage;
+      a.home = parse_home(v);
+      if (!a.home) {
+        std::fprintf(stderr, "vclc: --home takes LAT,LON,ALT (degrees, degrees, m), not '%s'\n", v);
+        return kExitUsage;
+      }
     } else if (arg == "-o" || arg == "--vehicle") {
       const char* v = value(arg.c_str());
       if (!v) return kExitUsage;
@@ -144,10 +184,123 @@ int parse_args(int argc, char** argv, Args& a) {
     std::fprintf(stderr, "vclc: --json goes with --check or --disasm\n");
     return kExitUsage;
   }
+  if (!a.emit.empty() && a.mode != Args::Mode::kCompile) {
+    std::fprintf(stderr, "vclc: --emit goes with compiling, not --check or --disasm\n");
+    return kExitUsage;
+  }
   if (!a.output.empty() && a.mode != Args::Mode::kCompile) {
     std::fprintf(stderr, "vclc: -o goes with compiling, not --check or --disasm\n");
     return kExitUsage;
   }
+  return kExitOk;
+}
+
+std::string default_output(const std::string& input, const char* extension) {
+  std::filesystem::path p(input);
+  p.replace_extension(extension);
+  std::string out = p.string();
+  return out == input ? out + extension : out;
+}
+
+bool write_text(const std::string& path, const std::string& text) {
+  return write_file_atomically(path, std::vector<std::uint8_t>(text.begin(), text.end()));
+}
+
+// --emit plan / wpl: the program as mission items around the profile's (or --home) home.
+int emit_exchange(const Args& a, const fms::bytecode::Program& program,
+                  const fms::compiler::CompileOptions& options) {
+  const bool plan = a.emit == "plan";
+  fms::exchange::ExportOptions eo;
+  eo.profile = options.profile;
+  eo.start = options.start;
+  const auto out = fms::exchange::export_mission(
+      program, plan ? fms::exchange::Format::kPlan : fms::exchange::Format::kWpl, eo);
+  if (!out.ok) {
+    std::fprintf(stderr, "vclc: %s: cannot export: %s\n", a.input.c_str(), out.error.c_str());
+    return kExitRejected;
+  }
+  const std::string path =
+      a.output.empty() ? default_output(a.input, plan ? ".plan" : ".waypoints") : a.output;
+  if (!write_text(path, out.text)) {
+    std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", path.c_str(), std::strerror(errno));
+    return kExitUsage;
+  }
+  std::printf("%s: %zu mission items -> %s\n", a.input.c_str(), out.items, path.c_str());
+  return kExitOk;
+}
+
+// A .plan or QGC WPL file: translated to VCL and compiled (fms::exchange::import_mission).
+int run_import(const Args& a, const std::string& source, fms::exchange::Format format,
+               const fms::compiler::CompileOptions& options) {
+  if (format == fms::exchange::Format::kVcl) {
+    std::fprintf(stderr, "vclc: --emit vcl converts a .plan or QGC WPL file; %s is VCL already\n",
+                 a.input.c_str());
+    return kExitUsage;
+  }
+  fms::exchange::ImportOptions io;
+  io.compile = options;
+  io.home = a.home;
+  const fms::exchange::ImportResult r = fms::exchange::import_mission(source, io);
+  if (a.json) {
+    nlohmann::json diags = nlohmann::json::array();
+    for (const auto& d : r.diagnostics) {
+      diags.push_back({{"file", d.file},
+                       {"line", d.line},
+                       {"item", d.item},
+                       {"command", d.command},
+                       {"severity", fms::compiler::severity_name(d.severity)},
+                       {"message", d.message}});
+    }
+    nlohmann::json out = {{"ok", r.ok},
+                          {"errors", r.error_count()},
+                          {"warnings", r.warning_count()},
+                          {"diagnostics", diags}};
+    if (a.mode == Args::Mode::kDisasm && r.ok) {
+      const nlohmann::json prog = fms::bytecode::program_json(r.program);
+      out["source"] = prog["source"];
+      out["instructions"] = prog["instructions"];
+    }
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::size_t printed = 0;
+    for (const auto& d : r.diagnostics) {
+      if (printed++ == kMaxPrintedDiagnostics) {
+        std::fprintf(stderr, "... %zu more diagnostics not shown\n",
+                     r.diagnostics.size() - kMaxPrintedDiagnostics);
+        break;
+      }
+      std::fprintf(stderr, "%s\n", fms::exchange::format_diagnostic(d).c_str());
+    }
+  }
+  if (!r.ok) return kExitRejected;
+  if (a.mode == Args::Mode::kCheck) {
+    if (!a.json) std::printf("%s: ok, %zu instructions\n", a.input.c_str(), r.program.code.size());
+    return kExitOk;
+  }
+  if (a.mode == Args::Mode::kDisasm) {
+    if (!a.json) std::fputs(fms::bytecode::disassemble(r.program).c_str(), stdout);
+    return kExitOk;
+  }
+  if (a.emit == "vcl") {
+    if (a.output.empty()) {
+      std::fputs(r.vcl.c_str(), stdout);
+    } else if (!write_text(a.output, r.vcl)) {
+      std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", a.output.c_str(),
+                   std::strerror(errno));
+      return kExitUsage;
+    }
+    return kExitOk;
+  }
+  if (!a.emit.empty()) return emit_exchange(a, r.program, options);
+  const std::string out_path = a.output.empty() ? default_output(a.input, ".vclb") : a.output;
+  const std::vector<std::uint8_t> encoded = fms::bytecode::encode(r.program);
+  if (!write_file_atomically(out_path, encoded)) {
+    std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", out_path.c_str(),
+                 std::strerror(errno));
+    return kExitUsage;
+  }
+  std::printf("%s: %zu instructions, %zu bytes -> %s\n", a.input.c_str(), r.program.code.size(),
+              encoded.size(), out_path.c_str());
   return kExitOk;
 }
 
@@ -183,6 +336,7 @@ int run(int argc, char** argv) {
   fms::compiler::CompileOptions options;
   options.file_name = a.input;
   options.start.airborne = a.airborne;
+  const bool bytecode_input = fms::bytecode::looks_like_bytecode(byte_span);
   if (!a.vehicle.empty()) {
     const fms::profile::ProfileResult p = fms::profile::load_profile(a.vehicle);
     if (!p.ok) {
@@ -191,6 +345,18 @@ int run(int argc, char** argv) {
     }
     options.profile = p.profile;
   }
+  if (a.home) options.profile.home = *a.home;
+  if (bytecode_input && (a.emit == "plan" || a.emit == "wpl")) {
+    const fms::bytecode::LoadResult loaded = fms::bytecode::load(byte_span, a.input);
+    if (!loaded.ok) {
+      std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
+      return kExitRejected;
+    }
+    return emit_exchange(a, loaded.program, options);
+  }
+  const fms::exchange::Format format = fms::exchange::detect_format(a.input, source);
+  if (format != fms::exchange::Format::kVcl || a.emit == "vcl")
+    return run_import(a, source, format, options);
   const fms::compiler::CompileResult r = fms::compiler::compile(source, options);
 
   if (a.json) {
@@ -220,6 +386,7 @@ int run(int argc, char** argv) {
     case Args::Mode::kCompile:
       break;
   }
+  if (!a.emit.empty()) return emit_exchange(a, r.program, options);
   std::string out_path = a.output;
   if (out_path.empty()) {
     std::filesystem::path p(a.input);

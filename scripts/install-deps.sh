@@ -10,6 +10,7 @@ packages=(
   coinor-libipopt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libreadline-dev libssl-dev
+  libgeographiclib-dev
   clang clang-format libclang-rt-14-dev
 )
 

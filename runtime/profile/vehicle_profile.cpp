@@ -69,6 +69,19 @@ const FenceField kFenceFields[] = {
     {"y_max_m", &Geofence::y_max_m},
 };
 
+struct HomeField {
+  const char* key;
+  double Home::*member;
+  double min_inclusive;
+  double max_inclusive;
+};
+
+const HomeField kHomeFields[] = {
+    {"lat_deg", &Home::lat_deg, -90, 90},
+    {"lon_deg", &Home::lon_deg, -180, 180},
+    {"alt_m", &Home::alt_m, -500, 1e4},
+};
+
 }  // namespace
 
 ProfileResult parse_profile(const std::string& json_text, const std::string& file_label) {
@@ -113,6 +126,23 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
           return fail("'geofence." + g.key() + "' must be a number (m)");
         }
         p.geofence.*(f->member) = g->get<double>();
+      }
+      continue;
+    }
+    if (key == "home") {
+      if (!it->is_object()) return fail("'home' must be an object with lat_deg, lon_deg, alt_m");
+      for (auto h = it->begin(); h != it->end(); ++h) {
+        const auto f = std::find_if(std::begin(kHomeFields), std::end(kHomeFields),
+                                    [&](const HomeField& hf) { return h.key() == hf.key; });
+        if (f == std::end(kHomeFields)) return fail("unknown key 'home." + h.key() + "'");
+        const double v = h->is_number() ? h->get<double>() : std::nan("");
+        if (!std::isfinite(v) || v < f->min_inclusive || v > f->max_inclusive) {
+          std::ostringstream os;
+          os << "'home." << h.key() << "' must be a number in [" << f->min_inclusive << ", "
+             << f->max_inclusive << "]";
+          return fail(os.str());
+        }
+        p.home.*(f->member) = v;
       }
       continue;
     }

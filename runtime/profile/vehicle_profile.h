@@ -12,6 +12,15 @@ struct Geofence {
   double y_min_m = -500, y_max_m = 500;  // east
 };
 
+// Where the local NED origin lies on the Earth: WGS84 latitude and longitude, altitude above
+// mean sea level. Mission exchange (.plan / QGC WPL, docs/mission-exchange.md) anchors the
+// local frame here; the default is PX4's simulation home, so that exported files open near it.
+struct Home {
+  double lat_deg = 47.397742;
+  double lon_deg = 8.545594;
+  double alt_m = 488.0;  // AMSL
+};
+
 struct VehicleProfile {
   std::string name = "default: small helicopter, X-Cell .60 class";
   double cruise_speed_mps = 5.0;  // FlyTo / MoveTo / BankToTurn speed when none is given
@@ -28,6 +37,7 @@ struct VehicleProfile {
   double pass_radius_m = 3.0;        // pass-by switches to the next leg within this distance
   double default_turn_radius_m = 15.0;
   Geofence geofence;
+  Home home;
 
   double max_bank_rad() const;
   // The tightest coordinated-turn radius at speed v: v^2 / (g tan(max bank)).
