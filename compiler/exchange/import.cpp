@@ -49,14 +49,19 @@ struct Paper {
   double speed = 0;
 };
 
-// Metres to the micrometre: what the geodetic conversion adds below that is noise.
-std::string vcl_number(double v) {
+// Coordinates to the micrometre: what the geodetic conversion adds below that is noise.
+std::string vcl_metres(double v) {
   const double r = std::round(v * 1e6) / 1e6;
   return shortest(std::fabs(r - v) < 1e-6 ? r : v);
 }
 
+// Speeds, durations and headings as the file has them.
+std::string vcl_number(double v) {
+  return shortest(v);
+}
+
 std::string coord(double x, double y, double z) {
-  return "(" + vcl_number(x) + ", " + vcl_number(y) + ", " + vcl_number(z) + ")";
+  return "(" + vcl_metres(x) + ", " + vcl_metres(y) + ", " + vcl_metres(z) + ")";
 }
 
 class Importer {
