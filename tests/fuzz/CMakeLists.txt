@@ -2,8 +2,10 @@
 #   cmake --build build-fuzz --target fuzz_load fuzz_compile
 #   build-fuzz/tests/fuzz/fuzz_load -max_total_time=60 CORPUS_DIR
 #   build-fuzz/tests/fuzz/fuzz_compile -dict=tests/fuzz/vcl.dict -max_total_time=60 CORPUS_DIR missions
+#   build-fuzz/tests/fuzz/fuzz_exchange -max_total_time=60 CORPUS_DIR tests/compiler/exchange/files
 # fuzz_load: the bytecode loader on arbitrary bytes. fuzz_compile: the whole compiler (ANTLR
 # front end, checks, code generation, verifier) on arbitrary text; seed it with missions/.
+# fuzz_exchange: .plan / QGC WPL import (and re-export of what it accepts) on arbitrary bytes.
 # Without FMS_FUZZ both harnesses are built against replay_test.cpp instead and run on the
 # missions (and the bytecode compiled from them) in every test run, so that their oracles
 # hold; the mutation test in tests/compiler/mutation_test.cpp adds thousands of mutants.
@@ -17,8 +19,15 @@ if(FMS_FUZZ)
   fms_warnings(fuzz_compile)
   target_link_options(fuzz_compile PRIVATE -fsanitize=fuzzer)
   target_link_libraries(fuzz_compile PRIVATE vcl_compiler)
+
+  add_executable(fuzz_exchange fuzz_exchange.cpp)
+  fms_warnings(fuzz_exchange)
+  target_link_options(fuzz_exchange PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(fuzz_exchange PRIVATE vcl_exchange)
 else()
   fms_add_test(fuzz_compile_replay SOURCES fuzz_compile.cpp replay_test.cpp LIBS vcl_compiler)
   fms_add_test(fuzz_load_replay SOURCES fuzz_load.cpp replay_test.cpp LIBS vcl_compiler)
   target_compile_definitions(fuzz_load_replay PRIVATE FMS_REPLAY_BYTECODE)
+  fms_add_test(fuzz_exchange_replay SOURCES fuzz_exchange.cpp replay_exchange_test.cpp
+               LIBS vcl_exchange)
 endif()
