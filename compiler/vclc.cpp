@@ -291,7 +291,12 @@ int run_import(const Args& a, const std::string& source, fms::exchange::Format f
     }
     return kExitOk;
   }
-  if (!a.emit.empty()) return emit_exchange(a, r.program, options);
+  if (!a.emit.empty()) {
+    // Written around the origin it was read with, so that no coordinate moves.
+    fms::compiler::CompileOptions anchored = options;
+    anchored.profile.home = r.origin;
+    return emit_exchange(a, r.program, anchored);
+  }
   const std::string out_path = a.output.empty() ? default_output(a.input, ".vclb") : a.output;
   const std::vector<std::uint8_t> encoded = fms::bytecode::encode(r.program);
   if (!write_file_atomically(out_path, encoded)) {

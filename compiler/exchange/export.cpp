@@ -287,7 +287,7 @@ class Exporter {
           state_.y = ins.y;
           state_.z = 0;
         }
-        state_.position_known = true;
+        if (!state_.airborne) state_.position_known = true;  // on the ground where it stands
         if (!target_of(ins, x, y, z)) return false;
         position_item(detail::kNavTakeoff, {0, 0, 0, kNaN}, x, y, z, out);
         settle(x, y, z);
@@ -345,6 +345,18 @@ class Exporter {
         return true;
       }
       case Opcode::kBankToTurn:
+      case Opcode::kLand:
+        if (!state_.position_known)
+          return fail(std::string(bytecode::info(ins.op).name) + " at line " +
+                      std::to_string(ins.line) +
+                      " starts where the vehicle is, and it starts airborne at an unknown "
+                      "position: nothing to anchor it to");
+        break;
+      default:
+        break;
+    }
+    switch (ins.op) {
+      case Opcode::kBankToTurn:
         bank_to_turn(ins, out);
         return true;
       case Opcode::kLand:
@@ -353,14 +365,14 @@ class Exporter {
         settle(state_.x, state_.y, 0);
         state_.airborne = false;
         return true;
-      case Opcode::kRepeat:
-      case Opcode::kNext:
+      default:
         break;
     }
     return true;
   }
 
   void settle(double x, double y, double z) {
+    state_.position_known = true;
     state_.x = x;
     state_.y = y;
     state_.z = z;

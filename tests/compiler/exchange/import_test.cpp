@@ -319,6 +319,11 @@ TEST(Import, VclcExitStatusAndOutputFiles) {
   EXPECT_EQ(fs::file_size(dir / "p.vclb") > 0, true);
   EXPECT_EQ(run(good + " --emit wpl -o " + (dir / "p.waypoints").string()), 0);
   EXPECT_EQ(read(dir / "p.waypoints").rfind("QGC WPL 110\n", 0), 0u);
+  // Converting a file keeps its home: nothing moves.
+  EXPECT_EQ(run((kFiles / "ardupilot.waypoints").string() + " --emit plan -o " +
+                (dir / "a.plan").string()),
+            0);
+  EXPECT_NE(read(dir / "a.plan").find("-35.363262"), std::string::npos);
   // .vcl -> .plan with another home.
   const std::string demo = (fs::path(FMS_SOURCE_DIR) / "missions/demo.vcl").string();
   EXPECT_EQ(run(demo + " --emit plan --home -33.5,151.25,20 -o " + (dir / "d.plan").string()), 0);

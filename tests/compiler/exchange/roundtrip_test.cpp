@@ -211,6 +211,24 @@ TEST(RoundTrip, RepeatsBecomeDoJumpsAndDriftingLapsAreWrittenOut) {
             (std::vector<int>{22, 178, 16, 16, 177, 19, 178, 16, 16, 177, 19, 21}));
 }
 
+TEST(RoundTrip, RelCommandsNeedAKnownStart) {
+  fms::compiler::CompileOptions co;
+  co.start.airborne = true;
+  const auto c = fms::compiler::compile("FlyTo (5,0,0) rel\nFlyTo (5,0,-10) abs\nLand\n", co);
+  ASSERT_TRUE(c.ok);
+  fms::exchange::ExportOptions eo;
+  eo.start = co.start;
+  const auto e = fms::exchange::export_mission(c.program, Format::kWpl, eo);
+  EXPECT_FALSE(e.ok);
+  EXPECT_NE(e.error.find("FlyTo at line 1 is rel, and the vehicle starts airborne at an unknown"),
+            std::string::npos)
+      << e.error;
+  // Given the start, it exports.
+  eo.start.position_given = true;
+  eo.start.z = -10;
+  EXPECT_TRUE(fms::exchange::export_mission(c.program, Format::kWpl, eo).ok);
+}
+
 TEST(RoundTrip, NestedDoJumpsCountOncePerMission) {
   // Items 2-3 loop twice more inside a loop over items 2-5 run twice more: the inner DO_JUMP
   // is spent on the first outer pass, so the inner legs fly 3 + 1 + 1 times.
