@@ -471,6 +471,30 @@ ImportResult import_mission(std::string_view text, const ImportOptions& options)
                   : read.home  ? *read.home
                                : options.compile.profile.home;
 
+  // The plan's fence is not imported; say so unless it is the profile's own box (as we write it).
+  if (read.fence_other || !read.fence_polygons.empty()) {
+    const GeodeticFrame geo(result.origin);
+    const auto& g = options.compile.profile.geofence;
+    bool own =
+        !read.fence_other && read.fence_polygons.size() == 1 && read.fence_polygons[0].size() == 4;
+    const double corners[4][2] = {{g.x_max_m, g.y_min_m},
+                                  {g.x_max_m, g.y_max_m},
+                                  {g.x_min_m, g.y_max_m},
+                                  {g.x_min_m, g.y_min_m}};
+    for (std::size_t k = 0; own && k < 4; ++k) {
+      double x = 0, y = 0;
+      geo.to_local(read.fence_polygons[0][k].first, read.fence_polygons[0][k].second, x, y);
+      own = std::hypot(x - corners[k][0], y - corners[k][1]) < 1e-3;
+    }
+    if (!own)
+      result.diagnostics.push_back(
+          {file, 0, -1, -1, Severity::kWarning,
+           "the plan's geofence is not imported: the vehicle profile's geofence box applies"});
+  }
+  if (read.rally_points)
+    result.diagnostics.push_back({file, 0, -1, -1, Severity::kWarning,
+                                  "the plan's rally points are not imported: VCL has none"});
+
   std::vector<Line> lines;
   const char* origin_from =
       options.home ? "--home"

@@ -125,10 +125,15 @@ class PlanReader : public Reader {
       }
       top_item((*items)[k], k);
     }
-    section(root, "geoFence", {"polygons", "circles"},
-            "the plan's geofence is not imported: the vehicle profile's geofence box applies");
-    section(root, "rallyPoints", {"points"},
-            "the plan's rally points are not imported: VCL has none");
+    geofence(root);
+    if (const json* rally = find(root, "rallyPoints")) {
+      const json* points = rally->is_object() ? find(*rally, "points") : nullptr;
+      if (!points || !points->is_array()) {
+        error("'rallyPoints.points' must be an array");
+      } else {
+        result_.rally_points = !points->empty();
+      }
+    }
     return finish();
   }
 
@@ -143,24 +148,38 @@ class PlanReader : public Reader {
     return finish();
   }
 
-  void section(const json& root, const char* key, std::initializer_list<const char*> lists,
-               const char* not_imported) {
-    const json* s = find(root, key);
-    if (!s) return;
-    if (!s->is_object()) {
-      error(std::string("'") + key + "' must be an object");
+  // What the geofence holds; import.cpp compares it with the profile's box.
+  void geofence(const json& root) {
+    const json* fence = find(root, "geoFence");
+    if (!fence) return;
+    const json* polygons = fence->is_object() ? find(*fence, "polygons") : nullptr;
+    const json* circles = fence->is_object() ? find(*fence, "circles") : nullptr;
+    if ((polygons && !polygons->is_array()) || (circles && !circles->is_array())) {
+      error("'geoFence.polygons' and 'geoFence.circles' must be arrays");
       return;
     }
-    for (const char* l : lists) {
-      const json* arr = find(*s, l);
-      if (arr && !arr->is_array()) {
-        error(std::string("'") + key + "." + l + "' must be an array");
+    result_.fence_other = circles && !circles->empty();
+    if (!polygons) return;
+    for (const json& poly : *polygons) {
+      const json* inclusion = poly.is_object() ? find(poly, "inclusion") : nullptr;
+      const json* vertices = poly.is_object() ? find(poly, "polygon") : nullptr;
+      if (!vertices || !vertices->is_array() || (inclusion && !inclusion->is_boolean())) {
+        error("a 'geoFence.polygons' entry must have a 'polygon' array");
         return;
       }
-      if (arr && !arr->empty()) {
-        warning(not_imported);
-        return;
+      if (inclusion && !inclusion->get<bool>()) {
+        result_.fence_other = true;
+        continue;
       }
+      std::vector<std::pair<double, double>> pts;
+      for (const json& v : *vertices) {
+        if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number()) {
+          error("a geofence vertex must be [latitude, longitude]");
+          return;
+        }
+        pts.push_back({v[0].get<double>(), v[1].get<double>()});
+      }
+      result_.fence_polygons.push_back(std::move(pts));
     }
   }
 

@@ -15,6 +15,11 @@ struct ReadResult {
   bool ok = false;
   std::vector<Item> items;            // numbered from 1 (home is 0)
   std::optional<profile::Home> home;  // the file's own home, when it has a usable one
+  // The .plan's geofence, when it has one: its inclusion polygons' vertices (lat, lon), and
+  // whether it holds anything else (exclusion polygons, circles).
+  std::vector<std::vector<std::pair<double, double>>> fence_polygons;
+  bool fence_other = false;
+  bool rally_points = false;
   std::vector<Diagnostic> diagnostics;
 };
 

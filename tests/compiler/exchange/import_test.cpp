@@ -94,6 +94,26 @@ TEST(Import, OlderLayoutWithCoordinateArrayAndFramesZeroAndSix) {
   EXPECT_TRUE(has_line(r.vcl, "FlyTo (9e-06, 10.040903, -15) abs vel 5 mps stopover")) << r.vcl;
 }
 
+TEST(Import, AForeignGeofenceOrRallyPointsAreNamedAsNotImported) {
+  std::string text = read(kFiles / "qgc_params7.plan");
+  const std::string polygons = "\"polygons\": []", points = "\"points\": []";
+  text.replace(text.find(polygons), polygons.size(),
+               "\"polygons\": [{\"inclusion\": true, \"version\": 1, \"polygon\": "
+               "[[47.4, 8.54], [47.4, 8.55], [47.39, 8.55]]}]");
+  text.replace(text.find(points), points.size(), "\"points\": [[47.3977, 8.5456, 30]]");
+  const auto r = import_text(text, "fence.plan");
+  ASSERT_TRUE(r.ok);
+  const auto w = messages(r, Severity::kWarning);
+  EXPECT_NE(std::find(w.begin(), w.end(),
+                      "fence.plan: warning: the plan's geofence is not imported: the vehicle "
+                      "profile's geofence box applies"),
+            w.end());
+  EXPECT_NE(
+      std::find(w.begin(), w.end(),
+                "fence.plan: warning: the plan's rally points are not imported: VCL has none"),
+      w.end());
+}
+
 TEST(Import, SurveyComplexItemBringsItsGeneratedItems) {
   const auto r = import_file("survey_complex.plan");
   ASSERT_TRUE(r.ok) << r.vcl;

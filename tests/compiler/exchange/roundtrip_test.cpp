@@ -161,14 +161,8 @@ TEST_P(RoundTrip, EveryMissionFliesTheSamePathAndExportsTheSameItems) {
     io.compile.file_name =
         path.stem().string() + (format == Format::kPlan ? ".plan" : ".waypoints");
     const auto imported = fms::exchange::import_mission(exported.text, io);
-    for (const auto& d : imported.diagnostics) {
-      // Our own .plan carries the profile's fence, which import does not take over.
-      if (d.severity == fms::compiler::Severity::kWarning &&
-          d.message.find("geofence is not imported") != std::string::npos)
-        continue;
-      // The one warning VCL itself gives for these missions: none of them passes by into Land.
-      ADD_FAILURE() << fms::exchange::format_diagnostic(d);
-    }
+    // Not even a warning: our own .plan's fence is the profile's box.
+    for (const auto& d : imported.diagnostics) ADD_FAILURE() << fms::exchange::format_diagnostic(d);
     ASSERT_TRUE(imported.ok) << imported.vcl;
     expect_same_path(oracle::flatten(compiled.program, profile),
                      oracle::flatten(imported.program, profile));
