@@ -250,6 +250,38 @@ TEST(Import, BrokenFilesNameTheFileAndTheItem) {
   rejected("QGC WPL 110\n", "m.waypoints", "no home position (item 0)");
 }
 
+TEST(Import, LoopsWhoseFirstLapDiffersArePeeled) {
+  // Items 2-4 loop twice more: the "here" waypoint (lat/lon 0) is above the takeoff point on
+  // the first lap and above item 4's point after it, and the speed is 5 m/s (the profile's
+  // cruise) on the first lap, 3 m/s after item 3 set it.
+  const std::string text =
+      "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n"
+      "1\t0\t3\t22\t0\t0\t0\tnan\t47.397742\t8.545594\t10\t1\n"
+      "2\t0\t3\t16\t0\t0\t0\tnan\t0\t0\t12\t1\n"
+      "3\t0\t2\t178\t1\t3\t-1\t0\t0\t0\t0\t1\n"
+      "4\t0\t3\t16\t0\t0\t0\tnan\t47.397832\t8.545594\t12\t1\n"
+      "5\t0\t2\t177\t2\t2\t0\t0\t0\t0\t0\t1\n"
+      "6\t0\t3\t21\t0\t0\t0\tnan\t0\t0\t0\t1\n";
+  const auto r = import_text(text, "peel.waypoints");
+  ASSERT_TRUE(r.ok) << r.vcl;
+  const std::string want =
+      "TakeoffTo (0, 0, -10) abs\n"
+      "FlyTo (0, 0, -12) abs vel 5 mps stopover\n"
+      "FlyTo (10.00684, 0, -12) abs vel 3 mps stopover\n"
+      "repeat 2 {\n"
+      "  FlyTo (10.00684, 0, -12) abs vel 3 mps stopover\n"
+      "  FlyTo (10.00684, 0, -12) abs vel 3 mps stopover\n"
+      "}\n"
+      "Land\n";
+  std::string code;
+  std::istringstream in(r.vcl);
+  for (std::string l; std::getline(in, l);) {
+    if (l.rfind("#", 0) == 0) continue;
+    code += l.substr(0, l.find("  #")) + "\n";
+  }
+  EXPECT_EQ(code, want);
+}
+
 TEST(Import, NoFlightCommandsAndLandOnlyGiveTheCompilersDiagnostics) {
   // The compiler's own checks, reported against the item: a waypoint before any takeoff.
   const auto r = import_text(
