@@ -496,6 +496,12 @@ ExportResult export_mission(const bytecode::Program& program, Format format,
     result.error = "the program does not verify: " + why;
     return result;
   }
+  if (std::none_of(program.code.begin(), program.code.end(),
+                   [](const Instruction& i) { return bytecode::is_flight(i.op); })) {
+    // QGroundControl's format wants at least one mission item.
+    result.error = "the mission has no flight commands: nothing to export";
+    return result;
+  }
   Exporter exporter(program, options);
   std::vector<OutItem> out;
   if (!exporter.run(out)) {

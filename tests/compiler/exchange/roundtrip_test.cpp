@@ -205,6 +205,14 @@ TEST(RoundTrip, RepeatsBecomeDoJumpsAndDriftingLapsAreWrittenOut) {
             (std::vector<int>{22, 178, 16, 16, 177, 19, 178, 16, 16, 177, 19, 21}));
 }
 
+TEST(RoundTrip, AnEmptyMissionIsNotExported) {
+  const auto c = fms::compiler::compile("# nothing\n", {});
+  ASSERT_TRUE(c.ok);
+  const auto e = fms::exchange::export_mission(c.program, Format::kPlan, {});
+  EXPECT_FALSE(e.ok);
+  EXPECT_EQ(e.error, "the mission has no flight commands: nothing to export");
+}
+
 TEST(RoundTrip, RelCommandsNeedAKnownStart) {
   fms::compiler::CompileOptions co;
   co.start.airborne = true;
