@@ -27,6 +27,7 @@
 #include "mode.h"
 #include "model/model.h"
 #include "nmpc/nmpc.h"
+#include "path/track_metrics.h"
 #include "sequencer.h"
 #include "sim/sim.h"
 #include "vehicle_profile.h"
@@ -457,6 +458,29 @@ namespace {
 
 // Hands one --at command to the sequencer, as an operator's console would; false if its VCL
 // was rejected (it then changes nothing, and its diagnostics are printed).
+// How closely the flight followed its waypoints (path/track_metrics.h): each mode's goal with
+// its closest approach, and the largest horizontal distance from the waypoint polyline.
+nlohmann::json path_report(const Vehicle& v) {
+  std::vector<path::TrackSample> track;
+  track.reserve(v.track.size());
+  for (const TrackPoint& p : v.track) track.push_back({p.t, p.flown});
+  std::vector<path::TrackWaypoint> waypoints;
+  for (const ModeRecord& m : v.modes)
+    waypoints.push_back({m.goal, m.t_start, m.t_end, m.command != "BankToTurn"});
+  const path::TrackMetrics metrics = path::track_metrics(track, waypoints);
+  nlohmann::json wps = nlohmann::json::array();
+  for (std::size_t k = 0; k < v.modes.size(); ++k) {
+    const double d = metrics.waypoints[k].closest_m;
+    wps.push_back({{"line", v.modes[k].line},
+                   {"command", v.modes[k].command},
+                   {"x", v.modes[k].goal.x()},
+                   {"y", v.modes[k].goal.y()},
+                   {"z", v.modes[k].goal.z()},
+                   {"closest_m", std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr)}});
+  }
+  return {{"waypoints", wps}, {"max_cross_track_m", metrics.max_cross_track_m}};
+}
+
 bool run_scheduled(const Scheduled& c, vm::Sequencer& seq, const profile::VehicleProfile& profile,
                    std::size_t vehicle, bool json) {
   if (!json)
@@ -738,6 +762,7 @@ int cmd_fly(const std::vector<std::string>& args) {
                        {"status", m.status},
                        {"max_err_m", m.max_err_m}});
     }
+    const nlohmann::json path = path_report(v);
     const model::State& x = world.true_state(static_cast<int>(i));
     const bool landed = flight::kGroundZ - x[model::kZ] < kLandedBelowM && !v.modes.empty() &&
                         v.modes.back().command == "Land" && v.modes.back().status == "done";
@@ -746,6 +771,7 @@ int cmd_fly(const std::vector<std::string>& args) {
          {"completed", completed},
          {"failsafe", v.failsafe.empty() ? nlohmann::json(nullptr) : nlohmann::json(v.failsafe)},
          {"modes", modes},
+         {"path", path},
          {"final",
           {{"x", x[model::kX]},
            {"y", x[model::kY]},
