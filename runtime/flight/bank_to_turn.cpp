@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
 
 #include "leg.h"
 #include "mode_common.h"
@@ -60,6 +61,13 @@ class BankToTurn final : public Mode {
     const Eigen::Vector3d course(std::cos(end.heading), std::sin(end.heading), 0);
     return off.norm() <= p_.pass_radius_m || off.dot(course) >= 0 ? ModeStatus::kDone
                                                                   : ModeStatus::kRunning;
+  }
+
+  // Past the arc the reference runs straight on: the next mode starts from it, and a `rel`
+  // target is an offset from the arc's end.
+  std::optional<Handover> handover(double t) const override {
+    const Setpoint r = reference(t);
+    return Handover{{r.position, r.velocity, r.heading}, goal()};
   }
 
   double nominal_duration_s() const override { return speed_.duration(); }

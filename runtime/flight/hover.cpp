@@ -4,6 +4,7 @@
 // arrival, and only while the mode is active (a pause does not eat it).
 #include <algorithm>
 #include <memory>
+#include <optional>
 
 #include "leg.h"
 #include "mode_common.h"
@@ -18,9 +19,14 @@ class Hover final : public Mode {
       : ins_(ins), p_(p), hold_left_s_(ins.duration) {}
   const char* name() const override { return "Hover"; }
 
+  void start_after(const Handover& from, double t) override {
+    origin_ = from.rel_origin;
+    start(from.state, t);
+  }
+
   void start(const Kinematics& now, double t) override {
     if (!started_) {
-      goal_ = detail::resolve_target(ins_, now);
+      goal_ = detail::resolve_target(ins_, origin_ ? *origin_ : now.position);
       heading_goal_ =
           ins_.heading_mode == bytecode::HeadingMode::kFixed ? ins_.heading : now.heading;
     } else {
@@ -54,6 +60,7 @@ class Hover final : public Mode {
   bytecode::Instruction ins_;
   profile::VehicleProfile p_;
   bool started_ = false;
+  std::optional<Eigen::Vector3d> origin_;  // rel origin from a hand-over
   double t0_ = 0, last_check_t_ = 0, hold_left_s_ = 0, heading_goal_ = 0;
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
   StraightLeg leg_;

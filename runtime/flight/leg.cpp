@@ -18,6 +18,17 @@ double rate_limited_speed(const Eigen::Vector3d& dir, double v, const profile::V
 StraightLeg::StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
                          const Eigen::Vector3d& velocity_now, double v_cruise, bool pass_by,
                          const profile::VehicleProfile& profile)
+    : StraightLeg(from, to, velocity_now, v_cruise, pass_by ? v_cruise : 0.0, profile, 0) {}
+
+StraightLeg StraightLeg::with_exit_speed(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                         const Eigen::Vector3d& velocity_now, double v_cruise,
+                                         double v_exit, const profile::VehicleProfile& profile) {
+  return StraightLeg(from, to, velocity_now, v_cruise, v_exit, profile, 0);
+}
+
+StraightLeg::StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                         const Eigen::Vector3d& velocity_now, double v_cruise, double v_exit,
+                         const profile::VehicleProfile& profile, int)
     : from_(from), to_(to) {
   const Eigen::Vector3d d = to - from;
   const double length = d.norm();
@@ -35,7 +46,7 @@ StraightLeg::StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
   // While blending, the along-track profile and the blend share the acceleration budget
   // (0.6^2 + 0.8^2 = 1), so the reference through a corner never asks for more than a.
   const bool blending = blend_velocity_.norm() > 1e-9;
-  speed_ = SpeedProfile::plan(length, v_entry, v_cruise_, pass_by ? v_cruise_ : 0.0,
+  speed_ = SpeedProfile::plan(length, v_entry, v_cruise_, std::min(v_exit, v_cruise_),
                               blending ? 0.6 * a : a);
   // |e''| is largest at t = 0, 4 |e0| / T. The compiler bounds the swing this causes against
   // the geofence (compiler/compiler.cpp, check_entry_swing) with the same T and offset shape:

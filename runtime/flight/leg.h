@@ -23,6 +23,11 @@ class StraightLeg {
   StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
               const Eigen::Vector3d& velocity_now, double v_cruise, bool pass_by,
               const profile::VehicleProfile& profile);
+  // As above, but leaving `to` at v_exit (at most the cruise speed) and running on past it at
+  // that speed: the leg into a planned pass-by corner, which slows to the corner's speed.
+  static StraightLeg with_exit_speed(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                                     const Eigen::Vector3d& velocity_now, double v_cruise,
+                                     double v_exit, const profile::VehicleProfile& profile);
 
   Eigen::Vector3d position(double t) const;  // t from the start of the leg
   Eigen::Vector3d velocity(double t) const;
@@ -32,8 +37,14 @@ class StraightLeg {
   const Eigen::Vector3d& direction() const { return dir_; }
   const Eigen::Vector3d& to() const { return to_; }
   double cruise_speed() const { return v_cruise_; }
+  const Eigen::Vector3d& from() const { return from_; }
+  const SpeedProfile& speed() const { return speed_; }
 
  private:
+  StraightLeg(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+              const Eigen::Vector3d& velocity_now, double v_cruise, double v_exit,
+              const profile::VehicleProfile& profile, int);
+
   Eigen::Vector3d from_ = Eigen::Vector3d::Zero(), to_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d dir_ = Eigen::Vector3d::UnitX();
   Eigen::Vector3d blend_velocity_ = Eigen::Vector3d::Zero();

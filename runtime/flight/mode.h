@@ -7,6 +7,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 
 #include <Eigen/Core>
 
@@ -33,6 +34,14 @@ struct Setpoint {
 
 enum class ModeStatus { kRunning, kDone, kFailed };
 
+// How a mode that ends at speed hands over to the next one: the state the next mode starts from
+// (the reference where the hand-over happens, so the planned path goes on without a jump) and
+// the point the next mode's `rel` target is an offset from (the pass-by's waypoint).
+struct Handover {
+  Kinematics state;
+  Eigen::Vector3d rel_origin = Eigen::Vector3d::Zero();
+};
+
 class Mode {
  public:
   virtual ~Mode() = default;
@@ -42,6 +51,23 @@ class Mode {
   // target against this state; a later call (resume after a pause) replans from the new state
   // towards the same, already resolved, goal and whatever part of the mode is left.
   virtual void start(const Kinematics& now, double t) = 0;
+  // The first start after a mode that handed over (handover()): from its state, with `rel`
+  // resolved against its rel_origin.
+  virtual void start_after(const Handover& from, double t) { start(from.state, t); }
+
+  // Lookahead: the flight instruction that follows this one, or nullptr while none is known.
+  // The sequencer calls it after each start and whenever the queue changes. A pass-by plans its
+  // corner into it (docs/flight-modes.md) unless the turn has begun: then it finishes that turn.
+  virtual void set_next(const bytecode::Instruction* next, double t) {
+    (void)next;
+    (void)t;
+  }
+  // Called once the mode is done at t: the hand-over it planned, if any; without one the next
+  // mode starts from the vehicle's state.
+  virtual std::optional<Handover> handover(double t) const {
+    (void)t;
+    return std::nullopt;
+  }
 
   // y_d(t) for any t >= the last start; after the planned end it holds (or, for modes that
   // hand over at speed, extrapolates) so that a horizon reaching past the end stays valid.

@@ -11,11 +11,15 @@
 
 namespace fms::flight::detail {
 
-// The instruction's target point: `rel` is an NED offset from where the vehicle is when the
-// mode first starts.
-inline Eigen::Vector3d resolve_target(const bytecode::Instruction& ins, const Kinematics& now) {
+// The instruction's target point: `rel` is an NED offset from `origin`: where the vehicle is
+// when the mode first starts, or the waypoint of the pass-by that handed over to it.
+inline Eigen::Vector3d resolve_target(const bytecode::Instruction& ins,
+                                      const Eigen::Vector3d& origin) {
   const Eigen::Vector3d p(ins.x, ins.y, ins.z);
-  return ins.frame == bytecode::Frame::kRel ? Eigen::Vector3d(now.position + p) : p;
+  return ins.frame == bytecode::Frame::kRel ? Eigen::Vector3d(origin + p) : p;
+}
+inline Eigen::Vector3d resolve_target(const bytecode::Instruction& ins, const Kinematics& now) {
+  return resolve_target(ins, now.position);
 }
 
 // Bearing of the horizontal travel from a to b, or `fallback` when b is (nearly) above a.

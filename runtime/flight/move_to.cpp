@@ -3,6 +3,7 @@
 // the target from the start; heading=: that heading), reached at the profile's yaw rate. Done
 // inside the acceptance radius, below the stop speed, once the reference has arrived.
 #include <memory>
+#include <optional>
 
 #include "leg.h"
 #include "mode_common.h"
@@ -16,9 +17,14 @@ class MoveTo final : public Mode {
   MoveTo(const bytecode::Instruction& ins, const profile::VehicleProfile& p) : ins_(ins), p_(p) {}
   const char* name() const override { return "MoveTo"; }
 
+  void start_after(const Handover& from, double t) override {
+    origin_ = from.rel_origin;
+    start(from.state, t);
+  }
+
   void start(const Kinematics& now, double t) override {
     if (!started_) {
-      goal_ = detail::resolve_target(ins_, now);
+      goal_ = detail::resolve_target(ins_, origin_ ? *origin_ : now.position);
       switch (ins_.heading_mode) {
         case bytecode::HeadingMode::kKeep:
           heading_ = now.heading;
@@ -55,6 +61,7 @@ class MoveTo final : public Mode {
   bytecode::Instruction ins_;
   profile::VehicleProfile p_;
   bool started_ = false;
+  std::optional<Eigen::Vector3d> origin_;  // rel origin from a hand-over
   double t0_ = 0, heading_ = 0;
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
   StraightLeg leg_;

@@ -2,6 +2,7 @@
 // target at cruise speed and hold there, heading kept. Done when the reference has arrived and
 // the vehicle is inside the acceptance radius, slower than the stop speed.
 #include <memory>
+#include <optional>
 
 #include "leg.h"
 #include "mode_common.h"
@@ -16,8 +17,13 @@ class TakeoffTo final : public Mode {
       : ins_(ins), p_(p) {}
   const char* name() const override { return "TakeoffTo"; }
 
+  void start_after(const Handover& from, double t) override {
+    origin_ = from.rel_origin;
+    start(from.state, t);
+  }
+
   void start(const Kinematics& now, double t) override {
-    if (!started_) goal_ = detail::resolve_target(ins_, now);
+    if (!started_) goal_ = detail::resolve_target(ins_, origin_ ? *origin_ : now.position);
     started_ = true;
     t0_ = t;
     heading_ = now.heading;
@@ -45,6 +51,7 @@ class TakeoffTo final : public Mode {
   bytecode::Instruction ins_;
   profile::VehicleProfile p_;
   bool started_ = false;
+  std::optional<Eigen::Vector3d> origin_;  // rel origin from a hand-over
   double t0_ = 0, heading_ = 0;
   Eigen::Vector3d goal_ = Eigen::Vector3d::Zero();
   LegChain chain_;

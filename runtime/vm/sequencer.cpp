@@ -102,6 +102,7 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
     }
     for (Request& r : batch) apply(r);
   }
+  if (next_changed_) tell_next();
 
   if (state_ == RunState::kRunning || state_ == RunState::kPaused) {
     const auto& fence = options_.profile.geofence;
@@ -143,10 +144,12 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
       // Out of fetch budget between two modes: hold until a later tick reaches the next one.
       if (!gap_hold_) hold(flight::make_hold(options_.profile));
       gap_hold_ = true;
+      handover_.reset();  // the next mode starts later, from wherever the hold leaves it
       break;
     }
     if (!step()) break;
   }
+  handover_.reset();
   publish();
 }
 
@@ -193,7 +196,14 @@ bool Sequencer::step() {
 void Sequencer::start_mode(const Frame& frame, std::uint32_t pc, const bytecode::Instruction& ins) {
   gap_hold_ = false;
   active_ = options_.make_mode(ins, options_.profile);
-  active_->start(now_, t_);
+  if (handover_) {
+    active_->start_after(*handover_, t_);
+    handover_.reset();
+  } else {
+    active_->start(now_, t_);
+  }
+  active_->set_next(peek_next_flight(), t_);
+  next_changed_ = false;
   current_ = {
       frame.source,
       pc,
@@ -207,6 +217,8 @@ void Sequencer::start_mode(const Frame& frame, std::uint32_t pc, const bytecode:
 
 void Sequencer::end_mode(EventKind kind, const std::string& message) {
   emit(kind, message);
+  handover_.reset();
+  if (kind == EventKind::kModeFinished) handover_ = active_->handover(t_);
   active_.reset();
 }
 
@@ -240,6 +252,7 @@ void Sequencer::apply(Request& r) {
   switch (r.kind) {
     case Request::kSubmit: {
       queue_changed_ = true;
+      next_changed_ = true;
       const std::string source = r.frame->source;
       const bool replace = r.placement == Placement::kReplaceRest;
       if (replace) {
@@ -336,6 +349,41 @@ const bytecode::Instruction* Sequencer::last_queued_flight() {
     }
   }
   return last_queued_flight_;
+}
+
+const bytecode::Instruction* Sequencer::peek_next_flight() const {
+  // As step() would run it: a copy of the loop counters, bounded like one tick's fetch.
+  std::uint32_t budget = options_.max_control_steps_per_tick;
+  for (const Frame& f : frames_) {
+    std::uint32_t pc = f.pc;
+    std::vector<std::uint32_t> loops = f.loops;
+    while (pc < f.code.size()) {
+      if (budget-- == 0) return nullptr;
+      const bytecode::Instruction& ins = f.code[pc++];
+      if (ins.op == Opcode::kRepeat) {
+        loops.push_back(ins.count);
+      } else if (ins.op == Opcode::kNext) {
+        if (--loops.back() > 0) {
+          pc = ins.target;
+        } else {
+          loops.pop_back();
+        }
+      } else {
+        return &ins;
+      }
+    }
+  }
+  return nullptr;
+}
+
+void Sequencer::tell_next() {
+  next_changed_ = false;
+  if (!active_) return;
+  active_->set_next(peek_next_flight(), t_);
+  // A re-planned corner may take longer: the timeout follows the new plan.
+  current_.deadline =
+      std::max(current_.deadline, t_ + options_.timeout_factor * active_->nominal_duration_s() +
+                                      options_.timeout_margin_s);
 }
 
 void Sequencer::emit(EventKind kind, const std::string& message) {

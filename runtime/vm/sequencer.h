@@ -17,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -119,6 +120,10 @@ class Sequencer {
   std::uint32_t queued() const;
   // The last flight instruction not yet fetched, if any (cached: the queue changes rarely).
   const bytecode::Instruction* last_queued_flight();
+  // Lookahead: the flight instruction step() would start after the running mode (following
+  // Repeat/Next without changing anything), or nullptr. Told to the running mode.
+  const bytecode::Instruction* peek_next_flight() const;
+  void tell_next();
 
   SequencerOptions options_;
   // Control-thread state.
@@ -126,6 +131,10 @@ class Sequencer {
   std::unique_ptr<flight::Mode> active_;  // the mission mode (suspended while paused)
   std::unique_ptr<flight::Mode> hold_;    // flown when not running
   Current current_;
+  // Lookahead: the queue changed since the running mode was last told its successor; the
+  // hand-over of the mode just done, which the next mode starts from (same tick only).
+  bool next_changed_ = false;
+  std::optional<flight::Handover> handover_;
   RunState state_ = RunState::kEmpty;
   bool ended_abnormally_ = false;
   bool gap_hold_ = false;
