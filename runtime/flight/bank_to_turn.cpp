@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <optional>
 
 #include "leg.h"
 #include "mode_common.h"
@@ -34,8 +33,21 @@ class BankToTurn final : public Mode {
     center_ = now.position.head<2>() + sign_ * ins_.radius * right;
     radial0_ = std::atan2(-sign_ * right.y(), -sign_ * right.x());
     z_ = now.position.z();
-    speed_ = SpeedProfile::plan(std::abs(turn_left_) * ins_.radius, v.norm(), ins_.vel, ins_.vel,
+    speed_ = SpeedProfile::plan(std::abs(turn_left_) * ins_.radius, v.norm(), ins_.vel, v_exit_,
                                 p_.max_accel_mps2);
+  }
+
+  // Lookahead: into a leg that stops (FlyTo stopover, MoveTo, Hover), the arc slows so that the
+  // leg can brake to its target at the profile's acceleration, instead of braking harder than
+  // the vehicle can follow when the target lies at (or behind) the arc's end.
+  void set_next(const bytecode::Instruction* next, double t) override {
+    const double v_exit = exit_speed(next);
+    if (std::abs(v_exit - v_exit_) < 1e-9 || !started_) return;
+    if (t - t0_ >= speed_.duration()) return;  // the arc is flown
+    v_exit_ = v_exit;
+    const Setpoint r = reference(t);
+    last_check_t_ = t;
+    start({r.position, r.velocity, r.heading}, t);
   }
 
   Setpoint reference(double t) const override {
@@ -63,13 +75,6 @@ class BankToTurn final : public Mode {
                                                                   : ModeStatus::kRunning;
   }
 
-  // Past the arc the reference runs straight on: the next mode starts from it, and a `rel`
-  // target is an offset from the arc's end.
-  std::optional<Handover> handover(double t) const override {
-    const Setpoint r = reference(t);
-    return Handover{{r.position, r.velocity, r.heading}, goal()};
-  }
-
   double nominal_duration_s() const override { return speed_.duration(); }
   double progress(double t) const override { return detail::fraction(t - t0_, speed_.duration()); }
   Eigen::Vector3d goal() const override { return reference(t0_ + speed_.duration()).position; }
@@ -80,9 +85,26 @@ class BankToTurn final : public Mode {
     return std::min(speed_.distance(t - t0_), speed_.length()) / ins_.radius;
   }
 
+  double exit_speed(const bytecode::Instruction* next) const {
+    using bytecode::Opcode;
+    if (!next) return ins_.vel;
+    const bool stops =
+        next->op == Opcode::kMoveTo || next->op == Opcode::kHover ||
+        (next->op == Opcode::kFlyTo && next->transit == bytecode::Transit::kStopover);
+    if (!stops) return ins_.vel;
+    const Setpoint end = reference(t0_ + speed_.duration());
+    const Eigen::Vector3d offset(next->x, next->y, next->z);
+    const Eigen::Vector3d target =
+        next->frame == bytecode::Frame::kRel ? Eigen::Vector3d(end.position + offset) : offset;
+    const Eigen::Vector3d course(std::cos(end.heading), std::sin(end.heading), 0);
+    const double room = std::max(0.0, (target - end.position).dot(course));
+    return std::min(ins_.vel, std::sqrt(2 * p_.max_accel_mps2 * room));
+  }
+
   bytecode::Instruction ins_;
   profile::VehicleProfile p_;
   bool started_ = false;
+  double v_exit_ = ins_.vel;  // slower into a stop (set_next)
   double turn_left_ = 0, sign_ = 1, t0_ = 0, last_check_t_ = 0;
   double course0_ = 0, radial0_ = 0, z_ = 0;
   Eigen::Vector2d center_ = Eigen::Vector2d::Zero();
