@@ -1,1 +1,1 @@
-fms_add_test(vm_test SOURCES sequencer_test.cpp dynamic_test.cpp LIBS fms_vm fms_vm_dynamic)
+fms_add_test(vm_test SOURCES sequencer_test.cpp dynamic_test.cpp lookahead_test.cpp LIBS fms_vm fms_vm_dynamic)
