@@ -4,7 +4,7 @@ add_library(vcl_compiler STATIC
   frontend/converter.cpp compiler.cpp lower.cpp envelope.cpp gate.cpp)
 fms_warnings(vcl_compiler)
 target_include_directories(vcl_compiler PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(vcl_compiler PUBLIC fms_bytecode fms_profile PRIVATE vcl_grammar Threads::Threads)
+target_link_libraries(vcl_compiler PUBLIC fms_bytecode fms_profile PRIVATE fms_path vcl_grammar Threads::Threads)
 
 add_executable(vclc vclc.cpp)
 fms_warnings(vclc)

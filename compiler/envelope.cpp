@@ -5,6 +5,8 @@
 #include <numbers>
 #include <sstream>
 
+#include "path/corner.h"
+
 namespace fms::compiler {
 
 using bytecode::Frame;
@@ -168,6 +170,70 @@ void Envelope::check_entry_swing(const Vec3& from, const Vec3& to, double v_crui
   }
 }
 
+namespace {
+Eigen::Vector3d eigen(const Vec3& v) {
+  return {v.x, v.y, v.z};
+}
+Vec3 vec3(const Eigen::Vector3d& v) {
+  return {v.x(), v.y(), v.z()};
+}
+}  // namespace
+
+// A pass-by into FlyTo, MoveTo or Hover is flown as the planned turn of path/corner.h, the same
+// geometry the flight modes fly (runtime/flight/fly_to.cpp), so the check is exact: the arc's
+// bounding box (its ends included) must lie inside the fence; the waypoint itself is cut. Into
+// anything else the reference runs on through the waypoint: the leg's end is checked.
+Vec3 Envelope::pass_corner(const Instruction& next, std::vector<std::string>& errors) {
+  state_.corner_pending = false;
+  const Vec3 w = state_.pos;
+  const Vec3 from = state_.corner_from;
+  auto check_waypoint = [&] {
+    if (std::string why = fence_violation(w.x, w.y); !why.empty()) {
+      errors.push_back("the leg from " + point(from) + " to " + point(w) +
+                       " leaves the geofence: " + why + note_);
+    }
+  };
+  if (next.op == Opcode::kBankToTurn) {
+    // It flies straight through the waypoint at the turn's speed, the arc starts there.
+    state_.velocity = state_.velocity * (std::min(state_.velocity.norm(), next.vel) /
+                                         std::max(state_.velocity.norm(), 1e-9));
+    check_waypoint();
+    return w;
+  }
+  if (next.op != Opcode::kFlyTo && next.op != Opcode::kMoveTo && next.op != Opcode::kHover) {
+    check_waypoint();
+    return w;
+  }
+  path::CornerLegs legs;
+  legs.from = eigen(from);
+  legs.waypoint = eigen(w);
+  legs.to = eigen(target_of(next));
+  legs.v_in = state_.velocity.norm();
+  const double v = next.op == Opcode::kHover ? profile_.cruise_speed_mps : next.vel;
+  const Eigen::Vector3d out = legs.to - legs.waypoint;
+  legs.v_out = out.norm() > 1e-9 ? profile_.leg_speed_mps(out.normalized().z(), v) : v;
+  legs.stop_at_end = !(next.op == Opcode::kFlyTo && next.transit == Transit::kPassby);
+  const path::Corner c = path::plan_corner(legs, path::corner_limits(profile_));
+  for (const auto& [x, y] : {std::pair{c.min_x(), c.min_y()}, std::pair{c.max_x(), c.max_y()}}) {
+    if (std::string why = fence_violation(x, y); !why.empty()) {
+      errors.push_back("the turn at the pass-by waypoint " + point(w) + " onto the leg to " +
+                       point(target_of(next)) + " leaves the geofence: " + why +
+                       " (move the waypoint inward)" + note_);
+      break;
+    }
+  }
+  // The next leg starts on its own line, moving along it: no swing to check.
+  state_.velocity = vec3(c.d_out * c.speed);
+  return vec3(c.exit);
+}
+
+void Envelope::finish(std::vector<std::string>& errors) {
+  if (!state_.corner_pending || state_.uncertain) return;
+  Instruction none;  // Land: nothing is turned into
+  none.op = Opcode::kLand;
+  pass_corner(none, errors);
+}
+
 // Land brakes to a stop first, at the profile's acceleration (runtime/flight/land.cpp).
 Vec3 Envelope::stopping_point() const {
   Vec3 horizontal = state_.velocity;
@@ -183,6 +249,7 @@ Vec3 Envelope::target_of(const Instruction& ins) const {
 
 void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
   const char* name = bytecode::info(ins.op).name;
+  if (state_.uncertain) state_.corner_pending = false;
   if (state_.uncertain) {
     // Only absolute targets can be checked; they make the position known again.
     if (ins.op == Opcode::kLand || ins.op == Opcode::kBankToTurn || ins.frame == Frame::kRel)
@@ -213,6 +280,8 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
     state_.uncertain = true;
     return;
   }
+  // Where this instruction's leg starts: after a planned pass-by turn, on the turn's exit.
+  const Vec3 leg_start = state_.corner_pending ? pass_corner(ins, errors) : state_.pos;
   switch (ins.op) {
     case Opcode::kTakeoffTo: {
       if (!state_.airborne && !state_.position_known) {
@@ -237,7 +306,11 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
       const Vec3 to = target_of(ins);
       // Hover flies to its point at the cruise speed (runtime/flight/hover.cpp).
       const double v_cruise = ins.op == Opcode::kHover ? profile_.cruise_speed_mps : ins.vel;
-      if (check_altitude(to, errors) && check_leg(state_.pos, to, errors))
+      const bool pass_by = ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby &&
+                           (to - state_.pos).norm() > 1e-9;
+      // A pass-by's own waypoint is checked with its turn, once the next instruction is known;
+      // its leg's start was checked already.
+      if (check_altitude(to, errors) && (pass_by || check_leg(leg_start, to, errors)))
         check_entry_swing(state_.pos, to, v_cruise, errors);
       const double dx = to.x - state_.pos.x, dy = to.y - state_.pos.y;
       if (ins.heading_mode == HeadingMode::kFixed) {
@@ -250,6 +323,8 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
           ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby && length > 1e-9) {
         const Vec3 dir = (to - state_.pos) * (1 / length);
         state_.velocity = dir * rate_limited(dir, ins.vel);
+        state_.corner_pending = true;
+        state_.corner_from = state_.pos;
       }
       state_.pos = to;
       break;

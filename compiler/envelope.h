@@ -42,9 +42,14 @@ struct FlightState {
   // The velocity the next mode starts from: zero after a command that stops at its target,
   // the leg's or the arc's velocity after a pass-by or a turn (m/s, NED).
   Vec3 velocity;
+  // After a pass-by (pos is its waypoint): its turn depends on what follows, so its fence check
+  // waits for the next instruction (path/corner.h). corner_from is where its leg started.
+  bool corner_pending = false;
+  Vec3 corner_from;
   bool operator==(const FlightState& o) const {
     return pos == o.pos && heading == o.heading && airborne == o.airborne &&
-           has_landed == o.has_landed && velocity == o.velocity;
+           has_landed == o.has_landed && velocity == o.velocity &&
+           corner_pending == o.corner_pending && corner_from == o.corner_from;
   }
 };
 
@@ -71,6 +76,8 @@ class Envelope {
     state_.airborne = true;
     state_.uncertain = true;
   }
+  // The end of the program: a pass-by left pending is checked as flown on through its waypoint.
+  void finish(std::vector<std::string>& errors);
   const FlightState& state() const { return state_; }
   // Appended to messages while later laps of a loop are flown (" (on lap 2 of ...)").
   void set_note(std::string note) { note_ = std::move(note); }
@@ -82,6 +89,8 @@ class Envelope {
   double rate_limited(const Vec3& dir, double v) const;
   void check_entry_swing(const Vec3& from, const Vec3& to, double v_cruise,
                          std::vector<std::string>& errors) const;
+  // Checks the pending pass-by's corner into `next` and returns where next's leg starts.
+  Vec3 pass_corner(const bytecode::Instruction& next, std::vector<std::string>& errors);
   Vec3 stopping_point() const;
   Vec3 target_of(const bytecode::Instruction& ins) const;
   void bank_to_turn(const bytecode::Instruction& ins, std::vector<std::string>& errors);

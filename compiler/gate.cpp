@@ -115,6 +115,8 @@ std::vector<Diagnostic> check_program(const bytecode::Program& program,
     ++pc;
   }
 
+  envelope.finish(found);  // a trailing pass-by's waypoint
+  for (std::string& m : found) report(last_flight, Severity::kError, std::move(m));
   if (!fragment && errors == 0) {
     if (flights == 0) {
       out.push_back({file_name, 0, 0, Severity::kWarning, "the program has no flight commands"});

@@ -107,6 +107,9 @@ class Lowering {
   }
 
   void finish() {
+    envelope_.finish(scratch_);  // a trailing pass-by's waypoint
+    for (std::string& m : scratch_) error(last_flight_span_, std::move(m));
+    scratch_.clear();
     if (!opt_.fragment) {
       if (flight_count_ == 0 && errors_ == 0) {
         warning({1, 1}, "the mission has no flight commands");

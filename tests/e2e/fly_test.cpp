@@ -18,6 +18,7 @@
 
 #include "bytecode.h"
 #include "compiler.h"
+#include "vehicle_profile.h"
 
 namespace {
 
@@ -63,9 +64,9 @@ ToolRun fms(const std::string& args) {
 }
 
 // Where each mission must end: on the ground at (x, y), within tol metres. The circuit, the
-// survey, the patrol and the demo all close their loop at the origin. The relative mission's
-// offsets also sum to zero, but its rel legs start from where the vehicle is when each begins,
-// and the pass-by before its MoveTo hands over up to the pass radius (3 m) short: hence 3.5 m.
+// survey, the patrol, the zig-zag and the demo all close their loop at the origin. So do the
+// relative mission's offsets: a rel leg after a pass-by turn is an offset from the pass-by's
+// waypoint, after a stop-over from where the vehicle stopped (within the acceptance radius).
 struct Expect {
   const char* mission;
   double x, y, tol;
@@ -103,6 +104,15 @@ TEST_P(Missions, FliesToCompletionAndLandsWhereItShould) {
   EXPECT_NEAR(f["y"].get<double>(), e.y, e.tol);
   EXPECT_NEAR(f["z"].get<double>(), 0.0, 0.2);
   EXPECT_GT(j["flight_time_s"].get<double>(), 10.0);
+  // Issue 13's targets, calm air, default profile: every waypoint passed within the pass radius
+  // (the planned turn passes within pass_radius_m - 0.5 m, the tracker stays within 0.5 m of
+  // it), the path never farther than pass_radius_m + 0.5 m from the waypoint polyline.
+  const double pass_radius = fms::profile::VehicleProfile{}.pass_radius_m;
+  for (const auto& w : v["path"]["waypoints"]) {
+    ASSERT_FALSE(w["closest_m"].is_null()) << w.dump();
+    EXPECT_LE(w["closest_m"].get<double>(), pass_radius) << w.dump();
+  }
+  EXPECT_LE(v["path"]["max_cross_track_m"].get<double>(), pass_radius + 0.5);
 
   const std::string picture = slurp(svg);
   EXPECT_NE(picture.find("<svg"), std::string::npos);
@@ -111,16 +121,15 @@ TEST_P(Missions, FliesToCompletionAndLandsWhereItShould) {
   fs::remove(svg);
 }
 
-INSTANTIATE_TEST_SUITE_P(AllMissions, Missions,
-                         ::testing::Values(Expect{"demo.vcl", 0, 0, 0.5},
-                                           Expect{"survey.vcl", 0, 0, 0.5},
-                                           Expect{"circuit.vcl", 0, 0, 0.5},
-                                           Expect{"relative.vcl", 0, 0, 3.5},
-                                           Expect{"patrol.vcl", 0, 0, 0.5}),
-                         [](const auto& param_info) {
-                           std::string n = param_info.param.mission;
-                           return n.substr(0, n.find('.'));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    AllMissions, Missions,
+    ::testing::Values(Expect{"demo.vcl", 0, 0, 0.5}, Expect{"survey.vcl", 0, 0, 0.5},
+                      Expect{"circuit.vcl", 0, 0, 0.5}, Expect{"relative.vcl", 0, 0, 0.5},
+                      Expect{"patrol.vcl", 0, 0, 0.5}, Expect{"zigzag.vcl", 0, 0, 0.5}),
+    [](const auto& param_info) {
+      std::string n = param_info.param.mission;
+      return n.substr(0, n.find('.'));
+    });
 
 TEST(Missions, EveryMissionInTheFolderIsCovered) {
   std::vector<std::string> found;
@@ -129,7 +138,7 @@ TEST(Missions, EveryMissionInTheFolderIsCovered) {
   }
   for (const std::string& m : found) {
     EXPECT_TRUE(m == "demo.vcl" || m == "survey.vcl" || m == "circuit.vcl" || m == "relative.vcl" ||
-                m == "patrol.vcl")
+                m == "patrol.vcl" || m == "zigzag.vcl")
         << m << " has no end-to-end flight in tests/e2e/fly_test.cpp";
   }
 }
@@ -230,17 +239,22 @@ TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
   EXPECT_TRUE(j["vehicles"][0]["final"]["landed"].get<bool>());
 }
 
-// After a pass-by the next mode starts at speed and swings out past the corner; Land brakes
-// first. The compiler bounds both against the geofence (compiler.cpp, check_entry_swing): the
-// bound must hold for the path actually flown, and not be far off where the swing is largest.
-TEST(Geofence, CompilerBoundsTheSwingPastAPassByCorner) {
+// A pass-by corner is flown as the planned turn of path/corner.h, which the compiler checks
+// against the geofence with the same geometry: exact to the tracking error, so a fence 0.5 m
+// beyond the flown path is accepted and one 0.5 m inside it rejected. The U-turn reverses
+// 2.5 m short of its waypoint, so a fence between the two is accepted too. Land after a
+// pass-by brakes from the pass-by's speed; the compiler bounds that from the waypoint, which
+// the vehicle hands over at up to the pass radius (3 m) short of: 3 m plus the tracking slack.
+TEST(Geofence, CompilerCheckOfAPassByCornerIsExact) {
   struct Corner {
     const char* after;  // what follows FlyTo (40, 0, -10) abs vel 5 mps passby
-    double slack_m;     // at most this much room the compiler may ask for beyond the flown path
+    double below_m;     // a fence this far inside the flown path is rejected
+    double above_m;     // and one this far outside accepted
   };
-  for (const Corner c : {Corner{"FlyTo (40, 40, -10) abs\n", 2.5},  // 90 deg: the widest swing
-                         Corner{"FlyTo (0, 0, -10) abs\n", 10.0},   // U-turn: the bound is loose
-                         Corner{"", 4.0}}) {                        // straight into Land
+  for (const Corner c : {Corner{"FlyTo (40, 40, -10) abs\n", 0.5, 0.5},  // 90 deg
+                         Corner{"FlyTo (0, 0, -10) abs\n", 0.5, 0.5},    // U-turn
+                         Corner{"FlyTo (10, 15, -10) abs\n", 0.5, 0.5},  // 150 deg
+                         Corner{"", 0.1, 3.5}}) {                        // straight into Land
     const std::string mission = std::string("TakeoffTo (0, 0, -10) abs\n") +
                                 "FlyTo (40, 0, -10) abs vel 5 mps passby\n" + c.after + "Land\n";
     const std::string path = temp_path("corner.vcl");
@@ -257,14 +271,14 @@ TEST(Geofence, CompilerBoundsTheSwingPastAPassByCorner) {
       const std::size_t a = line.find(',', line.find(',') + 1) + 1;
       flown_max_x = std::max(flown_max_x, std::stod(line.substr(a, line.find(',', a) - a)));
     }
-    ASSERT_GT(flown_max_x, 40.0) << mission;
+    ASSERT_GT(flown_max_x, 37.0) << mission;
 
     fms::compiler::CompileOptions tight;
-    tight.profile.geofence.x_max_m = flown_max_x - 0.1;
+    tight.profile.geofence.x_max_m = flown_max_x - c.below_m;
     const auto rejected = fms::compiler::compile(mission, tight);
     EXPECT_FALSE(rejected.ok) << mission << "flown to x = " << flown_max_x;
     fms::compiler::CompileOptions roomy;
-    roomy.profile.geofence.x_max_m = flown_max_x + c.slack_m;
+    roomy.profile.geofence.x_max_m = flown_max_x + c.above_m;
     const auto accepted = fms::compiler::compile(mission, roomy);
     EXPECT_TRUE(accepted.ok) << mission << "flown to x = " << flown_max_x << ": "
                              << (accepted.diagnostics.empty() ? ""
