@@ -219,7 +219,8 @@ Vec3 Envelope::pass_corner(const Instruction& next, std::vector<std::string>& er
       errors.push_back("the turn at the pass-by waypoint " + point(w) + " onto the leg to " +
                        point(target_of(next)) + " leaves the geofence: " + why +
                        " (move the waypoint inward)" + note_);
-      break;
+      state_.velocity = vec3(c.d_out * c.speed);
+      return target_of(next);  // reported once: the leg is checked at its end only
     }
   }
   // The next leg starts on its own line, moving along it: no swing to check.

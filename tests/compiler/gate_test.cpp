@@ -131,14 +131,21 @@ TEST(Gate, RefusesAnArcOutOfTheGeofence) {
                  "the turn's arc (radius 30 m around (480, 30)) leaves the geofence: x = 510");
 }
 
-TEST(Gate, RefusesASwingOutOfTheGeofenceAfterAPassBy) {
-  Writer w;  // passing (499, 0) northward at 10 m/s, then turning east: the swing overshoots
+TEST(Gate, RefusesAPassByTurnOutOfTheGeofence) {
+  Writer w;  // passing (501, 0) northward at 10 m/s, then turning east: the turn reaches x = 501
   w.takeoff_to(0, 0, -10, 1)
-      .fly_to(499, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)
+      .fly_to(501, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)
       .fly_to(499, 300, -10, 10, 3)
       .land(4);
   expect_refused(gate(w), "crafted.vclb: instruction 2 (line 3, FlyTo): ",
-                 "turning onto the leg to (499, 300, -10) from 10 m/s, the vehicle swings out");
+                 "the turn at the pass-by waypoint (501, 0, -10) onto the leg to (499, 300, -10) "
+                 "leaves the geofence: x = 50");
+  Writer u;  // a U-turn there reverses 2.5 m short of the waypoint, inside the fence
+  u.takeoff_to(0, 0, -10, 1)
+      .fly_to(501, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)
+      .fly_to(0, 0, -10, 10, 3)
+      .land(4);
+  EXPECT_TRUE(errors(gate(u)).empty());
 }
 
 TEST(Gate, RefusesBrakingToLandOutOfTheGeofence) {

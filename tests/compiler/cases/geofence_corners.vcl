@@ -1,9 +1,15 @@
-# A mode that starts while the vehicle still moves (after a pass-by or a turn) swings out
-# past the corner before it settles on its leg; Land brakes to a stop first; a turn after a
-# pass-by follows the course, not the nose. Each is checked against the geofence.
+# A pass-by is flown as a planned turn tangent to both legs (runtime/path/corner.h), and that
+# turn, not the waypoint it cuts, is checked against the geofence; Land brakes to a stop first;
+# a turn after a pass-by follows the course, not the nose. Each is checked against the geofence.
 TakeoffTo (400, 0, -10) abs
 FlyTo (488, 0, -10) abs vel 5 mps passby
-FlyTo (488, 100, -10) abs   # error@1: from 5 m/s, the vehicle swings out to about (500.346, 0), outside the geofence: x = 500.346 m is outside [-500, 500]
+FlyTo (488, 100, -10) abs   # the turn stays at x <= 488: no swing past the corner any more
+FlyTo (400, 100, -10) abs vel 5 mps passby
+FlyTo (501, 100, -10) abs vel 5 mps passby   # a U-turn reverses 2.5 m short of x = 501
+FlyTo (400, 100, -10) abs vel 5 mps stopover
+FlyTo (400, 150, -10) abs vel 5 mps passby
+FlyTo (501, 150, -10) abs vel 5 mps passby
+FlyTo (499, 250, -10) abs   # error@1: the turn at the pass-by waypoint (501, 150, -10) onto the leg to (499, 250, -10) leaves the geofence: x = 50
 FlyTo (400, 100, -10) abs vel 5 mps stopover
 FlyTo (488, 100, -10) abs vel 5 mps stopover
 FlyTo (488, 200, -10) abs
