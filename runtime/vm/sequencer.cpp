@@ -102,7 +102,9 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
     }
     for (Request& r : batch) apply(r);
   }
-  if (next_changed_) tell_next();
+  // A suspended mode is told on resume: re-planned from its reference while paused, it would
+  // count the pause as flown.
+  if (next_changed_ && state_ == RunState::kRunning) tell_next();
 
   if (state_ == RunState::kRunning || state_ == RunState::kPaused) {
     std::string why;

@@ -117,6 +117,23 @@ TEST(Lookahead, ACommandAppendedBeforeTheTurnIsTurnedInto) {
   EXPECT_LE(tr.max_step, 5 * testing::kDt + 1e-6);
 }
 
+TEST(Lookahead, ACommandAppendedWhilePausedIsTurnedIntoAfterTheResume) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build()), "");
+  PerfectTracking sim{seq};
+  while (sim.vehicle.position.x() < 15) sim.tick();
+  seq.pause();
+  sim.run_for(2);
+  ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(), Placement::kAppend),
+            "");
+  sim.run_for(2);
+  seq.resume();
+  const Track tr = fly_and_watch(sim, {40, 0, -10});
+  EXPECT_TRUE(seq.completed());
+  EXPECT_LE(tr.closest, 2.5 + 1e-6);
+  EXPECT_LT(tr.off_line, 1e-6);
+}
+
 TEST(Lookahead, ACommandInsertedDuringTheTurnLetsTheTurnFinishSmoothly) {
   Sequencer seq;
   ASSERT_EQ(seq.load(ProgramBuilder("m")
