@@ -282,6 +282,7 @@ int cmd_fly(const std::vector<std::string>& args) {
     for (const compiler::Diagnostic& d : m.diagnostics) {
       std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, m.source).c_str());
     }
+    for (const std::string& line : m.formatted) std::fprintf(stderr, "%s\n", line.c_str());
     if (!m.ok) {
       if (!m.error.empty()) {
         std::fprintf(stderr, m.io_error ? "fms fly: error: %s\n" : "%s\n", m.error.c_str());

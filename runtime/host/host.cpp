@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "exchange/exchange.h"
 #include "flight/mode.h"
 #include "nmpc/nmpc.h"
 #include "vm/dynamic.h"
@@ -32,6 +33,10 @@ struct VehicleHost::Vehicle {
 };
 
 namespace {
+
+std::string program_name(const bytecode::Program& p) {
+  return p.source_name.empty() ? "<bytecode>" : p.source_name;
+}
 
 flight::Kinematics kinematics(const model::State& x) {
   return {model::position_ned(x), model::velocity_ned(x), model::heading(x)};
@@ -145,8 +150,11 @@ CommandResult VehicleHost::submit(std::size_t vehicle, bytecode::Program program
     r.error = v.name + ": flies a fixed reference and takes no commands";
     return r;
   }
-  r.error = v.seq->submit(std::move(program), placement);
-  r.ok = r.error.empty();
+  vm::DynamicResult d =
+      vm::submit(*v.seq, std::move(program), placement, v.profile, program_name(program));
+  r.ok = d.ok;
+  r.diagnostics = std::move(d.diagnostics);
+  r.error = std::move(d.error);
   return r;
 }
 
@@ -333,6 +341,15 @@ RunEnd VehicleHost::run(const RunOptions& options, std::stop_token stop) {
   }
 }
 
+namespace {
+
+bool ends_with(const std::string& s, std::string_view suffix) {
+  return s.size() >= suffix.size() &&
+         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+}  // namespace
+
 LoadedMission load_mission(const std::string& path, const profile::VehicleProfile& profile,
                            const std::optional<Eigen::Vector2d>& start) {
   LoadedMission m;
@@ -343,17 +360,6 @@ LoadedMission load_mission(const std::string& path, const profile::VehicleProfil
     return m;
   }
   m.source.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  const auto* bytes = reinterpret_cast<const std::uint8_t*>(m.source.data());
-  if (bytecode::looks_like_bytecode({bytes, m.source.size()})) {
-    bytecode::LoadResult r = bytecode::load({bytes, m.source.size()}, path);
-    if (!r.ok) {
-      m.error = r.error;
-      return m;
-    }
-    m.program = std::move(r.program);
-    m.ok = true;
-    return m;
-  }
   compiler::CompileOptions options;
   options.file_name = path;
   options.profile = profile;
@@ -362,10 +368,46 @@ LoadedMission load_mission(const std::string& path, const profile::VehicleProfil
     options.start.y = start->y();
     options.start.position_given = true;
   }
-  compiler::CompileResult r = compiler::compile(m.source, options);
-  m.diagnostics = std::move(r.diagnostics);
-  if (!r.ok) return m;
-  m.program = std::move(r.program);
+  const exchange::Format format = exchange::detect_format(path, m.source);
+  if (ends_with(path, ".vclb")) {
+    // The name says bytecode: never compiled as source, however damaged its magic.
+    const auto* bytes = reinterpret_cast<const std::uint8_t*>(m.source.data());
+    bytecode::LoadResult r = bytecode::load({bytes, m.source.size()}, path);
+    if (!r.ok) {
+      m.error = r.error;
+      return m;
+    }
+    m.program = std::move(r.program);
+    // The gate: the envelope the compiler checks source against, on the bytecode.
+    compiler::StartState s = options.start;
+    if (!start) {
+      const Eigen::Vector2d below = default_start(m.program);
+      s.x = below.x();
+      s.y = below.y();
+      s.position_given = true;
+    }
+    m.diagnostics = compiler::check_program(m.program, profile, s, path);
+    m.source.clear();  // gate diagnostics point at instructions, not at source text
+    if (compiler::error_count(m.diagnostics) > 0) return m;
+  } else if (format == exchange::Format::kPlan || format == exchange::Format::kWpl) {
+    exchange::ImportOptions io;
+    io.compile = options;
+    exchange::ImportResult r = exchange::import_mission(m.source, io);
+    for (const exchange::Diagnostic& d : r.diagnostics) {
+      m.formatted.push_back(exchange::format_diagnostic(d));
+    }
+    if (!r.ok) return m;
+    m.program = std::move(r.program);
+  } else {
+    compiler::CompileResult r = compiler::compile(m.source, options);
+    m.diagnostics = std::move(r.diagnostics);
+    if (!r.ok) return m;
+    m.program = std::move(r.program);
+  }
+  if (!has_flight(m.program)) {
+    m.error = path + ": no flight command: nothing to fly";
+    return m;
+  }
   m.ok = true;
   return m;
 }

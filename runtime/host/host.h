@@ -146,6 +146,7 @@ class VehicleHost {
   // compiler and checks as a mission; a rejected command changes nothing.
   CommandResult submit_vcl(std::size_t vehicle, std::string_view text, vm::Placement placement,
                            const std::string& name = "<dynamic>");
+  // Bytecode passes the gate against the vehicle's profile and state first.
   CommandResult submit(std::size_t vehicle, bytecode::Program program, vm::Placement placement);
   // Batch mode: replaces the vehicle's program (verified first; a bad one changes nothing).
   CommandResult load(std::size_t vehicle, bytecode::Program program);
@@ -186,16 +187,20 @@ class VehicleHost {
   std::vector<tracker::NeighbourPrediction> neighbours_;
 };
 
-// Loads a mission for a vehicle with `profile`, led by the file's name: a `.vclb` is always
-// read as bytecode and verified; anything else is compiled as VCL source (with `start` as the
-// vehicle's position when given). Diagnostics are returned, not printed.
+// The one loader of every front end. Loads a mission for a vehicle with `profile`, led by
+// the file's name: a `.vclb` is always read as bytecode, verified, and passed through the gate
+// (compiler::check_program: the envelope and structure the compiler checks source against);
+// a QGroundControl `.plan` or `QGC WPL 110` file is imported; anything else is compiled as VCL
+// source (with `start` as the vehicle's position when given). A program with no flight
+// command is refused. Diagnostics are returned, not printed.
 struct LoadedMission {
   bool ok = false;
   bool io_error = false;  // the file could not be read (exit status 2, not 1)
   bytecode::Program program;
-  std::vector<compiler::Diagnostic> diagnostics;
-  std::string source;  // the text, for formatting diagnostics
-  std::string error;   // a one-line reason when !ok and there are no diagnostics
+  std::vector<compiler::Diagnostic> diagnostics;  // format with `source`
+  std::vector<std::string> formatted;             // diagnostics already formatted (imports)
+  std::string source;                             // the text, for formatting diagnostics
+  std::string error;  // a one-line reason when !ok, besides any diagnostics
 };
 LoadedMission load_mission(const std::string& path, const profile::VehicleProfile& profile,
                            const std::optional<Eigen::Vector2d>& start = std::nullopt);

@@ -2,9 +2,36 @@
 #include <numbers>
 
 #include "flight/mode.h"
+#include "path/track_metrics.h"
 #include "report/report.h"
 
 namespace fms::report {
+
+namespace {
+
+// Per waypoint (each mode's goal) the closest approach, and the largest cross-track error.
+nlohmann::json path_report(const VehicleRecord& v) {
+  std::vector<path::TrackSample> track;
+  track.reserve(v.track.size());
+  for (const TrackPoint& p : v.track) track.push_back({p.t, p.flown});
+  std::vector<path::TrackWaypoint> waypoints;
+  for (const ModeRecord& m : v.modes)
+    waypoints.push_back({m.goal, m.t_start, m.t_end, m.command != "BankToTurn"});
+  const path::TrackMetrics metrics = path::track_metrics(track, waypoints);
+  nlohmann::json wps = nlohmann::json::array();
+  for (std::size_t k = 0; k < v.modes.size(); ++k) {
+    const double d = metrics.waypoints[k].closest_m;
+    wps.push_back({{"line", v.modes[k].line},
+                   {"command", v.modes[k].command},
+                   {"x", v.modes[k].goal.x()},
+                   {"y", v.modes[k].goal.y()},
+                   {"z", v.modes[k].goal.z()},
+                   {"closest_m", std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr)}});
+  }
+  return {{"waypoints", wps}, {"max_cross_track_m", metrics.max_cross_track_m}};
+}
+
+}  // namespace
 
 nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& recorder,
                          const RunInfo& run) {
@@ -34,6 +61,7 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
          {"completed", completed},
          {"failsafe", v.failsafe.empty() ? nlohmann::json(nullptr) : nlohmann::json(v.failsafe)},
          {"modes", modes},
+         {"path", path_report(v)},
          {"final",
           {{"x", x[model::kX]},
            {"y", x[model::kY]},

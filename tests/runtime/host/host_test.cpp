@@ -59,6 +59,15 @@ HostConfig trim_config(std::vector<std::vector<double>>* seen = nullptr) {
   return c;
 }
 
+// Hover trim at 10 m above (north, east): airborne, so that no floor failsafe applies.
+model::State airborne(double north, double east) {
+  model::State x = model::trim_hover({}, 0.0).x;
+  x[model::kX] = north;
+  x[model::kY] = east;
+  x[model::kZ] = -10.0;
+  return x;
+}
+
 // A program that hovers where it is for `seconds` (the trim holds the vehicle still).
 bytecode::Program hover_program(double seconds) {
   bytecode::Program p;
@@ -100,6 +109,7 @@ TEST(VehicleHost, RunsAMissionToTheEndAndCallsObserversInOrder) {
   VehicleSpec s;
   s.name = "a";
   s.program = hover_program(1.0);
+  s.initial = airborne(0, 0);
   host.add_vehicle(std::move(s));
   Counting c;
   host.add_observer(&c);
@@ -123,7 +133,7 @@ TEST(VehicleHost, EveryVehicleSeesTheOthersPlansFromThePreviousTick) {
   for (int i = 0; i < 3; ++i) {
     VehicleSpec s;
     s.name = "v" + std::to_string(i);
-    s.start = {10.0 * i, 0};
+    s.initial = airborne(10.0 * i, 0);
     s.program = hover_program(5.0);
     host.add_vehicle(std::move(s));
   }
@@ -257,6 +267,49 @@ TEST(LoadMission, DefaultStartIsBelowTheFirstAbsTakeoff) {
       load_mission(write_file("start.vcl", "TakeoffTo (12, -3, -5) abs\nLand\n"), {});
   ASSERT_TRUE(m.ok);
   EXPECT_EQ(default_start(m.program), Eigen::Vector2d(12, -3));
+}
+
+TEST(LoadMission, AVclbIsAlwaysBytecodeAndPassesTheGate) {
+  // Empty or with a damaged magic: rejected as bytecode, never compiled as VCL source.
+  EXPECT_FALSE(load_mission(write_file("empty.vclb", ""), {}).ok);
+  const LoadedMission damaged =
+      load_mission(write_file("damaged.vclb", "TakeoffTo (0, 0, -5) abs\nLand\n"), {});
+  EXPECT_FALSE(damaged.ok);
+  EXPECT_NE(damaged.error.find("bad bytecode"), std::string::npos) << damaged.error;
+
+  // Valid for the verifier, outside the envelope: 120 m/s against a 10 m/s profile.
+  LoadedMission m = load_mission(
+      write_file("fast.vcl", "TakeoffTo (0, 0, -5) abs\nFlyTo (20, 0, -5) abs vel 5 mps\nLand\n"),
+      {});
+  ASSERT_TRUE(m.ok);
+  for (auto& ins : m.program.code) {
+    if (ins.op == bytecode::Opcode::kFlyTo) ins.vel = 120;
+  }
+  const std::vector<std::uint8_t> bytes = bytecode::encode(m.program);
+  const LoadedMission fast =
+      load_mission(write_file("fast.vclb", std::string(bytes.begin(), bytes.end())), {});
+  EXPECT_FALSE(fast.ok);
+  ASSERT_FALSE(fast.diagnostics.empty());
+  EXPECT_NE(compiler::format_diagnostic(fast.diagnostics[0]).find("instruction 1 (line 2, FlyTo)"),
+            std::string::npos)
+      << compiler::format_diagnostic(fast.diagnostics[0]);
+}
+
+TEST(LoadMission, AMissionWithNoFlightCommandIsRefused) {
+  const LoadedMission m = load_mission(write_file("none.vcl", "# nothing to fly\n"), {});
+  EXPECT_FALSE(m.ok);
+  EXPECT_NE(m.error.find("no flight command"), std::string::npos) << m.error;
+}
+
+TEST(VehicleHost, BytecodeCommandsPassTheGate) {
+  VehicleHost host(trim_config());
+  VehicleSpec s;
+  s.name = "a";
+  host.add_vehicle(std::move(s));
+  bytecode::Program p = hover_program(1.0);  // on the ground: must take off first
+  const CommandResult r = host.submit(0, p, vm::Placement::kAppend);
+  EXPECT_FALSE(r.ok);
+  EXPECT_FALSE(r.diagnostics.empty());
 }
 
 }  // namespace

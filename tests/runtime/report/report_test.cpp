@@ -207,7 +207,11 @@ TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
   for (int i = 0; i < 2; ++i) {
     host::VehicleSpec s;
     s.name = i == 0 ? "north.vcl" : "south.vcl";
-    s.start = {i == 0 ? 20.0 : -20.0, 5.0 * i};
+    model::State x = model::trim_hover({}, 0.0).x;  // airborne: no floor failsafe
+    x[model::kX] = i == 0 ? 20.0 : -20.0;
+    x[model::kY] = 5.0 * i;
+    x[model::kZ] = -10.0;
+    s.initial = x;
     s.program = hovers(1.0 + i, 0.5);
     host.add_vehicle(std::move(s));
   }
