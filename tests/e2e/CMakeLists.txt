@@ -1,3 +1,6 @@
 # End to end: the real fms binary flies the real missions with the NMPC and the model.
 fms_add_test(e2e_fly_test SOURCES fly_test.cpp LIBS vcl_compiler fms_bytecode nlohmann_json::nlohmann_json)
 add_dependencies(e2e_fly_test fms)
+# The same flights driven in-process on the vehicle host.
+fms_add_test(e2e_host_test SOURCES host_fly_test.cpp LIBS fms_report)
+add_dependencies(e2e_host_test fms)
