@@ -1,0 +1,8 @@
+# fms_link: the console-to-vehicle link (docs/link.md): frames authenticated with
+# HMAC-SHA256 (OpenSSL libcrypto), the key file, JSON payloads, the TCP server and client.
+find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+add_library(fms_link STATIC frame.cpp key.cpp payload.cpp server.cpp client.cpp)
+fms_warnings(fms_link)
+target_include_directories(fms_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(fms_link PUBLIC nlohmann_json::nlohmann_json Threads::Threads
+                               PRIVATE OpenSSL::Crypto)

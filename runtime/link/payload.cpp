@@ -1,0 +1,56 @@
+#include "link/payload.h"
+
+namespace fms::link {
+
+namespace {
+
+// The deepest nesting of arrays and objects outside strings; stops counting past `limit`.
+int nesting_depth(std::string_view text, int limit) {
+  int depth = 0, deepest = 0;
+  bool in_string = false, escaped = false;
+  for (char c : text) {
+    if (in_string) {
+      if (escaped)
+        escaped = false;
+      else if (c == '\\')
+        escaped = true;
+      else if (c == '"')
+        in_string = false;
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > deepest) deepest = depth;
+      if (deepest > limit) return deepest;
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+  return deepest;
+}
+
+}  // namespace
+
+std::optional<nlohmann::json> parse_payload(std::string_view text, std::string& error) {
+  if (nesting_depth(text, kMaxPayloadDepth) > kMaxPayloadDepth) {
+    error = "payload nested deeper than " + std::to_string(kMaxPayloadDepth) + " levels";
+    return std::nullopt;
+  }
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) {
+    error = "payload is not JSON";
+    return std::nullopt;
+  }
+  if (!j.is_object()) {
+    error = "payload is not a JSON object";
+    return std::nullopt;
+  }
+  return j;
+}
+
+std::string dump_payload(const nlohmann::json& j) {
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+}  // namespace fms::link

@@ -1,0 +1,508 @@
+#include "link/server.h"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <openssl/rand.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+
+#include "link/payload.h"
+
+namespace fms::link {
+
+struct Server::Connection {
+  Connection(int fd_, std::uint32_t id, std::string peer_, const Key& key, double t)
+      : fd(fd_),
+        link_id(id),
+        peer(std::move(peer_)),
+        reader(key),
+        state(id, false),
+        opened_at(t),
+        last_frame_at(t) {}
+  int fd;
+  std::uint32_t link_id;
+  std::string peer;
+  FrameReader reader;
+  LinkState state;
+  std::uint64_t out_counter = 0;
+  std::string out;  // bytes queued to send, from out_pos
+  std::size_t out_pos = 0;
+  bool authenticated = false;
+  bool closing = false;  // flush what is queued (a refusal), then close
+  bool dead = false;     // closed; removed at the end of the loop iteration
+  double opened_at, last_frame_at, closing_since = 0;
+  int refusals = 0;
+
+  std::size_t queued() const { return out.size() - out_pos; }
+  std::string name() const { return "link " + std::to_string(link_id) + " (" + peer + ")"; }
+};
+
+namespace {
+
+constexpr std::size_t kReadChunk = 64 * 1024;
+constexpr std::size_t kReadBudget = 4 * kReadChunk;  // per connection per loop iteration
+constexpr double kCloseFlushS = 1.0;
+constexpr int kPollMaxMs = 50;
+
+void set_nonblocking(int fd) {
+  const int flags = ::fcntl(fd, F_GETFL, 0);
+  if (flags >= 0) ::fcntl(fd, F_SETFL, flags | O_NONBLOCK);
+}
+
+std::string errno_text() {
+  return std::strerror(errno);
+}
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", s);
+  return buf;
+}
+
+}  // namespace
+
+Server::Server(Service& service, ServerOptions options)
+    : service_(service), opt_(std::move(options)) {
+  const std::string where = opt_.bind + ":" + std::to_string(opt_.port);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(opt_.port);
+  if (::inet_pton(AF_INET, opt_.bind.c_str(), &addr.sin_addr) != 1)
+    throw std::runtime_error("cannot listen on " + where + ": not an IPv4 address");
+  listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (listen_fd_ < 0) throw std::runtime_error("cannot create a socket: " + errno_text());
+  const int one = 1;
+  ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
+      ::listen(listen_fd_, 128) != 0) {
+    const std::string why = errno_text();
+    ::close(listen_fd_);
+    throw std::runtime_error("cannot listen on " + where + ": " + why);
+  }
+  socklen_t len = sizeof addr;
+  ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&addr), &len);
+  port_ = ntohs(addr.sin_port);
+  if (::pipe2(wake_pipe_, O_CLOEXEC | O_NONBLOCK) != 0) {
+    ::close(listen_fd_);
+    throw std::runtime_error("cannot create the server's wake pipe: " + errno_text());
+  }
+  service_.set_wake([this] { wake(); });
+  thread_ = std::thread([this] { run(); });
+}
+
+Server::~Server() {
+  stop();
+}
+
+void Server::stop() {
+  if (stopping_.exchange(true)) {
+    if (thread_.joinable()) thread_.join();
+    return;
+  }
+  wake();
+  if (thread_.joinable()) thread_.join();
+  service_.set_wake({});
+  for (auto& c : connections_) ::close(c->fd);
+  connections_.clear();
+  ::close(listen_fd_);
+  ::close(wake_pipe_[0]);
+  ::close(wake_pipe_[1]);
+}
+
+void Server::wake() {
+  const char b = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wake_pipe_[1], &b, 1);  // full pipe: already awake
+}
+
+ServerStats Server::stats() const {
+  std::lock_guard lock(stats_mutex_);
+  return stats_;
+}
+
+double Server::now() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void Server::log(const std::string& line) {
+  if (opt_.log) opt_.log(line);
+}
+
+void Server::run() {
+  std::vector<pollfd> fds;
+  next_telemetry_ = now() + opt_.telemetry_period_s;
+  while (!stopping_.load()) {
+    fds.clear();
+    fds.push_back({listen_fd_, POLLIN, 0});
+    fds.push_back({wake_pipe_[0], POLLIN, 0});
+    for (auto& c : connections_) {
+      short events = c->closing ? 0 : POLLIN;
+      if (c->queued() > 0) events |= POLLOUT;
+      fds.push_back({c->fd, events, 0});
+    }
+    const double wait_s = std::clamp(next_telemetry_ - now(), 0.0, kPollMaxMs / 1000.0);
+    const int ready = ::poll(fds.data(), fds.size(), static_cast<int>(wait_s * 1000.0 + 0.5));
+    if (ready < 0 && errno != EINTR) {
+      log("server: poll failed: " + errno_text());
+      break;
+    }
+    if (stopping_.load()) break;
+    const double t = now();
+    if (fds[1].revents & POLLIN) {
+      char drain[256];
+      while (::read(wake_pipe_[0], drain, sizeof drain) > 0) {
+      }
+    }
+    // Connections accepted below are not in `fds` yet; they are polled next time round.
+    const std::size_t polled = connections_.size();
+    for (std::size_t i = 0; i < polled; ++i) {
+      Connection& c = *connections_[i];
+      const short re = fds[i + 2].revents;
+      if (c.dead) continue;
+      if (re & (POLLIN | POLLHUP | POLLERR)) read_from(c, t);
+      if (!c.dead && (re & POLLOUT)) write_to(c);
+    }
+    if (fds[0].revents & POLLIN) accept_all(t);
+
+    for (nlohmann::json& e : service_.take_events()) broadcast(e);
+    if (t >= next_telemetry_) {
+      next_telemetry_ = t + opt_.telemetry_period_s;
+      const bool anyone = std::any_of(connections_.begin(), connections_.end(),
+                                      [](const auto& c) { return c->authenticated && !c->dead; });
+      if (anyone) broadcast(service_.snapshot());
+    }
+    check_timers(t);
+    // Queued output goes out now rather than after the next poll.
+    for (auto& c : connections_)
+      if (!c->dead && c->queued() > 0) write_to(*c);
+    for (auto& c : connections_)
+      if (!c->dead && c->closing && (c->queued() == 0 || t - c->closing_since > kCloseFlushS))
+        close(*c, "");
+    const auto gone = std::remove_if(connections_.begin(), connections_.end(),
+                                     [](const auto& c) { return c->dead; });
+    connections_.erase(gone, connections_.end());
+    std::lock_guard lock(stats_mutex_);
+    stats_.connections = connections_.size();
+    stats_.has_commander = commander_ != nullptr;
+  }
+}
+
+void Server::accept_all(double t) {
+  for (;;) {
+    sockaddr_in peer{};
+    socklen_t len = sizeof peer;
+    const int fd = ::accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len,
+                             SOCK_CLOEXEC | SOCK_NONBLOCK);
+    if (fd < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return;
+      // Out of descriptors or a connection reset before accept: log and serve on.
+      log("server: accept failed: " + errno_text());
+      return;
+    }
+    char ip[INET_ADDRSTRLEN] = "?";
+    ::inet_ntop(AF_INET, &peer.sin_addr, ip, sizeof ip);
+    const std::string who = std::string(ip) + ":" + std::to_string(ntohs(peer.sin_port));
+    {
+      std::lock_guard lock(stats_mutex_);
+      ++stats_.accepted;
+    }
+    if (connections_.size() >= opt_.max_connections) {
+      ::close(fd);
+      log("server: turned away " + who + ": " + std::to_string(opt_.max_connections) +
+          " connections open");
+      std::lock_guard lock(stats_mutex_);
+      ++stats_.turned_away;
+      continue;
+    }
+    set_nonblocking(fd);
+    const int one = 1;
+    ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    std::uint32_t id = 0;
+    while (id == 0 || std::any_of(connections_.begin(), connections_.end(),
+                                  [id](const auto& c) { return c->link_id == id; })) {
+      if (RAND_bytes(reinterpret_cast<unsigned char*>(&id), sizeof id) != 1) {
+        ::close(fd);
+        log("server: cannot draw a link id (RAND_bytes failed); closed " + who);
+        return;
+      }
+    }
+    connections_.push_back(std::make_unique<Connection>(fd, id, who, opt_.key, t));
+    Connection& c = *connections_.back();
+    log("server: " + c.name() + " connected");
+    send(c, FrameType::kHello,
+         {{"kind", "hello"}, {"server", "fms serve"}, {"protocol", kVersion}, {"link", id}});
+  }
+}
+
+void Server::read_from(Connection& c, double t) {
+  std::uint8_t buf[kReadChunk];
+  std::size_t budget = kReadBudget;
+  while (budget > 0 && !c.dead && !c.closing) {
+    const ssize_t n = ::recv(c.fd, buf, sizeof buf, 0);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return;
+      if (errno == EINTR) continue;
+      close(c, "read failed: " + errno_text());
+      return;
+    }
+    if (n == 0) {
+      close(c, c.reader.mid_frame() ? "disconnected mid-frame (" +
+                                          std::to_string(c.reader.buffered()) + " bytes of it)"
+                                    : "disconnected");
+      return;
+    }
+    budget -= std::min(budget, static_cast<std::size_t>(n));
+    c.reader.feed(std::span(buf, static_cast<std::size_t>(n)));
+    Frame frame;
+    for (;;) {
+      const ParseResult r = c.reader.next(frame);
+      if (r.status == ParseStatus::kNeedMore) break;
+      if (r.status == ParseStatus::kMalformed) {
+        refuse(c, 0, r.error);
+        log("server: " + c.name() + ": closing: unreadable stream");
+        std::lock_guard lock(stats_mutex_);
+        ++stats_.closed_malformed;
+        c.closing = true;
+        c.closing_since = t;
+        return;
+      }
+      if (r.status == ParseStatus::kBadTag) {
+        refuse(c, 0, r.error);
+        if (c.closing) return;
+        continue;
+      }
+      handle_frame(c, frame, t);
+      if (c.dead || c.closing) return;
+    }
+  }
+}
+
+void Server::handle_frame(Connection& c, const Frame& frame, double t) {
+  const std::string bad = c.state.accept(frame);
+  if (!bad.empty()) {
+    refuse(c, frame.counter, bad);
+    return;
+  }
+  c.last_frame_at = t;
+  if (!c.authenticated) {
+    c.authenticated = true;
+    log("server: " + c.name() + " authenticated");
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.authenticated;
+  }
+  std::string error;
+  const std::optional<nlohmann::json> request = parse_payload(frame.payload, error);
+  const auto reply = [&](nlohmann::json j) {
+    j["re"] = frame.counter;
+    send(c, FrameType::kReply, j);
+  };
+  if (!request) {
+    refuse(c, frame.counter, error);
+    return;
+  }
+  const auto op_it = request->find("op");
+  if (op_it == request->end() || !op_it->is_string()) {
+    refuse(c, frame.counter, "request has no \"op\" string");
+    return;
+  }
+  const std::string op = op_it->get<std::string>();
+  const auto authority = [&](bool commander) {
+    return nlohmann::json{{"ok", true}, {"link", c.link_id}, {"commander", commander}};
+  };
+  const auto become_commander = [&](const char* how) {
+    Connection* previous = commander_;
+    commander_ = &c;
+    std::string line = "server: " + c.name() + " " + how + " command authority";
+    if (previous && previous != &c) line += " from " + previous->name();
+    if (lost_at_ >= 0) line += "; the failsafe landing is called off, vehicles hold";
+    lost_at_ = -1;
+    log(line);
+    broadcast({{"kind", "authority"},
+               {"commander", c.link_id},
+               {"previous", previous ? nlohmann::json(previous->link_id) : nlohmann::json()}});
+  };
+  if (op == "ping") {
+    reply({{"ok", true}});
+  } else if (op == "attach") {
+    const bool wants = request->value("role", std::string("telemetry")) == "command";
+    if (wants && !commander_) become_commander("took");
+    nlohmann::json j = authority(commander_ == &c);
+    if (wants && commander_ != &c)
+      j["note"] = "link " + std::to_string(commander_->link_id) +
+                  " commands; 'take' takes command authority";
+    reply(j);
+  } else if (op == "take") {
+    if (commander_ != &c) become_commander("took");
+    reply(authority(true));
+  } else if (op == "release") {
+    if (commander_ == &c) {
+      commander_ = nullptr;
+      log("server: " + c.name() + " released command authority");
+      broadcast({{"kind", "authority"}, {"commander", nullptr}, {"previous", c.link_id}});
+    }
+    reply(authority(false));
+  } else if (service_.needs_authority(op) && commander_ != &c) {
+    reply({{"ok", false},
+           {"error", "'" + op + "' refused: this console has telemetry only" +
+                         (commander_ ? "; link " + std::to_string(commander_->link_id) +
+                                           " commands ('take' takes command authority)"
+                                     : std::string("; 'take' takes command authority"))}});
+  } else {
+    nlohmann::json j;
+    try {
+      j = service_.handle(*request);
+    } catch (const std::exception& e) {
+      log("server: " + c.name() + ": '" + op + "' failed inside the service: " + e.what());
+      j = {{"ok", false}, {"error", std::string("internal error: ") + e.what()}};
+    }
+    {
+      std::lock_guard lock(stats_mutex_);
+      ++stats_.commands;
+    }
+    reply(std::move(j));
+  }
+}
+
+void Server::refuse(Connection& c, std::uint64_t re, const std::string& why) {
+  log("server: " + c.name() + ": refused frame: " + why);
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.refused;
+  }
+  send(c, FrameType::kReply, {{"re", re}, {"ok", false}, {"refused", why}, {"error", why}});
+  if (++c.refusals >= opt_.max_refusals && !c.closing) {
+    log("server: " + c.name() + ": closing after " + std::to_string(c.refusals) +
+        " refused frames");
+    c.closing = true;
+    c.closing_since = now();
+  }
+}
+
+void Server::send(Connection& c, FrameType type, const nlohmann::json& payload) {
+  send_text(c, type, dump_payload(payload), false);
+}
+
+void Server::send_text(Connection& c, FrameType type, const std::string& payload, bool droppable) {
+  if (c.dead) return;
+  if (droppable && c.queued() > opt_.max_queued_bytes) {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.telemetry_skipped;
+    return;
+  }
+  if (!droppable && c.queued() > 2 * opt_.max_queued_bytes) {
+    close(c, "not reading: " + std::to_string(c.queued()) + " bytes queued");
+    return;
+  }
+  Frame f;
+  f.type = type;
+  f.link_id = c.link_id;
+  f.counter = ++c.out_counter;
+  f.payload = payload.size() <= kMaxPayloadBytes
+                  ? payload
+                  : dump_payload({{"ok", false}, {"error", "reply too large for one frame"}});
+  const std::vector<std::uint8_t> bytes = encode(opt_.key, f);
+  if (c.out_pos > 0 && c.out_pos >= c.out.size() / 2) {
+    c.out.erase(0, c.out_pos);
+    c.out_pos = 0;
+  }
+  c.out.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+}
+
+void Server::broadcast(const nlohmann::json& telemetry) {
+  nlohmann::json j = telemetry;
+  j["seq"] = ++telemetry_seq_;
+  const std::string text = dump_payload(j);
+  std::uint64_t sent = 0;
+  for (auto& c : connections_) {
+    if (!c->authenticated || c->dead || c->closing) continue;
+    send_text(*c, FrameType::kTelemetry, text, true);
+    ++sent;
+  }
+  std::lock_guard lock(stats_mutex_);
+  stats_.telemetry_frames += sent;
+}
+
+void Server::write_to(Connection& c) {
+  while (c.queued() > 0) {
+    const ssize_t n =
+        ::send(c.fd, c.out.data() + c.out_pos, c.queued(), MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK) return;
+      if (errno == EINTR) continue;
+      close(c, "write failed: " + errno_text());
+      return;
+    }
+    c.out_pos += static_cast<std::size_t>(n);
+  }
+  c.out.clear();
+  c.out_pos = 0;
+}
+
+void Server::close(Connection& c, const std::string& why) {
+  if (c.dead) return;
+  c.dead = true;
+  ::close(c.fd);
+  if (!why.empty()) log("server: " + c.name() + " closed: " + why);
+  if (commander_ == &c) lose_commander(c.name() + ": " + (why.empty() ? "closed" : why), now());
+}
+
+void Server::lose_commander(const std::string& why, double t) {
+  commander_ = nullptr;
+  lost_at_ = t;
+  log("server: command link lost (" + why + "): failsafe: vehicles hover; they land in " +
+      std::to_string(static_cast<int>(opt_.failsafe_land_after_s)) +
+      " s unless a console takes command");
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.links_lost;
+  }
+  try {
+    service_.on_command_link_lost(why);
+  } catch (const std::exception& e) {
+    log(std::string("server: the lost-link failsafe failed inside the service: ") + e.what());
+  }
+  broadcast({{"kind", "failsafe"},
+             {"action", "hover"},
+             {"why", "command link lost: " + why},
+             {"land_in_s", opt_.failsafe_land_after_s}});
+}
+
+void Server::check_timers(double t) {
+  for (auto& c : connections_) {
+    if (c->dead || c->closing) continue;
+    if (!c->authenticated && t - c->opened_at > opt_.auth_timeout_s) {
+      close(*c, "did not authenticate within " + seconds(opt_.auth_timeout_s));
+      std::lock_guard lock(stats_mutex_);
+      ++stats_.closed_idle;
+    }
+  }
+  if (commander_ && t - commander_->last_frame_at > opt_.command_silence_s) {
+    Connection* c = commander_;
+    lose_commander(c->name() + ": silent for more than " + seconds(opt_.command_silence_s), t);
+  }
+  if (lost_at_ >= 0 && t - lost_at_ >= opt_.failsafe_land_after_s) {
+    lost_at_ = -1;
+    log("server: failsafe: no console took command: vehicles land");
+    {
+      std::lock_guard lock(stats_mutex_);
+      ++stats_.failsafe_lands;
+    }
+    try {
+      service_.on_failsafe_timeout();
+    } catch (const std::exception& e) {
+      log(std::string("server: the failsafe landing failed inside the service: ") + e.what());
+    }
+    broadcast({{"kind", "failsafe"}, {"action", "land"}, {"why", "no console took command"}});
+  }
+}
+
+}  // namespace fms::link

@@ -1,0 +1,125 @@
+// The vehicle server's side of the link: a TCP listener (POSIX sockets, one poll loop on its
+// own thread) that authenticates every frame, lets one console command at a time, sends every
+// authenticated console the telemetry, and triggers the lost-link failsafe. What it serves is
+// behind Service, so tests can put a fake behind it.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "link/frame.h"
+
+namespace fms::link {
+
+// What the server serves. handle/snapshot/take_events/failsafe run on the server's thread.
+class Service {
+ public:
+  virtual ~Service() = default;
+  // One request from an authenticated console (an object with "op"); returns the reply
+  // object, {"ok": true, ...} or {"ok": false, "error": "..."}.
+  virtual nlohmann::json handle(const nlohmann::json& request) = 0;
+  // Whether `op` changes anything (then only the commanding console may send it).
+  virtual bool needs_authority(const std::string& op) const = 0;
+  // The status of everything served, sent as telemetry every telemetry period.
+  virtual nlohmann::json snapshot() = 0;
+  // Events since the last call, oldest first, sent as telemetry at once.
+  virtual std::vector<nlohmann::json> take_events() = 0;
+  // The commanding console's link was lost (closed without a release, or silent too long).
+  virtual void on_command_link_lost(const std::string& why) = 0;
+  // No console took command in the failsafe's time after a lost link.
+  virtual void on_failsafe_timeout() = 0;
+  // The server hands over a function the service may call from any thread when it has events,
+  // so that they go out at once rather than at the next telemetry period.
+  virtual void set_wake(std::function<void()> wake) { (void)wake; }
+};
+
+struct ServerOptions {
+  std::string bind = "127.0.0.1";
+  std::uint16_t port = 0;  // 0: any free port; port() tells which
+  Key key{};
+  double telemetry_period_s = 0.1;          // status snapshots at 10 Hz
+  double auth_timeout_s = 10;               // a connection must authenticate within this
+  double command_silence_s = 3;             // the commander is lost after this long without a frame
+  double failsafe_land_after_s = 30;        // hover this long after a lost link, then land
+  std::size_t max_connections = 128;        // more are accepted and closed at once
+  std::size_t max_queued_bytes = 4u << 20;  // per connection: telemetry is skipped beyond it
+  int max_refusals = 8;                     // refused frames before a connection is closed
+  // Where the server's log lines go (refusals, connections, authority, failsafes).
+  std::function<void(const std::string&)> log;
+};
+
+struct ServerStats {
+  std::uint64_t accepted = 0;           // connections accepted
+  std::uint64_t turned_away = 0;        // closed at once: max_connections reached
+  std::uint64_t authenticated = 0;      // connections that sent an accepted frame
+  std::uint64_t commands = 0;           // requests handed to the service
+  std::uint64_t refused = 0;            // frames refused (any reason)
+  std::uint64_t closed_malformed = 0;   // connections closed on an unreadable stream
+  std::uint64_t closed_idle = 0;        // closed for not authenticating in time
+  std::uint64_t telemetry_frames = 0;   // telemetry frames queued, all connections together
+  std::uint64_t telemetry_skipped = 0;  // not queued to a connection that was not reading
+  std::uint64_t links_lost = 0;         // lost-link failsafes triggered
+  std::uint64_t failsafe_lands = 0;     // of which ran out of time and landed
+  std::size_t connections = 0;          // open now
+  bool has_commander = false;
+};
+
+class Server {
+ public:
+  // Binds and listens (throws std::runtime_error naming the address on failure); serving
+  // starts on the server's thread at once.
+  Server(Service& service, ServerOptions options);
+  ~Server();  // stop()
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  std::uint16_t port() const { return port_; }
+  // Stops serving and closes every connection; idempotent.
+  void stop();
+  ServerStats stats() const;
+  // Wakes the poll loop (any thread, async-signal-safe).
+  void wake();
+
+ private:
+  struct Connection;
+  void run();
+  void accept_all(double now);
+  void read_from(Connection& c, double now);
+  void handle_frame(Connection& c, const Frame& frame, double now);
+  void refuse(Connection& c, std::uint64_t re, const std::string& why);
+  void send(Connection& c, FrameType type, const nlohmann::json& payload);
+  void send_text(Connection& c, FrameType type, const std::string& payload, bool droppable);
+  void broadcast(const nlohmann::json& telemetry);
+  void write_to(Connection& c);
+  void close(Connection& c, const std::string& why);
+  void check_timers(double now);
+  void lose_commander(const std::string& why, double now);
+  void log(const std::string& line);
+  double now() const;
+
+  Service& service_;
+  ServerOptions opt_;
+  int listen_fd_ = -1;
+  int wake_pipe_[2] = {-1, -1};
+  std::uint16_t port_ = 0;
+  std::vector<std::unique_ptr<Connection>> connections_;
+  Connection* commander_ = nullptr;
+  double lost_at_ = -1;  // when the failsafe began; < 0 when none is pending
+  double next_telemetry_ = 0;
+  std::uint64_t telemetry_seq_ = 0;
+  mutable std::mutex stats_mutex_;
+  ServerStats stats_;
+  std::atomic<bool> stopping_{false};
+  std::thread thread_;
+};
+
+}  // namespace fms::link

@@ -1,0 +1,1 @@
+fms_add_test(link_test SOURCES frame_test.cpp server_test.cpp LIBS fms_link)
