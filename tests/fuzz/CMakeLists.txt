@@ -22,3 +22,15 @@ else()
   fms_add_test(fuzz_load_replay SOURCES fuzz_load.cpp replay_test.cpp LIBS vcl_compiler)
   target_compile_definitions(fuzz_load_replay PRIVATE FMS_REPLAY_BYTECODE)
 endif()
+
+# fuzz_link_frame: the link's frame parser, the link state and the payload parser on arbitrary
+# bytes (docs/link.md); replayed on well-formed frames, their prefixes and mutants otherwise.
+#   build-fuzz/tests/fuzz/fuzz_link_frame -max_total_time=60 CORPUS_DIR
+if(FMS_FUZZ)
+  add_executable(fuzz_link_frame fuzz_link_frame.cpp)
+  fms_warnings(fuzz_link_frame)
+  target_link_options(fuzz_link_frame PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(fuzz_link_frame PRIVATE fms_link)
+else()
+  fms_add_test(fuzz_link_frame_replay SOURCES fuzz_link_frame.cpp link_replay_test.cpp LIBS fms_link)
+endif()
