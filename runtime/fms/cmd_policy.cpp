@@ -1,8 +1,12 @@
 // fms policy check FILE [--json] [--params FILE] [--kind policy|reward|prior]: loads a script
 // in the sandbox, validates its API and dry-runs it on the probe context, exactly as a swap
-// would. Exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O.
+// would. Without --kind, the kind is told from the table the script returns (act: policy,
+// weight: reward, regions: prior). Exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O.
+#include <algorithm>
 #include <cstdio>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,7 +26,8 @@ const char* kUsage =
     "  Loads FILE in the Lua sandbox, checks the script API and dry-runs it on the probe\n"
     "  context (10x10 grid, uniform belief, pursuers at (1,1) and (10,10)).\n"
     "  --params FILE  JSON object overriding the script's params defaults\n"
-    "  --kind         what FILE is (default policy)\n"
+    "  --kind         what FILE is (default: told from the table it returns: a function\n"
+    "                 'act' makes a policy, 'weight' a reward, 'regions' a prior)\n"
     "  exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O\n";
 
 const char* kind_name(fs::ScriptError::Kind k) {
@@ -75,9 +80,57 @@ std::string params_text(const fs::Params& params) {
 }
 
 struct Options {
-  std::string file, params_file, kind = "policy";
+  std::string file, params_file, kind;  // kind empty: detect it
   bool json = false;
 };
+
+// The kind whose entry function the returned table has. Each kind is loaded in a fresh sandbox
+// (nothing is shared or sent); a kind is ruled out only by the loader's own complaint that its
+// entry is nil, so a syntax error or a bad field of the one kind present is reported as such.
+struct Detected {
+  std::string kind;                      // empty when none or several
+  std::vector<std::string> present;      // entries found
+  std::optional<fs::ScriptError> error;  // the loader's error when no entry decides
+};
+
+Detected detect_kind(const fs::Source& source, const fs::Params& overrides) {
+  struct Candidate {
+    const char* kind;
+    const char* entry;
+    std::function<void()> load;
+  };
+  const Candidate candidates[] = {
+      {"policy", "act", [&] { (void)fs::Policy::load(source, overrides); }},
+      {"reward", "weight", [&] { (void)fs::RewardScript::load(source, overrides); }},
+      {"prior", "regions", [&] { (void)fs::PriorScript::load(source, overrides); }},
+  };
+  Detected d;
+  std::vector<std::string> kinds, messages;
+  for (const Candidate& c : candidates) {
+    try {
+      c.load();
+      messages.emplace_back();
+    } catch (const fs::ScriptError& e) {
+      const std::string absent = std::string("needs a function '") + c.entry + "' (it is nil)";
+      if (e.message().find(absent) != std::string::npos) continue;
+      // Another complaint: about this kind's entry, or about the chunk itself (then every
+      // kind fails alike, below).
+      if (!d.error) d.error = e;
+      messages.push_back(e.location());
+    }
+    kinds.push_back(c.kind);
+    d.present.push_back(c.entry);
+  }
+  const bool chunk_error = kinds.size() == 3 && !messages[0].empty() &&
+                           messages[0] == messages[1] && messages[1] == messages[2];
+  if (chunk_error) {
+    d.present.clear();
+    return d;
+  }
+  if (kinds.size() == 1) d.kind = kinds[0];
+  d.error.reset();
+  return d;
+}
 
 int usage_error(const std::string& message) {
   std::fprintf(stderr, "fms policy: %s\n%s", message.c_str(), kUsage);
@@ -87,7 +140,8 @@ int usage_error(const std::string& message) {
 }  // namespace
 
 int cmd_policy(const std::vector<std::string>& args) {
-  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h")) {
+  const auto is_help = [](const std::string& a) { return a == "--help" || a == "-h"; };
+  if (std::any_of(args.begin(), args.end(), is_help)) {
     std::fputs(kUsage, stdout);
     return kExitOk;
   }
@@ -108,7 +162,7 @@ int cmd_policy(const std::vector<std::string>& args) {
     }
   }
   if (opt.file.empty()) return usage_error("missing FILE");
-  if (opt.kind != "policy" && opt.kind != "reward" && opt.kind != "prior")
+  if (!opt.kind.empty() && opt.kind != "policy" && opt.kind != "reward" && opt.kind != "prior")
     return usage_error("--kind must be policy, reward or prior");
 
   fs::Source source;
@@ -120,6 +174,41 @@ int cmd_policy(const std::vector<std::string>& args) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fms policy: %s\n", e.what());
     return kExitUsage;
+  }
+
+  bool detected = false;
+  if (opt.kind.empty()) {
+    const Detected d = detect_kind(source, overrides);
+    if (d.kind.empty()) {
+      std::string why;
+      if (d.present.empty() && d.error) {
+        why = opt.file + (d.error->line() > 0 ? ":" + std::to_string(d.error->line()) : "") + ": " +
+              d.error->message();
+      } else if (d.present.empty()) {
+        why = opt.file +
+              ": cannot tell the script's kind: the returned table has no function 'act' "
+              "(policy), 'weight' (reward) or 'regions' (prior)";
+      } else {
+        std::string names;
+        for (const std::string& e : d.present) names += (names.empty() ? "'" : ", '") + e + "'";
+        why = opt.file + ": cannot tell the script's kind: the returned table has " + names +
+              "; give --kind";
+      }
+      if (opt.json) {
+        nlohmann::json out = {{"file", opt.file}, {"kind", nullptr}, {"valid", false}};
+        out["error"] = {{"kind", d.error ? kind_name(d.error->kind()) : "api"},
+                        {"line", d.error ? d.error->line() : 0},
+                        {"message", d.error ? d.error->message() : why},
+                        {"text", why}};
+        out["log"] = nlohmann::json::array();
+        std::printf("%s\n", out.dump().c_str());
+      } else {
+        std::fprintf(stderr, "%s\n", why.c_str());
+      }
+      return kExitRejected;
+    }
+    opt.kind = d.kind;
+    detected = true;
   }
 
   std::vector<std::string> log;
@@ -145,6 +234,7 @@ int cmd_policy(const std::vector<std::string>& args) {
   nlohmann::json out;
   out["file"] = opt.file;
   out["kind"] = opt.kind;
+  out["kind_detected"] = detected;
   std::string summary;
   try {
     if (opt.kind == "policy") {

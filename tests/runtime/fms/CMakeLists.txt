@@ -1,0 +1,4 @@
+# The fms tool's own behaviour: every subcommand answers --help; policy check's kind detection.
+add_test(NAME fms_help COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/help_test.sh $<TARGET_FILE:fms>)
+add_test(NAME fms_policy_kind
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/policy_kind_test.sh $<TARGET_FILE:fms> ${PROJECT_SOURCE_DIR})
