@@ -96,6 +96,7 @@ Server::Server(Service& service, ServerOptions options)
     ::close(listen_fd_);
     throw std::runtime_error("cannot create the server's wake pipe: " + errno_text());
   }
+  answers_->wake_fd = wake_pipe_[1];
   service_.set_wake([this] { wake(); });
   thread_ = std::thread([this] { run(); });
 }
@@ -112,6 +113,10 @@ void Server::stop() {
   wake();
   if (thread_.joinable()) thread_.join();
   service_.set_wake({});
+  {
+    std::lock_guard lock(answers_->mutex);
+    answers_->wake_fd = -1;
+  }
   for (auto& c : connections_) ::close(c->fd);
   connections_.clear();
   ::close(listen_fd_);
@@ -173,6 +178,7 @@ void Server::run() {
     }
     if (fds[0].revents & POLLIN) accept_all(t);
 
+    send_replies();
     for (nlohmann::json& e : service_.take_events()) broadcast(e);
     if (t >= next_telemetry_) {
       next_telemetry_ = t + opt_.telemetry_period_s;
@@ -357,18 +363,45 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
                                            " commands ('take' takes command authority)"
                                      : std::string("; 'take' takes command authority"))}});
   } else {
-    nlohmann::json j;
-    try {
-      j = service_.handle(*request);
-    } catch (const std::exception& e) {
-      log("server: " + c.name() + ": '" + op + "' failed inside the service: " + e.what());
-      j = {{"ok", false}, {"error", std::string("internal error: ") + e.what()}};
-    }
     {
       std::lock_guard lock(stats_mutex_);
       ++stats_.commands;
     }
-    reply(std::move(j));
+    // The reply goes out from this thread in send_replies(), whichever thread gave it.
+    auto answered = std::make_shared<std::atomic<bool>>(false);
+    const Respond respond = [box = answers_, link = c.link_id, re = frame.counter,
+                             answered](nlohmann::json j) {
+      if (answered->exchange(true)) return;
+      std::lock_guard lock(box->mutex);
+      if (box->wake_fd < 0) return;
+      box->list.push_back({link, re, std::move(j)});
+      const char b = 1;
+      [[maybe_unused]] const ssize_t n = ::write(box->wake_fd, &b, 1);
+    };
+    try {
+      service_.handle(*request, respond);
+    } catch (const std::exception& e) {
+      log("server: " + c.name() + ": '" + op + "' failed inside the service: " + e.what());
+      respond({{"ok", false}, {"error", std::string("internal error: ") + e.what()}});
+    }
+    send_replies();
+  }
+}
+
+void Server::send_replies() {
+  std::vector<Answer> answers;
+  {
+    std::lock_guard lock(answers_->mutex);
+    answers.swap(answers_->list);
+  }
+  for (Answer& a : answers) {
+    // The console may have gone meanwhile: then the answer has nobody to go to.
+    for (auto& c : connections_) {
+      if (c->link_id != a.link_id || c->dead) continue;
+      a.reply["re"] = a.re;
+      send(*c, FrameType::kReply, a.reply);
+      break;
+    }
   }
 }
 

@@ -20,13 +20,17 @@
 
 namespace fms::link {
 
+// How a service answers one request: with the reply object, {"ok": true, ...} or
+// {"ok": false, "error": "..."}, exactly once, from any thread, at once or later (a request
+// that waits for the vehicles must not hold up the server's thread).
+using Respond = std::function<void(nlohmann::json reply)>;
+
 // What the server serves. handle/snapshot/take_events/failsafe run on the server's thread.
 class Service {
  public:
   virtual ~Service() = default;
-  // One request from an authenticated console (an object with "op"); returns the reply
-  // object, {"ok": true, ...} or {"ok": false, "error": "..."}.
-  virtual nlohmann::json handle(const nlohmann::json& request) = 0;
+  // One request from an authenticated console (an object with "op").
+  virtual void handle(const nlohmann::json& request, Respond respond) = 0;
   // Whether `op` changes anything (then only the commanding console may send it).
   virtual bool needs_authority(const std::string& op) const = 0;
   // The status of everything served, sent as telemetry every telemetry period.
@@ -105,6 +109,7 @@ class Server {
   void lose_commander(const std::string& why, double now);
   void log(const std::string& line);
   double now() const;
+  void send_replies();
 
   Service& service_;
   ServerOptions opt_;
@@ -118,6 +123,19 @@ class Server {
   std::uint64_t telemetry_seq_ = 0;
   mutable std::mutex stats_mutex_;
   ServerStats stats_;
+  struct Answer {
+    std::uint32_t link_id;
+    std::uint64_t re;
+    nlohmann::json reply;
+  };
+  // Replies the service gave, from any thread; shared with the Respond functions, which may
+  // outlive the server (they then drop their reply).
+  struct Answers {
+    std::mutex mutex;
+    std::vector<Answer> list;
+    int wake_fd = -1;  // -1 once the server has stopped
+  };
+  std::shared_ptr<Answers> answers_ = std::make_shared<Answers>();
   std::atomic<bool> stopping_{false};
   std::thread thread_;
 };

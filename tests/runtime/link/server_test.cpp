@@ -49,7 +49,18 @@ bool eventually(const std::function<bool()>& pred, double limit_s = 10) {
 // A service with one number in it: "get" reads it, "set" changes it (needs authority).
 class FakeService : public fl::Service {
  public:
-  json handle(const json& request) override {
+  void handle(const json& request, fl::Respond respond) override {
+    if (request["op"] == "later") {
+      // Answers from another thread, after a while, as a service waiting on the vehicles does.
+      std::thread([respond, v = request.value("value", 0)] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        respond({{"ok", true}, {"later", v}});
+      }).detach();
+      return;
+    }
+    respond(answer(request));
+  }
+  json answer(const json& request) {
     std::lock_guard lock(mutex);
     const std::string op = request["op"];
     if (op == "get") return {{"ok", true}, {"value", value}};
@@ -245,6 +256,9 @@ TEST_F(LinkServer, AuthenticatedRoundTrip) {
   r = c.call({{"op", "throw"}});
   EXPECT_EQ(r["ok"], false);
   EXPECT_EQ(r["error"], "internal error: boom");
+  r = c.call({{"op", "later"}, {"value", 3}});
+  EXPECT_EQ(r["later"], 3);
+  EXPECT_EQ(c.call({{"op", "get"}})["value"], 42);
   EXPECT_TRUE(log.has("authenticated"));
   c.close(true);
   EXPECT_TRUE(eventually([&] { return log.has("released command authority"); }));
@@ -381,9 +395,15 @@ TEST_F(LinkServer, AnIdleClientIsClosedAndBlocksNobody) {
 }
 
 TEST_F(LinkServer, MoreConnectionsThanServedAreTurnedAway) {
+  // Idle connections must stay open for this one, however slowly the machine connects them.
+  fl::ServerOptions o = fast_options(log);
+  o.auth_timeout_s = 60;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
   std::vector<std::unique_ptr<RawPeer>> peers;
   for (int i = 0; i < 140; ++i) peers.push_back(std::make_unique<RawPeer>(port()));
-  EXPECT_TRUE(eventually([&] { return server->stats().turned_away >= 12; }));
+  EXPECT_TRUE(eventually([&] { return server->stats().turned_away >= 12; }))
+      << "accepted " << server->stats().accepted << ", open " << server->stats().connections;
   peers.clear();
   EXPECT_TRUE(eventually([&] { return server->stats().connections == 0; }));
   expect_alive();
