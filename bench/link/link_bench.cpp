@@ -1,0 +1,225 @@
+// link_bench [--json] [--calls N] [--clients N] [--seconds S]: measures the link on loopback.
+//  1. Command round trip: one commanding console sends N requests one after the other and
+//     waits for each reply (frame, HMAC both ways, TCP, the server's poll loop); median and
+//     99th percentile, for a link-level ping and for a request the service answers.
+//  2. Fan-out: N telemetry consoles attached while the server sends its snapshot at 10 Hz and
+//     an event stream; how many messages each got, gaps in the server's sequence, and the
+//     round trip measured again meanwhile.
+// The service behind the server answers at once (this measures the link, not the vehicles).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "link/client.h"
+#include "link/server.h"
+
+namespace fl = fms::link;
+using nlohmann::json;
+
+namespace {
+
+class EchoService : public fl::Service {
+ public:
+  void handle(const json& request, fl::Respond respond) override {
+    respond({{"ok", true}, {"echo", request.value("n", 0)}});
+  }
+  bool needs_authority(const std::string& op) const override { return op != "echo"; }
+  json snapshot() override {
+    // About the size of a two-vehicle status snapshot.
+    json vehicles = json::array();
+    for (int i = 0; i < 2; ++i)
+      vehicles.push_back({{"name", "uav" + std::to_string(i + 1)},
+                          {"state", "running"},
+                          {"mode", "FlyTo"},
+                          {"line", 12},
+                          {"position", {10.25, -3.5, -8.0}},
+                          {"velocity", {2.0, 0.1, 0.0}},
+                          {"heading_deg", 45.0},
+                          {"t", 12.35}});
+    return {{"kind", "status"}, {"vehicles", vehicles}};
+  }
+  std::vector<json> take_events() override {
+    std::lock_guard lock(mutex_);
+    return std::exchange(events_, {});
+  }
+  void on_command_link_lost(const std::string&) override {}
+  void on_failsafe_timeout() override {}
+  void set_wake(std::function<void()> wake) override {
+    std::lock_guard lock(mutex_);
+    wake_ = std::move(wake);
+  }
+  void push(json e) {
+    std::lock_guard lock(mutex_);
+    events_.push_back(std::move(e));
+    if (wake_) wake_();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<json> events_;
+  std::function<void()> wake_;
+};
+
+struct Stats {
+  double median_ms = 0, p99_ms = 0, max_ms = 0;
+};
+
+Stats round_trips(fl::Client& c, int calls, const char* op) {
+  std::vector<double> ms;
+  ms.reserve(static_cast<std::size_t>(calls));
+  for (int i = 0; i < calls; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const json r = c.call({{"op", op}, {"n", i}});
+    const auto t1 = std::chrono::steady_clock::now();
+    if (!r.value("ok", false)) {
+      std::fprintf(stderr, "link_bench: %s refused: %s\n", op, r.dump().c_str());
+      std::exit(1);
+    }
+    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  Stats s;
+  s.median_ms = ms[ms.size() / 2];
+  s.p99_ms = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+  s.max_ms = ms.back();
+  return s;
+}
+
+json to_json(const Stats& s) {
+  return {{"median_ms", s.median_ms}, {"p99_ms", s.p99_ms}, {"max_ms", s.max_ms}};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bool as_json = false;
+  int calls = 2000, clients = 50;
+  double seconds = 5;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json") {
+      as_json = true;
+    } else if (a == "--calls" && i + 1 < argc) {
+      calls = std::max(10, std::atoi(argv[++i]));
+    } else if (a == "--clients" && i + 1 < argc) {
+      clients = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--seconds" && i + 1 < argc) {
+      seconds = std::max(1.0, std::atof(argv[++i]));
+    } else {
+      std::fprintf(stderr, "usage: link_bench [--json] [--calls N] [--clients N] [--seconds S]\n");
+      return a == "--help" ? 0 : 2;
+    }
+  }
+  fl::Key key{};
+  for (std::size_t i = 0; i < key.size(); ++i) key[i] = static_cast<std::uint8_t>(i * 13 + 5);
+  EchoService service;
+  fl::ServerOptions so;
+  so.key = key;
+  fl::Server server(service, so);
+  fl::ClientOptions co;
+  co.port = server.port();
+  co.key = key;
+  fl::Client commander(co);
+
+  (void)round_trips(commander, 100, "echo");  // warm up
+  const Stats ping = round_trips(commander, calls, "ping");
+  const Stats echo = round_trips(commander, calls, "echo");
+
+  struct Seen {
+    std::atomic<std::uint64_t> messages{0}, gaps{0}, last{0};
+  };
+  std::vector<std::unique_ptr<Seen>> seen;
+  std::vector<std::unique_ptr<fl::Client>> watchers;
+  for (int i = 0; i < clients; ++i) {
+    seen.push_back(std::make_unique<Seen>());
+    fl::ClientOptions wo = co;
+    wo.command = false;
+    wo.on_telemetry = [s = seen.back().get()](const json& j) {
+      const std::uint64_t seq = j.value("seq", std::uint64_t{0});
+      const std::uint64_t last = s->last.exchange(seq);
+      if (last != 0 && seq != last + 1) ++s->gaps;
+      ++s->messages;
+    };
+    watchers.push_back(std::make_unique<fl::Client>(wo));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto end = t0 + std::chrono::duration<double>(seconds);
+  // Events at 20 Hz besides the 10 Hz snapshots, while the commander keeps measuring.
+  std::atomic<bool> done{false};
+  std::thread events([&] {
+    int n = 0;
+    while (!done) {
+      service.push({{"kind", "event"}, {"event", "mode_started"}, {"n", ++n}});
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+  Stats loaded;
+  int loaded_calls = 0;
+  std::vector<Stats> parts;
+  while (std::chrono::steady_clock::now() < end) {
+    parts.push_back(round_trips(commander, 50, "echo"));
+    loaded_calls += 50;
+  }
+  done = true;
+  events.join();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::sort(parts.begin(), parts.end(),
+            [](const Stats& a, const Stats& b) { return a.median_ms < b.median_ms; });
+  loaded.median_ms = parts[parts.size() / 2].median_ms;
+  for (const Stats& p : parts) {
+    loaded.p99_ms = std::max(loaded.p99_ms, p.p99_ms);
+    loaded.max_ms = std::max(loaded.max_ms, p.max_ms);
+  }
+  std::uint64_t min_msgs = ~0ull, max_msgs = 0, gaps = 0;
+  for (const auto& s : seen) {
+    min_msgs = std::min<std::uint64_t>(min_msgs, s->messages);
+    max_msgs = std::max<std::uint64_t>(max_msgs, s->messages);
+    gaps += s->gaps;
+  }
+  const fl::ServerStats st = server.stats();
+  json out = {{"round_trip_ping", to_json(ping)},
+              {"round_trip_request", to_json(echo)},
+              {"calls", calls},
+              {"fanout",
+               {{"clients", clients},
+                {"seconds", elapsed},
+                {"messages_per_client_min", min_msgs},
+                {"messages_per_client_max", max_msgs},
+                {"messages_per_client_per_s", static_cast<double>(min_msgs) / elapsed},
+                {"sequence_gaps", gaps},
+                {"telemetry_skipped", st.telemetry_skipped},
+                {"round_trip_request_meanwhile",
+                 {{"median_of_medians_ms", loaded.median_ms},
+                  {"worst_p99_ms", loaded.p99_ms},
+                  {"max_ms", loaded.max_ms},
+                  {"calls", loaded_calls}}}}}};
+  for (auto& w : watchers) w->close(false);
+  commander.close(true);
+  if (as_json) {
+    std::printf("%s\n", out.dump().c_str());
+  } else {
+    std::printf("round trip, link-level ping:  median %.3f ms, p99 %.3f ms (%d calls)\n",
+                ping.median_ms, ping.p99_ms, calls);
+    std::printf("round trip, service request:  median %.3f ms, p99 %.3f ms\n", echo.median_ms,
+                echo.p99_ms);
+    std::printf(
+        "fan-out to %d consoles for %.1f s: %llu..%llu messages each (%.1f/s), %llu gaps, "
+        "%llu skipped\n",
+        clients, elapsed, static_cast<unsigned long long>(min_msgs),
+        static_cast<unsigned long long>(max_msgs), static_cast<double>(min_msgs) / elapsed,
+        static_cast<unsigned long long>(gaps),
+        static_cast<unsigned long long>(st.telemetry_skipped));
+    std::printf("round trip meanwhile: median %.3f ms, worst p99 %.3f ms\n", loaded.median_ms,
+                loaded.p99_ms);
+  }
+  return 0;
+}
