@@ -1,0 +1,13 @@
+# fms_console: the operator console (REPL, scripts, the command set, the link backend) and,
+# where the vehicle host exists, HostService: the command set executed on the host, which
+# `fms repl` runs in-process and `fms serve` puts behind the link.
+pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)
+add_library(fms_console STATIC console.cpp repl.cpp remote.cpp)
+fms_warnings(fms_console)
+target_include_directories(fms_console PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(fms_console PUBLIC fms_link nlohmann_json::nlohmann_json Threads::Threads
+                                  PRIVATE PkgConfig::READLINE)
+if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
+  target_sources(fms_console PRIVATE service.cpp)
+  target_link_libraries(fms_console PUBLIC fms_host PRIVATE fms_script vcl_compiler)
+endif()

@@ -1,0 +1,89 @@
+// The operator console (paper Section 2.4, the human-to-console interface): one command set,
+// typed at a readline prompt or read from a script, executed by a Backend that is either the
+// vehicle host in this process (HostService, service.h) or `fms serve` over the authenticated
+// link (connect()). Every command becomes one request object and its reply one line of output
+// (the reply's "text"), or the reply itself with --json, so both backends print the same.
+#pragma once
+
+#include <cstdio>
+#include <functional>
+#include <istream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace fms::console {
+
+// What executes the console's requests (docs/link.md lists them).
+class Backend {
+ public:
+  virtual ~Backend() = default;
+  // Blocks until the reply; {"ok": false, "error": ...} rather than throwing.
+  virtual nlohmann::json call(const nlohmann::json& request) = 0;
+  // Telemetry (events, status snapshots, authority, failsafe), on a thread of the backend's.
+  virtual void set_telemetry(std::function<void(const nlohmann::json&)> handler) = 0;
+  virtual std::string where() const = 0;  // "in-process" or "HOST:PORT"
+  // Ends the session; a commanding console over the link releases command first.
+  virtual void close() = 0;
+};
+
+// Connects to `fms serve` at HOST:PORT with the key in key_file (as the link checks it).
+// Throws std::runtime_error saying why it could not.
+std::unique_ptr<Backend> connect(const std::string& host_port, const std::string& key_file,
+                                 bool command);
+
+struct CommandInfo {
+  const char* name;
+  const char* usage;
+  const char* help;
+};
+// Every console command, in the order `help` lists them.
+const std::vector<CommandInfo>& command_table();
+// The VCL words completed after vcl/insert/replace.
+const std::vector<std::string>& vcl_keywords();
+
+struct ConsoleOptions {
+  bool json = false;         // one JSON object per result
+  bool keep_going = false;   // a script runs on after a failed command
+  std::string history_file;  // interactive: where the history is kept (empty: none)
+  std::FILE* out = stdout;
+};
+
+class Console {
+ public:
+  Console(Backend& backend, ConsoleOptions options);
+  ~Console();
+  // Executes one line; prints its one line of output; returns false if the command failed.
+  // Sets quit() on `quit`.
+  bool execute(const std::string& line);
+  bool quit() const { return quit_; }
+  // Non-interactive: every line of `in` (blank lines and # comments skipped). Exit status:
+  // 0 all succeeded, 1 a command failed (the script stops there unless keep_going).
+  int run_script(std::istream& in);
+  // Interactive, with GNU readline: history, completion, help. Exit status as run_script.
+  int run_interactive();
+  std::string prompt();
+  const std::string& selected() const { return selected_; }
+
+ private:
+  bool run_watch(double seconds, bool interactive);
+  void print(const nlohmann::json& reply);
+  void on_telemetry(const nlohmann::json& j);
+  nlohmann::json local(const std::string& command, const std::vector<std::string>& words,
+                       const std::string& rest);
+
+  Backend& backend_;
+  ConsoleOptions opt_;
+  std::string selected_;
+  bool quit_ = false;
+  bool interactive_ = false;
+  std::mutex telemetry_mutex_;
+  std::FILE* log_ = nullptr;  // `log FILE`: events as JSON lines
+  std::string log_name_;
+  bool watching_ = false;
+  std::uint64_t watch_lines_ = 0;
+};
+
+}  // namespace fms::console

@@ -1,0 +1,73 @@
+// The console's backend over the authenticated link (docs/link.md): the same requests, sent to
+// `fms serve`.
+#include <stdexcept>
+
+#include "console/console.h"
+#include "link/client.h"
+#include "link/key.h"
+
+namespace fms::console {
+
+namespace {
+
+class RemoteBackend : public Backend {
+ public:
+  RemoteBackend(link::ClientOptions options, std::string where) : where_(std::move(where)) {
+    options.on_telemetry = [this](const nlohmann::json& j) {
+      std::lock_guard lock(mutex_);
+      if (handler_) handler_(j);
+    };
+    client_ = std::make_unique<link::Client>(std::move(options));
+  }
+  ~RemoteBackend() override { RemoteBackend::close(); }
+
+  nlohmann::json call(const nlohmann::json& request) override {
+    try {
+      // A wait may last as long as a mission; its reply comes when the vehicle is done.
+      const bool waits = request.value("op", std::string()) == "wait";
+      return client_->call(request, waits ? 24 * 3600.0 : 60.0);
+    } catch (const link::LinkError& e) {
+      return {{"ok", false}, {"error", e.what()}};
+    }
+  }
+  void set_telemetry(std::function<void(const nlohmann::json&)> handler) override {
+    std::lock_guard lock(mutex_);
+    handler_ = std::move(handler);
+  }
+  std::string where() const override { return where_; }
+  void close() override {
+    if (client_) client_->close(/*release=*/true);
+  }
+  const link::Client& client() const { return *client_; }
+
+ private:
+  std::string where_;
+  std::mutex mutex_;
+  std::function<void(const nlohmann::json&)> handler_;
+  std::unique_ptr<link::Client> client_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> connect(const std::string& host_port, const std::string& key_file,
+                                 bool command) {
+  const auto colon = host_port.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == host_port.size())
+    throw std::runtime_error("--connect wants HOST:PORT, not '" + host_port + "'");
+  link::ClientOptions o;
+  o.host = host_port.substr(0, colon);
+  int port = 0;
+  try {
+    port = std::stoi(host_port.substr(colon + 1));
+  } catch (const std::exception&) {
+  }
+  if (port <= 0 || port > 65535)
+    throw std::runtime_error("--connect: '" + host_port.substr(colon + 1) + "' is not a port");
+  o.port = static_cast<std::uint16_t>(port);
+  o.key = link::load_key(key_file);
+  o.command = command;
+  auto backend = std::make_unique<RemoteBackend>(std::move(o), host_port);
+  return backend;
+}
+
+}  // namespace fms::console

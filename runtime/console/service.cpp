@@ -1,0 +1,663 @@
+#include "console/service.h"
+
+#include <cmath>
+#include <cstdio>
+#include <future>
+#include <numbers>
+#include <optional>
+#include <regex>
+#include <stdexcept>
+
+#include "bytecode/bytecode.h"
+#include "compiler/compiler.h"
+#include "script_host.h"
+
+namespace fms::console {
+
+using nlohmann::json;
+namespace fs = fms::script;
+
+struct HostService::Slot {
+  std::optional<bytecode::Program> loaded;
+  std::string loaded_file;
+  std::size_t loaded_instructions = 0;
+  std::unique_ptr<fs::PolicySlot> policy;
+  std::unique_ptr<fs::RewardScript> reward;
+  std::unique_ptr<fs::PriorScript> prior;
+};
+
+namespace {
+
+json fail(const std::string& why) {
+  return {{"ok", false}, {"error", why}};
+}
+
+std::string fixed(double v, int decimals = 1) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals,
+                std::abs(v) < 0.5 * std::pow(10, -decimals) ? 0.0 : v);
+  return buf;
+}
+
+// Heading in whole degrees, 0..359 (359.7 is shown as 0, not 360).
+double degrees(double rad) {
+  double d = std::round(rad * 180.0 / std::numbers::pi);
+  d = std::fmod(d, 360.0);
+  if (d < 0) d += 360.0;
+  return d == 0 ? 0.0 : d;
+}
+
+bool flying_state(vm::RunState s) {
+  return s == vm::RunState::kRunning;
+}
+
+bool done_state(vm::RunState s) {
+  return s == vm::RunState::kIdle || s == vm::RunState::kHolding || s == vm::RunState::kEmpty;
+}
+
+std::string event_name(vm::EventKind k) {
+  switch (k) {
+    case vm::EventKind::kModeStarted:
+      return "started";
+    case vm::EventKind::kModeFinished:
+      return "done";
+    case vm::EventKind::kModeFailed:
+      return "failed";
+    case vm::EventKind::kModeTimedOut:
+      return "timeout";
+    case vm::EventKind::kModePreempted:
+      return "preempted";
+    case vm::EventKind::kFailsafe:
+      return "failsafe";
+    case vm::EventKind::kPaused:
+      return "paused";
+    case vm::EventKind::kResumed:
+      return "resumed";
+    case vm::EventKind::kAborted:
+      return "aborted";
+    case vm::EventKind::kCommandsQueued:
+      return "queued";
+    case vm::EventKind::kMissionComplete:
+      return "mission complete";
+  }
+  return "event";
+}
+
+// VCL errors as one line (what the console prints) and in full (source line and caret).
+json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
+                       std::string_view source, const std::string& fallback) {
+  std::string line, full;
+  json list = json::array();
+  std::size_t errors = 0;
+  for (const compiler::Diagnostic& d : diagnostics) {
+    if (d.severity != compiler::Severity::kError) continue;
+    ++errors;
+    if (line.empty())
+      line = d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.col) +
+             ": error: " + d.message;
+    full += compiler::format_diagnostic(d, source) + "\n";
+    list.push_back({{"file", d.file}, {"line", d.line}, {"col", d.col}, {"message", d.message}});
+  }
+  if (line.empty()) line = fallback.empty() ? "rejected" : fallback;
+  if (errors > 1) line += " (and " + std::to_string(errors - 1) + " more)";
+  json r = fail(line);
+  r["diagnostics"] = list;
+  if (!full.empty()) r["diagnostics_text"] = full;
+  return r;
+}
+
+std::string from_hex(const std::string& hex, bool& ok) {
+  std::string out;
+  ok = hex.size() % 2 == 0;
+  for (std::size_t i = 0; ok && i < hex.size(); i += 2) {
+    const auto v = [](char c) {
+      return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+    };
+    const int hi = v(hex[i]), lo = v(hex[i + 1]);
+    if (hi < 0 || lo < 0) ok = false;
+    out.push_back(static_cast<char>(hi << 4 | lo));
+  }
+  return out;
+}
+
+}  // namespace
+
+HostService::HostService(host::VehicleHost& host, ServiceOptions options)
+    : host_(host), opt_(options) {
+  host_.add_observer(this);
+  worker_ = std::thread([this] { work(); });
+  runner_ = std::jthread([this](std::stop_token stop) {
+    host::RunOptions run;
+    run.speed = opt_.speed;
+    run.max_time_s = 1e12;
+    run.stop_when_done = false;
+    host_.run(run, stop);
+  });
+  // The vehicles given have joined the world once two ticks are done: from then on every
+  // status is a flying vehicle's, not a placeholder.
+  std::unique_lock lock(mutex_);
+  changed_.wait_for(lock, std::chrono::seconds(30), [this] { return ticks_.load() >= 2; });
+}
+
+HostService::~HostService() {
+  runner_.request_stop();
+  if (runner_.joinable()) runner_.join();
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  changed_.notify_all();
+  if (worker_.joinable()) worker_.join();
+  host_.remove_observer(this);
+}
+
+void HostService::on_event(const host::VehicleHost&, std::size_t vehicle, const vm::Event& e) {
+  json j = event_json(vehicle, e);
+  std::function<void()> wake;
+  {
+    std::lock_guard lock(mutex_);
+    events_.push_back(std::move(j));
+    while (events_.size() > opt_.max_events) {
+      events_.pop_front();
+      ++events_dropped_;
+    }
+    wake = wake_;
+  }
+  if (wake) wake();
+  changed_.notify_all();
+}
+
+void HostService::after_tick(const host::VehicleHost& host) {
+  time_s_ = host.time_s();
+  ++ticks_;
+  changed_.notify_all();
+}
+
+json HostService::event_json(std::size_t vehicle, const vm::Event& e) const {
+  const std::string name = host_.name(vehicle);
+  const std::string what = event_name(e.kind);
+  std::string text = "[" + name + "] " + fixed(e.t, 2) + " s";
+  if (e.line > 0) text += "  line " + std::to_string(e.line);
+  if (!e.command.empty()) text += "  " + e.command;
+  text += "  " + what;
+  if (e.kind == vm::EventKind::kModeFinished) text += ", max error " + fixed(e.max_err_m, 2) + " m";
+  if (!e.message.empty()) text += ": " + e.message;
+  return {{"kind", "event"},      {"vehicle", name},
+          {"event", what},        {"t", e.t},
+          {"line", e.line},       {"command", e.command},
+          {"message", e.message}, {"max_err_m", e.max_err_m},
+          {"source", e.source},   {"text", text}};
+}
+
+json HostService::status_json(std::size_t i) const {
+  const vm::Status s = host_.status(i);
+  const std::string name = host_.name(i);
+  const std::string state = vm::to_string(s.state);
+  json j = {{"ok", true},
+            {"vehicle", name},
+            {"state", state},
+            {"mode", s.mode},
+            {"command", s.command},
+            {"line", s.line},
+            {"progress", s.progress},
+            {"t", s.t},
+            {"position", {s.position.x(), s.position.y(), s.position.z()}},
+            {"velocity", {s.velocity.x(), s.velocity.y(), s.velocity.z()}},
+            {"altitude_m", -s.position.z()},
+            {"heading_deg", degrees(s.heading)},
+            {"queued", s.queued_instructions},
+            {"failsafe", vm::to_string(s.last_failsafe)}};
+  std::string text = name + ": " + state;
+  if (*s.mode) text += " " + std::string(s.mode);
+  if (*s.command && s.line > 0)
+    text += " (" + std::string(s.command) + " line " + std::to_string(s.line) + ", " +
+            std::to_string(static_cast<int>(s.progress * 100 + 0.5)) + "%)";
+  text += ", N " + fixed(s.position.x()) + " E " + fixed(s.position.y()) + " alt " +
+          fixed(-s.position.z()) + " m, heading " + fixed(degrees(s.heading), 0) + " deg, " +
+          std::to_string(s.queued_instructions) + " queued";
+  if (s.last_failsafe != vm::Failsafe::kNone)
+    text += ", last failsafe " + std::string(vm::to_string(s.last_failsafe));
+  text += ", t " + fixed(s.t) + " s";
+  j["text"] = text;
+  return j;
+}
+
+bool HostService::needs_authority(const std::string& op) const {
+  return !(op == "vehicles" || op == "status" || op == "wait");
+}
+
+json HostService::snapshot() {
+  json vehicles = json::array();
+  for (std::size_t i = 0; i < host_.vehicle_count(); ++i) vehicles.push_back(status_json(i));
+  for (json& v : vehicles) v.erase("ok");
+  return {{"kind", "status"}, {"t", time_s_.load()}, {"vehicles", vehicles}};
+}
+
+std::vector<json> HostService::take_events() {
+  std::lock_guard lock(mutex_);
+  std::vector<json> out(std::make_move_iterator(events_.begin()),
+                        std::make_move_iterator(events_.end()));
+  events_.clear();
+  return out;
+}
+
+void HostService::set_wake(std::function<void()> wake) {
+  std::lock_guard lock(mutex_);
+  wake_ = std::move(wake);
+}
+
+void HostService::on_command_link_lost(const std::string& why) {
+  (void)why;
+  for (std::size_t i = 0; i < host_.vehicle_count(); ++i)
+    if (flying_state(host_.status(i).state)) host_.pause(i);
+}
+
+void HostService::on_failsafe_timeout() {
+  for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
+    const vm::Status s = host_.status(i);
+    if (-s.position.z() < 0.3) continue;  // on the ground already
+    // The rest of the mission (suspended by the pause) gives way to a Land, flown at once.
+    if (host_.submit_vcl(i, "Land", vm::Placement::kReplaceRest, "<failsafe>").ok &&
+        s.state == vm::RunState::kPaused)
+      host_.resume(i);
+  }
+}
+
+std::size_t HostService::vehicle_index(const json& request, std::string& error) const {
+  const std::string name = request.value("vehicle", std::string());
+  if (name.empty()) {
+    error = "no vehicle given";
+    return 0;
+  }
+  const std::optional<std::size_t> i = host_.find(name);
+  if (!i) error = "no vehicle '" + name + "'";
+  return i.value_or(0);
+}
+
+HostService::Slot& HostService::slot(std::size_t vehicle) {
+  std::lock_guard lock(mutex_);
+  auto& s = slots_[vehicle];
+  if (!s) s = std::make_unique<Slot>();
+  return *s;
+}
+
+void HostService::answer_when_applied(std::function<json()> reply, link::Respond respond) {
+  // A command is applied at the start of the vehicle's next tick; the tick in progress when
+  // it was issued may have begun before it. Two completed ticks later it has been applied.
+  const std::uint64_t applied_at = ticks_.load() + 2;
+  wait_for([this, applied_at] { return ticks_.load() >= applied_at; }, std::move(reply), 60,
+           "the host did not apply the command within 60 s", std::move(respond));
+}
+
+void HostService::wait_for(std::function<bool()> ready, std::function<json()> reply, double limit_s,
+                           std::string timeout_error, link::Respond respond) {
+  {
+    std::lock_guard lock(mutex_);
+    waiters_.push_back({std::move(ready), std::move(reply), time_s_.load() + limit_s,
+                        std::move(timeout_error), std::move(respond)});
+  }
+  changed_.notify_all();
+}
+
+void HostService::work() {
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    changed_.wait_for(lock, std::chrono::milliseconds(50));
+    std::vector<Waiter> due;
+    for (auto it = waiters_.begin(); it != waiters_.end();) {
+      if (it->ready() || time_s_.load() >= it->give_up_at_s) {
+        due.push_back(std::move(*it));
+        it = waiters_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    if (due.empty()) continue;
+    lock.unlock();
+    for (Waiter& w : due) w.respond(w.ready() ? w.reply() : fail(w.timeout_error));
+    lock.lock();
+  }
+  for (Waiter& w : waiters_) w.respond(fail("the vehicle host stopped"));
+  waiters_.clear();
+}
+
+void HostService::handle(const json& request, link::Respond respond) {
+  json r;
+  try {
+    r = dispatch(request, respond);
+  } catch (const std::exception& e) {
+    r = fail(std::string("internal error: ") + e.what());
+  }
+  if (!r.is_null()) respond(std::move(r));
+}
+
+json HostService::call(const json& request) {
+  auto promise = std::make_shared<std::promise<json>>();
+  std::future<json> reply = promise->get_future();
+  handle(request, [promise](json j) { promise->set_value(std::move(j)); });
+  return reply.get();
+}
+
+// Returns the reply, or null when `respond` was handed on to answer later.
+json HostService::dispatch(const json& request, link::Respond& respond) {
+  const std::string op = request.value("op", std::string());
+  if (op == "vehicles") {
+    json list = json::array();
+    std::string text;
+    for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
+      const vm::Status s = host_.status(i);
+      list.push_back(
+          {{"name", host_.name(i)}, {"state", vm::to_string(s.state)}, {"mode", s.mode}});
+      text += (text.empty() ? "" : "; ") + host_.name(i) + " " + vm::to_string(s.state) +
+              (*s.mode ? " " + std::string(s.mode) : "");
+    }
+    return {{"ok", true}, {"vehicles", list}, {"text", text.empty() ? "no vehicles" : text}};
+  }
+  if (op == "spawn") {
+    const std::string name = request.value("name", std::string());
+    static const std::regex kName("[A-Za-z][A-Za-z0-9_-]{0,31}");
+    if (!std::regex_match(name, kName))
+      return fail("spawn: '" + name +
+                  "' is not a vehicle name (a letter, then letters, digits, _ or -; at most 32)");
+    if (host_.find(name)) return fail("spawn: there is a vehicle '" + name + "' already");
+    host::VehicleSpec spec;
+    spec.name = name;
+    const json at = request.value("at", json::array({0.0, 0.0}));
+    if (!at.is_array() || at.size() != 2 || !at[0].is_number() || !at[1].is_number())
+      return fail("spawn: 'at' must be [north, east]");
+    spec.start = {at[0].get<double>(), at[1].get<double>()};
+    try {
+      host_.add_vehicle(std::move(spec));
+    } catch (const std::invalid_argument& e) {
+      return fail(std::string("spawn: ") + e.what());
+    }
+    const std::string where = fixed(at[0].get<double>()) + "," + fixed(at[1].get<double>());
+    answer_when_applied(
+        [name, where] {
+          return json{{"ok", true},
+                      {"vehicle", name},
+                      {"text", "spawned " + name + " on the ground at " + where}};
+        },
+        std::move(respond));
+    return nullptr;
+  }
+
+  std::string error;
+  const std::size_t i = vehicle_index(request, error);
+  if (!error.empty()) return fail(error);
+  const std::string name = host_.name(i);
+  const auto status_reply = [this, i](std::string prefix) {
+    return [this, i, prefix] {
+      json j = status_json(i);
+      const std::string text = j["text"];
+      const std::string own = j["vehicle"].get<std::string>() + ": ";
+      j["text"] = prefix + " -- " + (text.starts_with(own) ? text.substr(own.size()) : text);
+      return j;
+    };
+  };
+
+  if (op == "status") return status_json(i);
+  if (op == "load") {
+    const std::string file = request.value("file", std::string("<console>"));
+    bytecode::Program program;
+    if (request.contains("vclb_hex")) {
+      bool ok = false;
+      const std::string bytes = from_hex(request.value("vclb_hex", std::string()), ok);
+      if (!ok) return fail(file + ": vclb_hex is not hex");
+      const bytecode::LoadResult lr =
+          bytecode::load({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, file);
+      if (!lr.ok) return fail(lr.error);
+      program = lr.program;
+    } else {
+      const std::string text = request.value("vcl", std::string());
+      compiler::CompileOptions options;
+      options.file_name = file;
+      options.profile = host_.profile(i);
+      const vm::Status s = host_.status(i);
+      options.start.x = s.position.x();
+      options.start.y = s.position.y();
+      options.start.z = s.position.z();
+      options.start.heading = s.heading;
+      options.start.airborne = -s.position.z() > 0.3;
+      options.start.position_given = true;
+      const compiler::CompileResult cr = compiler::compile(text, options);
+      if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, file + ": rejected");
+      program = cr.program;
+    }
+    if (const std::string bad = bytecode::verify(program); !bad.empty())
+      return fail(file + ": bad bytecode (" + bad + ")");
+    Slot& sl = slot(i);
+    const std::size_t n = program.code.size();
+    sl.loaded = std::move(program);
+    sl.loaded_file = file;
+    sl.loaded_instructions = n;
+    return {{"ok", true},
+            {"vehicle", name},
+            {"file", file},
+            {"instructions", n},
+            {"text", name + ": loaded " + file + " (" + std::to_string(n) +
+                         " instructions); 'run' flies it"}};
+  }
+  if (op == "run") {
+    Slot& sl = slot(i);
+    if (!sl.loaded) return fail(name + ": nothing loaded ('load FILE' first)");
+    const host::CommandResult cr = host_.load(i, *sl.loaded);
+    if (!cr.ok) return fail(name + ": " + cr.error);
+    answer_when_applied(status_reply(name + ": running " + sl.loaded_file), std::move(respond));
+    return nullptr;
+  }
+  if (op == "pause" || op == "resume" || op == "abort") {
+    const vm::RunState state = host_.status(i).state;
+    if (op == "pause" && state != vm::RunState::kRunning)
+      return fail(name + ": not flying a mission (it is " + vm::to_string(state) + ")");
+    if (op == "resume" && state != vm::RunState::kPaused)
+      return fail(name + ": not paused (it is " + vm::to_string(state) + ")");
+    if (op == "pause") host_.pause(i);
+    if (op == "resume") host_.resume(i);
+    if (op == "abort") host_.abort(i);
+    answer_when_applied(status_reply(name + ": " + op + (op == "abort" ? "ed" : "d")),
+                        std::move(respond));
+    return nullptr;
+  }
+  if (op == "land") {
+    const vm::Status s = host_.status(i);
+    if (-s.position.z() < 0.3) return fail(name + ": on the ground already");
+    const host::CommandResult cr =
+        host_.submit_vcl(i, "Land", vm::Placement::kReplaceRest, "<land>");
+    if (!cr.ok) return diagnostics_reply(cr.diagnostics, "Land", name + ": " + cr.error);
+    if (s.state == vm::RunState::kPaused) host_.resume(i);
+    answer_when_applied(status_reply(name + ": landing"), std::move(respond));
+    return nullptr;
+  }
+  if (op == "vcl" || op == "insert" || op == "replace") {
+    const std::string text = request.value("text", std::string());
+    const vm::Placement placement = op == "vcl"      ? vm::Placement::kAppend
+                                    : op == "insert" ? vm::Placement::kInsertNext
+                                                     : vm::Placement::kReplaceRest;
+    const host::CommandResult cr = host_.submit_vcl(i, text, placement, "<" + op + ">");
+    if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, name + ": " + cr.error);
+    const char* how = op == "vcl"      ? "appended"
+                      : op == "insert" ? "inserted next"
+                                       : "replaced the rest";
+    answer_when_applied(status_reply(name + ": " + how), std::move(respond));
+    return nullptr;
+  }
+  if (op == "wait") {
+    if (request.contains("seconds")) {
+      const double s = request.value("seconds", 0.0);
+      if (!(s > 0)) return fail("wait: SECONDS must be positive");
+      const double until = time_s_.load() + s;
+      wait_for([this, until] { return time_s_.load() >= until; },
+               status_reply(name + ": waited " + fixed(s) + " s"), s + 1, "wait: the host stopped",
+               std::move(respond));
+      return nullptr;
+    }
+    if (request.value("until", std::string()) != "done")
+      return fail("wait: give 'done' or SECONDS");
+    // Done: the mission has run out (idle), or an abort or failsafe holds the vehicle, and
+    // nothing is queued.
+    wait_for(
+        [this, i] {
+          const vm::Status s = host_.status(i);
+          return done_state(s.state) && s.queued_instructions == 0;
+        },
+        status_reply(name + ": done"), opt_.max_wait_s,
+        name + ": not done after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
+        std::move(respond));
+    return nullptr;
+  }
+  if (op == "policy" || op == "reward" || op == "prior") {
+    Slot& sl = slot(i);
+    const std::string action = request.value("action", std::string());
+    const fs::Source source{request.value("file", std::string("<console>")),
+                            request.value("text", std::string())};
+    fs::HostHooks hooks;
+    // A policy's fms.vcl text is compiled and checked as a fragment; nothing acts on the policy
+    // until a planner runs it.
+    hooks.vcl_check = [](std::string_view text) {
+      compiler::CompileOptions options;
+      options.file_name = "fms.vcl";
+      options.start.airborne = true;
+      options.fragment = true;
+      options.threads = 1;
+      const compiler::CompileResult r = compiler::compile(text, options);
+      for (const compiler::Diagnostic& d : r.diagnostics)
+        if (d.severity == compiler::Severity::kError)
+          throw std::runtime_error(std::to_string(d.line) + ":" + std::to_string(d.col) +
+                                   ": error: " + d.message);
+    };
+    try {
+      if (op == "reward") {
+        sl.reward = fs::RewardScript::load(source, {}, {}, hooks);
+        return {{"ok", true},
+                {"vehicle", name},
+                {"reward", sl.reward->name()},
+                {"text", name + ": reward '" + sl.reward->name() + "' from " + source.file}};
+      }
+      if (op == "prior") {
+        sl.prior = fs::PriorScript::load(source, {}, {}, hooks);
+        return {{"ok", true},
+                {"vehicle", name},
+                {"prior", sl.prior->name()},
+                {"text", name + ": prior '" + sl.prior->name() + "' from " + source.file}};
+      }
+      if (!sl.policy) sl.policy = std::make_unique<fs::PolicySlot>(fs::Limits{}, hooks);
+      const std::string running = sl.policy->running_name();
+      if (action == "load" || action == "swap") {
+        if (action == "load" && !running.empty())
+          return fail(name + ": policy '" + running +
+                      "' is running ('policy swap FILE' replaces it)");
+        if (action == "swap" && running.empty())
+          return fail(name + ": no policy is running ('policy load FILE' first)");
+        sl.policy->swap(source);
+      } else if (action == "rollback") {
+        if (!sl.policy->rollback()) return fail(name + ": no previous policy to roll back to");
+      } else if (action != "show") {
+        return fail("policy: unknown action '" + action + "'");
+      }
+      const std::string now = sl.policy->running_name(), before = sl.policy->previous_name();
+      std::string text = name + ": policy " + (now.empty() ? "none" : "'" + now + "'");
+      if (!before.empty()) text += ", previous '" + before + "'";
+      text += ", generation " + std::to_string(sl.policy->generation());
+      if (action == "show") {
+        text += "; reward " + (sl.reward ? "'" + sl.reward->name() + "'" : std::string("none"));
+        text += ", prior " + (sl.prior ? "'" + sl.prior->name() + "'" : std::string("none"));
+      }
+      return {{"ok", true},
+              {"vehicle", name},
+              {"policy", now.empty() ? json() : json(now)},
+              {"previous", before.empty() ? json() : json(before)},
+              {"generation", sl.policy->generation()},
+              {"reward", sl.reward ? json(sl.reward->name()) : json()},
+              {"prior", sl.prior ? json(sl.prior->name()) : json()},
+              {"text", text}};
+    } catch (const fs::ScriptError& e) {
+      return fail(e.location());
+    }
+  }
+  return fail("unknown command '" + op + "'");
+}
+
+// --- the in-process backend ----------------------------------------------------------------
+
+namespace {
+
+class LocalBackend : public Backend {
+ public:
+  explicit LocalBackend(HostService& service) : service_(service) {
+    service_.set_wake([this] {
+      std::lock_guard lock(mutex_);
+      woken_ = true;
+      cv_.notify_all();
+    });
+    pump_ = std::jthread([this](std::stop_token stop) { pump(stop); });
+  }
+  ~LocalBackend() override {
+    pump_.request_stop();
+    cv_.notify_all();
+    pump_.join();
+    service_.set_wake({});
+  }
+  nlohmann::json call(const nlohmann::json& request) override {
+    const std::string op = request.value("op", std::string());
+    if (op == "take" || op == "release")
+      return {
+          {"ok", true}, {"commander", true}, {"text", "in-process: this console always commands"}};
+    json r = service_.call(request);
+    // Events the command caused reach the telemetry handler before the next prompt.
+    deliver_events();
+    return r;
+  }
+  void set_telemetry(std::function<void(const nlohmann::json&)> handler) override {
+    std::lock_guard lock(handler_mutex_);
+    handler_ = std::move(handler);
+  }
+  std::string where() const override { return "in-process"; }
+  void close() override {}
+
+ private:
+  void deliver(const json& j) {
+    std::lock_guard lock(handler_mutex_);
+    if (handler_) handler_(j);
+  }
+  void deliver_events() {
+    std::lock_guard lock(deliver_mutex_);
+    for (json& e : service_.take_events()) {
+      e["seq"] = ++seq_;
+      deliver(e);
+    }
+  }
+  void pump(std::stop_token stop) {
+    auto next = std::chrono::steady_clock::now();
+    while (!stop.stop_requested()) {
+      {
+        std::unique_lock lock(mutex_);
+        cv_.wait_until(lock, next, [&] { return woken_ || stop.stop_requested(); });
+        woken_ = false;
+      }
+      deliver_events();
+      if (std::chrono::steady_clock::now() >= next) {
+        next += std::chrono::milliseconds(100);
+        json s = service_.snapshot();
+        std::lock_guard lock(deliver_mutex_);
+        s["seq"] = ++seq_;
+        deliver(s);
+      }
+    }
+  }
+  HostService& service_;
+  std::mutex mutex_, handler_mutex_, deliver_mutex_;
+  std::condition_variable cv_;
+  bool woken_ = false;
+  std::uint64_t seq_ = 0;
+  std::function<void(const nlohmann::json&)> handler_;
+  std::jthread pump_;
+};
+
+}  // namespace
+
+std::unique_ptr<Backend> local_backend(HostService& service) {
+  return std::make_unique<LocalBackend>(service);
+}
+
+}  // namespace fms::console

@@ -1,0 +1,111 @@
+// The console's command set executed on a vehicle host: what `fms repl` runs in-process and
+// what `fms serve` puts behind the link. Requests and replies are JSON objects (docs/link.md);
+// every reply carries "text", the one line the console prints.
+//
+// The host flies on a thread of its own (VehicleHost::run, real time x speed). A command that
+// changes a vehicle answers once the host has applied it (two ticks after it was issued, seen
+// by an observer), and `wait` answers when the vehicle is done, so a script never races the
+// vehicles: `status` after `run` reports the mission running.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "console/console.h"
+#include "host/host.h"
+#include "link/server.h"
+
+namespace fms::script {
+class PolicySlot;
+class RewardScript;
+class PriorScript;
+}  // namespace fms::script
+
+namespace fms::console {
+
+struct ServiceOptions {
+  double speed = 1.0;  // real time x speed; 0: as fast as it computes
+  // A `wait done` gives up after this much simulated time.
+  double max_wait_s = 3600;
+  std::size_t max_events = 10000;  // queued for take_events(); older ones are dropped
+};
+
+class HostService : public link::Service, private host::Observer {
+ public:
+  // Attaches to `host` (no other thread may be running it) and starts flying it.
+  HostService(host::VehicleHost& host, ServiceOptions options);
+  ~HostService() override;  // stops the host's run and the worker
+  HostService(const HostService&) = delete;
+  HostService& operator=(const HostService&) = delete;
+
+  // link::Service
+  void handle(const nlohmann::json& request, link::Respond respond) override;
+  bool needs_authority(const std::string& op) const override;
+  nlohmann::json snapshot() override;
+  std::vector<nlohmann::json> take_events() override;
+  void on_command_link_lost(const std::string& why) override;  // pause what flies
+  void on_failsafe_timeout() override;                         // land what is airborne
+  void set_wake(std::function<void()> wake) override;
+
+  // The same, waiting for the reply (the in-process console).
+  nlohmann::json call(const nlohmann::json& request);
+  std::uint64_t ticks() const { return ticks_.load(); }
+
+ private:
+  struct Slot;  // what the service keeps per vehicle: the loaded mission, the scripts
+  struct Waiter {
+    std::function<bool()> ready;
+    std::function<nlohmann::json()> reply;
+    double give_up_at_s;  // simulated time
+    std::string timeout_error;
+    link::Respond respond;
+  };
+
+  // host::Observer, on the control thread: copy and hand on, nothing more.
+  void on_event(const host::VehicleHost& host, std::size_t vehicle,
+                const vm::Event& event) override;
+  void after_tick(const host::VehicleHost& host) override;
+
+  nlohmann::json dispatch(const nlohmann::json& request, link::Respond& respond);
+  // Answers with reply() once the commands issued so far have been applied.
+  void answer_when_applied(std::function<nlohmann::json()> reply, link::Respond respond);
+  void wait_for(std::function<bool()> ready, std::function<nlohmann::json()> reply, double limit_s,
+                std::string timeout_error, link::Respond respond);
+  void work();
+  std::size_t vehicle_index(const nlohmann::json& request, std::string& error) const;
+  Slot& slot(std::size_t vehicle);
+  nlohmann::json status_json(std::size_t vehicle) const;
+  nlohmann::json event_json(std::size_t vehicle, const vm::Event& e) const;
+
+  host::VehicleHost& host_;
+  ServiceOptions opt_;
+  std::atomic<std::uint64_t> ticks_{0};
+  std::atomic<double> time_s_{0};
+
+  std::mutex mutex_;  // guards everything below
+  std::condition_variable changed_;
+  std::deque<nlohmann::json> events_;
+  std::uint64_t events_dropped_ = 0;
+  std::function<void()> wake_;
+  std::vector<Waiter> waiters_;
+  std::map<std::size_t, std::unique_ptr<Slot>> slots_;
+  bool stopping_ = false;
+
+  std::thread worker_;
+  std::jthread runner_;
+};
+
+// The in-process backend of the console: the service called directly, its telemetry
+// (events at once, a status snapshot ten times a second) delivered as the server would.
+std::unique_ptr<Backend> local_backend(HostService& service);
+
+}  // namespace fms::console

@@ -1,0 +1,178 @@
+// fms serve: the vehicle host behind the authenticated link (docs/link.md). Consoles connect
+// with `fms repl --connect HOST:PORT --key FILE`; one commands at a time, the others watch.
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "console/service.h"
+#include "host/host.h"
+#include "link/key.h"
+#include "link/server.h"
+#include "profile/vehicle_profile.h"
+
+namespace fms {
+
+namespace {
+
+const char* kServeUsage =
+    "usage: fms serve --key FILE [--port P] [--bind ADDR] [--mission FILE]... [--speed X]\n"
+    "                 [--vehicle FILE] [--failsafe-land-after S] [--new-key]\n"
+    "\n"
+    "Hosts simulated vehicles and serves them to operator consoles over TCP, every frame\n"
+    "authenticated with HMAC-SHA256 under the key in FILE (docs/link.md). Prints the address\n"
+    "it listens on, then logs connections, refusals and failsafes on standard error. Runs\n"
+    "until interrupted (Ctrl-C, SIGTERM).\n"
+    "\n"
+    "  --key FILE          the link's key: 64 hex digits, mode 0600 (group/other access refused)\n"
+    "  --new-key           write a new random key to FILE first (refuses to overwrite)\n"
+    "  --port P            TCP port (default 0: any free port; the one bound is printed)\n"
+    "  --bind ADDR         IPv4 address to listen on (default 127.0.0.1, loopback only)\n"
+    "  --mission FILE      a vehicle flying this .vcl/.vclb from the start, named after the\n"
+    "                      file (repeatable); without any, one idle vehicle uav1 at the origin\n"
+    "  --speed X           the world flies at real time x X (default 1)\n"
+    "  --vehicle FILE      the vehicle profile (docs/vehicle-profile.md)\n"
+    "  --failsafe-land-after S  after the commanding console's link is lost the vehicles\n"
+    "                      hover; they land after S seconds unless a console takes command\n"
+    "                      (default 30)\n"
+    "\n"
+    "exit status: 0 stopped by a signal, 1 a mission was rejected, 2 usage or I/O error\n";
+
+int usage_error(const std::string& why) {
+  std::fprintf(stderr, "fms serve: %s\n\n%s", why.c_str(), kServeUsage);
+  return kExitUsage;
+}
+
+void log_line(const std::string& line) {
+  const std::time_t now = std::time(nullptr);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%H:%M:%S", std::gmtime(&now));
+  std::fprintf(stderr, "%s %s\n", stamp, line.c_str());
+}
+
+}  // namespace
+
+int cmd_serve(const std::vector<std::string>& args) {
+  std::string key_file, bind = "127.0.0.1", vehicle_file;
+  std::vector<std::string> missions;
+  int port = 0;
+  double speed = 1.0, land_after = 30;
+  bool new_key = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    const bool has_value = i + 1 < args.size();
+    try {
+      if (a == "--help" || a == "-h") {
+        std::fputs(kServeUsage, stdout);
+        return kExitOk;
+      } else if (a == "--new-key") {
+        new_key = true;
+      } else if (a == "--key" && has_value) {
+        key_file = args[++i];
+      } else if (a == "--bind" && has_value) {
+        bind = args[++i];
+      } else if (a == "--vehicle" && has_value) {
+        vehicle_file = args[++i];
+      } else if (a == "--mission" && has_value) {
+        missions.push_back(args[++i]);
+      } else if (a == "--port" && has_value) {
+        port = std::stoi(args[++i]);
+        if (port < 0 || port > 65535) return usage_error("--port must be 0..65535");
+      } else if (a == "--speed" && has_value) {
+        speed = std::stod(args[++i]);
+        if (!(speed >= 0)) return usage_error("--speed must be 0 or more");
+      } else if (a == "--failsafe-land-after" && has_value) {
+        land_after = std::stod(args[++i]);
+        if (!(land_after >= 0)) return usage_error("--failsafe-land-after must be 0 or more");
+      } else {
+        return usage_error("unknown argument '" + a + "'");
+      }
+    } catch (const std::exception&) {
+      return usage_error(a + " wants a number");
+    }
+  }
+  if (key_file.empty()) return usage_error("--key FILE is required");
+
+  link::ServerOptions so;
+  try {
+    so.key = new_key ? link::write_new_key(key_file) : link::load_key(key_file);
+  } catch (const link::KeyError& e) {
+    std::fprintf(stderr, "fms serve: %s\n", e.what());
+    return kExitUsage;
+  }
+  profile::VehicleProfile profile;
+  if (!vehicle_file.empty()) {
+    profile::ProfileResult p = profile::load_profile(vehicle_file);
+    if (!p.ok) {
+      std::fprintf(stderr, "%s\n", p.error.c_str());
+      return p.io_error ? kExitUsage : kExitRejected;
+    }
+    profile = p.profile;
+  }
+  // Every mission is checked before anything flies.
+  std::vector<host::VehicleSpec> specs;
+  for (const std::string& path : missions) {
+    host::LoadedMission m = host::load_mission(path, profile);
+    if (!m.ok) {
+      for (const auto& d : m.diagnostics)
+        std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, m.source).c_str());
+      if (m.diagnostics.empty()) std::fprintf(stderr, "%s\n", m.error.c_str());
+      return m.io_error ? kExitUsage : kExitRejected;
+    }
+    host::VehicleSpec spec;
+    spec.name = std::filesystem::path(path).stem().string();
+    for (int n = 2; std::any_of(specs.begin(), specs.end(),
+                                [&](const auto& s) { return s.name == spec.name; });
+         ++n)
+      spec.name = std::filesystem::path(path).stem().string() + "-" + std::to_string(n);
+    spec.start = host::default_start(m.program);
+    spec.program = std::move(m.program);
+    spec.profile = profile;
+    specs.push_back(std::move(spec));
+  }
+  if (specs.empty()) {
+    host::VehicleSpec spec;
+    spec.name = "uav1";
+    spec.profile = profile;
+    specs.push_back(std::move(spec));
+  }
+
+  // Signals are taken by sigwait below; every thread started from here on blocks them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  host::VehicleHost host;
+  for (host::VehicleSpec& s : specs) host.add_vehicle(std::move(s));
+  console::ServiceOptions service_options;
+  service_options.speed = speed;
+  console::HostService service(host, service_options);
+  so.bind = bind;
+  so.port = static_cast<std::uint16_t>(port);
+  so.failsafe_land_after_s = land_after;
+  so.log = log_line;
+  std::unique_ptr<link::Server> server;
+  try {
+    server = std::make_unique<link::Server>(service, so);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fms serve: %s\n", e.what());
+    return kExitUsage;
+  }
+  std::printf("fms serve: listening on %s:%u\n", bind.c_str(), server->port());
+  std::fflush(stdout);
+  int signal = 0;
+  sigwait(&stop_signals, &signal);
+  log_line(std::string("fms serve: stopping (") + (signal == SIGINT ? "SIGINT" : "SIGTERM") + ")");
+  server->stop();
+  return kExitOk;
+}
+
+}  // namespace fms

@@ -1,0 +1,63 @@
+#!/bin/sh
+# Golden transcripts of scripted console sessions: each SESSION.fms is run in-process and over
+# the authenticated link to `fms serve`, and both outputs must equal SESSION.golden (text) and
+# SESSION.json.golden (--json) once the numbers that depend on the moment are masked (decimals,
+# percentages, headings). Run from the source directory. FMS_UPDATE_GOLDEN=1 rewrites them.
+# usage: golden_test.sh FMS SOURCE_DIR
+fms=$1
+src=$2
+here=$src/tests/runtime/console
+tmp=${TMPDIR:-/tmp}/fms_console_golden_$$
+mkdir -p "$tmp"
+server=
+trap '[ -n "$server" ] && kill $server 2>/dev/null; rm -rf "$tmp"' EXIT
+cd "$src" || exit 2
+fail() { echo "FAIL: $*"; exit 1; }
+mask() { sed -E 's/-?[0-9]+\.[0-9]+(e-?[0-9]+)?/#/g; s/[0-9]+%/#%/g; s/heading [0-9]+ deg/heading # deg/g; s/"heading_deg":[0-9]+/"heading_deg":#/g; s/"(t|progress|altitude_m|max_err_m|seconds)":-?[0-9]+/"\1":#/g; s/"(position|velocity)":\[[^]]*\]/"\1":[#]/g'; }
+check() {  # name, mode (text|json), output file
+  want=$here/$1.$2.golden
+  [ "$2" = text ] && want=$here/$1.golden
+  mask < "$3" > "$3.masked"
+  if [ -n "$FMS_UPDATE_GOLDEN" ]; then cp "$3.masked" "$want"; return; fi
+  diff -u "$want" "$3.masked" || fail "$1 ($2, $4) differs from $(basename "$want")"
+}
+
+# In-process.
+for s in fly errors two policy; do
+  for mode in text json; do
+    flag=; [ $mode = json ] && flag=--json
+    timeout 300 "$fms" repl --speed 20 --keep-going $flag --script "$here/$s.fms" > "$tmp/$s.$mode" 2>"$tmp/$s.err"
+    rc=$?
+    if [ $s = errors ] || [ $s = policy ]; then [ $rc -eq 1 ] || fail "$s: exit $rc, expected 1"
+    else [ $rc -eq 0 ] || fail "$s: exit $rc: $(cat "$tmp/$s.err")"; fi
+    check $s $mode "$tmp/$s.$mode" in-process
+  done
+done
+# A failed command stops a script without --keep-going, with exit status 1.
+printf 'status\nfrobnicate\nstatus\n' | "$fms" repl --speed 20 > "$tmp/stop.out"
+[ $? -eq 1 ] || fail "a failed command did not give exit status 1"
+[ "$(wc -l < "$tmp/stop.out")" -eq 2 ] || fail "the script went on after a failure: $(cat "$tmp/stop.out")"
+
+# Over the link: the same sessions against `fms serve` (a fresh world for each), the same output.
+[ -n "$FMS_UPDATE_GOLDEN" ] && exit 0
+"$fms" serve --new-key --key "$tmp/key" --help > /dev/null || fail "fms serve --help"
+key_made=
+for s in fly errors policy two; do
+  for mode in text json; do
+    flag=; [ $mode = json ] && flag=--json
+    new=; [ -z "$key_made" ] && new=--new-key && key_made=1
+    "$fms" serve $new --key "$tmp/key" --speed 20 > "$tmp/serve.out" 2>> "$tmp/serve.log" &
+    server=$!
+    for i in $(seq 1 100); do grep -q listening "$tmp/serve.out" 2>/dev/null && break; sleep 0.1; done
+    addr=$(sed -n 's/^fms serve: listening on //p' "$tmp/serve.out")
+    [ -n "$addr" ] || fail "fms serve did not say where it listens: $(cat "$tmp/serve.log")"
+    timeout 300 "$fms" repl --connect "$addr" --key "$tmp/key" --keep-going $flag \
+      --script "$here/$s.fms" > "$tmp/$s.$mode.link" 2>"$tmp/$s.link.err"
+    check $s $mode "$tmp/$s.$mode.link" "over the link"
+    kill $server
+    wait $server 2>/dev/null
+    server=
+  done
+done
+grep -q "authenticated" "$tmp/serve.log" || fail "the server logged no authenticated console"
+echo "ok"

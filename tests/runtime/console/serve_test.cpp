@@ -1,0 +1,153 @@
+// `fms serve`'s parts with the real vehicle host behind the link: fifty telemetry consoles
+// while a mission flies, and the lost-link failsafe on a flying vehicle. Bounded in time.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "console/service.h"
+#include "host/host.h"
+#include "link/client.h"
+#include "link/server.h"
+
+namespace fl = fms::link;
+using nlohmann::json;
+
+namespace {
+
+fl::Key key() {
+  fl::Key k{};
+  for (std::size_t i = 0; i < k.size(); ++i) k[i] = static_cast<std::uint8_t>(3 * i + 1);
+  return k;
+}
+
+bool eventually(const std::function<bool()>& pred, double limit_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(limit_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return pred();
+}
+
+struct Served {
+  explicit Served(double land_after_s) {
+    fms::host::VehicleSpec spec;
+    spec.name = "uav1";
+    host.add_vehicle(std::move(spec));
+    fms::console::ServiceOptions so;
+    so.speed = 10;
+    service = std::make_unique<fms::console::HostService>(host, so);
+    fl::ServerOptions o;
+    o.key = key();
+    o.command_silence_s = 5;  // the machine may be loaded; the console pings every second
+    o.failsafe_land_after_s = land_after_s;
+    server = std::make_unique<fl::Server>(*service, o);
+  }
+  ~Served() {
+    server.reset();
+    service.reset();
+  }
+  fl::ClientOptions client(bool command) const {
+    fl::ClientOptions c;
+    c.port = server->port();
+    c.key = key();
+    c.command = command;
+    return c;
+  }
+  fms::host::VehicleHost host;
+  std::unique_ptr<fms::console::HostService> service;
+  std::unique_ptr<fl::Server> server;
+};
+
+json load(const std::string& vcl) {
+  return {{"op", "load"}, {"vehicle", "uav1"}, {"file", "test.vcl"}, {"vcl", vcl}};
+}
+
+}  // namespace
+
+TEST(ConsoleServe, FiftyTelemetryConsolesWhileAMissionFlies) {
+  Served w(30);
+  struct Seen {
+    std::mutex m;
+    std::uint64_t last = 0, gaps = 0, statuses = 0;
+    bool complete = false;
+  };
+  std::vector<std::unique_ptr<Seen>> seen;
+  std::vector<std::unique_ptr<fl::Client>> watchers;
+  for (int i = 0; i < 50; ++i) {
+    seen.push_back(std::make_unique<Seen>());
+    fl::ClientOptions o = w.client(false);
+    o.on_telemetry = [s = seen.back().get()](const json& j) {
+      std::lock_guard lock(s->m);
+      const auto seq = j["seq"].get<std::uint64_t>();
+      if (s->last && seq != s->last + 1) ++s->gaps;
+      s->last = seq;
+      if (j["kind"] == "status") ++s->statuses;
+      if (j["kind"] == "event" && j["event"] == "mission complete") s->complete = true;
+    };
+    watchers.push_back(std::make_unique<fl::Client>(o));
+  }
+  fl::Client commander(w.client(true));
+  ASSERT_TRUE(commander.commander());
+  ASSERT_EQ(
+      commander.call(load("TakeoffTo (0, 0, -3) rel\nHover (0, 0, 0) rel 1 sec\nLand\n"))["ok"],
+      true);
+  json r = commander.call({{"op", "run"}, {"vehicle", "uav1"}});
+  ASSERT_EQ(r["ok"], true) << r.dump();
+  EXPECT_EQ(r["state"], "running");
+  r = commander.call({{"op", "wait"}, {"vehicle", "uav1"}, {"until", "done"}}, 300);
+  ASSERT_EQ(r["ok"], true) << r.dump();
+  EXPECT_EQ(r["state"], "idle") << r.dump();
+  EXPECT_TRUE(eventually(
+      [&] {
+        for (auto& s : seen) {
+          std::lock_guard lock(s->m);
+          if (!s->complete) return false;
+        }
+        return true;
+      },
+      30));
+  for (auto& s : seen) {
+    std::lock_guard lock(s->m);
+    EXPECT_EQ(s->gaps, 0u);
+    EXPECT_GT(s->statuses, 5u);
+  }
+  EXPECT_EQ(w.server->stats().telemetry_skipped, 0u);
+  commander.close(true);
+}
+
+TEST(ConsoleServe, LostCommandLinkHoversThenLandsTheVehicle) {
+  Served w(1.0);
+  auto commander = std::make_unique<fl::Client>(w.client(true));
+  ASSERT_EQ(
+      commander->call(load("TakeoffTo (0, 0, -3) rel\nHover (0, 0, 0) rel 120 sec\nLand\n"))["ok"],
+      true);
+  ASSERT_EQ(commander->call({{"op", "run"}, {"vehicle", "uav1"}})["ok"], true);
+  json r = commander->call({{"op", "wait"}, {"vehicle", "uav1"}, {"seconds", 6}}, 120);
+  ASSERT_EQ(r["ok"], true) << r.dump();
+  ASSERT_GT(r["altitude_m"].get<double>(), 2.0) << r.dump();
+  fl::Client watcher(w.client(false));
+  commander.reset();  // the link is lost: no release
+  EXPECT_TRUE(eventually(
+      [&] {
+        return watcher.call({{"op", "status"}, {"vehicle", "uav1"}})["state"] == "paused";
+      },
+      30));
+  // Then, nobody taking command, it lands where it is.
+  json last;
+  EXPECT_TRUE(eventually(
+      [&] {
+        last = watcher.call({{"op", "status"}, {"vehicle", "uav1"}});
+        return last["mode"] != "Land" && last["queued"] == 0 &&
+               last["altitude_m"].get<double>() < 0.3;
+      },
+      120))
+      << last.dump();
+  EXPECT_EQ(w.server->stats().links_lost, 1u);
+  EXPECT_EQ(w.server->stats().failsafe_lands, 1u);
+}
