@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-#include "nmpc/tracker.h"
+#include "tracker/tracker.h"
 
 namespace fms::vm {
 
@@ -46,7 +46,15 @@ enum class RunState {
 };
 const char* to_string(RunState s);
 
-enum class Failsafe { kNone, kModeTimeout, kModeFailed, kTrackerFallback, kGeofence };
+enum class Failsafe {
+  kNone,
+  kModeTimeout,
+  kModeFailed,
+  kTrackerFallback,
+  kGeofence,       // outside the fence or above the ceiling
+  kAltitudeFloor,  // below the profile's floor outside take-off and landing
+  kOverspeed,      // persistently faster than the profile's maximum speed
+};
 const char* to_string(Failsafe f);
 
 // A copy of the sequencer's state, cheap to take from any thread (no heap).
@@ -62,7 +70,7 @@ struct Status {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
   double heading = 0;
-  nmpc::TrackerStats tracker;
+  tracker::TrackerStats tracker;
   Failsafe last_failsafe = Failsafe::kNone;
   std::uint32_t queued_instructions = 0;  // not yet fetched
   // Where the vehicle will be for a command queued now (dynamic mode compiles against it): on
