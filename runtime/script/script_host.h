@@ -18,65 +18,32 @@
 #include <variant>
 #include <vector>
 
+#include "peg/grid.h"
+
 namespace fms::script {
 
-// A grid cell, 1-based as Lua counts: x is the column (growing east), y the row (growing
-// south; row 1 is the north edge). The belief map is row-major: index (y-1)*width + (x-1).
-struct Cell {
-  int x = 1;
-  int y = 1;
-  friend bool operator==(const Cell&, const Cell&) = default;
-};
-
-// The nine moves of the paper's Section 4, clockwise from north. The integer values are the
-// Lua values (fms.STAY = 0 ... fms.NW = 8).
-enum class Action : int { kStay = 0, kN, kNE, kE, kSE, kS, kSW, kW, kNW };
-inline constexpr int kActionCount = 9;
-
-std::string_view action_name(Action a);
-std::optional<Action> action_from_name(std::string_view name);
-// The cell one king move away in direction a (not clamped to any grid).
-Cell step(Cell from, Action a);
-
-// Visibility region of a pursuer at p: the cells c with dist(p, c) <= radius, where dist is
-// Euclidean (a disc) or Chebyshev (a square of king moves).
-enum class VisibilityShape { kDisc, kSquare };
-
-// What the planner knows at one decision, read-only for the script. The spans must stay valid
-// for the duration of the call that receives the view.
-struct PlannerView {
-  int width = 0;
-  int height = 0;
-  std::span<const double> belief;  // evader map, row-major, width*height, sums to 1
-  std::span<const Cell> pursuers;  // every pursuer's position
-  int acting_pursuer = 0;          // 0-based index into pursuers (ctx.me is 1-based)
-  int time_step = 0;
-  std::span<const double> reward_weights;  // row-major like belief; empty means all 1
-  double visibility_radius = 1.5;
-  VisibilityShape visibility_shape = VisibilityShape::kDisc;
-};
-
-// Throws std::invalid_argument if the view is inconsistent (sizes, indices, positions).
-void validate(const PlannerView& view);
-
-// The C++ helpers behind ctx (bindings.cpp calls these). Cells outside the grid hold 0.
-double belief_at(const PlannerView& view, Cell c);
-double weight_at(const PlannerView& view, Cell c);
-double mass_rect(const PlannerView& view, Cell a, Cell b);  // inclusive, corners in any order
-double mass_disc(const PlannerView& view, Cell centre, double radius);  // Euclidean <= radius
-bool visible_from(const PlannerView& view, Cell from, Cell c);
-double visible_mass(const PlannerView& view, Cell from);
-// Mass that comes into view by moving from `from` to `to`: visible from to, not from from
-// (the paper's "frontier" cells of f2).
-double frontier_mass(const PlannerView& view, Cell from, Cell to);
-// The paper's f3 for action a from `from`: sum over the cells c of R(from, a) of
-// gamma^d(next, c) / n_d * belief(c), where R is the cells less than 45 degrees off a's
-// heading, next = move_clamped(from, a), d the Chebyshev distance and n_d the number of
-// cells of R at distance d. 0 for STAY.
-double heading_mass(const PlannerView& view, Cell from, Action a, double gamma);
-int chebyshev(Cell a, Cell b);  // number of king moves: the distance of the action set
-double euclidean(Cell a, Cell b);
-Cell move_clamped(const PlannerView& view, Cell from, Action a);  // off-grid moves stay put
+// The grid, action and planner-view types live in runtime/peg; the script host keeps their
+// old names so that bindings and embedders read the same.
+using peg::Action;
+using peg::action_from_name;
+using peg::action_name;
+using peg::belief_at;
+using peg::Cell;
+using peg::chebyshev;
+using peg::euclidean;
+using peg::frontier_mass;
+using peg::heading_mass;
+using peg::kActionCount;
+using peg::mass_disc;
+using peg::mass_rect;
+using peg::move_clamped;
+using peg::PlannerView;
+using peg::step;
+using peg::validate;
+using peg::VisibilityShape;
+using peg::visible_from;
+using peg::visible_mass;
+using peg::weight_at;
 
 // The host's uniform random stream in [0, 1). Policies draw from it through ctx.random() and
 // the host samples stochastic decisions from it; a policy never owns a generator.

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "script_host.h"
+#include "peg/grid.h"
 
-namespace fms::script {
+namespace fms::peg {
 
 namespace {
 
@@ -169,4 +169,4 @@ Cell move_clamped(const PlannerView& v, Cell from, Action a) {
   return inside(v, to) ? to : from;
 }
 
-}  // namespace fms::script
+}  // namespace fms::peg
