@@ -1,36 +1,32 @@
--- Greedy pursuit (the "local-max" baseline of the paper's reference [1]): move to the
--- reachable cell whose visibility region holds the most evader probability, i.e. the best
--- chance of seeing (capturing) the evader at the next step. Ties go to the first action in
--- fms.ACTIONS order, so the policy is deterministic.
+-- The paper's stochastic greedy pursuer (the "local-max" baseline of its reference [1]): every
+-- offered move u is valued by the probability of having the evader in view at the next instant,
+-- the mass of p_e(x_e(t+1) | Z^t) over the visibility region at the cell u leads to, and drawn
+-- with the Boltzmann probability exp(beta * value) / sum (eq. 7). This is eq. 6 in its greedy
+-- setting (alpha3 = 1, every other alpha 0, T = 0; docs/peg.md explains the reading). The host
+-- samples the returned distribution with its own random stream.
 local P = {
   name = "greedy",
   params = {
-    use_reward = true, -- weight the belief by the operator's reward weights
+    beta = 20.0,       -- Boltzmann inverse temperature; large values approach argmax
+    use_reward = true, -- weight the map by the operator's reward weights
   },
 }
 
-local function score(ctx, x, y)
-  if not P.params.use_reward then
-    return ctx.visible_mass(x, y)
-  end
-  local s = 0.0
-  for _, c in ipairs(ctx.visible_cells(x, y)) do
-    s = s + ctx.value(c[1], c[2])
-  end
-  return s
-end
-
 function P.act(ctx)
-  local x, y = ctx.pursuer(ctx.me)
-  local best, best_score = fms.STAY, -1.0
+  local f = ctx.features(0, 0.0, 0.0, 0.0, P.params.use_reward)
+  local best = -math.huge
   for a = 0, 8 do
-    local nx, ny = ctx.move(x, y, a)
-    local s = score(ctx, nx, ny)
-    if s > best_score then
-      best, best_score = a, s
+    if f[a] and f[a][2] > best then
+      best = f[a][2]
     end
   end
-  return best
+  local dist = {}
+  for a = 0, 8 do
+    if f[a] then
+      dist[a] = math.exp(P.params.beta * (f[a][2] - best)) -- shifted by the maximum: no overflow
+    end
+  end
+  return dist
 end
 
 return P

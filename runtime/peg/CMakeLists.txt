@@ -1,4 +1,21 @@
-# fms_peg: the pursuit-evasion game's grid, planner view and geometry (Section 4 of the paper).
-add_library(fms_peg STATIC grid.cpp)
+# fms_peg: the pursuit-evasion game of Section 4 (grid, evader map, features, the game itself,
+# PEGASUS search over threads and MPI ranks). fms_peg_script plays it with Lua scripts.
+find_package(NLopt QUIET CONFIG)
+if(NOT TARGET NLopt::nlopt)
+  pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
+  add_library(NLopt::nlopt ALIAS PkgConfig::NLOPT)
+endif()
+find_package(MPI COMPONENTS CXX)
+
+add_library(fms_peg STATIC grid.cpp game.cpp search.cpp)
 fms_warnings(fms_peg)
 target_include_directories(fms_peg PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(fms_peg PUBLIC Threads::Threads PRIVATE NLopt::nlopt)
+if(MPI_CXX_FOUND)
+  target_link_libraries(fms_peg PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(fms_peg PRIVATE FMS_HAVE_MPI=1)
+endif()
+
+add_library(fms_peg_script STATIC script_policy.cpp)
+fms_warnings(fms_peg_script)
+target_link_libraries(fms_peg_script PUBLIC fms_peg fms_script PRIVATE nlohmann_json::nlohmann_json)

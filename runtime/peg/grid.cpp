@@ -17,6 +17,8 @@ constexpr std::string_view kNames[kActionCount] = {"STAY", "N",  "NE", "E", "SE"
 constexpr int kDx[kActionCount] = {0, 0, 1, 1, 1, 0, -1, -1, -1};
 constexpr int kDy[kActionCount] = {0, -1, -1, 0, 1, 1, 1, 0, -1};
 
+}  // namespace
+
 bool inside(const PlannerView& v, Cell c) {
   return c.x >= 1 && c.y >= 1 && c.x <= v.width && c.y <= v.height;
 }
@@ -25,8 +27,6 @@ std::size_t index_of(const PlannerView& v, Cell c) {
   return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(v.width) +
          static_cast<std::size_t>(c.x - 1);
 }
-
-}  // namespace
 
 std::string_view action_name(Action a) {
   const int i = static_cast<int>(a);

@@ -2,12 +2,15 @@
 // read-only planner view a policy decides from, with its geometric helpers. Pure C++, no Lua.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <span>
 #include <stdexcept>
 #include <string_view>
 
 namespace fms::peg {
+
+class Forecast;  // features.h: the predicted maps p_e(. , t+1+tau | Z^t)
 
 // A grid cell, 1-based as Lua counts: x is the column (growing east), y the row (growing
 // south; row 1 is the north edge). The belief map is row-major: index (y-1)*width + (x-1).
@@ -43,7 +46,14 @@ struct PlannerView {
   std::span<const double> reward_weights;  // row-major like belief; empty means all 1
   double visibility_radius = 1.5;
   VisibilityShape visibility_shape = VisibilityShape::kDisc;
+  // The evader model the features predict with, and the game's forecast of the map (null:
+  // the features predict from belief themselves).
+  double evader_stay = 0.2;
+  Forecast* forecast = nullptr;
 };
+
+bool inside(const PlannerView& view, Cell c);
+std::size_t index_of(const PlannerView& view, Cell c);
 
 // Throws std::invalid_argument if the view is inconsistent (sizes, indices, positions).
 void validate(const PlannerView& view);

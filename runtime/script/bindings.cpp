@@ -1,10 +1,12 @@
 // Bindings: the `fms` table and the read-only ctx object a script sees. The numeric work is
 // in planner_view.cpp; these functions only check arguments and convert. None of them holds
 // an object with a destructor (sandbox.h explains why).
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <exception>
 
+#include "peg/game.h"
 #include "sandbox.h"
 
 namespace fms::script {
@@ -102,6 +104,58 @@ int ctx_heading_mass(lua_State* L) {
     return luaL_error(L, "ctx.heading_mass: out of host memory");
   lua_pushnumber(L, sum);
   return 1;
+}
+
+// peg::features validates and may throw: the exception stays in this frame.
+bool features_noexcept(const PlannerView& view, const peg::FeatureSettings& s,
+                       std::array<peg::Features, kActionCount>* out) noexcept {
+  try {
+    *out = peg::features(view, s);
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+// ctx.features(T, gamma2, gamma3, alpha1 [, weighted]) -> F with F[a] = {f1, f2, f3} for
+// every offered action a (0..8); actions that leave the grid have no entry.
+int ctx_features(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  peg::FeatureSettings s;
+  const lua_Integer horizon = luaL_checkinteger(L, 1);
+  if (horizon < 0 || horizon > 1000) luaL_argerror(L, 1, "T must be in 0..1000");
+  s.horizon = static_cast<int>(horizon);
+  s.gamma2 = luaL_checknumber(L, 2);
+  s.gamma3 = luaL_checknumber(L, 3);
+  s.alpha1 = luaL_checknumber(L, 4);
+  if (!(s.gamma2 >= 0.0 && s.gamma2 <= 1.0)) luaL_argerror(L, 2, "gamma2 must be in [0, 1]");
+  if (!(s.gamma3 >= 0.0 && s.gamma3 <= 1.0)) luaL_argerror(L, 3, "gamma3 must be in [0, 1]");
+  if (!(s.alpha1 > -1.0) || !std::isfinite(s.alpha1)) luaL_argerror(L, 4, "alpha1 must be > -1");
+  s.weighted = lua_toboolean(L, 5) != 0;
+  std::array<peg::Features, kActionCount> f;
+  if (!features_noexcept(view, s, &f)) return luaL_error(L, "ctx.features: invalid view");
+  lua_createtable(L, kActionCount - 1, 1);
+  for (int a = 0; a < kActionCount; ++a) {
+    const peg::Features& e = f[static_cast<std::size_t>(a)];
+    if (!e.offered) continue;
+    lua_createtable(L, 3, 0);
+    lua_pushnumber(L, e.f1);
+    lua_rawseti(L, -2, 1);
+    lua_pushnumber(L, e.f2);
+    lua_rawseti(L, -2, 2);
+    lua_pushnumber(L, e.f3);
+    lua_rawseti(L, -2, 3);
+    lua_rawseti(L, -2, a);
+  }
+  return 1;
+}
+
+// ctx.step(x, y, a): the cell one move away, not clamped (ctx.inside tells if it is offered).
+int ctx_step(lua_State* L) {
+  const Cell to = step(check_cell(L, 1), check_action(L, 3));
+  lua_pushinteger(L, to.x);
+  lua_pushinteger(L, to.y);
+  return 2;
 }
 
 int ctx_visible(lua_State* L) {
@@ -298,6 +352,8 @@ void push_ctx(lua_State* L, Sandbox* box) {
       {"visible_mass", ctx_visible_mass},
       {"frontier_mass", ctx_frontier_mass},
       {"heading_mass", ctx_heading_mass},
+      {"features", ctx_features},
+      {"step", ctx_step},
       {"visible", ctx_visible},
       {"visible_cells", ctx_visible_cells},
       {"dist", ctx_dist},

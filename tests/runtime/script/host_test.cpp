@@ -290,13 +290,17 @@ TEST(Policy, PrintAndLogGoToTheSink) {
 }
 
 TEST(Examples, GreedyHeadsForTheMass) {
-  auto p = Policy::load(test::lua_file("greedy.lua"));
+  // Stochastic greedy: Boltzmann over the next view mass; a large beta makes it near argmax.
+  auto p = Policy::load(test::lua_file("greedy.lua"), parse_params_json(R"({"beta": 1000})"));
   EXPECT_EQ(p->name(), "greedy");
   Grid g(10, 10);
   g.pursuers = {{5, 5}};
   g.concentrate({7, 5});
-  g.belief[5 * 10 + 6] = 1.0;  // and (7, 6): E and SE see both, E comes first
-  EXPECT_EQ(p->act(g.view(), probe_uniform()).action, Action::kE);
+  g.belief[5 * 10 + 6] = 1.0;  // and (7, 6): E and SE see both, an even draw between them
+  const Decision tie = p->act(g.view(), probe_uniform());
+  EXPECT_TRUE(tie.sampled);
+  EXPECT_NEAR(tie.distribution[static_cast<std::size_t>(Action::kE)], 0.5, 1e-9);
+  EXPECT_NEAR(tie.distribution[static_cast<std::size_t>(Action::kSE)], 0.5, 1e-9);
   g.concentrate({3, 7});  // only SW brings it into view
   EXPECT_EQ(p->act(g.view(), probe_uniform()).action, Action::kSW);
   // Reward weights change its mind when it weighs them.
@@ -305,6 +309,12 @@ TEST(Examples, GreedyHeadsForTheMass) {
   g.pursuers = {{6, 3}};
   g.weights[static_cast<std::size_t>(0 * 10 + 7)] = 50.0;  // cell (8, 1): seen only after NE
   EXPECT_EQ(p->act(g.view(), probe_uniform()).action, Action::kNE);
+  // A move off the grid is never offered: from the corner only STAY, E, SE, S have mass.
+  g.weights.clear();
+  g.pursuers = {{1, 1}};
+  const Decision corner = p->act(g.view(), probe_uniform());
+  for (Action a : {Action::kN, Action::kNE, Action::kSW, Action::kW, Action::kNW})
+    EXPECT_EQ(corner.distribution[static_cast<std::size_t>(a)], 0.0);
 }
 
 // The same scenario (random stream) gives the same decisions; a different one differs.

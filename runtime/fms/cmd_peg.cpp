@@ -1,0 +1,370 @@
+// fms peg eval|search|table1: the pursuit-evasion game of the paper's Section 4 (docs/peg.md).
+// This file only parses options and prints; the game and the search are runtime/peg.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "peg/script_policy.h"
+
+#ifndef FMS_LUA_DIR
+#define FMS_LUA_DIR "lua"
+#endif
+
+namespace fms {
+
+namespace {
+
+const char* kUsage =
+    "usage: fms peg eval --grid N --policy FILE [--params FILE] [--set NAME=VALUE]... [--runs R]\n"
+    "                    [--seed S] [--max-steps C] [--threads T] [game flags] [--json]\n"
+    "       fms peg search --grid N [--samples M] [--horizon H] [--max-evals E] [--seed S]\n"
+    "                    [--threads T] [--T LOOKAHEAD] --out FILE [game flags] [--json]\n"
+    "       fms peg table1 [--search] [--runs R] [--seed S] [--threads T] [--max-evals E]\n"
+    "                    [--lua-dir DIR] [--json]\n"
+    "  game flags: --cell M (1) --pursuers K (2) --view CELLS (2) --capture M (1.5)\n"
+    "              --evader-stay P (0.2) --p-miss Q (0) --p-false P (0)\n"
+    "              --reward FILE --prior FILE (Lua reward and prior scripts)\n"
+    "  search plays lua/boltzmann.lua (eq. 6-7) on M scenarios of seed S; under mpirun the\n"
+    "  scenarios are split over the ranks. exit 0 ok, 1 input rejected, 2 usage or I/O\n";
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Options {
+  std::string mode;
+  peg::GameConfig game;
+  peg::ScriptSetup scripts;
+  std::vector<std::string> sets;
+  std::string params_file, out, lua_dir = FMS_LUA_DIR;
+  int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 400;
+  int T = 5;
+  std::uint64_t seed = 1;
+  bool seed_given = false, json = false, search = false;
+  std::string command;  // as typed, recorded in --out
+};
+
+double number(const std::string& flag, const std::string& text) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(v))
+    throw UsageError(flag + " expects a number, got '" + text + "'");
+  return v;
+}
+
+int integer(const std::string& flag, const std::string& text) {
+  const double v = number(flag, text);
+  if (v != std::floor(v) || std::fabs(v) > 1e9) throw UsageError(flag + " expects an integer");
+  return static_cast<int>(v);
+}
+
+Options parse(const std::vector<std::string>& args) {
+  Options o;
+  if (args.empty()) throw UsageError("missing eval, search or table1");
+  o.mode = args[0];
+  if (o.mode != "eval" && o.mode != "search" && o.mode != "table1")
+    throw UsageError("unknown mode '" + o.mode + "'");
+  o.command = "fms peg";
+  for (const auto& a : args) o.command += " " + a;
+  for (std::size_t i = 1; i < args.size(); ++i) {
+    const std::string& f = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw UsageError(f + " needs a value");
+      return args[++i];
+    };
+    if (f == "--json")
+      o.json = true;
+    else if (f == "--search")
+      o.search = true;
+    else if (f == "--grid")
+      o.game.grid = integer(f, value());
+    else if (f == "--cell")
+      o.game.cell = number(f, value());
+    else if (f == "--pursuers")
+      o.game.pursuers = integer(f, value());
+    else if (f == "--view")
+      o.game.view = integer(f, value());
+    else if (f == "--capture")
+      o.game.capture = number(f, value());
+    else if (f == "--evader-stay")
+      o.game.evader_stay = number(f, value());
+    else if (f == "--p-miss")
+      o.game.p_miss = number(f, value());
+    else if (f == "--p-false")
+      o.game.p_false = number(f, value());
+    else if (f == "--reward")
+      o.scripts.reward_file = value();
+    else if (f == "--prior")
+      o.scripts.prior_file = value();
+    else if (f == "--policy")
+      o.scripts.policy_file = value();
+    else if (f == "--params")
+      o.params_file = value();
+    else if (f == "--set")
+      o.sets.push_back(value());
+    else if (f == "--runs")
+      o.runs = integer(f, value());
+    else if (f == "--max-steps")
+      o.max_steps = integer(f, value());
+    else if (f == "--threads")
+      o.threads = integer(f, value());
+    else if (f == "--samples")
+      o.samples = integer(f, value());
+    else if (f == "--horizon")
+      o.horizon = integer(f, value());
+    else if (f == "--max-evals")
+      o.max_evals = integer(f, value());
+    else if (f == "--T")
+      o.T = integer(f, value());
+    else if (f == "--out")
+      o.out = value();
+    else if (f == "--lua-dir")
+      o.lua_dir = value();
+    else if (f == "--seed") {
+      const double s = number(f, value());
+      if (s < 0 || s != std::floor(s) || s > 9e15)
+        throw UsageError("--seed expects an integer >= 0");
+      o.seed = static_cast<std::uint64_t>(s);
+      o.seed_given = true;
+    } else {
+      throw UsageError("unknown option '" + f + "'");
+    }
+  }
+  if (o.runs < 1) throw UsageError("--runs must be >= 1");
+  if (o.max_steps < 1) throw UsageError("--max-steps must be >= 1");
+  if (o.T < 0 || o.T > 50) throw UsageError("--T must be in 0..50");
+  if (o.mode == "eval" && o.scripts.policy_file.empty())
+    throw UsageError("eval needs --policy FILE");
+  if (o.mode == "search" && o.out.empty()) throw UsageError("search needs --out FILE");
+  return o;
+}
+
+script::Params overrides(const Options& o) {
+  script::Params p;
+  if (!o.params_file.empty()) p = peg::read_param_file(o.params_file);
+  for (const std::string& s : o.sets) {
+    const auto eq = s.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw UsageError("--set expects NAME=VALUE, got '" + s + "'");
+    const std::string name = s.substr(0, eq), text = s.substr(eq + 1);
+    if (text == "true" || text == "false")
+      p[name] = text == "true";
+    else
+      p[name] = number("--set " + name, text);
+  }
+  return p;
+}
+
+nlohmann::json stats_json(const peg::Totals& t) {
+  const double half = t.runs > 1 ? 1.96 * t.std() / std::sqrt(static_cast<double>(t.runs)) : 0.0;
+  return {{"mean", t.mean()}, {"std", t.std()}, {"ci95", {t.mean() - half, t.mean() + half}},
+          {"max", t.max},     {"runs", t.runs}, {"capped", t.runs - t.captured}};
+}
+
+peg::Totals evaluate(const Options& o, const peg::GameConfig& game, const peg::ScriptSetup& s,
+                     const peg::ParamSet& theta = {}) {
+  peg::Evaluator ev(game, peg::script_factory(s), o.threads, peg::script_prior(s, game.grid));
+  return ev.run(theta, o.seed, 0, o.runs, o.max_steps);
+}
+
+int run_eval(const Options& o) {
+  peg::ScriptSetup s = o.scripts;
+  s.overrides = overrides(o);
+  const peg::Totals t = evaluate(o, o.game, s);
+  const nlohmann::json j = stats_json(t);
+  if (o.json) {
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf(
+        "%s on %dx%d, %lld runs (seed %llu): capture time mean %.2f std %.2f, 95%% CI "
+        "[%.2f, %.2f], max %lld, %lld reached the cap of %d steps\n",
+        s.policy_file.c_str(), o.game.grid, o.game.grid, static_cast<long long>(t.runs),
+        static_cast<unsigned long long>(o.seed), t.mean(), t.std(), j["ci95"][0].get<double>(),
+        j["ci95"][1].get<double>(), static_cast<long long>(t.max),
+        static_cast<long long>(t.runs - t.captured), o.max_steps);
+  }
+  return kExitOk;
+}
+
+// Runs the search; rank 0 writes `out` (atomically) and returns the result for printing.
+peg::SearchResult search(const Options& o, const peg::GameConfig& game, const std::string& out,
+                         const peg::Cluster& cluster) {
+  peg::ScriptSetup s = o.scripts;
+  s.policy_file = o.lua_dir + "/boltzmann.lua";
+  s.overrides = overrides(o);
+  peg::Evaluator ev(game, peg::script_factory(s), o.threads, peg::script_prior(s, game.grid));
+  peg::SearchSettings st;
+  st.samples = o.samples;
+  st.horizon = o.horizon;
+  st.max_evals = o.max_evals;
+  st.seed = o.seed;
+  st.T = o.T;
+  st.heldout_cap = o.max_steps;
+  if (cluster.rank() == 0)
+    st.progress = [&](int evals, double best, double elapsed) {
+      const double left = elapsed / evals * (o.max_evals - evals);
+      std::fprintf(stderr,
+                   "\rpeg search %dx%d: %d/%d evals, best %.3f, %.0f s elapsed, ~%.0f s left  ",
+                   game.grid, game.grid, evals, o.max_evals, best, elapsed, std::max(0.0, left));
+      std::fflush(stderr);
+    };
+  const peg::SearchResult r = peg::pegasus_search(ev, st, &cluster);
+  if (cluster.rank() == 0) {
+    std::fprintf(stderr, "\n");
+    nlohmann::json file = {
+        {"policy", "boltzmann.lua"},
+        {"params", r.theta},
+        {"value", r.value},
+        {"evals", r.evals},
+        {"algorithm", r.algorithm},
+        {"seed", o.seed},
+        {"samples", o.samples},
+        {"horizon", o.horizon},
+        {"game",
+         {{"grid", game.grid},
+          {"cell", game.cell},
+          {"pursuers", game.pursuers},
+          {"view", game.view},
+          {"capture", game.capture},
+          {"evader_stay", game.evader_stay},
+          {"p_miss", game.p_miss},
+          {"p_false", game.p_false}}},
+        {"heldout",
+         {{"mean", r.heldout.mean()}, {"std", r.heldout.std()}, {"runs", r.heldout.runs}}},
+        {"ranks", cluster.size()},
+        {"threads", o.threads},
+        {"seconds", r.seconds},
+        {"command", o.command},
+    };
+    const std::string tmp = out + ".tmp";
+    {
+      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+      if (!(f << file.dump(2) << "\n")) throw std::ios_base::failure("cannot write " + tmp);
+    }
+    std::filesystem::rename(tmp, out);
+  }
+  return r;
+}
+
+int run_search(const Options& o) {
+  peg::Cluster cluster;
+  const peg::SearchResult r = search(o, o.game, o.out, cluster);
+  if (cluster.rank() != 0) return kExitOk;
+  if (o.json) {
+    const nlohmann::json j = {{"theta", r.theta},
+                              {"value", r.value},
+                              {"evals", r.evals},
+                              {"heldout", {{"mean", r.heldout.mean()}, {"std", r.heldout.std()}}},
+                              {"ranks", cluster.size()},
+                              {"threads", o.threads},
+                              {"seconds", r.seconds}};
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf(
+        "best value %.4f after %d evals (%s) in %.1f s on %d rank(s) x %d thread(s)\n"
+        "held out (%lld runs): mean %.2f std %.2f; written to %s\n",
+        r.value, r.evals, r.algorithm.c_str(), r.seconds, cluster.size(), o.threads,
+        static_cast<long long>(r.heldout.runs), r.heldout.mean(), r.heldout.std(), o.out.c_str());
+  }
+  return kExitOk;
+}
+
+int run_table1(Options o) {
+  struct Paper {
+    int grid;
+    double greedy_mean, greedy_std, ps_mean, ps_std;
+  };
+  const Paper paper[] = {{10, 7.3, 4.8, 5.1, 2.7}, {20, 42.3, 19.2, 12.3, 4.3}};
+  if (!o.seed_given) o.seed = 2026;  // the search trains on seed 1: keep these runs apart
+  peg::Cluster cluster;
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Paper& p : paper) {
+    peg::GameConfig game = o.game;
+    game.grid = p.grid;
+    const std::string params =
+        o.lua_dir + "/boltzmann_" + std::to_string(p.grid) + "x" + std::to_string(p.grid) + ".json";
+    if (o.search) {
+      Options so = o;
+      so.seed = 1;
+      search(so, game, params, cluster);
+    }
+    peg::ScriptSetup greedy = o.scripts;
+    greedy.policy_file = o.lua_dir + "/greedy.lua";
+    const peg::Totals g = evaluate(o, game, greedy);
+    peg::ScriptSetup ps = o.scripts;
+    ps.policy_file = o.lua_dir + "/boltzmann.lua";
+    ps.overrides = peg::read_param_file(params);
+    const peg::Totals s = evaluate(o, game, ps);
+    rows.push_back(
+        {{"grid", p.grid},
+         {"greedy", {{"mean", g.mean()}, {"std", g.std()}, {"capped", g.runs - g.captured}}},
+         {"policy_search", {{"mean", s.mean()}, {"std", s.std()}, {"capped", s.runs - s.captured}}},
+         {"paper",
+          {{"greedy", {{"mean", p.greedy_mean}, {"std", p.greedy_std}}},
+           {"policy_search", {{"mean", p.ps_mean}, {"std", p.ps_std}}}}},
+         {"params", params}});
+  }
+  if (cluster.rank() != 0) return kExitOk;
+  if (o.json) {
+    std::printf("%s\n",
+                nlohmann::json{{"rows", rows}, {"runs", o.runs}, {"seed", o.seed}}.dump().c_str());
+    return kExitOk;
+  }
+  std::printf("Table 1: capture time, mean (std) over %d runs, n_p = %d (seed %llu)\n", o.runs,
+              o.game.pursuers, static_cast<unsigned long long>(o.seed));
+  std::printf("%-6s | %-14s %-14s | %-14s %-14s\n", "grid", "greedy (ours)", "greedy (paper)",
+              "search (ours)", "search (paper)");
+  for (const auto& r : rows) {
+    auto cell = [](const nlohmann::json& j) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.1f (%.1f)", j["mean"].get<double>(), j["std"].get<double>());
+      return std::string(b);
+    };
+    const std::string g = std::to_string(r["grid"].get<int>());
+    std::printf("%-6s | %-14s %-14s | %-14s %-14s\n", (g + "x" + g).c_str(),
+                cell(r["greedy"]).c_str(), cell(r["paper"]["greedy"]).c_str(),
+                cell(r["policy_search"]).c_str(), cell(r["paper"]["policy_search"]).c_str());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+int cmd_peg(const std::vector<std::string>& args) {
+  for (const auto& a : args)
+    if (a == "--help" || a == "-h") {
+      std::printf("%s", kUsage);
+      return kExitOk;
+    }
+  try {
+    const Options o = parse(args);
+    if (o.mode == "eval") return run_eval(o);
+    if (o.mode == "search") return run_search(o);
+    return run_table1(o);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "fms peg: %s\n%s", e.what(), kUsage);
+    return kExitUsage;
+  } catch (const script::ScriptError& e) {
+    std::fprintf(stderr, "fms peg: %s\n", e.what());
+    return kExitRejected;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "fms peg: %s\n", e.what());
+    return kExitRejected;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fms peg: %s\n", e.what());
+    return kExitUsage;
+  }
+}
+
+}  // namespace fms

@@ -1,0 +1,516 @@
+// The game's rules, the Bayes filter and the features. Hot paths (predict, update, features)
+// reuse their buffers: nothing is allocated per step once the first step has run.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "peg/game.h"
+
+namespace fms::peg {
+
+namespace {
+
+constexpr int kDx[kActionCount] = {0, 0, 1, 1, 1, 0, -1, -1, -1};
+constexpr int kDy[kActionCount] = {0, -1, -1, 0, 1, 1, 1, 0, -1};
+
+std::uint64_t mix(std::uint64_t z) {
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+bool on_grid(int n, Cell c) {
+  return c.x >= 1 && c.y >= 1 && c.x <= n && c.y <= n;
+}
+
+std::size_t idx(int n, Cell c) {
+  return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(n) +
+         static_cast<std::size_t>(c.x - 1);
+}
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
+
+// A draw in [0, 1) turned into one of `count` choices.
+int pick(double u, int count) {
+  return std::min(count - 1, static_cast<int>(u * count));
+}
+
+}  // namespace
+
+void validate(const GameConfig& c) {
+  require(c.grid >= 2 && c.grid <= 1000, "--grid must be in 2..1000");
+  require(std::isfinite(c.cell) && c.cell > 0.0, "--cell must be > 0");
+  require(c.pursuers >= 1 && c.pursuers <= 16, "--pursuers must be in 1..16");
+  require(c.view >= 0 && c.view <= c.grid, "--view must be in 0..grid");
+  require(std::isfinite(c.capture) && c.capture >= 0.0, "--capture must be >= 0");
+  require(c.evader_stay >= 0.0 && c.evader_stay <= 1.0, "--evader-stay must be in [0, 1]");
+  require(c.p_miss >= 0.0 && c.p_miss < 1.0, "--p-miss must be in [0, 1)");
+  require(c.p_false >= 0.0 && c.p_false < 1.0, "--p-false must be in [0, 1)");
+}
+
+ScenarioStream::ScenarioStream(std::uint64_t seed, std::uint64_t scenario)
+    : key_(mix(mix(seed) ^ mix(scenario + 0x632be59bd9b4e019ULL))) {}
+
+double ScenarioStream::uniform(Draw kind, std::uint64_t t, std::uint64_t i, std::uint64_t j) const {
+  std::uint64_t h = mix(key_ ^ (static_cast<std::uint64_t>(kind) << 56) ^ t);
+  h = mix(h ^ (i << 40) ^ j);
+  return static_cast<double>(h >> 11) * 0x1.0p-53;
+}
+
+void predict(int n, double stay, std::span<const double> in, std::span<double> out) {
+  const double move = 1.0 - stay;
+  for (int y = 1; y <= n; ++y)
+    for (int x = 1; x <= n; ++x) out[idx(n, {x, y})] = stay * in[idx(n, {x, y})];
+  for (int y = 1; y <= n; ++y) {
+    const int ny = (y > 1) + (y < n) + 1;
+    for (int x = 1; x <= n; ++x) {
+      const double p = in[idx(n, {x, y})];
+      if (p == 0.0) continue;
+      const int nx = (x > 1) + (x < n) + 1;
+      const int neighbours = nx * ny - 1;
+      if (neighbours == 0) {
+        out[idx(n, {x, y})] += move * p;
+        continue;
+      }
+      const double share = move * p / neighbours;
+      for (int a = 1; a < kActionCount; ++a) {
+        const Cell c{x + kDx[a], y + kDy[a]};
+        if (on_grid(n, c)) out[idx(n, c)] += share;
+      }
+    }
+  }
+}
+
+void Forecast::reset(int n, double stay, std::span<const double> next) {
+  n_ = n;
+  stay_ = stay;
+  next_ = next;
+  ready_ = 0;
+}
+
+std::span<const double> Forecast::at(int tau) {
+  if (tau <= 0) return next_;
+  const auto cells = static_cast<std::size_t>(n_) * static_cast<std::size_t>(n_);
+  while (ready_ < tau) {
+    if (maps_.size() <= static_cast<std::size_t>(ready_)) maps_.emplace_back();
+    std::vector<double>& m = maps_[static_cast<std::size_t>(ready_)];
+    m.resize(cells);
+    predict(n_, stay_, ready_ == 0 ? next_ : std::span<const double>(maps_[ready_ - 1u]), m);
+    ++ready_;
+  }
+  return maps_[static_cast<std::size_t>(tau - 1)];
+}
+
+bool in_view(const GameConfig& c, Cell p, Cell e) {
+  return chebyshev(p, e) <= c.view;
+}
+
+bool in_capture(const GameConfig& c, Cell p, Cell e) {
+  const double dx = (p.x - e.x) * c.cell, dy = (p.y - e.y) * c.cell;
+  return in_view(c, p, e) && dx * dx + dy * dy <= c.capture * c.capture;
+}
+
+EvaderMap::EvaderMap(const GameConfig& config) : config_(config) {
+  validate(config_);
+  const auto cells = static_cast<std::size_t>(config_.grid) * config_.grid;
+  posterior_.assign(cells, 1.0 / static_cast<double>(cells));
+  predicted_.assign(cells, 0.0);
+  reset();
+}
+
+void EvaderMap::reset(std::span<const double> prior) {
+  const std::size_t cells = posterior_.size();
+  if (prior.empty()) {
+    std::fill(posterior_.begin(), posterior_.end(), 1.0 / static_cast<double>(cells));
+  } else {
+    require(prior.size() == cells, "evader map: the prior does not match the grid");
+    double sum = 0.0;
+    for (double p : prior) {
+      require(std::isfinite(p) && p >= 0.0, "evader map: the prior must be finite and >= 0");
+      sum += p;
+    }
+    require(sum > 0.0, "evader map: the prior has no mass");
+    for (std::size_t i = 0; i < cells; ++i) posterior_[i] = prior[i] / sum;
+  }
+  predict(config_.grid, config_.evader_stay, posterior_, predicted_);
+}
+
+void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected) {
+  const int n = config_.grid;
+  const std::size_t cells = posterior_.size();
+  require(detected.size() >= pursuers.size() * cells, "evader map: too few readings");
+  const double q = config_.p_miss, p = config_.p_false;
+  std::copy(predicted_.begin(), predicted_.end(), posterior_.begin());
+  const int r = config_.view;
+  for (std::size_t k = 0; k < pursuers.size(); ++k) {
+    const Cell at = pursuers[k];
+    const std::uint8_t* z = detected.data() + k * cells;
+    const int x0 = std::max(1, at.x - r), x1 = std::min(n, at.x + r);
+    const int y0 = std::max(1, at.y - r), y1 = std::min(n, at.y + r);
+    // With p = 0 a detection can only come from the evader's own cell.
+    int hits = 0;
+    Cell hit{};
+    if (p == 0.0)
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          if (z[idx(n, {x, y})]) {
+            ++hits;
+            hit = {x, y};
+          }
+    require(hits <= 1, "evader map: two detections by one pursuer with --p-false 0");
+    if (hits == 1) {
+      const double keep = posterior_[idx(n, hit)] * (1.0 - q);
+      std::fill(posterior_.begin(), posterior_.end(), 0.0);
+      posterior_[idx(n, hit)] = keep;
+      continue;
+    }
+    const double seen = p > 0.0 ? (1.0 - q) / p : 0.0, unseen = q / (1.0 - p);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const std::size_t i = idx(n, {x, y});
+        posterior_[i] *= z[i] ? seen : unseen;
+      }
+  }
+  // The game goes on, so no pursuer has the evader in its capture region.
+  for (const Cell at : pursuers) {
+    const int c = static_cast<int>(std::ceil(config_.capture / config_.cell)) + 1;
+    for (int y = std::max(1, at.y - c); y <= std::min(n, at.y + c); ++y)
+      for (int x = std::max(1, at.x - c); x <= std::min(n, at.x + c); ++x)
+        if (in_capture(config_, at, {x, y})) posterior_[idx(n, {x, y})] = 0.0;
+  }
+  double sum = 0.0;
+  for (double v : posterior_) sum += v;
+  require(sum > 0.0 && std::isfinite(sum), "evader map: the readings are impossible");
+  const double inv = 1.0 / sum;
+  for (double& v : posterior_) v *= inv;
+  predict(n, config_.evader_stay, posterior_, predicted_);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Features
+
+namespace {
+
+// Scratch shared by the feature computations of one thread: marks of the cells already seen
+// along a frontier path, bins of f3. Grows once, then reused.
+struct Scratch {
+  std::vector<std::uint32_t> mark;
+  std::uint32_t epoch = 0;
+  std::vector<double> mass;
+  std::vector<int> count;
+  Forecast own;  // used when the view carries no forecast
+};
+thread_local Scratch scratch;
+
+std::uint32_t next_epoch(std::size_t cells) {
+  if (scratch.mark.size() < cells) scratch.mark.assign(cells, 0);
+  if (++scratch.epoch == 0) {
+    std::fill(scratch.mark.begin(), scratch.mark.end(), 0);
+    scratch.epoch = 1;
+  }
+  return scratch.epoch;
+}
+
+int view_half_width(const PlannerView& v) {
+  return static_cast<int>(std::floor(std::min(v.visibility_radius, 1e6)));
+}
+
+double weight(const PlannerView& v, const FeatureSettings& s, std::size_t i) {
+  return s.weighted && !v.reward_weights.empty() ? v.reward_weights[i] : 1.0;
+}
+
+// Mass of the not-yet-marked cells of the visibility region at c; marks them if `take`.
+// `from`, if given, is a cell whose whole square region is already marked: its cells are skipped
+// without a look (a one-step move uncovers a strip of at most 4r + 1 cells).
+double fresh_mass(const PlannerView& v, const FeatureSettings& s, std::span<const double> map,
+                  Cell c, std::uint32_t epoch, bool take, const Cell* from = nullptr) {
+  double sum = 0.0;
+  if (v.visibility_shape == VisibilityShape::kSquare) {
+    const int r = view_half_width(v);
+    const int x0 = std::max(1, c.x - r), x1 = std::min(v.width, c.x + r);
+    const int y0 = std::max(1, c.y - r), y1 = std::min(v.height, c.y + r);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        if (from && std::abs(y - from->y) <= r) {
+          // inside the marked square's rows: jump over its columns
+          if (std::abs(x - from->x) <= r) {
+            x = std::min(x1, from->x + r);
+            continue;
+          }
+        }
+        const std::size_t i = index_of(v, {x, y});
+        if (scratch.mark[i] == epoch) continue;
+        sum += map[i] * weight(v, s, i);
+        if (take) scratch.mark[i] = epoch;
+      }
+    return sum;
+  }
+  const int r = static_cast<int>(std::ceil(std::min(v.visibility_radius, 1e6)));
+  for (int y = std::max(1, c.y - r); y <= std::min(v.height, c.y + r); ++y)
+    for (int x = std::max(1, c.x - r); x <= std::min(v.width, c.x + r); ++x) {
+      if (!visible_from(v, c, {x, y})) continue;
+      const std::size_t i = index_of(v, {x, y});
+      if (scratch.mark[i] == epoch) continue;
+      sum += map[i] * weight(v, s, i);
+      if (take) scratch.mark[i] = epoch;
+    }
+  return sum;
+}
+
+// f2: newly seen mass along the frontier-greedy path, tau = 0..T, weighted gamma2^tau.
+double frontier_value(const PlannerView& v, const FeatureSettings& s, Forecast& fc, Cell next) {
+  const std::uint32_t epoch = next_epoch(v.belief.size());
+  Cell at = next;
+  double sum = 0.0, g = 1.0;
+  Cell prev{};
+  bool has_prev = false;
+  for (int tau = 0;; ++tau) {
+    sum += g * fresh_mass(v, s, fc.at(tau), at, epoch, true, has_prev ? &prev : nullptr);
+    if (tau >= s.horizon) break;
+    g *= s.gamma2;
+    const std::span<const double> ahead = fc.at(tau + 1);
+    Cell best = at;
+    double best_mass = -1.0;
+    for (int a = 0; a < kActionCount; ++a) {
+      const Cell c{at.x + kDx[a], at.y + kDy[a]};
+      if (!inside(v, c)) continue;
+      const double m = fresh_mass(v, s, ahead, c, epoch, false, &at);
+      if (m > best_mass) {
+        best_mass = m;
+        best = c;
+      }
+    }
+    prev = at;
+    has_prev = true;
+    at = best;
+  }
+  return sum;
+}
+
+// f3 over R(from, a): the cells c != from with -45 < angle(c - from, heading) <= 45 degrees,
+// measured clockwise on the map (so each diagonal or axis ray belongs to exactly two regions,
+// its own heading's and the one 45 degrees counter-clockwise of it).
+double quadrant_value(const PlannerView& v, const FeatureSettings& s, Cell from, int a, Cell next) {
+  const int hx = kDx[a], hy = kDy[a];
+  const std::size_t bins = static_cast<std::size_t>(std::max(v.width, v.height)) + 2;
+  if (scratch.mass.size() < bins) {
+    scratch.mass.assign(bins, 0.0);
+    scratch.count.assign(bins, 0);
+  }
+  std::fill_n(scratch.mass.begin(), bins, 0.0);
+  std::fill_n(scratch.count.begin(), bins, 0);
+  for (int y = 1; y <= v.height; ++y)
+    for (int x = 1; x <= v.width; ++x) {
+      const int vx = x - from.x, vy = y - from.y;
+      const int dot = vx * hx + vy * hy;
+      const int cross = hx * vy - hy * vx;  // > 0: clockwise of the heading (y grows south)
+      if (dot <= 0 || cross <= -dot || cross > dot) continue;
+      const auto d = static_cast<std::size_t>(chebyshev(next, {x, y}));
+      const std::size_t i = index_of(v, {x, y});
+      scratch.mass[d] += v.belief[i] * weight(v, s, i);
+      ++scratch.count[d];
+    }
+  double sum = 0.0, g = 1.0;
+  for (std::size_t d = 0; d < bins; ++d, g *= s.gamma3)
+    if (scratch.count[d] > 0) sum += g / scratch.count[d] * scratch.mass[d];
+  return sum;
+}
+
+}  // namespace
+
+std::array<Features, kActionCount> features(const PlannerView& v, const FeatureSettings& s) {
+  validate(v);
+  require(s.horizon >= 0 && s.horizon <= 1000, "features: T must be in 0..1000");
+  require(s.gamma2 >= 0.0 && s.gamma2 <= 1.0 && s.gamma3 >= 0.0 && s.gamma3 <= 1.0,
+          "features: gamma2 and gamma3 must be in [0, 1]");
+  require(v.width == v.height || v.forecast == nullptr, "features: a forecast needs a square grid");
+  Forecast* fc = v.forecast;
+  if (fc == nullptr) {
+    require(v.width == v.height, "features: the grid must be square");
+    scratch.own.reset(v.width, v.evader_stay, v.belief);
+    fc = &scratch.own;
+  }
+  std::array<Features, kActionCount> out{};
+  const Cell me = v.pursuers[static_cast<std::size_t>(v.acting_pursuer)];
+  for (int a = 0; a < kActionCount; ++a) {
+    const Cell next{me.x + kDx[a], me.y + kDy[a]};
+    if (!inside(v, next)) continue;
+    Features& f = out[static_cast<std::size_t>(a)];
+    f.offered = true;
+    double spread = 0.0;
+    for (std::size_t i = 0; i < v.pursuers.size(); ++i)
+      if (static_cast<int>(i) != v.acting_pursuer) spread += chebyshev(next, v.pursuers[i]);
+    f.f1 = std::log(std::max(spread + s.alpha1 + 1.0, std::numeric_limits<double>::min()));
+    f.f2 = frontier_value(v, s, *fc, next);
+    f.f3 = a == 0 ? 0.0 : quadrant_value(v, s, me, a, next);
+  }
+  return out;
+}
+
+double phi(const Features& f, const Theta& t) {
+  const double v2 = t.gamma2 < 1.0 ? f.f2 / (1.0 - t.gamma2) : f.f2;
+  const double v3 = t.gamma3 < 1.0 ? f.f3 / (1.0 - t.gamma3) : f.f3;
+  return t.alpha2 * f.f1 + t.alpha3 * v2 + t.alpha4 * std::sqrt(v2) + t.alpha5 * v3 +
+         t.alpha6 * std::sqrt(v3);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The game
+
+Game::Game(const GameConfig& config, std::vector<double> prior)
+    : config_(config), prior_(std::move(prior)), map_(config) {
+  const auto cells = static_cast<std::size_t>(config_.grid) * config_.grid;
+  if (!prior_.empty()) map_.reset(prior_);  // validates it once
+  weights_.assign(cells, 1.0);
+  pursuers_.resize(static_cast<std::size_t>(config_.pursuers));
+  next_.resize(pursuers_.size());
+  detected_.assign(pursuers_.size() * cells, 0);
+}
+
+Outcome Game::run(Decider& decider, const ScenarioStream& stream, int cap, Trace* trace) {
+  const int n = config_.grid;
+  const std::size_t cells = detected_.size() / pursuers_.size();
+  map_.reset(prior_);
+  decider.start();
+  // Initial state: the evader from the initial map (uniform, or the prior), pursuers uniform.
+  Cell evader{1, 1};
+  {
+    const double u = stream.uniform(Draw::kStart, 0, 0, 0);
+    const std::span<const double> start = map_.posterior();
+    double c = 0.0;
+    std::size_t i = 0;
+    for (; i + 1 < cells; ++i) {
+      c += start[i];
+      if (u < c) break;
+    }
+    evader = {static_cast<int>(i % n) + 1, static_cast<int>(i / n) + 1};
+  }
+  for (std::size_t k = 0; k < pursuers_.size(); ++k) {
+    const int i = pick(stream.uniform(Draw::kStart, 0, k + 1, 0), n * n);
+    pursuers_[k] = {i % n + 1, i / n + 1};
+  }
+  if (trace) {
+    trace->pursuers.assign(1, pursuers_);
+    trace->evader.assign(1, evader);
+  }
+
+  std::uint64_t draw_t = 0, draw_k = 0, draw_j = 0;
+  const Uniform01 uniform = [&] {
+    return stream.uniform(Draw::kDecision, draw_t, draw_k, draw_j++);
+  };
+  PlannerView view;
+  view.width = n;
+  view.height = n;
+  view.pursuers = pursuers_;
+  view.visibility_radius = config_.view;
+  view.visibility_shape = VisibilityShape::kSquare;
+  view.evader_stay = config_.evader_stay;
+  view.forecast = &forecast_;
+  bool has_weights = false;
+
+  Outcome out;
+  for (int t = 1; t <= cap; ++t) {
+    // Decide from p_e(x_e(t) | Z^{t-1}) and the positions at t-1, all pursuers at once.
+    has_weights = decider.reward(n, t, weights_);
+    view.belief = map_.predicted();
+    view.reward_weights =
+        has_weights ? std::span<const double>(weights_) : std::span<const double>();
+    view.time_step = t;
+    forecast_.reset(n, config_.evader_stay, map_.predicted());
+    for (std::size_t k = 0; k < pursuers_.size(); ++k) {
+      view.acting_pursuer = static_cast<int>(k);
+      draw_t = static_cast<std::uint64_t>(t);
+      draw_k = k;
+      draw_j = 0;
+      const Action a = decider.decide(view, uniform);
+      const Cell to = step(pursuers_[k], a);
+      if (!on_grid(n, to))
+        throw std::runtime_error("policy chose " + std::string(action_name(a)) + " at (" +
+                                 std::to_string(pursuers_[k].x) + ", " +
+                                 std::to_string(pursuers_[k].y) + "), which leaves the grid");
+      next_[k] = to;
+    }
+    std::copy(next_.begin(), next_.end(), pursuers_.begin());
+    // The evader moves.
+    const double u = stream.uniform(Draw::kEvader, static_cast<std::uint64_t>(t), 0, 0);
+    if (u >= config_.evader_stay) {
+      Cell options[8];
+      int count = 0;
+      for (int a = 1; a < kActionCount; ++a) {
+        const Cell c{evader.x + kDx[a], evader.y + kDy[a]};
+        if (on_grid(n, c)) options[count++] = c;
+      }
+      if (count > 0) {
+        const double s = config_.evader_stay;
+        evader = options[pick(s < 1.0 ? (u - s) / (1.0 - s) : 0.0, count)];
+      }
+    }
+    if (trace) {
+      trace->pursuers.push_back(pursuers_);
+      trace->evader.push_back(evader);
+    }
+    for (const Cell p : pursuers_)
+      if (in_capture(config_, p, evader)) out.captured = true;
+    if (out.captured) {
+      out.steps = t;
+      break;
+    }
+    // Readings: each pursuer reads every cell of its visibility region.
+    const int r = config_.view;
+    for (std::size_t k = 0; k < pursuers_.size(); ++k) {
+      const Cell at = pursuers_[k];
+      std::uint8_t* z = detected_.data() + k * cells;
+      for (int y = std::max(1, at.y - r); y <= std::min(n, at.y + r); ++y)
+        for (int x = std::max(1, at.x - r); x <= std::min(n, at.x + r); ++x) {
+          const Cell c{x, y};
+          const bool here = c == evader;
+          const double q = config_.p_miss, p = config_.p_false;
+          bool z_c = here;
+          if ((here && q > 0.0) || (!here && p > 0.0)) {
+            const double v =
+                stream.uniform(Draw::kSensor, static_cast<std::uint64_t>(t), k, idx(n, c));
+            z_c = here ? v >= q : v < p;
+          }
+          z[idx(n, c)] = z_c ? 1 : 0;
+        }
+    }
+    map_.update(pursuers_, detected_);
+    out.steps = t;
+  }
+  if (trace) trace->final_map.assign(map_.posterior().begin(), map_.posterior().end());
+  return out;
+}
+
+void Totals::add(std::int64_t steps, bool was_captured) {
+  ++runs;
+  captured += was_captured ? 1 : 0;
+  sum += steps;
+  sum_sq += steps * steps;
+  max = std::max(max, steps);
+}
+
+void Totals::merge(const Totals& o) {
+  runs += o.runs;
+  captured += o.captured;
+  sum += o.sum;
+  sum_sq += o.sum_sq;
+  max = std::max(max, o.max);
+}
+
+double Totals::mean() const {
+  return runs > 0 ? static_cast<double>(sum) / static_cast<double>(runs) : 0.0;
+}
+
+double Totals::std() const {
+  if (runs < 2) return 0.0;
+  const double r = static_cast<double>(runs);
+  const double var = (static_cast<double>(sum_sq) - static_cast<double>(sum) * sum / r) / (r - 1);
+  return std::sqrt(std::max(0.0, var));
+}
+
+}  // namespace fms::peg

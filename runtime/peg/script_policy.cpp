@@ -1,0 +1,90 @@
+// Lua policies as Deciders: one sandboxed state per worker, reloaded with theta on configure.
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "peg/script_policy.h"
+
+namespace fms::peg {
+
+namespace {
+
+namespace fs = fms::script;
+
+class ScriptDecider : public Decider {
+ public:
+  ScriptDecider(std::shared_ptr<const fs::Source> policy, fs::Params overrides,
+                std::shared_ptr<const fs::Source> reward)
+      : source_(std::move(policy)), overrides_(std::move(overrides)) {
+    policy_ = fs::Policy::load(*source_, overrides_);
+    if (reward) reward_ = fs::RewardScript::load(*reward);
+  }
+  void configure(const ParamSet& theta) override {
+    if (theta.empty()) return;
+    fs::Params p = overrides_;
+    for (const auto& [k, v] : theta) p[k] = v;
+    policy_ = fs::Policy::load(*source_, p);
+  }
+  void start() override { policy_->reset(); }
+  Action decide(const PlannerView& view, const Uniform01& uniform) override {
+    return policy_->act(view, uniform).action;
+  }
+  bool reward(int n, int t, std::span<double> out) override {
+    if (!reward_) return false;
+    const std::vector<double> w = reward_->weights(n, n, t);
+    std::copy(w.begin(), w.end(), out.begin());
+    return true;
+  }
+
+ private:
+  std::shared_ptr<const fs::Source> source_;
+  fs::Params overrides_;
+  std::unique_ptr<fs::Policy> policy_;
+  std::unique_ptr<fs::RewardScript> reward_;
+};
+
+}  // namespace
+
+DeciderFactory script_factory(const ScriptSetup& setup) {
+  auto policy = std::make_shared<const fs::Source>(fs::read_source(setup.policy_file));
+  fs::check_policy(*policy, setup.overrides);
+  std::shared_ptr<const fs::Source> reward;
+  if (!setup.reward_file.empty()) {
+    reward = std::make_shared<const fs::Source>(fs::read_source(setup.reward_file));
+    fs::RewardScript::load(*reward)->weights(2, 2, 0);
+  }
+  return [policy, reward, overrides = setup.overrides] {
+    return std::make_unique<ScriptDecider>(policy, overrides, reward);
+  };
+}
+
+std::vector<double> script_prior(const ScriptSetup& setup, int n) {
+  if (setup.prior_file.empty()) return {};
+  const auto prior = fs::PriorScript::load(fs::read_source(setup.prior_file));
+  const auto cells = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  const std::vector<double> uniform(cells, 1.0 / static_cast<double>(cells));
+  return prior->apply(uniform, n, n);
+}
+
+fs::Params read_param_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::ostringstream text;
+  text << in.rdbuf();
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text.str());
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+  try {
+    if (j.is_object() && j.contains("params")) return fs::parse_params_json(j["params"].dump());
+    return fs::parse_params_json(text.str());
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+}
+
+}  // namespace fms::peg

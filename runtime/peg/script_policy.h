@@ -1,0 +1,30 @@
+// The game played by Lua scripts: a policy (with its parameter file and overrides), and
+// optionally an operator's reward script (weights the maps the policy reads) and prior script
+// (the initial evader map, from which the evader's start is also drawn).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "peg/search.h"
+#include "script/script_host.h"
+
+namespace fms::peg {
+
+struct ScriptSetup {
+  std::string policy_file;
+  script::Params overrides;  // the parameter file, then --set NAME=VALUE
+  std::string reward_file;   // empty: none
+  std::string prior_file;    // empty: uniform
+};
+
+// Loads and dry-runs every script once (throws script::ScriptError or std::runtime_error), then
+// returns a factory making one independent set of Lua states per worker.
+DeciderFactory script_factory(const ScriptSetup& setup);
+// The initial map of an N x N game: the prior script applied to the uniform map, or empty.
+std::vector<double> script_prior(const ScriptSetup& setup, int n);
+// A parameter file: a JSON object of numbers, booleans and strings, or an object whose
+// "params" member is one (the files `fms peg search --out` writes). Throws on bad input.
+script::Params read_param_file(const std::string& path);
+
+}  // namespace fms::peg

@@ -1,0 +1,258 @@
+// PEGASUS: every candidate theta is played on the same m scenarios; the value is an integer
+// sum reduced over threads and ranks, so the optimiser sees the same numbers in every layout.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <mutex>
+#include <nlopt.hpp>
+#include <stdexcept>
+#include <thread>
+
+#include "peg/search.h"
+
+#ifdef FMS_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace fms::peg {
+
+// ---------------------------------------------------------------------------------------------
+// Cluster
+
+namespace {
+
+bool launched_by_mpirun() {
+  for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK"})
+    if (std::getenv(var) != nullptr) return true;
+  return false;
+}
+
+}  // namespace
+
+bool Cluster::built_with_mpi() {
+#ifdef FMS_HAVE_MPI
+  return true;
+#else
+  return false;
+#endif
+}
+
+Cluster::Cluster() {
+#ifdef FMS_HAVE_MPI
+  if (!launched_by_mpirun()) return;
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) {
+    int provided = 0;
+    MPI_Init_thread(nullptr, nullptr, MPI_THREAD_FUNNELED, &provided);
+  }
+  mpi_ = true;
+  MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+  MPI_Comm_size(MPI_COMM_WORLD, &size_);
+#endif
+}
+
+Cluster::~Cluster() {
+#ifdef FMS_HAVE_MPI
+  if (mpi_) MPI_Finalize();
+#endif
+}
+
+void Cluster::sum(std::int64_t* values, int count) const {
+#ifdef FMS_HAVE_MPI
+  if (mpi_) MPI_Allreduce(MPI_IN_PLACE, values, count, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+#else
+  (void)values;
+  (void)count;
+#endif
+}
+
+void Cluster::max(std::int64_t* values, int count) const {
+#ifdef FMS_HAVE_MPI
+  if (mpi_) MPI_Allreduce(MPI_IN_PLACE, values, count, MPI_INT64_T, MPI_MAX, MPI_COMM_WORLD);
+#else
+  (void)values;
+  (void)count;
+#endif
+}
+
+// ---------------------------------------------------------------------------------------------
+// Evaluator
+
+struct Evaluator::Worker {
+  std::unique_ptr<Decider> decider;
+  Game game;
+  Totals totals;
+  std::exception_ptr error;
+  Worker(std::unique_ptr<Decider> d, const GameConfig& c, const std::vector<double>& prior)
+      : decider(std::move(d)), game(c, prior) {}
+};
+
+Evaluator::Evaluator(GameConfig config, DeciderFactory factory, int threads,
+                     std::vector<double> prior)
+    : config_(config) {
+  validate(config_);
+  if (threads < 1 || threads > 256) throw std::invalid_argument("--threads must be in 1..256");
+  for (int i = 0; i < threads; ++i)
+    workers_.push_back(std::make_unique<Worker>(factory(), config_, prior));
+}
+
+Evaluator::~Evaluator() = default;
+
+Totals Evaluator::run(const ParamSet& theta, std::uint64_t seed, std::int64_t first,
+                      std::int64_t count, int cap, const Cluster* cluster) {
+  if (cap < 1) throw std::invalid_argument("the step cap must be >= 1");
+  const int rank = cluster ? cluster->rank() : 0, ranks = cluster ? cluster->size() : 1;
+  // This rank's scenarios are first + rank, first + rank + ranks, ...
+  const std::int64_t mine = count > rank ? (count - rank + ranks - 1) / ranks : 0;
+  std::atomic<std::int64_t> next{0};
+  auto work = [&](Worker& w) {
+    try {
+      w.totals = Totals{};
+      w.decider->configure(theta);
+      for (std::int64_t j; (j = next.fetch_add(1)) < mine;) {
+        const std::int64_t scenario = first + rank + j * ranks;
+        const Outcome o =
+            w.game.run(*w.decider, ScenarioStream(seed, static_cast<std::uint64_t>(scenario)), cap);
+        w.totals.add(o.steps, o.captured);
+      }
+    } catch (...) {
+      w.error = std::current_exception();
+      next.store(mine);
+    }
+  };
+  for (auto& w : workers_) w->error = nullptr;
+  if (workers_.size() == 1) {
+    work(*workers_[0]);
+  } else {
+    std::vector<std::thread> pool;
+    for (std::size_t i = 1; i < workers_.size(); ++i)
+      pool.emplace_back(work, std::ref(*workers_[i]));
+    work(*workers_[0]);
+    for (auto& t : pool) t.join();
+  }
+  Totals total;
+  std::int64_t failed = 0;
+  for (auto& w : workers_) {
+    if (w->error) failed = 1;
+    total.merge(w->totals);
+  }
+  if (cluster) {
+    // The failure flag travels with the sums, so every rank stops together.
+    std::int64_t sums[5] = {total.runs, total.captured, total.sum, total.sum_sq, failed};
+    cluster->sum(sums, 5);
+    std::int64_t mx = total.max;
+    cluster->max(&mx, 1);
+    total = Totals{sums[0], sums[1], sums[2], sums[3], mx};
+    failed = sums[4];
+  }
+  for (auto& w : workers_)
+    if (w->error) std::rethrow_exception(w->error);
+  if (failed) throw std::runtime_error("another rank failed while evaluating (see its message)");
+  return total;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Search
+
+const std::vector<Dimension>& search_space() {
+  static const std::vector<Dimension> space = {
+      {"alpha1", 0.0, 5.0, false},  {"alpha2", -1.0, 1.0, false}, {"alpha4", -2.0, 2.0, false},
+      {"alpha5", -2.0, 2.0, false}, {"alpha6", -2.0, 2.0, false}, {"beta", 0.0, 4.0, true},
+      {"gamma2", 0.0, 0.95, false}, {"gamma3", 0.0, 0.95, false},
+  };
+  return space;
+}
+
+ParamSet theta_from(const std::vector<double>& x, int horizon_T) {
+  const auto& space = search_space();
+  ParamSet t;
+  for (std::size_t i = 0; i < space.size(); ++i)
+    t[space[i].name] = space[i].log10 ? std::pow(10.0, x[i]) : x[i];
+  t["alpha3"] = 1.0;
+  t["T"] = horizon_T;
+  return t;
+}
+
+SearchResult pegasus_search(Evaluator& ev, const SearchSettings& s, const Cluster* cluster) {
+  if (s.samples < 1) throw std::invalid_argument("--samples must be >= 1");
+  if (s.horizon < 1) throw std::invalid_argument("--horizon must be >= 1");
+  if (s.max_evals < 2) throw std::invalid_argument("--max-evals must be >= 2");
+  const auto start = std::chrono::steady_clock::now();
+  const auto& space = search_space();
+  const unsigned n = static_cast<unsigned>(space.size());
+  std::vector<double> lo(n), hi(n), x(n);
+  for (unsigned i = 0; i < n; ++i) {
+    lo[i] = space[i].lo;
+    hi[i] = space[i].hi;
+  }
+  SearchResult r;
+  double best = HUGE_VAL;
+  std::vector<double> best_x;
+  auto objective = [&](const std::vector<double>& v) {
+    const Totals t = ev.run(theta_from(v, s.T), s.seed, 0, s.samples, s.horizon + 1, cluster);
+    // Runs not captured within H played to H + 1 steps, so they score H + 1.
+    const double value = static_cast<double>(t.sum) / static_cast<double>(t.runs);
+    ++r.evals;
+    if (value < best) {
+      best = value;
+      best_x = v;
+    }
+    if (s.progress) {
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      s.progress(r.evals, best, elapsed);
+    }
+    return value;
+  };
+  using Fn = decltype(objective);
+  auto thunk = [](const std::vector<double>& v, std::vector<double>&, void* data) {
+    return (*static_cast<Fn*>(data))(v);
+  };
+
+  nlopt::srand(s.seed);
+  const int global_evals = std::max(1, s.max_evals * 3 / 4);
+  {
+    nlopt::opt opt(nlopt::GN_CRS2_LM, n);
+    opt.set_lower_bounds(lo);
+    opt.set_upper_bounds(hi);
+    opt.set_min_objective(thunk, &objective);
+    opt.set_maxeval(global_evals);
+    opt.set_population(
+        std::max(2u * (n + 1), std::min(10u * (n + 1), static_cast<unsigned>(global_evals / 3))));
+    for (unsigned i = 0; i < n; ++i) x[i] = 0.5 * (lo[i] + hi[i]);
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const nlopt::roundoff_limited&) {
+      // a plateau: keep the best point so far
+    }
+  }
+  if (r.evals < s.max_evals && !best_x.empty()) {
+    nlopt::opt opt(nlopt::LN_SBPLX, n);
+    opt.set_lower_bounds(lo);
+    opt.set_upper_bounds(hi);
+    opt.set_min_objective(thunk, &objective);
+    opt.set_maxeval(s.max_evals - r.evals);
+    std::vector<double> dx(n);
+    for (unsigned i = 0; i < n; ++i) dx[i] = 0.1 * (hi[i] - lo[i]);
+    opt.set_initial_step(dx);
+    x = best_x;
+    double f = 0.0;
+    try {
+      opt.optimize(x, f);
+    } catch (const nlopt::roundoff_limited&) {
+    }
+  }
+  r.algorithm = "NLopt GN_CRS2_LM then LN_SBPLX";
+  r.value = best;
+  r.theta = theta_from(best_x, s.T);
+  r.heldout = ev.run(r.theta, s.seed, s.samples, s.heldout_runs, s.heldout_cap, cluster);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace fms::peg

@@ -1,0 +1,26 @@
+#!/bin/sh
+# fms peg end to end: help, JSON keys, exit codes for bad input.
+fms="$1"; src="$2"
+fail() { echo "FAIL: $*"; exit 1; }
+dir="${TMPDIR:-/tmp}/fms_peg_cli_$$"; mkdir -p "$dir"; trap 'rm -rf "$dir"' EXIT
+"$fms" peg --help | grep -q "fms peg eval" || fail "help"
+out=$("$fms" peg eval --grid 6 --policy "$src/lua/greedy.lua" --runs 8 --json) || fail "eval exit $?"
+for k in mean std ci95 max runs capped; do echo "$out" | grep -q "\"$k\"" || fail "eval key $k: $out"; done
+"$fms" peg eval --grid 6 --policy "$src/lua/global_max.lua" --runs 4 > /dev/null || fail "global_max"
+"$fms" peg eval --grid 6 --policy "$src/lua/boltzmann.lua" --set beta=5 --runs 4 --reward "$src/lua/reward_protect_area.lua" > /dev/null || fail "reward"
+"$fms" peg eval --grid 10 --policy "$src/lua/greedy.lua" --runs 4 --prior "$src/lua/prior_last_seen.lua" > /dev/null || fail "prior"
+"$fms" peg eval --grid 6 --policy "$src/lua/greedy.lua" --p-miss 1.5 2>/dev/null; [ $? -eq 1 ] || fail "bad --p-miss must exit 1"
+"$fms" peg eval --grid 6 2>/dev/null; [ $? -eq 2 ] || fail "missing --policy must exit 2"
+"$fms" peg eval --grid x --policy p 2>/dev/null; [ $? -eq 2 ] || fail "bad number must exit 2"
+"$fms" peg eval --grid 6 --policy "$src/lua/greedy.lua" --set nosuch=1 2>"$dir/err"; [ $? -eq 1 ] || fail "unknown param must exit 1"
+grep -q "nosuch" "$dir/err" || fail "unknown param message: $(cat "$dir/err")"
+printf '{"params": {"beta": "x"}}' > "$dir/bad.json"
+"$fms" peg eval --grid 6 --policy "$src/lua/boltzmann.lua" --params "$dir/bad.json" 2>/dev/null; [ $? -eq 1 ] || fail "bad param type must exit 1"
+printf '{"params": ' > "$dir/trunc.json"
+"$fms" peg eval --grid 6 --policy "$src/lua/boltzmann.lua" --params "$dir/trunc.json" 2>/dev/null; [ $? -eq 1 ] || fail "truncated param file must exit 1"
+"$fms" peg eval --grid 6 --policy /nonexistent.lua 2>/dev/null; [ $? -eq 2 ] || fail "missing file must exit 2"
+out=$("$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --out "$dir/s.json" --json 2>/dev/null) || fail "search exit $?"
+for k in theta value evals heldout ranks threads seconds; do echo "$out" | grep -q "\"$k\"" || fail "search key $k: $out"; done
+grep -q '"command": "fms peg search' "$dir/s.json" || fail "command not recorded"
+"$fms" peg eval --grid 5 --policy "$src/lua/boltzmann.lua" --params "$dir/s.json" --runs 4 > /dev/null || fail "eval of a found file"
+echo ok

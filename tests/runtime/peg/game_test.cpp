@@ -1,0 +1,159 @@
+// The game's rules end to end: capture, grid edges, scenario streams, and the operator's reward
+// and prior scripts taking effect.
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "peg/script_policy.h"
+
+namespace fms::peg {
+namespace {
+
+const std::string kLua = std::string(FMS_SOURCE_DIR) + "/lua/";
+
+class Fixed : public Decider {
+ public:
+  explicit Fixed(Action a) : a_(a) {}
+  Action decide(const PlannerView&, const Uniform01&) override { return a_; }
+
+ private:
+  Action a_;
+};
+
+TEST(Game, CaptureOnTheFirstStepWhenTheBlockCoversTheGrid) {
+  GameConfig c;
+  c.grid = 2;  // every cell is within 1.5 m of every pursuer and in its view
+  c.view = 1;
+  Game g(c);
+  Fixed stay(Action::kStay);
+  for (std::uint64_t s = 0; s < 5; ++s) {
+    const Outcome o = g.run(stay, ScenarioStream(1, s), 100);
+    EXPECT_TRUE(o.captured);
+    EXPECT_EQ(o.steps, 1);
+  }
+}
+
+TEST(Game, NoViewNoCapture) {
+  GameConfig c;
+  c.grid = 4;
+  c.view = 0;
+  c.capture = 0.0;
+  c.pursuers = 1;
+  Game g(c);
+  Fixed stay(Action::kStay);
+  Trace trace;
+  const Outcome o = g.run(stay, ScenarioStream(9, 0), 300, &trace);
+  // Captured only when the evader walks into the pursuer's own cell.
+  if (o.captured) {
+    EXPECT_EQ(trace.evader.back(), trace.pursuers.back()[0]);
+  }
+  EXPECT_EQ(trace.evader.size(), static_cast<std::size_t>(o.steps) + 1);
+  for (const Cell e : trace.evader) {
+    EXPECT_GE(e.x, 1);
+    EXPECT_LE(e.x, 4);
+    EXPECT_GE(e.y, 1);
+    EXPECT_LE(e.y, 4);
+  }
+}
+
+TEST(Game, AnActionLeavingTheGridIsRejected) {
+  GameConfig c;
+  c.grid = 3;
+  c.view = 0;
+  c.capture = 0.0;
+  Game g(c);
+  Fixed north(Action::kN);
+  try {
+    for (std::uint64_t s = 0; s < 20; ++s) g.run(north, ScenarioStream(1, s), 10);
+    ADD_FAILURE() << "expected a rejection";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("leaves the grid"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Game, ScenarioStreamsAreFixedBySeedAndScenario) {
+  const ScenarioStream a(5, 17), b(5, 17), c(5, 18), d(6, 17);
+  EXPECT_EQ(a.uniform(Draw::kEvader, 3, 0, 0), b.uniform(Draw::kEvader, 3, 0, 0));
+  EXPECT_NE(a.uniform(Draw::kEvader, 3, 0, 0), c.uniform(Draw::kEvader, 3, 0, 0));
+  EXPECT_NE(a.uniform(Draw::kEvader, 3, 0, 0), d.uniform(Draw::kEvader, 3, 0, 0));
+  EXPECT_NE(a.uniform(Draw::kEvader, 3, 0, 0), a.uniform(Draw::kSensor, 3, 0, 0));
+  // The evader's path does not depend on the policy.
+  GameConfig cfg;
+  cfg.grid = 8;
+  cfg.view = 0;
+  cfg.capture = 0.0;
+  Game g(cfg);
+  Fixed stay(Action::kStay), south(Action::kStay);
+  Trace t1, t2;
+  g.run(stay, a, 5, &t1);
+  g.run(south, a, 5, &t2);
+  EXPECT_EQ(t1.evader, t2.evader);
+}
+
+TEST(Game, GreedyLuaCapturesAndIsReproducible) {
+  ScriptSetup s;
+  s.policy_file = kLua + "greedy.lua";
+  auto make = script_factory(s);
+  auto d1 = make(), d2 = make();
+  GameConfig c;
+  Game g(c);
+  for (std::uint64_t k = 0; k < 10; ++k) {
+    const Outcome a = g.run(*d1, ScenarioStream(2, k), 500);
+    const Outcome b = g.run(*d2, ScenarioStream(2, k), 500);
+    EXPECT_TRUE(a.captured);
+    EXPECT_EQ(a.steps, b.steps);
+  }
+}
+
+// An operator's reward script changes where the pursuers go: with the protect-area reward
+// (top-left 4x4 weighted up to 5x) greedy pursuers spend measurably more steps there.
+TEST(Game, RewardScriptChangesBehaviour) {
+  GameConfig c;
+  c.grid = 12;
+  Game g(c);
+  auto steps_in_area = [&](const std::string& reward) {
+    ScriptSetup s;
+    s.policy_file = kLua + "greedy.lua";
+    s.reward_file = reward;
+    auto d = script_factory(s)();
+    int inside = 0, total = 0;
+    for (std::uint64_t k = 0; k < 40; ++k) {
+      Trace t;
+      g.run(*d, ScenarioStream(4, k), 60, &t);
+      for (std::size_t i = 1; i < t.pursuers.size(); ++i)
+        for (const Cell p : t.pursuers[i]) {
+          ++total;
+          inside += p.x <= 4 && p.y <= 4;
+        }
+    }
+    return static_cast<double>(inside) / total;
+  };
+  const double plain = steps_in_area(""),
+               weighted = steps_in_area(kLua + "reward_protect_area.lua");
+  EXPECT_GT(weighted, plain * 1.3) << "plain " << plain << " weighted " << weighted;
+}
+
+// The prior script shapes the initial map, and the evader's start is drawn from it.
+TEST(Game, PriorScriptShapesTheStart) {
+  ScriptSetup s;
+  s.policy_file = kLua + "greedy.lua";
+  s.prior_file = kLua + "prior_last_seen.lua";  // within 2 of (8,3) with 0.6
+  const std::vector<double> prior = script_prior(s, 10);
+  ASSERT_EQ(prior.size(), 100u);
+  GameConfig c;
+  Game g(c, prior);
+  Fixed stay(Action::kStay);
+  int near = 0;
+  const int runs = 400;
+  for (int k = 0; k < runs; ++k) {
+    Trace t;
+    g.run(stay, ScenarioStream(8, static_cast<std::uint64_t>(k)), 1, &t);
+    const Cell e = t.evader[0];
+    near += (e.x - 8) * (e.x - 8) + (e.y - 3) * (e.y - 3) <= 4;
+  }
+  EXPECT_NEAR(static_cast<double>(near) / runs, 0.6, 0.08);  // uniform would give 0.13
+}
+
+}  // namespace
+}  // namespace fms::peg
