@@ -43,7 +43,7 @@ struct Options {
   peg::ScriptSetup scripts;
   std::vector<std::string> sets;
   std::string params_file, out, lua_dir = FMS_LUA_DIR;
-  int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 400;
+  int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 300;
   int T = 5;
   std::uint64_t seed = 1;
   bool seed_given = false, json = false, search = false;

@@ -65,7 +65,7 @@ ParamSet theta_from(const std::vector<double>& x, int horizon_T);
 struct SearchSettings {
   int samples = 1000;   // m scenarios
   int horizon = 40;     // H; a run not captured within H scores H + 1
-  int max_evals = 400;  // NLopt evaluations in all
+  int max_evals = 300;  // NLopt evaluations in all
   std::uint64_t seed = 1;
   int T = 5;               // the policy's look-ahead, fixed during the search
   int heldout_runs = 100;  // scenarios m .. m + runs - 1, played to heldout_cap steps
