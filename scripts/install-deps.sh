@@ -12,6 +12,7 @@ packages=(
   nlohmann-json3-dev libreadline-dev libssl-dev
   libgeographiclib-dev
   clang clang-format libclang-rt-14-dev
+  libnlopt-cxx-dev libopenmpi-dev openmpi-bin
 )
 
 missing=()
