@@ -19,8 +19,9 @@ using InputT = Eigen::Matrix<T, kNumInputs, 1>;
 //   thrust acts along -z_body (up in hover); a1s > 0 tilts the disc back: force -T a1s on x_body
 //   and nose-up moment (K_beta + T h) a1s; b1s > 0 tilts it right: force +T b1s, right-roll
 //   moment. The rotor lags the fuselage, hence the -q and -p terms in the flapping equations.
-//   The main rotor torque yaws the nose left (-Q_M); the tail rotor pushes the tail left (-T_T
-//   on y_body) which yaws the nose right (+l_T T_T) and, being above the CG, rolls left.
+//   The main rotor torque yaws the nose left (-Q_M) and tilts with the disc; the tail rotor
+//   pushes the tail left (-T_T on y_body) which yaws the nose right (+l_T T_T) and, being above
+//   the CG, rolls left; its own torque Q_T pitches the nose down.
 template <typename T>
 StateT<T> dynamics(const StateT<T>& x, const InputT<T>& in, const Params& p,
                    const Eigen::Vector3d& wind_ned) {
@@ -85,10 +86,18 @@ StateT<T> dynamics(const StateT<T>& x, const InputT<T>& in, const Params& p,
   xd[kV] = fy / m + g * sph * cth + w * pr - u * rr;
   xd[kW] = fz / m + g * cph * cth + u * qr - v * pr;
 
+  // Eq. 3's moments, every term of the printed rows (docs/model.md derives each sign):
+  //   rotor flapping stiffness and thrust at the hub height: (K_beta + T_M h) (b1s, a1s);
+  //   main rotor torque about the tilted disc normal n = (-a1s, b1s, -1): Q_M (-a1s, b1s, -1);
+  //   thrust at the hub offset (x_h, y_h): (-T_M y_h, T_M x_h, T_M (x_h b1s + y_h a1s));
+  //   tail thrust at (-l_T, 0, -h_T): (-h_T T_T, 0, l_T T_T); tail torque about y: -Q_T.
   const T flap_moment = p.flap_stiffness + thrust_m * p.hub_height_m;
-  const T l_roll = flap_moment * b1s - p.tail_height_m * thrust_t;
-  const T m_pitch = flap_moment * a1s;
-  const T n_yaw = -torque_m + p.tail_arm_m * thrust_t;
+  const T torque_t = p.tail_torque_per_thrust * thrust_t;
+  const T l_roll =
+      flap_moment * b1s - torque_m * a1s - thrust_m * p.hub_offset_y_m - p.tail_height_m * thrust_t;
+  const T m_pitch = flap_moment * a1s + torque_m * b1s + thrust_m * p.hub_offset_x_m - torque_t;
+  const T n_yaw = -torque_m + thrust_m * (p.hub_offset_x_m * b1s + p.hub_offset_y_m * a1s) +
+                  p.tail_arm_m * thrust_t;
   xd[kP] = (l_roll + (p.iyy - p.izz) * qr * rr) / p.ixx;
   xd[kQ] = (m_pitch + (p.izz - p.ixx) * pr * rr) / p.iyy;
   xd[kR] = (n_yaw + (p.ixx - p.iyy) * pr * qr) / p.izz;

@@ -21,7 +21,8 @@ using InputMatrix = Eigen::Matrix<double, kNumStates, kNumInputs>;
 
 // Paper eq. 1 order: x^K = [x, y, z, phi, theta, psi], x^D = [u, v, p, q, a1s, b1s, w, r, r_fb].
 enum StateIndex : int { kX, kY, kZ, kPhi, kTheta, kPsi, kU, kV, kP, kQ, kA1s, kB1s, kW, kR, kRfb };
-// Lateral/longitudinal flapping commands [rad], main collective [rad], yaw rate reference [rad/s].
+// Flapping commands [rad]: u_a1s tilts the disc fore/aft (a1s > 0 back: pitch, nose up) and
+// u_b1s sideways (b1s > 0 right: roll right); main collective [rad]; yaw rate reference [rad/s].
 enum InputIndex : int { kUa1s, kUb1s, kUthetaM, kUrref };
 
 // Standard ZYX direction-cosine matrix, body -> NED (eq. 2 as printed has typos).

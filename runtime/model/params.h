@@ -24,7 +24,12 @@ struct Params {
 
   // Main rotor. Thrust T_M = thrust_per_collective * (u_thetaM - collective_zero_thrust)
   //                          + thrust_per_w * w_air   [N]; w_air > 0 (descending) raises thrust.
-  double hub_height_m = 0.235;           // main rotor hub above CG, m, Gavrilets
+  double hub_height_m = 0.235;  // main rotor hub above CG, m, Gavrilets
+  // Hub offsets from the CG's vertical, m (eq. 3's c_4 = hub_offset_x_m, c_2 = -hub_offset_y_m).
+  // Gavrilets' X-Cell puts the hub on the CG's vertical (RobotZoo.jl: hub at (0, 0, h_mr)), so
+  // both are 0 here; a vehicle with a measured CG offset sets them (tested with a nonzero one).
+  double hub_offset_x_m = 0.0;           // hub ahead of the CG, m
+  double hub_offset_y_m = 0.0;           // hub right of the CG, m
   double flap_stiffness = 54.0;          // K_beta, N m/rad, Gavrilets (hingeless equivalent)
   double flap_time_constant_s = 0.1;     // effective rotor+flybar tau, s, chosen between Mettler's
                                          // rotor 0.046 s and flybar 0.34 s
@@ -47,6 +52,12 @@ struct Params {
                                              // a small pedal trim
   double gyro_gain = 2.46;                   // N/(rad/s), chosen: yaw damping N_r = -8 1/s
   double gyro_time_constant_s = 0.1;         // s, chosen: tail servo + gyro lag (u_rref -> r_fb)
+  // Tail rotor torque Q_T = tail_torque_per_thrust * T_T [N m], about the tail shaft (body y).
+  // A rotor's torque-to-thrust ratio is R C_Q / C_T; at the main rotor's C_Q / C_T the ratio
+  // scales with the radius: torque_per_thrust-equivalent 0.0622 m (hover Q_M / T_M) times
+  // R_T / R_M = 0.13 / 0.775 (Gavrilets' radii) = 0.0104 m. The tail rotor turns with its top
+  // blade moving aft (the usual sense; chosen), so its reaction pitches the nose down: -Q_T.
+  double tail_torque_per_thrust = 0.0104;  // m, derived as above
 
   // Fuselage. Linear hover derivatives (Mettler R-50 order of magnitude) plus quadratic drag.
   double drag_xu = -0.05;       // 1/s, X_u

@@ -111,6 +111,63 @@ TEST(Trim, LevelFlightAtFiveMetresPerSecond) {
   EXPECT_GT(t.u[kUthetaM], trim_hover(p).u[kUthetaM]);
 }
 
+// Eq. 3's printed moment terms beyond the flapping stiffness: the main rotor torque tilting with
+// the disc (Q_M a1s, -Q_M b1s), the thrust at a hub offset (T_M c2, T_M c4, T_M b1s c4) and the
+// tail rotor torque (-Q_T). Each is checked through the exact Jacobian or a trim balance.
+TEST(Moments, MainRotorTorqueTiltsWithTheDisc) {
+  const Params p;
+  const Trim t = trim_hover(p);
+  ASSERT_TRUE(t.ok);
+  StateMatrix a;
+  InputMatrix b;
+  f_c_jacobian(t.x, t.u, p, &a, &b);
+  const double wa = t.x[kW];  // hover in calm air: the air-relative heave is w
+  const double thrust =
+      p.thrust_per_collective * (t.u[kUthetaM] - p.collective_zero_thrust) + p.thrust_per_w * wa;
+  const double q_m = p.torque_profile + p.torque_per_thrust * thrust;
+  // Disc tilted back: the torque vector tilts back too, rolling left (-Q_M a1s / I_xx).
+  EXPECT_NEAR(a(kP, kA1s), -q_m / p.ixx, 1e-9);
+  // Disc tilted right: pitches the nose up (+Q_M b1s / I_yy) besides the thrust terms.
+  EXPECT_NEAR(a(kQ, kB1s), q_m / p.iyy, 1e-9);
+  // Roll from lateral flapping is the stiffness plus the thrust at the hub height only.
+  EXPECT_NEAR(a(kP, kB1s), (p.flap_stiffness + thrust * p.hub_height_m) / p.ixx, 1e-9);
+}
+
+TEST(Moments, TailRotorTorqueIsTrimmedByTheDiscTiltedBack) {
+  Params p;
+  const Trim t = trim_hover(p);
+  ASSERT_TRUE(t.ok);
+  // The tail rotor's torque pitches the nose down; hover balances it with a small a1s > 0.
+  const double thrust_t = p.tail_thrust_zero + p.tail_thrust_per_collective * t.u[kUthetaM] +
+                          p.gyro_gain * (t.x[kRfb] - t.x[kR]);
+  const double thrust_m = p.thrust_per_collective * t.u[kUthetaM];
+  const double q_m = p.torque_profile + p.torque_per_thrust * thrust_m;
+  const double flap = p.flap_stiffness + thrust_m * p.hub_height_m;
+  EXPECT_GT(t.x[kA1s], 0.0);
+  EXPECT_NEAR(t.x[kA1s] * flap + q_m * t.x[kB1s], p.tail_torque_per_thrust * thrust_t, 1e-6);
+  p.tail_torque_per_thrust = 0.0;
+  EXPECT_LT(std::fabs(trim_hover(p).x[kA1s] * flap + q_m * trim_hover(p).x[kB1s]), 1e-6);
+}
+
+TEST(Moments, HubOffsetMovesTheTrimmedDiscAndCouplesYaw) {
+  Params p;
+  p.hub_offset_x_m = 0.02;  // hub 2 cm ahead of the CG: thrust pitches the nose up
+  const Trim t = trim_hover(p);
+  ASSERT_TRUE(t.ok);
+  EXPECT_LT(t.x[kA1s], trim_hover(Params{}).x[kA1s] - 0.01);  // disc tilted forward to balance
+  StateMatrix a;
+  InputMatrix b;
+  f_c_jacobian(t.x, t.u, p, &a, &b);
+  const double thrust = p.thrust_per_collective * t.u[kUthetaM];
+  // T_M b1s c4: a lateral thrust component ahead of the CG yaws the nose right.
+  EXPECT_NEAR(a(kR, kB1s), thrust * p.hub_offset_x_m / p.izz, 1e-9);
+  p = Params{};
+  p.hub_offset_y_m = 0.01;  // hub right of the CG: thrust rolls left, trimmed by b1s > 0
+  const Trim ty = trim_hover(p);
+  ASSERT_TRUE(ty.ok);
+  EXPECT_GT(ty.x[kB1s], trim_hover(Params{}).x[kB1s] + 0.005);
+}
+
 TEST(Linearisation, FastFlappingAndSlowTranslationalModes) {
   const Params p;
   const Trim t = trim_hover(p);
