@@ -1,8 +1,10 @@
 #include "sim.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <stdexcept>
+#include <string>
 
 namespace fms::sim {
 
@@ -16,6 +18,11 @@ World::World(const WorldConfig& config) : config_(config), rng_(config.seed) {
 }
 
 int World::add_vehicle(const State& x0, const Input& hold) {
+  if (config_.ground.solid && x0[model::kZ] > config_.ground.ground_z_m)
+    throw std::invalid_argument("sim: vehicle " + std::to_string(num_vehicles()) +
+                                " starts below the ground (z " + std::to_string(x0[model::kZ]) +
+                                " m, ground at z " + std::to_string(config_.ground.ground_z_m) +
+                                " m, NED)");
   Vehicle v{x0, x0, model::clamp_input(hold, config_.params)};
   observe(&v);
   vehicles_.push_back(v);
@@ -40,6 +47,38 @@ void World::observe(Vehicle* v) {
   v->observed[kPsi] = wrap_angle(v->observed[kPsi]);
 }
 
+void World::contact(int id, Vehicle* v) {
+  const GroundConfig& g = config_.ground;
+  using namespace model;
+  if (!g.solid) return;
+  // On the ground within a millimetre counts as resting on it (a landed vehicle sits at z_g).
+  v->on_ground = v->x[kZ] >= g.ground_z_m - 1e-3;
+  if (v->x[kZ] < g.ground_z_m) return;
+  const Eigen::Matrix3d r = rotation_body_to_ned(v->x[kPhi], v->x[kTheta], v->x[kPsi]);
+  const Eigen::Vector3d v_ned = velocity_ned(v->x);
+  if (v_ned.z() <= 0.0 && v->x[kZ] == g.ground_z_m) return;  // resting or lifting off
+  const double speed = v_ned.norm();
+  v->x[kZ] = g.ground_z_m;
+  if (speed > g.landing_speed_mps) {
+    v->crashed = true;
+    v->x[kU] = v->x[kV] = v->x[kW] = 0.0;  // (u, v, w) are not contiguous in the state
+    v->x.segment<2>(kP).setZero();
+    v->x[kR] = 0.0;
+    crashes_.push_back({id, time_s_ + config_.dt_s, speed, v->x.segment<3>(kX)});
+    return;
+  }
+  // Skids: no motion into the ground, along it, nor rotation on it (no tipping model); an
+  // upward velocity (lift-off) is kept.
+  Eigen::Vector3d kept = Eigen::Vector3d::Zero();
+  kept.z() = std::min(v_ned.z(), 0.0);
+  const Eigen::Vector3d body = r.transpose() * kept;
+  v->x[kU] = body.x();
+  v->x[kV] = body.y();
+  v->x[kW] = body.z();
+  v->x.segment<2>(kP).setZero();
+  v->x[kR] = 0.0;
+}
+
 void World::step(double duration_s) {
   const int steps = std::max(1, static_cast<int>(std::lround(duration_s / config_.dt_s)));
   const WindConfig& w = config_.wind;
@@ -48,9 +87,12 @@ void World::step(double duration_s) {
   const double drive = w.gust_stddev_mps * std::sqrt(1.0 - decay * decay);
   for (int s = 0; s < steps; ++s) {
     const Eigen::Vector3d wind = wind_ned();
-    for (Vehicle& v : vehicles_) {
+    for (int id = 0; id < num_vehicles(); ++id) {
+      Vehicle& v = vehicles_[id];
+      if (v.crashed) continue;
       v.x = model::step_rk4(v.x, v.u, config_.dt_s, config_.params, wind);
       v.x[model::kPsi] = model::wrap_angle(v.x[model::kPsi]);
+      contact(id, &v);
     }
     if (w.gust_stddev_mps > 0.0)
       for (int i = 0; i < 3; ++i) gust_[i] = decay * gust_[i] + drive * normal_(rng_);

@@ -31,12 +31,35 @@ struct NoiseConfig {
   double rate_radps = 0.0;
 };
 
+// The ground: a flat solid surface at NED z = ground_z_m (a ground height h above the NED
+// origin is ground_z_m = -h). A vehicle never passes below it. Touching it at a speed up to
+// landing_speed_mps is a landing: the skids stop the vehicle's motion into and along the
+// ground and it rests there until its thrust lifts it off. Faster is a crash: the vehicle
+// stops where it hit, stays there (it no longer responds to inputs) and the world records it.
+struct GroundConfig {
+  bool solid = true;
+  double ground_z_m = 0.0;  // m, NED
+  // Largest touchdown speed |v| (ground velocity magnitude) that is still a landing: 1.5 m/s,
+  // chosen: skid gear of this class absorbs a firm touchdown; the profile's default descent
+  // rate (1 m/s) stays below it, so a Land at full descent rate is not a crash.
+  double landing_speed_mps = 1.5;
+};
+
 struct WorldConfig {
   double dt_s = 0.005;  // integration step (200 Hz)
   std::uint64_t seed = 1;
   WindConfig wind;
   NoiseConfig noise;
+  GroundConfig ground;
   model::Params params;
+};
+
+// A vehicle that hit the ground faster than the landing speed.
+struct Crash {
+  int vehicle = 0;
+  double t_s = 0.0;                                        // simulated time of the impact
+  double speed_mps = 0.0;                                  // |v| at the impact
+  Eigen::Vector3d position_ned = Eigen::Vector3d::Zero();  // where it hit (on the ground)
 };
 
 class World {
@@ -55,6 +78,11 @@ class World {
   void step(double duration_s);
 
   double time_s() const { return time_s_; }
+  // Ground contact: on the ground now (landed or crashed), and whether it crashed (once
+  // crashed a vehicle stays crashed). crashes() lists every crash in the order they happened.
+  bool on_ground(int id) const { return vehicles_.at(id).on_ground; }
+  bool crashed(int id) const { return vehicles_.at(id).crashed; }
+  const std::vector<Crash>& crashes() const { return crashes_; }
   const model::State& true_state(int id) const { return vehicles_.at(id).x; }
   // The state as the controller sees it: true state plus the noise drawn at the last step.
   const model::State& observed_state(int id) const { return vehicles_.at(id).observed; }
@@ -66,8 +94,11 @@ class World {
     model::State x;
     model::State observed;
     model::Input u;
+    bool on_ground = false;
+    bool crashed = false;
   };
   void observe(Vehicle* v);
+  void contact(int id, Vehicle* v);
 
   WorldConfig config_;
   std::mt19937_64 rng_;
@@ -75,6 +106,7 @@ class World {
   Eigen::Vector3d gust_ = Eigen::Vector3d::Zero();
   double time_s_ = 0.0;
   std::vector<Vehicle> vehicles_;
+  std::vector<Crash> crashes_;
 };
 
 // One telemetry record per vehicle per control tick.

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -47,7 +48,9 @@ TEST(World, GustsHaveConfiguredSpreadAndPushTheVehicle) {
   cfg.wind.gust_time_constant_s = 0.5;
   World w(cfg);
   const model::Trim t = model::trim_hover(cfg.params);
-  w.add_vehicle(t.x, t.u);
+  State x0 = t.x;
+  x0[model::kZ] = -50.0;  // well clear of the ground
+  w.add_vehicle(x0, t.u);
   double sum2 = 0.0;
   int n = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -59,7 +62,7 @@ TEST(World, GustsHaveConfiguredSpreadAndPushTheVehicle) {
   EXPECT_GT(rms, 1.4);
   EXPECT_LT(rms, 2.6);
   // Open loop, the air mass carries the vehicle away from its hover point.
-  EXPECT_GT(model::position_ned(w.true_state(0)).norm(), 0.5);
+  EXPECT_GT((model::position_ned(w.true_state(0)) - model::position_ned(x0)).norm(), 0.5);
 }
 
 TEST(World, NoiseOnlyOnObservedState) {
@@ -128,6 +131,112 @@ TEST(Telemetry, CsvAndJsonLines) {
   EXPECT_DOUBLE_EQ(j["ref_y"].get<double>(), 2.0);
   EXPECT_TRUE(j["solve_ms"].is_null());
   EXPECT_EQ(j["status"], "solved");
+}
+
+// The ground is solid: commanded into it, a vehicle stops at it as a crash; it never goes below.
+TEST(Ground, CommandedIntoTheGroundStopsThereAsACrash) {
+  WorldConfig cfg;
+  World w(cfg);
+  const model::Trim t = model::trim_hover(cfg.params);
+  State x0 = t.x;
+  x0[model::kX] = 3.0;
+  x0[model::kZ] = -10.0;  // 10 m up
+  const int id = w.add_vehicle(x0, t.u);
+  Input dive = t.u;
+  dive[model::kUthetaM] = cfg.params.input_min[model::kUthetaM];  // full negative collective
+  w.set_input(id, dive);
+  for (int i = 0; i < 400; ++i) {
+    w.step(cfg.dt_s);
+    ASSERT_LE(w.true_state(id)[model::kZ], cfg.ground.ground_z_m) << "below the ground at " << i;
+  }
+  EXPECT_TRUE(w.crashed(id));
+  EXPECT_TRUE(w.on_ground(id));
+  ASSERT_EQ(w.crashes().size(), 1u);
+  const Crash& c = w.crashes().front();
+  EXPECT_EQ(c.vehicle, id);
+  EXPECT_GT(c.speed_mps, cfg.ground.landing_speed_mps);
+  EXPECT_GT(c.t_s, 0.5);
+  EXPECT_LT(c.t_s, 2.0);
+  EXPECT_NEAR(c.position_ned.z(), 0.0, 0.0);
+  EXPECT_NEAR(c.position_ned.x(), 3.0, 1.0);
+  // A crashed vehicle stays where it hit, whatever it is commanded.
+  Input climb = t.u;
+  climb[model::kUthetaM] = cfg.params.input_max[model::kUthetaM];
+  w.set_input(id, climb);
+  w.step(1.0);
+  EXPECT_EQ(model::position_ned(w.true_state(id)), c.position_ned);
+  EXPECT_EQ(w.crashes().size(), 1u);
+}
+
+TEST(Ground, GentleTouchdownRestsOnTheGroundAndCanLiftOff) {
+  WorldConfig cfg;
+  World w(cfg);
+  const model::Trim t = model::trim_hover(cfg.params);
+  State x0 = t.x;
+  x0[model::kZ] = -0.3;
+  x0[model::kW] = 0.5;  // descending at 0.5 m/s, under the landing speed
+  const int id = w.add_vehicle(x0, t.u);
+  Input settle = t.u;
+  settle[model::kUthetaM] -= 0.01;  // a little under hover thrust: it stays down once there
+  w.set_input(id, settle);
+  for (int i = 0; i < 400; ++i) {
+    w.step(cfg.dt_s);
+    ASSERT_LE(w.true_state(id)[model::kZ], 0.0);
+  }
+  EXPECT_TRUE(w.on_ground(id));
+  EXPECT_FALSE(w.crashed(id));
+  EXPECT_TRUE(w.crashes().empty());
+  EXPECT_EQ(w.true_state(id)[model::kZ], 0.0);
+  EXPECT_LT(model::velocity_ned(w.true_state(id)).norm(), 1e-9);  // at rest, no sliding
+  // More collective than hover lifts it off again.
+  Input climb = t.u;
+  climb[model::kUthetaM] += 0.05;
+  w.set_input(id, climb);
+  w.step(1.0);
+  EXPECT_LT(w.true_state(id)[model::kZ], -0.3);
+  EXPECT_FALSE(w.on_ground(id));
+}
+
+TEST(Ground, ConfiguredGroundHeightAndStartsBelowItAreRefused) {
+  WorldConfig cfg;
+  cfg.ground.ground_z_m = -5.0;  // ground 5 m above the NED origin
+  World w(cfg);
+  const model::Trim t = model::trim_hover(cfg.params);
+  State x0 = t.x;
+  x0[model::kZ] = -6.0;
+  x0[model::kW] = 0.8;
+  const int id = w.add_vehicle(x0, t.u);
+  Input settle = t.u;
+  settle[model::kUthetaM] -= 0.01;
+  w.set_input(id, settle);
+  w.step(4.0);
+  EXPECT_EQ(w.true_state(id)[model::kZ], -5.0);
+  EXPECT_FALSE(w.crashed(id));
+  State below = t.x;
+  below[model::kZ] = -4.0;
+  EXPECT_THROW(w.add_vehicle(below, t.u), std::invalid_argument);
+  // Without a solid ground the same start is accepted and falls through.
+  cfg.ground.solid = false;
+  World open(cfg);
+  EXPECT_NO_THROW(open.add_vehicle(below, t.u));
+}
+
+TEST(Ground, FastHorizontalImpactIsACrashToo) {
+  WorldConfig cfg;
+  World w(cfg);
+  const model::Trim t = model::trim_hover(cfg.params);
+  State x0 = t.x;
+  x0[model::kZ] = -0.05;
+  x0[model::kU] = 5.0;  // skimming forward at 5 m/s
+  x0[model::kW] = 0.3;
+  const int id = w.add_vehicle(x0, t.u);
+  Input sink = t.u;
+  sink[model::kUthetaM] -= 0.05;
+  w.set_input(id, sink);
+  w.step(1.0);
+  EXPECT_TRUE(w.crashed(id));
+  ASSERT_EQ(w.crashes().size(), 1u);
+  EXPECT_GT(w.crashes()[0].speed_mps, 4.0);
 }
 
 }  // namespace
