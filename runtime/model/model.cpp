@@ -47,11 +47,12 @@ State f_c(const State& x, const Input& u, const Params& p, const Eigen::Vector3d
   return detail::dynamics<double>(x, u, p, wind_ned);
 }
 
-void f_c_jacobian(const State& x, const Input& u, const Params& p, StateMatrix* a, InputMatrix* b) {
+void f_c_jacobian(const State& x, const Input& u, const Params& p, StateMatrix* a, InputMatrix* b,
+                  const Eigen::Vector3d& wind_ned) {
   detail::StateT<Ad> xa;
   detail::InputT<Ad> ua;
   seed(x, u, &xa, &ua);
-  unseed(detail::dynamics<Ad>(xa, ua, p, Eigen::Vector3d::Zero()), nullptr, a, b);
+  unseed(detail::dynamics<Ad>(xa, ua, p, wind_ned), nullptr, a, b);
 }
 
 State step_rk4(const State& x, const Input& u, double dt, const Params& p,
@@ -60,17 +61,18 @@ State step_rk4(const State& x, const Input& u, double dt, const Params& p,
 }
 
 State step_rk4_jacobian(const State& x, const Input& u, double dt, const Params& p, StateMatrix* a,
-                        InputMatrix* b) {
+                        InputMatrix* b, const Eigen::Vector3d& wind_ned) {
   detail::StateT<Ad> xa;
   detail::InputT<Ad> ua;
   seed(x, u, &xa, &ua);
   State y;
-  unseed(detail::rk4<Ad>(xa, ua, dt, p, Eigen::Vector3d::Zero()), &y, a, b);
+  unseed(detail::rk4<Ad>(xa, ua, dt, p, wind_ned), &y, a, b);
   return y;
 }
 
 void step_rk4_weighted_hessian(const State& x, const Input& u, double dt, const Params& p,
-                               const State& weights, StageHessian* h) {
+                               const State& weights, StageHessian* h,
+                               const Eigen::Vector3d& wind_ned) {
   // Outer derivatives carry inner derivatives: the outer gradient's own derivatives are the
   // Hessian. Seeding both levels with the same unit directions gives the full 19 x 19 block.
   using Outer = Eigen::AutoDiffScalar<Eigen::Matrix<Ad, kNumVars, 1>>;
@@ -82,7 +84,7 @@ void step_rk4_weighted_hessian(const State& x, const Input& u, double dt, const 
   };
   for (int i = 0; i < kNumStates; ++i) xo[i] = seed_one(x[i], i);
   for (int j = 0; j < kNumInputs; ++j) uo[j] = seed_one(u[j], kNumStates + j);
-  const detail::StateT<Outer> y = detail::rk4<Outer>(xo, uo, dt, p, Eigen::Vector3d::Zero());
+  const detail::StateT<Outer> y = detail::rk4<Outer>(xo, uo, dt, p, wind_ned);
   h->setZero();
   for (int i = 0; i < kNumStates; ++i) {
     if (weights[i] == 0.0) continue;
@@ -160,25 +162,26 @@ void unpack(const TrimVec& z, double psi, State* x, Input* u) {
   *u = z.tail<4>();
 }
 
-TrimVec trim_residual(const TrimVec& z, double psi, const Eigen::Vector3d& v_ned, const Params& p) {
+TrimVec trim_residual(const TrimVec& z, double psi, const Eigen::Vector3d& v_ned, const Params& p,
+                      const Eigen::Vector3d& wind) {
   State x;
   Input u;
   unpack(z, psi, &x, &u);
-  const State xd = f_c(x, u, p);
+  const State xd = f_c(x, u, p, wind);
   TrimVec res;
   res << xd[kU], xd[kV], xd[kW], xd[kP], xd[kQ], xd[kR], xd[kA1s], xd[kB1s], xd[kRfb],
       xd.segment<3>(kX) - v_ned;
   return res;
 }
 
-Trim solve_trim(const Params& p, double speed, double psi) {
+Trim solve_trim(const Params& p, double speed, double psi, const Eigen::Vector3d& wind) {
   const Eigen::Vector3d v_ned(speed * std::cos(psi), speed * std::sin(psi), 0.0);
   TrimVec z = TrimVec::Zero();
   z[2] = speed;
   z[10] = p.mass_kg * p.gravity / p.thrust_per_collective + p.collective_zero_thrust;
   Trim t;
   for (int it = 0; it < 50; ++it) {
-    const TrimVec res = trim_residual(z, psi, v_ned, p);
+    const TrimVec res = trim_residual(z, psi, v_ned, p, wind);
     if (res.lpNorm<Eigen::Infinity>() < 1e-13) break;
     Eigen::Matrix<double, kTrimN, kTrimN> jac;
     for (int i = 0; i < kTrimN; ++i) {
@@ -187,12 +190,14 @@ Trim solve_trim(const Params& p, double speed, double psi) {
       TrimVec zp = z, zm = z;
       zp[i] += h;
       zm[i] -= h;
-      jac.col(i) = (trim_residual(zp, psi, v_ned, p) - trim_residual(zm, psi, v_ned, p)) / (2 * h);
+      jac.col(i) =
+          (trim_residual(zp, psi, v_ned, p, wind) - trim_residual(zm, psi, v_ned, p, wind)) /
+          (2 * h);
     }
     z -= jac.partialPivLu().solve(res);
   }
   unpack(z, psi, &t.x, &t.u);
-  t.residual = trim_residual(z, psi, v_ned, p).lpNorm<Eigen::Infinity>();
+  t.residual = trim_residual(z, psi, v_ned, p, wind).lpNorm<Eigen::Infinity>();
   t.ok = t.residual < 1e-9 && t.u.allFinite() && (t.u.array() >= p.input_min.array()).all() &&
          (t.u.array() <= p.input_max.array()).all();
   return t;
@@ -200,12 +205,12 @@ Trim solve_trim(const Params& p, double speed, double psi) {
 
 }  // namespace
 
-Trim trim_hover(const Params& p, double psi) {
-  return solve_trim(p, 0.0, psi);
+Trim trim_hover(const Params& p, double psi, const Eigen::Vector3d& wind_ned) {
+  return solve_trim(p, 0.0, psi, wind_ned);
 }
 
 Trim trim_level_flight(const Params& p, double speed_mps, double psi) {
-  return solve_trim(p, speed_mps, psi);
+  return solve_trim(p, speed_mps, psi, Eigen::Vector3d::Zero());
 }
 
 }  // namespace fms::model

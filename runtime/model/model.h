@@ -33,21 +33,24 @@ Eigen::Matrix3d rotation_body_to_ned(double phi, double theta, double psi);
 State f_c(const State& x, const Input& u, const Params& p,
           const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 
-// Continuous Jacobians df_c/dx, df_c/du (exact, forward-mode automatic differentiation).
-void f_c_jacobian(const State& x, const Input& u, const Params& p, StateMatrix* a, InputMatrix* b);
+// Continuous Jacobians df_c/dx, df_c/du (exact, forward-mode automatic differentiation), in a
+// given (constant) wind.
+void f_c_jacobian(const State& x, const Input& u, const Params& p, StateMatrix* a, InputMatrix* b,
+                  const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 
 // One classical RK4 step of length dt with u held (eq. 4), and the same step with its exact
 // Jacobians A = dx+/dx, B = dx+/du.
 State step_rk4(const State& x, const Input& u, double dt, const Params& p,
                const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 State step_rk4_jacobian(const State& x, const Input& u, double dt, const Params& p, StateMatrix* a,
-                        InputMatrix* b);
+                        InputMatrix* b, const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 
 // Hessian with respect to z = (x, u) of the scalar weights' * step_rk4(x, u, dt): the
 // constraints' curvature for an exact Lagrangian Hessian (forward-over-forward AutoDiff).
 using StageHessian = Eigen::Matrix<double, kNumStates + kNumInputs, kNumStates + kNumInputs>;
 void step_rk4_weighted_hessian(const State& x, const Input& u, double dt, const Params& p,
-                               const State& weights, StageHessian* h);
+                               const State& weights, StageHessian* h,
+                               const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 
 struct Trim {
   State x = State::Zero();
@@ -56,8 +59,9 @@ struct Trim {
   bool ok = false;
 };
 
-// Hover at the origin with heading psi.
-Trim trim_hover(const Params& p, double psi = 0.0);
+// Hover at the origin with heading psi, in a steady wind (NED, m/s): held still over the ground.
+Trim trim_hover(const Params& p, double psi = 0.0,
+                const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 // Steady straight level flight at speed_mps along heading psi (ground track = heading, no wind).
 Trim trim_level_flight(const Params& p, double speed_mps, double psi = 0.0);
 

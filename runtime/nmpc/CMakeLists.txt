@@ -1,5 +1,5 @@
 # fms_nmpc: the Ipopt NMPC tracker behind the Tracker interface.
-add_library(fms_nmpc nmpc.cpp closed_loop.cpp)
+add_library(fms_nmpc nmpc.cpp closed_loop.cpp lqr.cpp)
 fms_warnings(fms_nmpc)
 target_include_directories(fms_nmpc PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(fms_nmpc PUBLIC fms_model fms_sim PRIVATE PkgConfig::IPOPT)

@@ -24,6 +24,8 @@
 #include <IpTNLP.hpp>
 #pragma GCC diagnostic pop
 
+#include "nmpc/lqr.h"
+
 namespace fms::nmpc {
 
 using Ipopt::Index;
@@ -96,6 +98,21 @@ class TrackingNlp final : public Ipopt::TNLP {
 
   const Layout& layout() const { return lay_; }
 
+  // The estimated disturbance (wind, NED) the prediction uses, and the hover trim in it at the
+  // reference heading (re-solved when the wind or the heading has moved): offset-free tracking.
+  void set_wind(const Eigen::Vector3d& wind) { wind_ = wind; }
+  const Eigen::Vector3d& wind() const { return wind_; }
+  void update_trim(double psi) {
+    if (wind_.isZero() && trim_wind_.isZero()) return;  // calm air: the construction's trim
+    if ((wind_ - trim_wind_).norm() < 0.05 && std::fabs(model::wrap_angle(psi - trim_psi_)) < 0.02)
+      return;
+    const model::Trim t = model::trim_hover(cfg_.params, psi, wind_);
+    if (!t.ok) return;  // keep the last trim: the cost stays well defined
+    trim_ = t;
+    trim_wind_ = wind_;
+    trim_psi_ = psi;
+  }
+
   // Per-solve data, set before each OptimizeTNLP.
   void set_problem(const State& x0, std::span<const ReferencePoint> ref,
                    std::span<const NeighbourPrediction> neighbours) {
@@ -109,7 +126,9 @@ class TrackingNlp final : public Ipopt::TNLP {
       const double psi_guess = guess_[lay_.x_index(k, model::kPsi)];
       ref_[k] = Eigen::Vector4d(r.x, r.y, r.z, psi_guess + model::wrap_angle(r.psi - psi_guess));
     }
-    // The non-output states are pulled towards hover trim moving with the reference velocity.
+    // The non-output states are pulled towards hover trim (in the estimated wind, at the
+    // reference heading) moving with the reference velocity.
+    update_trim(ref_[0][3]);
     for (int k = 0; k <= n; ++k) {
       const int k0 = std::min(k, n - 1);
       const Eigen::Vector3d v_ned = (ref_[k0 + 1].head<3>() - ref_[k0].head<3>()) / cfg_.step_s;
@@ -221,7 +240,7 @@ class TrackingNlp final : public Ipopt::TNLP {
     (void)m;
     if (fail_this_solve_) return false;
     for (int k = 0; k < lay_.n_steps; ++k) {
-      const State f = model::step_rk4(state(w, k), input(w, k), cfg_.step_s, cfg_.params);
+      const State f = model::step_rk4(state(w, k), input(w, k), cfg_.step_s, cfg_.params, wind_);
       for (int i = 0; i < kNx; ++i) g[lay_.g_index(k, i)] = w[lay_.x_index(k + 1, i)] - f[i];
     }
     return true;
@@ -235,8 +254,8 @@ class TrackingNlp final : public Ipopt::TNLP {
     // Structure pass and value pass share one index walk.
     if (values) {
       for (int k = 0; k < lay_.n_steps; ++k)
-        model::step_rk4_jacobian(state(w, k), input(w, k), cfg_.step_s, cfg_.params, &a_[k],
-                                 &b_[k]);
+        model::step_rk4_jacobian(state(w, k), input(w, k), cfg_.step_s, cfg_.params, &a_[k], &b_[k],
+                                 wind_);
     }
     std::size_t idx = 0;
     for (int k = 0; k < lay_.n_steps; ++k) {
@@ -297,7 +316,7 @@ class TrackingNlp final : public Ipopt::TNLP {
         if (values) {
           const State lam = Eigen::Map<const State>(lambda + lay_.g_index(k, 0));
           model::step_rk4_weighted_hessian(state(w, k), input(w, k), cfg_.step_s, cfg_.params, lam,
-                                           &hb);
+                                           &hb, wind_);
           hb = -hb;
           for (int i = 0; i < kNx; ++i) hb(i, i) += obj_factor * state_weight(k, i);
           hb.topLeftCorner<3, 3>() += obj_factor * hc;
@@ -467,7 +486,9 @@ class TrackingNlp final : public Ipopt::TNLP {
       for (int j = 0; j < kNu; ++j) u[j] += 0.1 * rnd();
       StateMatrix a;
       InputMatrix b;
-      model::step_rk4_jacobian(x, u, cfg_.step_s, cfg_.params, &a, &b);
+      // Wind makes the forces depend on the attitude through the air-relative velocity.
+      const Eigen::Vector3d wind = trial == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(6, -4, 2);
+      model::step_rk4_jacobian(x, u, cfg_.step_s, cfg_.params, &a, &b, wind);
       a_pattern_ = a_pattern_.array().max((a.array() != 0.0).cast<int>());
       b_pattern_ = b_pattern_.array().max((b.array() != 0.0).cast<int>());
     }
@@ -478,6 +499,9 @@ class TrackingNlp final : public Ipopt::TNLP {
   NmpcConfig cfg_;
   Layout lay_;
   model::Trim trim_;
+  Eigen::Vector3d wind_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d trim_wind_ = Eigen::Vector3d::Zero();
+  double trim_psi_ = 0.0;
   State x0_ = State::Zero();
   State xmin_, xmax_;
   std::span<const NeighbourPrediction> neighbours_;
@@ -548,12 +572,18 @@ struct NmpcTracker::Impl {
   int plan_age = 0;
   int solves = 0;
   bool optimized_once = false;
+  // The fallback that flies when there is no plan at all.
+  std::unique_ptr<HoverLqr> lqr;
 };
 
 NmpcTracker::NmpcTracker(const NmpcConfig& config) : impl_(std::make_unique<Impl>()) {
   if (config.horizon < 2) throw std::invalid_argument("nmpc: horizon must be at least 2");
   if (!(config.step_s > 0.0)) throw std::invalid_argument("nmpc: step must be positive");
   impl_->cfg = config;
+  HoverLqrConfig lc;
+  lc.step_s = config.step_s;
+  lc.params = config.params;
+  impl_->lqr = std::make_unique<HoverLqr>(lc);
   impl_->nlp = new TrackingNlp(config);
   impl_->nlp->use_multipliers = config.warm_start_multipliers;
   impl_->app = IpoptApplicationFactory();
@@ -575,6 +605,14 @@ const NmpcConfig& NmpcTracker::config() const {
   return impl_->cfg;
 }
 
+void NmpcTracker::set_disturbance(const Eigen::Vector3d& wind_ned) {
+  impl_->nlp->set_wind(wind_ned.allFinite() ? wind_ned : Eigen::Vector3d::Zero());
+}
+
+const Eigen::Vector3d& NmpcTracker::disturbance() const {
+  return impl_->nlp->wind();
+}
+
 void NmpcTracker::reset(const State& x) {
   (void)x;
   impl_->have_plan = false;
@@ -585,13 +623,13 @@ namespace {
 
 // Fills `w` with the trajectory that holds the trim input from x (cold start).
 void cold_guess(const Layout& lay, const State& x, const Input& u, const NmpcConfig& c,
-                std::vector<double>* w) {
+                const Eigen::Vector3d& wind, std::vector<double>* w) {
   State s = x;
   for (int k = 0; k <= lay.n_steps; ++k) {
     for (int i = 0; i < kNx; ++i) (*w)[lay.x_index(k, i)] = s[i];
     if (k == lay.n_steps) break;
     for (int j = 0; j < kNu; ++j) (*w)[lay.u_index(k, j)] = u[j];
-    s = model::step_rk4(s, u, c.step_s, c.params);
+    s = model::step_rk4(s, u, c.step_s, c.params, wind);
     if (!s.allFinite()) s = x;
   }
 }
@@ -599,7 +637,7 @@ void cold_guess(const Layout& lay, const State& x, const Input& u, const NmpcCon
 // Shifts a plan by `by` steps (repeating its last input), re-anchors x_0 at the measured state
 // and moves the heading by whole turns so that the plan starts next to the measured heading.
 void shifted(const Layout& lay, const std::vector<double>& plan, int by, const State& x,
-             const NmpcConfig& c, std::vector<double>* w) {
+             const NmpcConfig& c, const Eigen::Vector3d& wind, std::vector<double>* w) {
   const int n = lay.n_steps;
   for (int k = 0; k <= n; ++k) {
     const int src = std::min(k + by, n);
@@ -612,7 +650,7 @@ void shifted(const Layout& lay, const std::vector<double>& plan, int by, const S
   for (int k = std::max(1, n - by + 1); k <= n; ++k) {
     State s = Eigen::Map<const State>(w->data() + lay.x_index(k - 1, 0));
     const Input u = Eigen::Map<const Input>(w->data() + lay.u_index(k - 1, 0));
-    s = model::step_rk4(s, u, c.step_s, c.params);
+    s = model::step_rk4(s, u, c.step_s, c.params, wind);
     if (s.allFinite())
       for (int i = 0; i < kNx; ++i) (*w)[lay.x_index(k, i)] = s[i];
   }
@@ -651,9 +689,9 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
   bool solved = false;
   if (measured_ok) {
     if (c.warm_start && m.have_plan)
-      shifted(lay, m.plan, 1, x, c, &nlp.guess());
+      shifted(lay, m.plan, 1, x, c, nlp.wind(), &nlp.guess());
     else
-      cold_guess(lay, x, nlp.trim_input(), c, &nlp.guess());
+      cold_guess(lay, x, nlp.trim_input(), c, nlp.wind(), &nlp.guess());
     nlp.set_problem(x, reference, neighbours);
     ++m.solves;
     if (c.force_failure_every > 0 && m.solves % c.force_failure_every == 0) nlp.force_failure();
@@ -686,7 +724,7 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
     if (m.have_plan && m.plan_age + 1 < n) {
       // Fallback: the previous plan, one step on.
       std::vector<double>& w = nlp.guess();
-      shifted(lay, m.plan, 1, measured_ok ? x : nlp.state(m.plan.data(), 1), c, &w);
+      shifted(lay, m.plan, 1, measured_ok ? x : nlp.state(m.plan.data(), 1), c, nlp.wind(), &w);
       m.plan = w;
       ++m.plan_age;
       out.stats.status = SolveStatus::kFallback;
@@ -695,7 +733,10 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
     } else {
       m.have_plan = false;
       out.stats.status = SolveStatus::kHoverFallback;
-      out.input = model::clamp_input(nlp.trim_input(), c.params);
+      // No plan: the LQR about hover holds the current reference point (never open loop).
+      const ReferencePoint& r0 = reference.front();
+      out.input = measured_ok ? m.lqr->input(x, Eigen::Vector4d(r0.x, r0.y, r0.z, r0.psi))
+                              : model::clamp_input(nlp.trim_input(), c.params);
       for (auto& s : out.predicted) s = measured_ok ? x : nlp.trim_state();
       out.stats.cost = std::numeric_limits<double>::quiet_NaN();
     }
@@ -716,7 +757,7 @@ void check_point(TrackingNlp& nlp, const NmpcConfig& c, const State& x,
                  std::span<const NeighbourPrediction> neighbours) {
   if (static_cast<int>(reference.size()) != c.horizon + 1)
     throw std::invalid_argument("nmpc: derivative checks need horizon + 1 reference points");
-  cold_guess(nlp.layout(), x, nlp.trim_input(), c, &nlp.guess());
+  cold_guess(nlp.layout(), x, nlp.trim_input(), c, nlp.wind(), &nlp.guess());
   for (std::size_t i = 0; i < nlp.guess().size(); ++i)
     nlp.guess()[i] += 0.01 * std::sin(1.7 * static_cast<double>(i));
   nlp.set_problem(x, reference, neighbours);

@@ -76,6 +76,12 @@ class NmpcTracker final : public Tracker {
                      std::span<const NeighbourPrediction> neighbours) override;
 
   const NmpcConfig& config() const;
+  // Offset-free tracking: the disturbance the prediction uses from the next step() on, the
+  // estimated wind (air mass velocity, NED, m/s; estimate::Estimator). The cost's trim becomes
+  // the hover trim in that wind at the reference heading. Zero (the default) is calm air, as
+  // before. A non-finite value is taken as zero.
+  void set_disturbance(const Eigen::Vector3d& wind_ned);
+  const Eigen::Vector3d& disturbance() const;
   // Runs Ipopt's derivative checker on the NLP at a perturbed cold start from x: first order
   // (gradient, constraint Jacobian), plus second order in kExact mode. Returns the number of
   // entries it flagged, -1 if it did not report.

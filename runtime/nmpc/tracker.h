@@ -24,7 +24,7 @@ struct NeighbourPrediction {
 enum class SolveStatus {
   kSolved,         // the optimiser's plan (converged, or its best iterate within the budget)
   kFallback,       // the solve failed or ran out of time: shifted previous plan used
-  kHoverFallback,  // no plan at all: trim input
+  kHoverFallback,  // no plan at all: the LQR about hover holds the reference point
 };
 
 struct TrackerStats {

@@ -247,6 +247,43 @@ TEST(Jacobian, DiscreteMapMatchesFiniteDifferences) {
   }
 }
 
+// The tracker predicts in the estimated wind: the Jacobians in wind match differences too,
+// and wind adds entries (the air-relative velocity depends on the attitude).
+TEST(Jacobian, InWindMatchesFiniteDifferences) {
+  const Params p;
+  const Eigen::Vector3d wind(8.0, -3.0, 1.0);
+  const Trim t = trim_hover(p, 0.4, wind);
+  ASSERT_TRUE(t.ok);
+  StateMatrix a, a_calm;
+  InputMatrix b, b_calm;
+  const double dt = 0.05;
+  const State y = step_rk4_jacobian(t.x, t.u, dt, p, &a, &b, wind);
+  EXPECT_LT((y - step_rk4(t.x, t.u, dt, p, wind)).norm(), 1e-14);
+  step_rk4_jacobian(t.x, t.u, dt, p, &a_calm, &b_calm);
+  EXPECT_GT((a - a_calm).lpNorm<Eigen::Infinity>(), 1e-3);
+  const double h = 1e-6;
+  for (int i = 0; i < kNumStates; ++i) {
+    State xp = t.x, xm = t.x;
+    xp[i] += h;
+    xm[i] -= h;
+    const State col = (step_rk4(xp, t.u, dt, p, wind) - step_rk4(xm, t.u, dt, p, wind)) / (2 * h);
+    EXPECT_LT((col - a.col(i)).lpNorm<Eigen::Infinity>(), 1e-6) << "state column " << i;
+  }
+}
+
+TEST(Trim, HoverInWindHoldsStillTiltedIntoTheWind) {
+  const Params p;
+  const Eigen::Vector3d wind(10.0, 0.0, 0.0);  // blowing towards north, heading north
+  const Trim t = trim_hover(p, 0.0, wind);
+  ASSERT_TRUE(t.ok);
+  EXPECT_LT(f_c(t.x, t.u, p, wind).lpNorm<Eigen::Infinity>(), 1e-9);
+  // A wind from behind pushes the vehicle north through the drag at the CG: the whole vehicle
+  // pitches nose up (thrust tilted back), the disc stays near its calm-air place on the shaft.
+  EXPECT_GT(t.x[kTheta], 0.05);
+  EXPECT_NEAR(t.x[kA1s], trim_hover(p).x[kA1s], 0.01);
+  EXPECT_NEAR(t.x[kU], 0.0, 1e-9);  // still over the ground
+}
+
 TEST(Jacobian, WeightedSecondDerivativesMatchFiniteDifferences) {
   // The exact Lagrangian Hessian block: d^2 (w' F(z)) / dz^2 against differences of the exact
   // Jacobian (z = (x, u)).

@@ -1,12 +1,14 @@
 // The NMPC tracker: derivatives, limits, NaN safety, fallback, short closed loops, avoidance.
 // Closed loops are a few simulated seconds each; speed is measured by `fms bench nmpc`, not here.
 #include "nmpc/nmpc.h"
+#include "nmpc/lqr.h"
 
 #include <cmath>
 #include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "nmpc/closed_loop.h"
 #include "sim/sim.h"
@@ -169,6 +171,51 @@ TEST(Nmpc, DeadlineStopsTheSolveAndFallsBack) {
   EXPECT_TRUE(out.stats.deadline_missed);
   EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);  // no previous plan yet
   EXPECT_TRUE(input_ok(out.input, c.params));
+}
+
+// The fallback flies: the LQR about hover stabilises the model's linearisation, and it is
+// what the tracker applies when it has no plan (here: every solve over its deadline).
+TEST(Lqr, StabilisesTheHoverLinearisation) {
+  const HoverLqrConfig lc;
+  const HoverLqr lqr(lc);
+  const model::StateMatrix closed = lqr.a() - lqr.b() * lqr.gain();
+  const double rho = closed.eigenvalues().cwiseAbs().maxCoeff();
+  EXPECT_LT(rho, 0.999);
+  EXPECT_GT(lqr.a().eigenvalues().cwiseAbs().maxCoeff(), 0.9999);  // open loop is not
+  // At the reference it gives the trim; displaced east it tilts the disc west (b1s down).
+  const State x = lqr.trim().x;
+  EXPECT_LT((lqr.input(x, {0, 0, 0, 0}) - lqr.trim().u).norm(), 1e-12);
+  State east = x;
+  east[model::kY] = 1.0;
+  EXPECT_LT(lqr.input(east, {0, 0, 0, 0})[model::kUb1s], lqr.trim().u[model::kUb1s]);
+  // The same displacement seen at heading 90 deg is a displacement to the vehicle's left.
+  State rotated = x;
+  rotated[model::kX] = -1.0;
+  rotated[model::kPsi] = std::numbers::pi / 2;
+  EXPECT_LT(
+      (lqr.input(rotated, {0, 0, 0, std::numbers::pi / 2}) - lqr.input(east, {0, 0, 0, 0})).norm(),
+      1e-9);
+  State bad = x;
+  bad[model::kZ] = std::nan("");
+  EXPECT_TRUE(lqr.input(bad, {0, 0, 0, 0}).allFinite());
+}
+
+TEST(Lqr, TrackerWithoutPlanAppliesTheLqrNotTheTrim) {
+  NmpcConfig c;
+  c.deadline_ms = 0.0;  // no plan ever
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  x[model::kX] = -1.0;  // a metre short of the reference
+  const auto ref = constant_reference(c.horizon, {0.0, 0.0, 0.0, 0.0});
+  const TrackerOutput out = t.step(x, ref, {});
+  ASSERT_EQ(out.stats.status, SolveStatus::kHoverFallback);
+  HoverLqrConfig lc;
+  lc.step_s = c.step_s;
+  const HoverLqr lqr(lc);
+  EXPECT_LT((out.input - lqr.input(x, {0, 0, 0, 0})).norm(), 1e-12);
+  EXPECT_GT((out.input - model::trim_hover(c.params).u).norm(), 1e-3);
+  // Disc tilted forward (a1s below trim) to close the metre.
+  EXPECT_LT(out.input[model::kUa1s], model::trim_hover(c.params).u[model::kUa1s]);
 }
 
 TEST(Nmpc, HeadingErrorIsWrapped) {

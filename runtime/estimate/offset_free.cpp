@@ -1,0 +1,42 @@
+#include "estimate/offset_free.h"
+
+#include <stdexcept>
+
+namespace fms::estimate {
+
+namespace {
+EstimatorConfig matched(const nmpc::NmpcConfig& n, EstimatorConfig e) {
+  // One model and one step for both: the estimator predicts over exactly one control step.
+  e.step_s = n.step_s;
+  e.params = n.params;
+  return e;
+}
+}  // namespace
+
+OffsetFreeTracker::OffsetFreeTracker(const nmpc::NmpcConfig& nmpc_config,
+                                     const EstimatorConfig& estimator_config)
+    : nmpc_(nmpc_config), estimator_(matched(nmpc_config, estimator_config)) {}
+
+void OffsetFreeTracker::reset(const model::State& x) {
+  nmpc_.reset(x);
+  estimator_.reset(x);
+  nmpc_.set_disturbance(Eigen::Vector3d::Zero());
+  started_ = false;
+}
+
+nmpc::TrackerOutput OffsetFreeTracker::step(const model::State& measured,
+                                            std::span<const nmpc::ReferencePoint> reference,
+                                            std::span<const nmpc::NeighbourPrediction> neighbours) {
+  if (!started_) {
+    if (model::all_finite(measured)) estimator_.reset(measured, estimator_.wind_ned());
+    started_ = true;
+  } else {
+    estimator_.update(last_input_, measured);
+  }
+  nmpc_.set_disturbance(estimator_.wind_ned());
+  nmpc::TrackerOutput out = nmpc_.step(estimator_.state(), reference, neighbours);
+  last_input_ = out.input;
+  return out;
+}
+
+}  // namespace fms::estimate

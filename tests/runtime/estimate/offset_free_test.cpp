@@ -1,0 +1,90 @@
+// Offset-free tracking in wind: the estimator in front of the NMPC removes the steady error a
+// steady wind leaves on the plain NMPC (issue 15: under 0.05 m and 2 deg in 10 m/s).
+// Flown by the tracker harness of runtime/nmpc (closed_loop.h) until the vehicle host exists.
+#include "estimate/offset_free.h"
+
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "nmpc/closed_loop.h"
+#include "sim/sim.h"
+
+namespace fms::estimate {
+namespace {
+
+struct Steady {
+  double horizontal_m = 0.0;  // mean over the last 5 s
+  double heading_deg = 0.0;   // largest over the last 5 s
+  double rms_m = 0.0;
+  int hover_fallbacks = 0;
+};
+
+// Hover at 10 m for 30 s in a steady wind; the steady state is read from the telemetry.
+Steady hover_in_wind(nmpc::Tracker& tracker, const Eigen::Vector3d& wind, double gust) {
+  sim::WorldConfig wc;
+  nmpc::Maneuver m = nmpc::hover_in_gusts(wc.params, 30.0, gust);
+  m.wind.steady_ned = wind;
+  std::stringstream csv;
+  sim::TelemetryWriter tel(csv, sim::TelemetryFormat::kCsv);
+  const nmpc::LoopResult r = nmpc::run_closed_loop(tracker, m, wc, &tel);
+  std::string line;
+  std::getline(csv, line);  // header: t,vehicle,x,y,z,phi,theta,psi,...
+  std::vector<std::vector<double>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    std::stringstream ss(line);
+    std::string cell;
+    for (int i = 0; i < 8 && std::getline(ss, cell, ','); ++i) v.push_back(std::stod(cell));
+    rows.push_back(v);
+  }
+  Steady s;
+  s.rms_m = r.rms_m;
+  s.hover_fallbacks = r.hover_fallbacks;
+  int n = 0;
+  for (const auto& v : rows) {
+    if (v[0] < 25.0) continue;
+    s.horizontal_m += std::hypot(v[2], v[3]);
+    s.heading_deg = std::fmax(s.heading_deg, std::fabs(v[7]) * 180.0 / std::numbers::pi);
+    ++n;
+  }
+  s.horizontal_m /= std::max(n, 1);
+  return s;
+}
+
+nmpc::NmpcConfig deterministic() {
+  nmpc::NmpcConfig c;
+  c.enforce_deadline = false;  // the result must not depend on the machine's load
+  return c;
+}
+
+TEST(OffsetFree, SteadyTenMetresPerSecondLeavesNoSteadyError) {
+  OffsetFreeTracker t(deterministic(), EstimatorConfig{});
+  const Steady s = hover_in_wind(t, {10.0, 0.0, 0.0}, 0.0);
+  EXPECT_LT(s.horizontal_m, 0.05);
+  EXPECT_LT(s.heading_deg, 2.0);
+  EXPECT_NEAR(t.estimator().wind_ned().x(), 10.0, 0.3);
+  EXPECT_EQ(s.hover_fallbacks, 0);
+  // The plain NMPC in the same wind keeps a steady offset (issue 15 measured 0.36 m).
+  nmpc::NmpcTracker plain(deterministic());
+  const Steady p = hover_in_wind(plain, {10.0, 0.0, 0.0}, 0.0);
+  EXPECT_GT(p.horizontal_m, 0.15);
+  std::printf("steady 10 m/s: offset-free %.4f m, %.3f deg; plain %.4f m, %.3f deg\n",
+              s.horizontal_m, s.heading_deg, p.horizontal_m, p.heading_deg);
+}
+
+TEST(OffsetFree, CrossWindWithGustsStaysClose) {
+  OffsetFreeTracker t(deterministic(), EstimatorConfig{});
+  const Steady s = hover_in_wind(t, {0.0, 10.0, 0.0}, 2.0);
+  EXPECT_LT(s.horizontal_m, 0.3);
+  EXPECT_LT(s.heading_deg, 5.0);
+  std::printf("10 m/s east + 2 m/s gusts: offset-free mean %.4f m, rms %.4f m, %.3f deg\n",
+              s.horizontal_m, s.rms_m, s.heading_deg);
+}
+
+}  // namespace
+}  // namespace fms::estimate
