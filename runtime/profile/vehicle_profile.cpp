@@ -55,6 +55,7 @@ const Field kFields[] = {
     {"stop_speed_mps", &VehicleProfile::stop_speed_mps, 0, 10},
     {"pass_radius_m", &VehicleProfile::pass_radius_m, 0, 1e3},
     {"default_turn_radius_m", &VehicleProfile::default_turn_radius_m, 0, 1e5},
+    {"max_wind_mps", &VehicleProfile::max_wind_mps, 0, 100},
 };
 
 struct FenceField {

@@ -27,6 +27,10 @@ struct VehicleProfile {
   double stop_speed_mps = 0.3;       // ... and below this speed
   double pass_radius_m = 3.0;        // pass-by switches to the next leg within this distance
   double default_turn_radius_m = 15.0;
+  // Strongest wind (steady plus gusts, m/s) the vehicle is flown in: 10 m/s (about 20 kn),
+  // the usual limit for a small helicopter of this class (REFERENCES.md, unverified) and the
+  // wind the tracker is tested in (issue 15).
+  double max_wind_mps = 10.0;
   Geofence geofence;
 
   double max_bank_rad() const;

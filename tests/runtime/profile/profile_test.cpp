@@ -22,6 +22,19 @@ TEST(Profile, OverridesAndGeofence) {
   EXPECT_DOUBLE_EQ(r.profile.geofence.x_max_m, 50);
 }
 
+TEST(Profile, WindLimit) {
+  EXPECT_DOUBLE_EQ(fms::profile::VehicleProfile{}.max_wind_mps, 10.0);
+  const auto r = parse_profile(R"({"max_wind_mps": 14})", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_DOUBLE_EQ(r.profile.max_wind_mps, 14);
+  for (const char* bad : {R"({"max_wind_mps": -1})", R"({"max_wind_mps": 0})",
+                          R"({"max_wind_mps": "strong"})", R"({"max_wind_mps": 500})"}) {
+    const auto b = parse_profile(bad, "p.json");
+    EXPECT_FALSE(b.ok) << bad;
+    EXPECT_NE(b.error.find("max_wind_mps"), std::string::npos) << b.error;
+  }
+}
+
 TEST(Profile, MinimumTurnRadius) {
   fms::profile::VehicleProfile p;
   p.max_bank_deg = 45;
