@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "estimate/offset_free.h"
 #include "host/host.h"
 #include "report/report.h"
 
@@ -46,6 +47,8 @@ constexpr const char* kFlyUsage =
     "  --svg OUT.svg      top view and altitude profile: reference, flown path, waypoints\n"
     "  --log OUT.csv      per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)\n"
     "  --realtime         fly at wall-clock speed (default: as fast as it computes)\n"
+    "  --offset-free      put the state and wind estimator in front of the NMPC (offset-free\n"
+    "                     tracking in wind, docs/nmpc.md)\n"
     "  --max-time S       give up after S simulated seconds (default 1800)\n"
     "  --at T,[V:]ACTION  dynamic mode: at simulated time T, for vehicle V (default 0): pause,\n"
     "                     resume, abort, or append:VCL, next:VCL, replace:VCL (the VCL is\n"
@@ -68,7 +71,7 @@ struct Options {
   sim::WindConfig wind;
   std::uint64_t seed = 1;
   std::vector<Eigen::Vector2d> starts;
-  bool realtime = false, json = false, quiet = false;
+  bool realtime = false, json = false, quiet = false, offset_free = false;
   double max_time_s = 1800;
   std::vector<Scheduled> commands;  // --at
 };
@@ -133,6 +136,8 @@ Options parse_options(const std::vector<std::string>& args) {
       o.max_time_s = v[0];
     } else if (a == "--realtime") {
       o.realtime = true;
+    } else if (a == "--offset-free") {
+      o.offset_free = true;
     } else if (a == "--json") {
       o.json = true;
     } else if (a == "--at") {
@@ -304,6 +309,15 @@ int cmd_fly(const std::vector<std::string>& args) {
   hc.world.seed = opt.seed;
   hc.world.wind = opt.wind;
   hc.enforce_deadline = opt.realtime;
+  if (opt.offset_free) {
+    hc.make_tracker = [&hc, n = specs.size()](std::size_t, std::size_t) {
+      nmpc::NmpcConfig nc;
+      nc.params = hc.world.params;
+      if (n > 1) nc.collision_weight = hc.collision_weight;
+      nc.enforce_deadline = hc.enforce_deadline;
+      return std::make_unique<estimate::OffsetFreeTracker>(nc, estimate::EstimatorConfig{});
+    };
+  }
   host::VehicleHost host(hc);
   for (host::VehicleSpec& s : specs) {
     const std::string name = s.name;

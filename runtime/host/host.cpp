@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
@@ -207,6 +208,16 @@ const vm::Sequencer* VehicleHost::sequencer(std::size_t vehicle) const {
   return at(vehicle).seq.get();
 }
 
+bool VehicleHost::crashed(std::size_t vehicle) const {
+  const Vehicle& v = at(vehicle);
+  return v.world_id >= 0 && world_.crashed(v.world_id);
+}
+
+bool VehicleHost::on_ground(std::size_t vehicle) const {
+  const Vehicle& v = at(vehicle);
+  return v.world_id >= 0 && world_.on_ground(v.world_id);
+}
+
 const model::State& VehicleHost::true_state(std::size_t vehicle) const {
   return world_.true_state(at(vehicle).world_id);
 }
@@ -311,7 +322,30 @@ void VehicleHost::fly() {
     for (Observer* o : observers_) o->on_tick(s);
   }
   for (Observer* o : observers_) o->after_tick(*this);
+  const std::size_t crashes_before = world_.crashes().size();
   world_.step(step_s_);
+  // A crash ends the vehicle's flight: its sequencer is stopped, observers hear why.
+  for (std::size_t c = crashes_before; c < world_.crashes().size(); ++c) {
+    const sim::Crash& crash = world_.crashes()[c];
+    for (std::size_t i = 0; i < count; ++i) {
+      Vehicle& v = *active_[i];
+      if (v.world_id != crash.vehicle) continue;
+      vm::Event e;
+      e.kind = vm::EventKind::kFailsafe;
+      e.t = crash.t_s;
+      char msg[160];
+      std::snprintf(msg, sizeof msg, "crashed into the ground at %.2f m/s at (%.2f, %.2f) m",
+                    crash.speed_mps, crash.position_ned.x(), crash.position_ned.y());
+      e.message = msg;
+      if (v.seq) {
+        const vm::Status st = v.seq->status();
+        e.line = st.line;
+        e.command = st.command;
+        v.seq->abort();
+      }
+      for (Observer* o : observers_) o->on_event(*this, i, e);
+    }
+  }
 }
 
 void VehicleHost::step() {

@@ -164,6 +164,10 @@ class VehicleHost {
   const sim::World& world() const;
   const vm::Sequencer* sequencer(std::size_t vehicle) const;  // null for a reference vehicle
   const model::State& true_state(std::size_t vehicle) const;
+  // The simulator's ground: touching it faster than its landing speed is a crash, which ends
+  // the vehicle's flight (a failsafe event says where and how fast).
+  bool crashed(std::size_t vehicle) const;
+  bool on_ground(std::size_t vehicle) const;
 
   // Runs step() with pacing until done, the max time or the stop token, whichever comes first.
   // The control thread is the caller's.

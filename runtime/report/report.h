@@ -154,8 +154,10 @@ struct RunInfo {
   std::vector<bool> finished;
 };
 
-// Height above the ground that counts as landed in the summary.
+// "landed" in the summary: on the ground or within kLandedBelowM of it, slower than
+// kRestBelowMps, not crashed, after a Land that completed.
 inline constexpr double kLandedBelowM = 0.2;
+inline constexpr double kRestBelowMps = 0.25;
 
 // The JSON summary `fms fly --json` prints: {"completed", "vehicles": [...],
 // "min_separation_m", "flight_time_s", "wall_time_s", "realtime_factor",

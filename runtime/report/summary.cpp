@@ -42,7 +42,8 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
     static const VehicleRecord kNone;
     const VehicleRecord& v = i < records.size() ? records[i] : kNone;
     const vm::Sequencer* seq = host.sequencer(i);
-    const bool completed = seq && seq->completed();
+    const bool crashed = host.crashed(i);
+    const bool completed = seq && seq->completed() && !crashed;
     all_completed = all_completed && completed;
     nlohmann::json modes = nlohmann::json::array();
     for (const ModeRecord& m : v.modes) {
@@ -54,8 +55,12 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
                        {"max_err_m", m.max_err_m}});
     }
     const model::State& x = host.true_state(i);
-    const bool landed = flight::kGroundZ - x[model::kZ] < kLandedBelowM && !v.modes.empty() &&
-                        v.modes.back().command == "Land" && v.modes.back().status == "done";
+    // On (or within kLandedBelowM of) the ground, at rest, not crashed, after a Land that
+    // completed. Land completes at touchdown height; it does not yet settle onto the skids.
+    const bool down = host.on_ground(i) || flight::kGroundZ - x[model::kZ] < kLandedBelowM;
+    const bool landed = down && !crashed && model::velocity_ned(x).norm() < kRestBelowMps &&
+                        !v.modes.empty() && v.modes.back().command == "Land" &&
+                        v.modes.back().status == "done";
     jv.push_back(
         {{"mission", host.name(i)},
          {"completed", completed},
