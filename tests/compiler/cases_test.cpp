@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "compiler.h"
@@ -100,6 +101,24 @@ TEST_P(CaseTest, DiagnosticsMatchInlineExpectations) {
       expected.begin(), expected.end(), [](const Expectation& e) { return e.severity == "error"; });
   EXPECT_EQ(result.ok, !expects_error);
   EXPECT_EQ(result.program.code.empty(), expects_error);
+}
+
+// An empty or missing folder instantiates no CaseTest at all, which GoogleTest reports as
+// nothing: the cases this file was written for must be there.
+TEST(Cases, TheFolderHoldsEveryCase) {
+  std::set<std::string> stems;
+  for (const fs::path& f : case_files()) stems.insert(f.stem().string());
+  for (const char* want : {"all_options", "geofence_arcs", "geofence_corners", "geofence_faces",
+                           "semantic_errors", "syntax_errors", "warnings"}) {
+    EXPECT_TRUE(stems.count(want)) << "tests/compiler/cases/" << want << ".vcl is missing";
+  }
+  std::size_t with_errors = 0;
+  for (const fs::path& f : case_files()) {
+    const auto e = expectations(read(f));
+    with_errors +=
+        std::any_of(e.begin(), e.end(), [](const Expectation& x) { return x.severity == "error"; });
+  }
+  EXPECT_GE(with_errors, 4u) << "the cases must exercise the checks, not only clean missions";
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, CaseTest, ::testing::ValuesIn(case_files()),

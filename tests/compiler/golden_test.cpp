@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "compiler.h"
@@ -48,17 +49,35 @@ TEST_P(GoldenTest, DisassemblyMatchesGolden) {
 
   const fs::path golden =
       fs::path(FMS_SOURCE_DIR) / "tests/compiler/golden" / (GetParam().stem().string() + ".disasm");
-  if (std::getenv("FMS_UPDATE_GOLDEN")) {
+  const bool exists = fs::exists(golden);
+  const bool same = exists && text == read(golden);
+  // Updating never passes silently: a rewritten file fails this run, so that a leaked
+  // FMS_UPDATE_GOLDEN cannot turn a changed disassembly into a pass.
+  if (!same && std::getenv("FMS_UPDATE_GOLDEN")) {
     std::ofstream(golden, std::ios::binary) << text;
-    GTEST_SKIP() << "golden file rewritten: " << golden;
+    FAIL() << "golden file rewritten: " << golden << "; review it, then run without "
+           << "FMS_UPDATE_GOLDEN";
   }
-  ASSERT_TRUE(fs::exists(golden)) << "missing golden file " << golden
-                                  << " (run with FMS_UPDATE_GOLDEN=1)";
+  ASSERT_TRUE(exists) << "missing golden file " << golden << " (run with FMS_UPDATE_GOLDEN=1)";
   EXPECT_EQ(text, read(golden));
 }
 
 INSTANTIATE_TEST_SUITE_P(Missions, GoldenTest, ::testing::ValuesIn(missions()),
                          [](const auto& param_info) { return param_info.param.stem().string(); });
+
+// Each golden file belongs to a mission: a mission renamed or removed leaves no stale file
+// that nothing compares.
+TEST(Missions, EveryGoldenFileHasItsMission) {
+  std::set<std::string> stems;
+  for (const fs::path& m : missions()) stems.insert(m.stem().string());
+  std::size_t goldens = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(FMS_SOURCE_DIR) / "tests/compiler/golden")) {
+    ++goldens;
+    EXPECT_TRUE(stems.count(e.path().stem().string()))
+        << e.path() << " has no mission in missions/";
+  }
+  EXPECT_EQ(goldens, missions().size());
+}
 
 TEST(Missions, AtLeastFiveAndTogetherUseEveryCommand) {
   std::set<std::string> commands;

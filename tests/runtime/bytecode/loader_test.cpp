@@ -1,6 +1,7 @@
 // The loader trusts nothing: each way a file can be wrong has its own clear message.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -167,6 +168,113 @@ TEST(Loader, ZeroRepeatCountAndLine) {
   p = sample();
   p.code[4].line = 0;
   EXPECT_NE(why(encode(p)).find("line table"), std::string::npos);
+}
+
+// The header's format checks: release builds rely on them (and on the loop rules below) once
+// the VM's asserts are compiled out. The header is outside the CRC, so no checksum hides them.
+TEST(Loader, ReservedFieldByteOrderAndFloatFormat) {
+  auto b = encode(sample());
+  b[6] = 1;
+  EXPECT_NE(why(b).find("reserved header field is not 0"), std::string::npos);
+  b = encode(sample());
+  b[7] = 0x80;
+  EXPECT_NE(why(b).find("reserved header field is not 0"), std::string::npos);
+  b = encode(sample());
+  std::swap(b[12], b[15]);  // 0x01020304 written big-endian first and last byte
+  std::swap(b[13], b[14]);
+  EXPECT_NE(why(b).find("byte order mismatch"), std::string::npos);
+  b = encode(sample());
+  b[16] ^= 1;  // 370.5 with its lowest mantissa bit flipped
+  EXPECT_NE(why(b).find("floating-point format mismatch"), std::string::npos);
+  b = encode(sample());
+  std::reverse(b.begin() + 16, b.begin() + 24);  // the double in the other byte order
+  EXPECT_NE(why(b).find("floating-point format mismatch"), std::string::npos);
+}
+
+// Loop structure, as the verifier sees a decoded program (verify() is what load() runs).
+Instruction op(Opcode o, std::uint32_t target = 0, std::uint32_t count = 0) {
+  Instruction ins;
+  ins.op = o;
+  ins.target = target;
+  ins.count = count;
+  ins.line = 1;
+  return ins;
+}
+Instruction hover() {
+  Instruction h = op(Opcode::kHover);
+  h.duration = 1;
+  return h;
+}
+
+// depth Repeats, one Hover, depth Nexts, each pair well formed.
+Program nest(std::size_t depth) {
+  Program p;
+  p.source_name = "nest.vcl";
+  const auto d = static_cast<std::uint32_t>(depth);
+  for (std::uint32_t k = 0; k < d; ++k) p.code.push_back(op(Opcode::kRepeat, 2 * d + 1 - k, 2));
+  p.code.push_back(hover());
+  for (std::uint32_t k = 0; k < d; ++k) p.code.push_back(op(Opcode::kNext, d - k));
+  return p;
+}
+
+TEST(Verifier, LoopsNestSixteenDeepButNotSeventeen) {
+  EXPECT_EQ(verify(nest(1)), "");
+  EXPECT_EQ(verify(nest(kMaxLoopDepth)), "");
+  const std::string deep = verify(nest(kMaxLoopDepth + 1));
+  EXPECT_NE(deep.find("instruction 16 (Repeat): loops nested deeper than 16"), std::string::npos)
+      << deep;
+  // Through the loader too.
+  const LoadResult r = load(encode(nest(kMaxLoopDepth + 1)), "n.vclb");
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.program.code.empty());
+  EXPECT_TRUE(load(encode(nest(kMaxLoopDepth)), "n.vclb").ok);
+}
+
+TEST(Verifier, StrayNextIsRejected) {
+  Program p;
+  p.code = {hover(), op(Opcode::kNext, 0)};
+  EXPECT_NE(verify(p).find("instruction 1 (Next): no loop to close"), std::string::npos)
+      << verify(p);
+  // A Next after its loop was already closed is as stray.
+  p.code = {op(Opcode::kRepeat, 3, 2), hover(), op(Opcode::kNext, 1), op(Opcode::kNext, 1)};
+  EXPECT_NE(verify(p).find("instruction 3 (Next): no loop to close"), std::string::npos)
+      << verify(p);
+}
+
+TEST(Verifier, RepeatMustJumpJustPastItsNext) {
+  Program p;
+  // Repeat 0 .. Next 2; Land 3, Hover 4. Target 3 is right; 4 skips the Land; 2 is the Next.
+  p.code = {op(Opcode::kRepeat, 3, 2), hover(), op(Opcode::kNext, 1), op(Opcode::kLand), hover()};
+  EXPECT_EQ(verify(p), "");
+  p.code[0].target = 4;
+  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 4 is not past its Next"),
+            std::string::npos)
+      << verify(p);
+  p.code[0].target = 5;
+  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 5 is not past its Next"),
+            std::string::npos)
+      << verify(p);
+  p.code[0].target = 2;
+  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 2 is not past its Next"),
+            std::string::npos)
+      << verify(p);
+  p.code[0].target = 1;  // its own body: would loop on the Repeat itself
+  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 1 is out of range"),
+            std::string::npos)
+      << verify(p);
+}
+
+TEST(Verifier, EmptyLoopBodyIsValid) {
+  // Repeat 3 { } compiles to a Repeat and its Next side by side; the sequencer runs it
+  // without taking a tick (tests/runtime/vm).
+  Program p;
+  p.code = {op(Opcode::kRepeat, 2, 3), op(Opcode::kNext, 1), op(Opcode::kLand)};
+  EXPECT_EQ(verify(p), "");
+  EXPECT_TRUE(load(encode(p), "e.vclb").ok);
+  // The Next of an empty body must still point at its (empty) body, not at the Repeat.
+  p.code[1].target = 0;
+  EXPECT_NE(verify(p).find("(Next): jump target 0 is not its loop's body"), std::string::npos)
+      << verify(p);
 }
 
 TEST(Loader, TrailingBytes) {

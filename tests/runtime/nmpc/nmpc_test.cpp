@@ -151,24 +151,81 @@ TEST(Nmpc, ForcedFailureFallsBackToShiftedPlan) {
   EXPECT_EQ(outs[0].stats.status, SolveStatus::kSolved);
   EXPECT_EQ(outs[1].stats.status, SolveStatus::kSolved);
   ASSERT_EQ(outs[2].stats.status, SolveStatus::kFallback);
-  // The fallback applies the previous plan one step on: its u_1.
+  // The fallback is the previous plan one step on, re-anchored at the measured state: its
+  // x_k is the previous plan's x_{k+1} (a hover fallback would predict x throughout).
   const TrackerOutput& prev = outs[1];
-  const State predicted_x1 = prev.predicted[1];
+  ASSERT_EQ(outs[2].predicted.size(), prev.predicted.size());
   EXPECT_LT((outs[2].predicted[0] - x).norm(), 1e-12);
+  for (int k = 1; k < c.horizon; ++k) {
+    EXPECT_LT((outs[2].predicted[k] - prev.predicted[k + 1]).norm(), 1e-12) << "k=" << k;
+  }
+  // The plan moves towards the reference 3 m north: not the hover that a trim fallback holds.
+  EXPECT_GT(outs[2].predicted.back()[model::kX] - x[model::kX], 0.05);
   EXPECT_TRUE(input_ok(outs[2].input, c.params));
-  EXPECT_LT((predicted_x1 - x).norm(), 0.05);  // the plan was good: the shift is consistent
+  EXPECT_LT((prev.predicted[1] - x).norm(), 0.05);  // the plan was good: the shift is consistent
 }
 
+// With nothing but bad measurements the tracker flies its last plan on, one step per tick, and
+// after N - 1 steps it has no plan left: only then the trim input. A good state recovers.
+TEST(Nmpc, RunsOutOfPlanAfterTheHorizon) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
+  const TrackerOutput first = t.step(x, ref, {});
+  ASSERT_EQ(first.stats.status, SolveStatus::kSolved);
+  State bad = x;
+  bad[model::kU] = std::numeric_limits<double>::quiet_NaN();
+  for (int k = 1; k < c.horizon; ++k) {
+    const TrackerOutput out = t.step(bad, ref, {});
+    ASSERT_EQ(out.stats.status, SolveStatus::kFallback) << "fallback " << k;
+    // Without a measurement the plan is anchored where it said the vehicle would be.
+    EXPECT_LT((out.predicted[0] - first.predicted[static_cast<std::size_t>(k)]).norm(), 1e-12)
+        << "fallback " << k;
+    EXPECT_TRUE(input_ok(out.input, c.params));
+  }
+  const TrackerOutput out = t.step(bad, ref, {});
+  EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);
+  EXPECT_LT((out.input - model::trim_hover(c.params).u).lpNorm<Eigen::Infinity>(), 1e-12);
+  EXPECT_TRUE(input_ok(out.input, c.params));
+  EXPECT_EQ(t.step(bad, ref, {}).stats.status, SolveStatus::kHoverFallback);
+  EXPECT_EQ(t.step(x, ref, {}).stats.status, SolveStatus::kSolved);
+}
+
+// A solve that runs past the deadline is stopped at its first iteration and falls back; not
+// enforced, the same solve finishes and is only counted as a miss; a deadline it meets is not
+// a miss. (1 us: no solve of this NLP, on any machine, finishes within it.)
 TEST(Nmpc, DeadlineStopsTheSolveAndFallsBack) {
   NmpcConfig c;
-  c.deadline_ms = 0.0;  // every solve is over time at its first iteration
+  c.deadline_ms = 1e-3;
+  ASSERT_TRUE(c.enforce_deadline);
   NmpcTracker t(c);
   State x = model::trim_hover(c.params).x;
   const auto ref = constant_reference(c.horizon, {1.0, 0.0, 0.0, 0.0});
-  const TrackerOutput out = t.step(x, ref, {});
-  EXPECT_TRUE(out.stats.deadline_missed);
-  EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);  // no previous plan yet
-  EXPECT_TRUE(input_ok(out.input, c.params));
+  for (int i = 0; i < 3; ++i) {
+    const TrackerOutput out = t.step(x, ref, {});
+    EXPECT_TRUE(out.stats.deadline_missed);
+    EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);  // never a plan to fall back to
+    EXPECT_EQ(out.stats.iterations, 0);
+    EXPECT_TRUE(input_ok(out.input, c.params));
+    x = model::step_rk4(x, out.input, c.step_s, c.params);
+  }
+
+  NmpcConfig counted = c;
+  counted.enforce_deadline = false;
+  NmpcTracker t2(counted);
+  const TrackerOutput late = t2.step(model::trim_hover(c.params).x, ref, {});
+  EXPECT_TRUE(late.stats.deadline_missed);
+  EXPECT_EQ(late.stats.status, SolveStatus::kSolved);
+  EXPECT_GT(late.stats.iterations, 0);
+
+  NmpcConfig generous = c;
+  generous.deadline_ms = 1e6;
+  NmpcTracker t3(generous);
+  const TrackerOutput in_time = t3.step(model::trim_hover(c.params).x, ref, {});
+  EXPECT_FALSE(in_time.stats.deadline_missed);
+  EXPECT_EQ(in_time.stats.status, SolveStatus::kSolved);
+  EXPECT_LT(in_time.stats.solve_ms, generous.deadline_ms);
 }
 
 TEST(Nmpc, HeadingErrorIsWrapped) {

@@ -2,6 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "vehicle_profile.h"
 
@@ -68,15 +72,51 @@ TEST(Profile, MissingFileIsAnIoError) {
 }
 
 TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
-  const auto r =
-      fms::profile::load_profile(std::string(FMS_SOURCE_DIR) + "/docs/vehicle-profile.json");
+  const std::string path = std::string(FMS_SOURCE_DIR) + "/docs/vehicle-profile.json";
+  const auto r = fms::profile::load_profile(path);
   ASSERT_TRUE(r.ok) << r.error;
   const fms::profile::VehicleProfile d;
-  EXPECT_EQ(r.profile.name, d.name);
-  EXPECT_DOUBLE_EQ(r.profile.cruise_speed_mps, d.cruise_speed_mps);
-  EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, d.max_speed_mps);
-  EXPECT_DOUBLE_EQ(r.profile.max_bank_deg, d.max_bank_deg);
-  EXPECT_DOUBLE_EQ(r.profile.floor_m, d.floor_m);
-  EXPECT_DOUBLE_EQ(r.profile.pass_radius_m, d.pass_radius_m);
-  EXPECT_DOUBLE_EQ(r.profile.geofence.y_min_m, d.geofence.y_min_m);
+  const fms::profile::VehicleProfile& p = r.profile;
+  // Every field, so that a default changed on one side only is caught.
+  EXPECT_EQ(p.name, d.name);
+  EXPECT_DOUBLE_EQ(p.cruise_speed_mps, d.cruise_speed_mps);
+  EXPECT_DOUBLE_EQ(p.max_speed_mps, d.max_speed_mps);
+  EXPECT_DOUBLE_EQ(p.max_climb_rate_mps, d.max_climb_rate_mps);
+  EXPECT_DOUBLE_EQ(p.max_descent_rate_mps, d.max_descent_rate_mps);
+  EXPECT_DOUBLE_EQ(p.max_accel_mps2, d.max_accel_mps2);
+  EXPECT_DOUBLE_EQ(p.max_bank_deg, d.max_bank_deg);
+  EXPECT_DOUBLE_EQ(p.max_yaw_rate_deg_s, d.max_yaw_rate_deg_s);
+  EXPECT_DOUBLE_EQ(p.floor_m, d.floor_m);
+  EXPECT_DOUBLE_EQ(p.ceiling_m, d.ceiling_m);
+  EXPECT_DOUBLE_EQ(p.acceptance_radius_m, d.acceptance_radius_m);
+  EXPECT_DOUBLE_EQ(p.stop_speed_mps, d.stop_speed_mps);
+  EXPECT_DOUBLE_EQ(p.pass_radius_m, d.pass_radius_m);
+  EXPECT_DOUBLE_EQ(p.default_turn_radius_m, d.default_turn_radius_m);
+  EXPECT_DOUBLE_EQ(p.geofence.x_min_m, d.geofence.x_min_m);
+  EXPECT_DOUBLE_EQ(p.geofence.x_max_m, d.geofence.x_max_m);
+  EXPECT_DOUBLE_EQ(p.geofence.y_min_m, d.geofence.y_min_m);
+  EXPECT_DOUBLE_EQ(p.geofence.y_max_m, d.geofence.y_max_m);
+}
+
+// The documented example spells out every field: each key it lists is one the loader accepts,
+// and there are as many as VehicleProfile has fields (14, and the fence's 4 sides).
+TEST(Profile, DocumentedExampleListsEveryKey) {
+  const auto text = [] {
+    std::ifstream in(std::string(FMS_SOURCE_DIR) + "/docs/vehicle-profile.json");
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }();
+  const auto j = nlohmann::json::parse(text);
+  ASSERT_TRUE(j.is_object());
+  std::size_t keys = 0;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    nlohmann::json one = nlohmann::json::object();
+    one[it.key()] = it.value();
+    const auto r = parse_profile(one.dump(), "one.json");
+    EXPECT_TRUE(r.ok) << it.key() << ": " << r.error;
+    keys += it->is_object() ? it->size() : 1;
+  }
+  EXPECT_EQ(keys, 18u) << "a profile field was added or removed: update "
+                          "docs/vehicle-profile.json and DocumentedExampleIsExactlyTheDefaults";
 }

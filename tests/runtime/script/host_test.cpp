@@ -329,6 +329,40 @@ TEST(Examples, BoltzmannIsDeterministicForAFixedStream) {
   EXPECT_NE(run(7), run(8));
 }
 
+// docs/lua-api.md, Randomness: the ctx.random() calls act makes, in call order, then one
+// draw to sample the distribution act returned, by inverse CDF in action order.
+TEST(Randomness, DrawOrderIsTheDocumentedOne) {
+  auto p =
+      Policy::load(src("return {name='order', act=function(ctx)\n"
+                       " local a, b = ctx.random(), ctx.random()\n"
+                       " assert(a == 0.25 and b == 0.75, 'act saw ' .. a .. ', ' .. b)\n"
+                       " return {N = 1, S = 1} end}"));
+  auto scripted = [](std::vector<double> values, int* calls) -> Uniform01 {
+    return [values, calls] { return values.at(static_cast<std::size_t>((*calls)++)); };
+  };
+  int calls = 0;
+  Decision d = p->act(probe_view(), scripted({0.25, 0.75, 0.6}, &calls));
+  EXPECT_EQ(calls, 3);
+  EXPECT_TRUE(d.sampled);
+  EXPECT_DOUBLE_EQ(d.distribution[static_cast<std::size_t>(Action::kN)], 0.5);
+  EXPECT_DOUBLE_EQ(d.distribution[static_cast<std::size_t>(Action::kS)], 0.5);
+  EXPECT_EQ(d.action, Action::kS);  // 0.6 is past N's half of the CDF
+  calls = 0;
+  d = p->act(probe_view(), scripted({0.25, 0.75, 0.4}, &calls));
+  EXPECT_EQ(d.action, Action::kN);  // N comes first in action order
+  calls = 0;
+  d = p->act(probe_view(), scripted({0.25, 0.75, 0.5}, &calls));
+  EXPECT_EQ(d.action, Action::kS);  // the CDF's steps are closed on the right: [0, 0.5), [0.5, 1)
+  // A plain action takes no draw of its own.
+  auto plain = Policy::load(
+      src("return {name='plain', act=function(ctx) local a = ctx.random() return 'E' end}"));
+  calls = 0;
+  d = plain->act(probe_view(), scripted({0.9}, &calls));
+  EXPECT_EQ(calls, 1);
+  EXPECT_FALSE(d.sampled);
+  EXPECT_EQ(d.action, Action::kE);
+}
+
 TEST(Examples, BoltzmannPrefersTheMassAtHighBeta) {
   auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 200})"));
   Grid g(10, 10);

@@ -1,5 +1,6 @@
 // PolicySlot: validated swap, rollback, and swapping while another thread decides.
 #include <atomic>
+#include <chrono>
 #include <thread>
 
 #include "test_util.h"
@@ -92,6 +93,51 @@ TEST(PolicySlot, RollbackRestoresThePreviousPolicy) {
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kS);
 }
 
+// docs/lua-api.md: init runs before the first act after a policy is loaded, swapped in or
+// rolled back to. The policy returns how many times its init ran, as an action number.
+TEST(PolicySlot, RollbackRunsInitAgain) {
+  PolicySlot slot;
+  slot.swap(
+      src("local inits = 0\nreturn {name='counted', init=function() inits = inits + 1 end,"
+          " act=function() return inits end}",
+          "counted.lua"));
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);  // init ran once
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);  // and not again
+  slot.swap(constant("south", "S"));
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kS);
+  ASSERT_TRUE(slot.rollback());
+  EXPECT_EQ(slot.running_name(), "counted");
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kNE);  // init ran again
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kNE);
+  ASSERT_TRUE(slot.rollback());
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kS);
+  ASSERT_TRUE(slot.rollback());
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kE);  // and a third time
+}
+
+// A failed swap changes nothing: neither the running policy nor the one rollback returns to.
+TEST(PolicySlot, PreviousSurvivesFailedSwaps) {
+  PolicySlot slot;
+  slot.swap(constant("north", "N"));
+  slot.swap(constant("south", "S"));
+  const std::uint64_t generation = slot.generation();
+  const char* bad[] = {
+      "return {name='x', act=function( end}",
+      "return {name='x'}",
+      "return {name='x', act=function() return 'UP' end}",
+      "return {name='x', init=function() while true do end end, act=print}",
+  };
+  for (const char* text : bad) {
+    EXPECT_THROW(slot.swap(src(text, "bad.lua")), ScriptError) << text;
+    EXPECT_EQ(slot.running_name(), "south") << text;
+    EXPECT_EQ(slot.previous_name(), "north") << text;
+  }
+  EXPECT_EQ(slot.generation(), generation);
+  ASSERT_TRUE(slot.rollback());
+  EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);
+  EXPECT_EQ(slot.previous_name(), "south");
+}
+
 TEST(PolicySlot, TheProbeRunLeavesNoStateAndInitRunsOnSwapIn) {
   PolicySlot slot;
   slot.swap(src(R"(
@@ -157,9 +203,17 @@ TEST(PolicySlot, SwapUnderLoadFromAnotherThread) {
     }
     expect_script_error([&] { slot.swap(src("return {name='x', act=3}", "x.lua")); }, K::kApi,
                         "needs a function 'act'");
-    // Let some decisions happen on this generation.
+    // Let some decisions happen on this generation; a decider that stopped deciding (hung in
+    // the slot's lock, or died) fails here instead of spinning until CTest's timeout.
     const long before = decisions.load();
-    while (decisions.load() < before + 3) std::this_thread::yield();
+    const auto limit = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (decisions.load() < before + 3 && std::chrono::steady_clock::now() < limit)
+      std::this_thread::yield();
+    if (decisions.load() < before + 3) {
+      stop = true;
+      decider.join();
+      FAIL() << "no decision for 30 s after swap " << i << " (" << errors.load() << " errors)";
+    }
   }
   stop = true;
   decider.join();

@@ -11,6 +11,13 @@ namespace {
 using testing::PerfectTracking;
 using testing::ProgramBuilder;
 
+std::vector<std::string> started_sources(const PerfectTracking& sim) {
+  std::vector<std::string> out;
+  for (const Event& e : sim.of(EventKind::kModeStarted))
+    out.push_back(e.source + ":" + std::to_string(e.line));
+  return out;
+}
+
 TEST(Dynamic, CompiledFragmentFliesFromWhereTheVehicleIs) {
   Sequencer seq;
   profile::VehicleProfile profile;
@@ -96,6 +103,106 @@ TEST(Dynamic, FragmentIsCheckedAgainstTheProfile) {
       submit_vcl(seq, "FlyTo (10, 0, -10) abs vel 40 mps\n", Placement::kInsertNext, profile);
   EXPECT_FALSE(r.ok);  // faster than the profile's maximum
   EXPECT_EQ(seq.status().queued_instructions, 0u);
+}
+
+// A replacing fragment starts at once, from the vehicle's velocity: turning away from a
+// fast course swings the vehicle out along it, and the compiler checks that swing against the
+// fence. The same turn from a standstill, or a fragment that keeps the course, is fine.
+TEST(Dynamic, ReplaceIsCheckedFromTheVehiclesVelocity) {
+  SequencerOptions o;
+  o.profile.geofence.y_max_m = 100;
+  Sequencer seq(o);
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(0, 200, -10, 8).build()), "");
+  PerfectTracking sim{seq};
+  while (sim.vehicle.position.y() < 75 && sim.t < 120) sim.tick();
+  ASSERT_GT(sim.vehicle.velocity.y(), 7.9);
+  const std::string y = std::to_string(sim.vehicle.position.y());
+  const std::string turn_west = "FlyTo (-50, " + y + ", -10) abs\nLand\n";
+  const DynamicResult turned = submit_vcl(seq, turn_west, Placement::kReplaceRest, o.profile, "r");
+  EXPECT_FALSE(turned.ok);
+  ASSERT_FALSE(turned.diagnostics.empty());
+  EXPECT_NE(turned.diagnostics[0].message.find("swings out"), std::string::npos)
+      << turned.diagnostics[0].message;
+  EXPECT_NE(turned.diagnostics[0].message.find("from 8 m/s"), std::string::npos)
+      << turned.diagnostics[0].message;
+  // Keeping the course (and stopping short of the fence) is accepted at the same speed.
+  const DynamicResult straight =
+      submit_vcl(seq, "FlyTo (0, 95, -10) abs\nLand\n", Placement::kReplaceRest, o.profile, "s");
+  ASSERT_TRUE(straight.ok) << straight.error
+                           << (straight.diagnostics.empty() ? "" : straight.diagnostics[0].message);
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
+  EXPECT_NEAR(sim.vehicle.position.y(), 95, 0.5);
+  // Hovering, the turn that was refused at speed is accepted.
+  Sequencer still(o);
+  ASSERT_EQ(still.load(ProgramBuilder("m").takeoff(-10).fly_to(0, 80, -10).hover(30).build()), "");
+  PerfectTracking sim2{still};
+  while (std::string(still.status().command) != "Hover" && sim2.t < 120) sim2.tick();
+  sim2.run_for(1);
+  ASSERT_LT(sim2.vehicle.velocity.norm(), 0.01);
+  const DynamicResult from_rest =
+      submit_vcl(still, "FlyTo (-50, 80, -10) abs\nLand\n", Placement::kReplaceRest, o.profile);
+  EXPECT_TRUE(from_rest.ok) << from_rest.error;
+}
+
+// Replacing while paused drops the suspended mode at once, but the new commands wait for the
+// resume; then they fly from where the pause left the vehicle.
+TEST(Dynamic, ReplaceWhilePausedWaitsForTheResume) {
+  Sequencer seq;
+  profile::VehicleProfile profile;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10).land().build()), "");
+  PerfectTracking sim{seq};
+  while (seq.status().line != 2) sim.tick();
+  sim.run_for(4);
+  seq.pause();
+  sim.run_for(8);
+  ASSERT_LT(sim.vehicle.velocity.norm(), 1e-6);
+  const Eigen::Vector3d held = sim.vehicle.position;
+  const DynamicResult r = submit_vcl(seq, "FlyTo (0, 10, 0) rel vel 2 mps\nLand\n",
+                                     Placement::kReplaceRest, profile, "r");
+  ASSERT_TRUE(r.ok) << r.error;
+  sim.run_for(10);
+  EXPECT_EQ(seq.state(), RunState::kPaused);
+  EXPECT_LT((sim.vehicle.position - held).norm(), 1e-9);  // still held
+  const auto preempted = sim.of(EventKind::kModePreempted);
+  ASSERT_EQ(preempted.size(), 1u);
+  EXPECT_EQ(preempted[0].line, 2u);
+  seq.resume();
+  sim.run();
+  EXPECT_TRUE(seq.completed());
+  EXPECT_EQ(started_sources(sim), (std::vector<std::string>{"m:1", "m:2", "r:1", "r:2"}));
+  EXPECT_NEAR(sim.vehicle.position.x(), held.x(), 0.5);
+  EXPECT_NEAR(sim.vehicle.position.y(), held.y() + 10, 0.5);
+  EXPECT_NEAR(sim.vehicle.position.z(), 0, 0.2);
+}
+
+// After a failsafe, replacing the rest is a new plan: flown to its end it counts as
+// completed. Appending only continues the failed one, which stays failed.
+TEST(Dynamic, ReplaceAfterAFailsafeIsANewPlan) {
+  for (const Placement placement : {Placement::kReplaceRest, Placement::kAppend}) {
+    SequencerOptions o;
+    o.profile.geofence.x_max_m = 30;
+    Sequencer seq(o);
+    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(60, 0, -10).land().build()), "");
+    PerfectTracking sim{seq};
+    sim.run();
+    ASSERT_EQ(seq.status().last_failsafe, Failsafe::kGeofence);
+    sim.run_for(20);
+    ASSERT_EQ(seq.state(), RunState::kHolding);
+    const DynamicResult r =
+        submit_vcl(seq, "FlyTo (0, 0, -10) abs\nLand\n", placement, o.profile, "after");
+    ASSERT_TRUE(r.ok) << r.error;
+    sim.run();
+    EXPECT_EQ(seq.completed(), placement == Placement::kReplaceRest);
+    EXPECT_EQ(seq.state(), RunState::kIdle);
+    const auto started = started_sources(sim);
+    ASSERT_EQ(started.size(), 4u);
+    EXPECT_EQ(started[2], "after:1");
+    EXPECT_EQ(started[3], "after:2");
+    EXPECT_NEAR(sim.vehicle.position.x(), 0, 0.5);
+    EXPECT_NEAR(sim.vehicle.position.z(), 0, 0.2);
+  }
 }
 
 }  // namespace

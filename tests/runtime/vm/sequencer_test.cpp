@@ -3,6 +3,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <ostream>
+#include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -219,9 +221,99 @@ TEST(Sequencer, GeofenceBreachHoldsInsideTheFence) {
   EXPECT_NE(failsafes[0].message.find("geofence"), std::string::npos);
   EXPECT_EQ(failsafes[0].line, 2u);
   sim.run_for(20);
-  EXPECT_LE(sim.vehicle.position.x(), 29 + 1e-6);
+  // It holds a metre inside the face it crossed: not anywhere inside, not beyond.
+  EXPECT_NEAR(sim.vehicle.position.x(), 29, 0.01);
+  EXPECT_NEAR(sim.vehicle.position.y(), 0, 0.01);
+  EXPECT_NEAR(sim.vehicle.position.z(), -10, 0.01);
   EXPECT_LT(sim.vehicle.velocity.norm(), 1e-6);
   EXPECT_EQ(seq.status().last_failsafe, Failsafe::kGeofence);
+  EXPECT_EQ(seq.state(), RunState::kHolding);
+  EXPECT_FALSE(seq.completed());
+}
+
+// Every face of the box and the ceiling: the failsafe fires on the one crossed and holds a
+// metre inside it.
+struct Face {
+  const char* name;
+  void (*tighten)(profile::VehicleProfile&);
+  Eigen::Vector3d target;  // flown to from (0, 0, -10), beyond the tightened face
+  Eigen::Vector3d hold;    // where the vehicle must end up
+};
+void PrintTo(const Face& f, std::ostream* os) {
+  *os << f.name;
+}
+
+class GeofenceFace : public ::testing::TestWithParam<Face> {};
+
+TEST_P(GeofenceFace, BreachHoldsAMetreInside) {
+  const Face& f = GetParam();
+  SequencerOptions o;
+  f.tighten(o.profile);
+  Sequencer seq(o);
+  ASSERT_EQ(seq.load(ProgramBuilder()
+                         .takeoff(-10)
+                         .fly_to(f.target.x(), f.target.y(), f.target.z())
+                         .land()
+                         .build()),
+            "");
+  PerfectTracking sim{seq};
+  sim.run();
+  const auto failsafes = sim.of(EventKind::kFailsafe);
+  ASSERT_EQ(failsafes.size(), 1u);
+  EXPECT_NE(failsafes[0].message.find("geofence"), std::string::npos) << failsafes[0].message;
+  EXPECT_EQ(failsafes[0].line, 2u);
+  EXPECT_EQ(seq.status().last_failsafe, Failsafe::kGeofence);
+  sim.run_for(30);
+  EXPECT_LT((sim.vehicle.position - f.hold).norm(), 0.01) << sim.vehicle.position.transpose();
+  EXPECT_LT(sim.vehicle.velocity.norm(), 1e-6);
+  EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 2u);  // the Land never ran
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Sequencer, GeofenceFace,
+    ::testing::Values(Face{"x_min",
+                           [](profile::VehicleProfile& p) { p.geofence.x_min_m = -30; },
+                           {-60, 0, -10},
+                           {-29, 0, -10}},
+                      Face{"y_max",
+                           [](profile::VehicleProfile& p) { p.geofence.y_max_m = 30; },
+                           {0, 60, -10},
+                           {0, 29, -10}},
+                      Face{"y_min",
+                           [](profile::VehicleProfile& p) { p.geofence.y_min_m = -30; },
+                           {0, -60, -10},
+                           {0, -29, -10}},
+                      Face{"ceiling",
+                           [](profile::VehicleProfile& p) { p.ceiling_m = 20; },
+                           {0, 0, -40},
+                           {0, 0, -19}}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
+
+// Paused, the vehicle brakes along its course; if that carries it over the fence, the failsafe
+// fires all the same (and ends the pause: it holds inside the fence, waiting for commands).
+TEST(Sequencer, GeofenceBreachWhilePausedTriggersTheFailsafe) {
+  SequencerOptions o;
+  o.profile.geofence.x_max_m = 30;
+  Sequencer seq(o);
+  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).fly_to(60, 0, -10).land().build()), "");
+  PerfectTracking sim{seq};
+  while (sim.vehicle.position.x() < 27 && sim.t < 120) sim.tick();
+  ASSERT_GT(sim.vehicle.velocity.x(), 4.0);  // at cruise: braking takes it past x = 30
+  seq.pause();
+  sim.run_for(20);
+  EXPECT_EQ(sim.of(EventKind::kPaused).size(), 1u);
+  const auto failsafes = sim.of(EventKind::kFailsafe);
+  ASSERT_EQ(failsafes.size(), 1u);
+  EXPECT_NE(failsafes[0].message.find("geofence"), std::string::npos);
+  EXPECT_EQ(seq.state(), RunState::kHolding);
+  EXPECT_EQ(seq.status().last_failsafe, Failsafe::kGeofence);
+  EXPECT_NEAR(sim.vehicle.position.x(), 29, 0.01);
+  // Resume does not undo a failsafe.
+  seq.resume();
+  sim.run_for(5);
+  EXPECT_EQ(seq.state(), RunState::kHolding);
+  EXPECT_TRUE(sim.of(EventKind::kResumed).empty());
+  EXPECT_NEAR(sim.vehicle.position.x(), 29, 0.01);
 }
 
 TEST(Sequencer, PauseHoldsPositionAndResumeFinishesTheMode) {
@@ -339,6 +431,21 @@ TEST(Sequencer, InvalidFragmentChangesNothing) {
   EXPECT_TRUE(sim.of(EventKind::kCommandsQueued).empty());
 }
 
+// Waits until pred() holds or `limit` passes; false on timeout. Every cross-thread wait in
+// these tests goes through here, so a lost wake-up fails the test instead of hanging it.
+template <typename Pred>
+bool wait_for(Pred pred, std::chrono::milliseconds limit = std::chrono::seconds(30)) {
+  const auto end = std::chrono::steady_clock::now() + limit;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::microseconds(50));
+  }
+  return true;
+}
+
+// A pause and a resume from another thread while a third reads the status. The threads meet
+// at handshakes, so the test does not depend on how the scheduler runs them: the control loop
+// stops ticking until the commander's call is queued, then sees it at its next tick.
 TEST(Sequencer, StatusAndCommandsFromOtherThreadsWhileFlying) {
   Sequencer seq;
   ASSERT_EQ(seq.load(square_mission()), "");
@@ -357,32 +464,67 @@ TEST(Sequencer, StatusAndCommandsFromOtherThreadsWhileFlying) {
       last_t = s.t;
       last_ticks = s.ticks;
       ++reads;
+      std::this_thread::yield();
     }
   });
-  std::atomic<bool> commander_done{false};
+  // 0: flying, 1: control asks for the pause, 2: pause queued, 3: control saw the pause,
+  // 4: resume queued.
+  std::atomic<int> phase{0};
+  std::atomic<bool> commander_ok{true};
   std::thread commander([&] {
-    // A pause and a resume from another thread, racing the control loop.
-    while (seq.status().line < 2 && !stop) std::this_thread::yield();
+    if (!wait_for([&] { return phase == 1 || stop; }) || stop) {
+      commander_ok = false;
+      return;
+    }
     seq.pause();
-    while (seq.status().state != RunState::kPaused && !stop) std::this_thread::yield();
+    phase = 2;
+    if (!wait_for([&] { return phase == 3 || stop; }) || stop) {
+      commander_ok = false;
+      return;
+    }
     seq.resume();
-    commander_done = true;
+    phase = 4;
   });
+  auto finish = [&] {
+    stop = true;
+    commander.join();
+    reader.join();
+  };
   PerfectTracking sim{seq};
-  // Slow enough that the other threads see the flight, and never done before the commander.
-  while (!(seq.finished() && commander_done) && sim.t < 600) {
-    sim.tick();
-    std::this_thread::sleep_for(std::chrono::microseconds(20));
+  while (seq.status().line < 2 && sim.t < 600) sim.tick();
+  ASSERT_EQ(seq.status().line, 2u);
+  const double paused_at = sim.t;
+  phase = 1;
+  if (!wait_for([&] { return phase == 2; })) {
+    finish();
+    FAIL() << "the commander thread never queued its pause";
   }
-  stop = true;
-  commander.join();
-  stop = true;
-  reader.join();
+  sim.tick();  // the pause is applied at the start of this tick
+  EXPECT_EQ(seq.status().state, RunState::kPaused);
+  sim.run_for(3);
+  const int reads_before = reads;
+  if (!wait_for([&] { return reads > reads_before; })) {
+    finish();
+    FAIL() << "the reader thread never read the status";
+  }
+  EXPECT_EQ(seq.status().state, RunState::kPaused);
+  phase = 3;
+  if (!wait_for([&] { return phase == 4; })) {
+    finish();
+    FAIL() << "the commander thread never queued its resume";
+  }
+  sim.run();
+  finish();
+  EXPECT_TRUE(commander_ok);
   EXPECT_TRUE(seq.completed());
   EXPECT_TRUE(consistent);
   EXPECT_GT(reads.load(), 0);
-  EXPECT_EQ(sim.of(EventKind::kPaused).size(), 1u);
-  EXPECT_EQ(sim.of(EventKind::kResumed).size(), 1u);
+  const auto paused = sim.of(EventKind::kPaused);
+  const auto resumed = sim.of(EventKind::kResumed);
+  ASSERT_EQ(paused.size(), 1u);
+  ASSERT_EQ(resumed.size(), 1u);
+  EXPECT_DOUBLE_EQ(paused[0].t, paused_at);
+  EXPECT_GE(resumed[0].t, paused_at + 3);
   EXPECT_EQ(seq.status().ticks, static_cast<std::uint64_t>(std::lround(sim.t / kDt)));
 }
 
@@ -393,12 +535,26 @@ TEST(Sequencer, HorizonComesFromTheModeInCharge) {
   sim.run_for(1);
   std::array<flight::Setpoint, 21> horizon;
   seq.reference(sim.t, kDt, horizon);
+  const double rate = profile::VehicleProfile{}.max_climb_rate_mps;
+  // It starts where the vehicle is (a tick ahead at most) ...
+  EXPECT_LT((horizon[0].position - sim.vehicle.position).norm(), rate * kDt + 1e-9);
   for (std::size_t k = 1; k < horizon.size(); ++k) {
-    // Climbing: each point higher (more negative z) by at most climb rate x dt.
+    // ... and climbs: each point higher (more negative z) by at most climb rate x dt ...
     const double dz = horizon[k - 1].position.z() - horizon[k].position.z();
     EXPECT_GE(dz, 0);
-    EXPECT_LE(dz, profile::VehicleProfile{}.max_climb_rate_mps * kDt + 1e-9);
+    EXPECT_LE(dz, rate * kDt + 1e-9);
+    EXPECT_NEAR(horizon[k].position.x(), 0, 1e-9);
+    EXPECT_NEAR(horizon[k].position.y(), 0, 1e-9);
+    EXPECT_LT(horizon[k].velocity.z(), -0.9 * rate);  // the velocity climbs with it
   }
+  // ... at the climb rate, 1 s into the takeoff: a flat horizon (a hold) is not a takeoff's.
+  const double climbed = horizon.front().position.z() - horizon.back().position.z();
+  EXPECT_GT(climbed, 0.95 * rate * kDt * (horizon.size() - 1));
+  // Paused, the hold is in charge: now the horizon is flat.
+  seq.pause();
+  sim.run_for(3);
+  seq.reference(sim.t, kDt, horizon);
+  EXPECT_LT((horizon.back().position - horizon.front().position).norm(), 1e-6);
 }
 
 }  // namespace
