@@ -230,6 +230,72 @@ TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
   EXPECT_TRUE(j["vehicles"][0]["final"]["landed"].get<bool>());
 }
 
+// Replacing the rest while flying: the leg in progress is cut short where the vehicle is, the
+// fragment flies from there (compiled against the vehicle's state, its velocity included), and
+// a replaced plan flown to its end is a completed flight.
+TEST(Dynamic, ReplaceCutsTheLegShortAndFliesTheFragment) {
+  const ToolRun r =
+      fms("fly " + kSource +
+          "/missions/demo.vcl --json --at '14,replace:Hover (0, 0, 0) rel 1 sec; Land'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());
+  const auto& v = j["vehicles"][0];
+  EXPECT_TRUE(v["failsafe"].is_null());
+  std::vector<std::string> got;
+  for (const auto& m : v["modes"])
+    got.push_back(m["command"].get<std::string>() + ":" + std::to_string(m["line"].get<int>()) +
+                  ":" + m["status"].get<std::string>());
+  EXPECT_EQ(got, (std::vector<std::string>{"TakeoffTo:7:done", "Hover:8:done", "FlyTo:9:preempted",
+                                           "Hover:1:done", "Land:1:done"}));
+  ASSERT_EQ(v["modes"].size(), 5u);
+  EXPECT_NEAR(v["modes"][2]["t_end"].get<double>(), 14, 0.06);
+  EXPECT_NEAR(v["modes"][3]["t_start"].get<double>(), 14, 0.06);
+  // It landed part way along the FlyTo from HOME to (20, 0): not at either end.
+  const auto& f = v["final"];
+  EXPECT_TRUE(f["landed"].get<bool>());
+  EXPECT_GT(f["x"].get<double>(), 2.0);
+  EXPECT_LT(f["x"].get<double>(), 18.0);
+  EXPECT_NEAR(f["y"].get<double>(), 0, 0.5);
+}
+
+// A flight that ends in a failsafe: a wind far beyond what the helicopter can fly in (30 m/s)
+// makes the tracker fall back until the failsafe takes over. Exit 1, the JSON names the
+// failsafe, and the text report prints it on stderr with the mission and the line.
+TEST(Failsafe, AFlightEndedByAFailsafeExitsOneAndSaysWhy) {
+  const std::string mission = kSource + "/missions/demo.vcl";
+  const ToolRun r = fms("fly " + mission + " --wind 30,0 --json");
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["completed"].get<bool>());
+  EXPECT_FALSE(j["timed_out"].get<bool>());
+  const auto& v = j["vehicles"][0];
+  EXPECT_FALSE(v["completed"].get<bool>());
+  ASSERT_TRUE(v["failsafe"].is_string()) << v.dump();
+  EXPECT_FALSE(v["failsafe"].get<std::string>().empty());
+  ASSERT_FALSE(v["modes"].empty());
+  EXPECT_NE(v["modes"].back()["status"], "done");
+
+  const ToolRun text = fms("fly " + mission + " --wind 30,0 --quiet");
+  EXPECT_EQ(text.status, 1);
+  EXPECT_NE(text.err.find(mission + ": line "), std::string::npos) << text.err;
+  EXPECT_NE(text.err.find(": failsafe: " + v["failsafe"].get<std::string>()), std::string::npos)
+      << text.err;
+  EXPECT_NE(text.out.find("NOT completed"), std::string::npos) << text.out;
+}
+
+// --realtime paces the flight by the wall clock: it never runs ahead of it. (A loaded machine
+// can only make it slower, so this bound cannot flake.)
+TEST(Realtime, TheFlightKeepsToTheWallClock) {
+  const ToolRun r = fms("fly " + kSource + "/missions/demo.vcl --realtime --max-time 4 --json");
+  EXPECT_EQ(r.status, 1) << r.err;  // stopped by --max-time
+  const auto j = nlohmann::json::parse(r.out);
+  const double flown = j["flight_time_s"].get<double>();
+  EXPECT_GE(flown, 1.0);
+  EXPECT_GE(j["wall_time_s"].get<double>(), flown);
+  EXPECT_LE(j["realtime_factor"].get<double>(), 1.0);
+}
+
 // After a pass-by the next mode starts at speed and swings out past the corner; Land brakes
 // first. The compiler bounds both against the geofence (compiler.cpp, check_entry_swing): the
 // bound must hold for the path actually flown, and not be far off where the swing is largest.
