@@ -8,7 +8,8 @@
 #
 #   bash scripts/mutants.sh [--json] [--only REGEX] [--list] [--no-baseline] [-j N]
 #
-# BUILD_DIR (default build) is configured if it has no CMakeCache.txt. Exit status: 0 every
+# BUILD_DIR (default build) is configured if it has no CMakeCache.txt; MUTANT_LOG_DIR, if set,
+# keeps each mutant's test log. Exit status: 0 every
 # mutant killed, 1 a mutant survived, no longer applies or does not build, 2 usage, setup or
 # baseline failure.
 #
@@ -38,7 +39,7 @@ while [ $# -gt 0 ]; do
     --list) list=1 ;;
     --no-baseline) baseline=0 ;;
     -j) jobs=${2:?-j takes a number}; shift ;;
-    -h | --help) sed -n '2,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     *) echo "mutants.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -47,7 +48,8 @@ build=${BUILD_DIR:-build}
 case "$build" in /*) ;; *) build="$root/$build" ;; esac
 test_timeout=${MUTANT_TEST_TIMEOUT:-300}
 
-say() { if [ "$json" = 0 ]; then printf '%s\n' "$*"; fi; }
+# Progress goes to stdout, or to stderr with --json (stdout is then the JSON object alone).
+say() { if [ "$json" = 0 ]; then printf '%s\n' "$*"; else printf '%s\n' "$*" >&2; fi; }
 die() { echo "mutants.sh: $*" >&2; exit 2; }
 
 work=$(mktemp -d "${TMPDIR:-/tmp}/fms-mutants.XXXXXX")
@@ -108,7 +110,7 @@ for name in "${names[@]}"; do
   parse "$root/scripts/mutants/$name.mutant"
   # shellcheck disable=SC2206
   all_targets+=($m_build)
-  all_tests+=("($m_test)")
+  all_tests+=("$m_test")
 done
 mapfile -t all_targets < <(printf '%s\n' "${all_targets[@]}" | sort -u)
 
@@ -117,9 +119,13 @@ say "building ${all_targets[*]}"
 cmake --build "$build" -j "$jobs" --target "${all_targets[@]}" >"$work/build.log" 2>&1 ||
   { tail -n 40 "$work/build.log" >&2; die "the unmutated tree does not build"; }
 if [ "$baseline" = 1 ]; then
-  pattern=$(IFS='|'; echo "${all_tests[*]}")
-  say "baseline: the selected tests on the unmutated tree"
-  if ! ctest --test-dir "$build" -R "$pattern" --no-tests=error --timeout "$test_timeout" \
+  # CTest's regular expressions take few parentheses: the union is a list of test numbers.
+  mapfile -t numbers < <(printf '%s\n' "${all_tests[@]}" | sort -u | while IFS= read -r p; do
+    ctest --test-dir "$build" -N -R "$p" | sed -n 's/^ *Test *#\([0-9]*\):.*/\1/p'
+  done | sort -un)
+  [ "${#numbers[@]}" -gt 0 ] || die "no test matches any mutant's test: pattern"
+  say "baseline: the ${#numbers[@]} selected tests on the unmutated tree"
+  if ! ctest --test-dir "$build" -I "0,0,0,$(IFS=,; echo "${numbers[*]}")" --timeout "$test_timeout" \
     -j "$jobs" >"$work/baseline.log" 2>&1; then
     sed -n '/tests FAILED/,$p' "$work/baseline.log" >&2
     die "the unmutated tree fails its tests: fix that first"
@@ -163,7 +169,7 @@ for name in "${names[@]}"; do
   if ! cmake --build "$build" -j "$jobs" --target $m_build >"$work/m.log" 2>&1; then
     restore
     say "BROKEN   $name: the mutant does not compile (fix the mutant); first error:"
-    [ "$json" = 0 ] && grep -m1 -A3 'error' "$work/m.log" | sed 's/^/           /'
+    grep -m1 -A3 'error' "$work/m.log" | sed 's/^/           /' >&2 || true
     broken+=("$name")
     results+=("{\"name\": \"$name\", \"status\": \"broken\", \"by\": []}")
     continue
@@ -173,7 +179,7 @@ for name in "${names[@]}"; do
   if ! ctest --test-dir "$build" -R "$m_test" --no-tests=error --timeout "$test_timeout" \
     -j "$jobs" >"$work/m.log" 2>&1; then
     mapfile -t by < <(sed -n '/The following tests FAILED:/,$p' "$work/m.log" |
-      sed -n 's/^[[:space:]]*[0-9]* - \([^ ]*\) (.*/\1/p')
+      sed -n 's/^[[:space:]]*[0-9]* - \([^ ]*\) .*(.*/\1/p')
     if grep -q 'No tests were found' "$work/m.log"; then
       status=stale
     else
@@ -181,6 +187,7 @@ for name in "${names[@]}"; do
     fi
   fi
   restore
+  if [ -n "${MUTANT_LOG_DIR:-}" ]; then mkdir -p "$MUTANT_LOG_DIR" && cp "$work/m.log" "$MUTANT_LOG_DIR/$name.log"; fi
   dt=$(($(date +%s) - t0))
   by_json=$(printf '"%s", ' "${by[@]}")
   by_json="[${by_json%, }]"
