@@ -6,7 +6,9 @@
 # survived (every test passed: a gap in the suite). The tree is restored to its exact previous
 # contents after each mutant and whatever happens (error, Ctrl-C). Slow: not part of .ci/run.
 #
-#   bash scripts/mutants.sh [--json] [--only REGEX] [--list] [--no-baseline] [-j N]
+#   bash scripts/mutants.sh [--json] [--only REGEX] [--list] [--check] [--no-baseline] [-j N]
+#
+# --check only tells whether every mutant still applies to the sources (no build, no tests).
 #
 # BUILD_DIR (default build) is configured if it has no CMakeCache.txt; MUTANT_LOG_DIR, if set,
 # keeps each mutant's test log. Exit status: 0 every
@@ -37,6 +39,7 @@ while [ $# -gt 0 ]; do
     --json) json=1 ;;
     --only) only=${2:?--only takes a regular expression}; shift ;;
     --list) list=1 ;;
+    --check) list=2 ;;
     --no-baseline) baseline=0 ;;
     -j) jobs=${2:?-j takes a number}; shift ;;
     -h | --help) sed -n '2,/^set -euo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
@@ -93,8 +96,26 @@ for f in "${files[@]}"; do
   parse "$f" || die "$f: needs file:, build:, test:, '--- original' (not empty) and '+++ mutant'"
   names+=("$name")
   if [ "$list" = 1 ]; then printf '%-40s %-34s %s\n' "$name" "$m_file" "$m_test"; fi
+  if [ "$list" = 2 ]; then
+    # --check: does each mutant still apply? (no build, no tests)
+    if [ ! -f "$root/$m_file" ]; then
+      echo "STALE    $name: $m_file no longer exists"; stale_count=$((${stale_count:-0} + 1))
+    else
+      IFS= read -r -d '' content <"$root/$m_file" || true
+      IFS= read -r -d '' original <"$work/original" || true
+      rest=${content#*"$original"}
+      if [ "$rest" = "$content" ] || [[ $rest == *"$original"* ]]; then
+        echo "STALE    $name: its original text is missing or not unique in $m_file"
+        stale_count=$((${stale_count:-0} + 1))
+      fi
+    fi
+  fi
 done
 [ "$list" = 1 ] && exit 0
+if [ "$list" = 2 ]; then
+  echo "${#names[@]} mutants, ${stale_count:-0} no longer apply"
+  [ "${stale_count:-0}" = 0 ] && exit 0 || exit 1
+fi
 [ "${#names[@]}" -gt 0 ] || die "no mutant matches --only '$only'"
 
 if [ ! -f "$build/CMakeCache.txt" ]; then

@@ -256,6 +256,28 @@ TEST_F(Modes, BankToTurnRadiusIsKeptAlongTheArc) {
   }
 }
 
+// Paused part way round (the hold stops the vehicle) and resumed, a turn flies only the angle
+// it has left, from where the pause left the vehicle.
+TEST_F(Modes, BankToTurnResumedTurnsOnlyWhatIsLeft) {
+  Instruction ins = make(Opcode::kBankToTurn);
+  ins.turn = kPi / 2;
+  ins.radius = 20;
+  ins.vel = 5;
+  auto m = make_mode(ins, p);
+  Kinematics now{{0, 0, -15}, {5, 0, 0}, 0};
+  m->start(now, 0);
+  for (double t = 0; m->progress(t) < 0.5; t += kDt) {
+    ASSERT_EQ(m->check(now, t), ModeStatus::kRunning);
+    now = at(m->reference(t + kDt));
+  }
+  const double turned = now.heading;
+  ASSERT_GT(turned, 0.3);
+  ASSERT_LT(turned, kPi / 2 - 0.3);
+  const Flight f = fly(*m, still(now.position.x(), now.position.y(), now.position.z(), turned));
+  ASSERT_TRUE(f.done);
+  EXPECT_NEAR(f.final.heading, kPi / 2, 0.05);
+}
+
 TEST_F(Modes, HoverHoldsForTheDuration) {
   Instruction ins = make(Opcode::kHover, 0, 0, 0);
   ins.frame = Frame::kRel;
@@ -301,6 +323,8 @@ TEST_F(Modes, LandNeedsToStayDownToCountAsTouchdown) {
   EXPECT_EQ(m->check(still(0, 0, -0.05), 50), ModeStatus::kRunning);                 // just arrived
   EXPECT_EQ(m->check({{0, 0, -0.05}, {0, 0, 0.5}, 0}, 50.2), ModeStatus::kRunning);  // bounced
   EXPECT_EQ(m->check(still(0, 0, -0.05), 50.3), ModeStatus::kRunning);
+  // The bounce restarted the touchdown hold: 0.4 s since 50.3 is not enough yet.
+  EXPECT_EQ(m->check(still(0, 0, -0.05), 50.7), ModeStatus::kRunning);
   EXPECT_EQ(m->check(still(0, 0, -0.05), 50.9), ModeStatus::kDone);
 }
 

@@ -363,6 +363,35 @@ TEST(Randomness, DrawOrderIsTheDocumentedOne) {
   EXPECT_EQ(d.action, Action::kE);
 }
 
+// The shipped Boltzmann policy draws nothing itself: each decision is exactly one draw of the
+// host's stream, turned into an action by the inverse CDF of the distribution, in action order.
+TEST(Randomness, BoltzmannTakesOneDrawPerDecisionByInverseCdf) {
+  auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 3})"));
+  Grid g(10, 10);
+  g.pursuers = {{3, 3}, {8, 8}};
+  g.concentrate({6, 2});
+  for (const double u : {0.0, 0.05, 0.35, 0.5, 0.65, 0.95, 0.999}) {
+    int calls = 0;
+    const Uniform01 scripted = [u, &calls] {
+      ++calls;
+      return u;
+    };
+    const Decision d = p->act(g.view(), scripted);
+    EXPECT_EQ(calls, 1) << u;
+    ASSERT_TRUE(d.sampled);
+    double cumulative = 0;
+    int expected = -1;
+    for (int a = 0; a < kActionCount; ++a) {
+      const double pa = d.distribution[static_cast<std::size_t>(a)];
+      if (pa <= 0) continue;
+      expected = a;
+      cumulative += pa;
+      if (u < cumulative) break;
+    }
+    EXPECT_EQ(static_cast<int>(d.action), expected) << u;
+  }
+}
+
 TEST(Examples, BoltzmannPrefersTheMassAtHighBeta) {
   auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 200})"));
   Grid g(10, 10);

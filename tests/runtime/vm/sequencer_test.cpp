@@ -199,6 +199,14 @@ TEST(Sequencer, PersistentTrackerFallbackTriggersTheFailsafeAShortOneDoesNot) {
   seq.report_tracker(solved, sim.t);
   sim.run_for(2);
   EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
+  // Another short one: a solved step in between starts the count afresh, they do not add up.
+  for (int i = 0; i < 12; ++i) {
+    seq.report_tracker(fallback, sim.t);
+    sim.tick();
+  }
+  seq.report_tracker(solved, sim.t);
+  sim.run_for(2);
+  EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
   for (int i = 0; i < 30; ++i) {  // 1.5 s
     seq.report_tracker(fallback, sim.t);
     sim.tick();
@@ -321,7 +329,7 @@ TEST(Sequencer, PauseHoldsPositionAndResumeFinishesTheMode) {
   ASSERT_EQ(seq.load(square_mission()), "");
   PerfectTracking sim{seq};
   while (seq.status().line != 2) sim.tick();
-  sim.run_for(4);  // under way on the first leg
+  sim.run_for(2);  // under way on the first leg, braking room short of its end
   ASSERT_GT(sim.vehicle.velocity.norm(), 1.0);
   seq.pause();
   sim.run_for(5);  // brakes to a stop
@@ -339,9 +347,14 @@ TEST(Sequencer, PauseHoldsPositionAndResumeFinishesTheMode) {
   EXPECT_EQ(sim.of(EventKind::kPaused).size(), 1u);
   EXPECT_EQ(sim.of(EventKind::kResumed).size(), 1u);
   EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
-  // The resumed leg still ended at its waypoint before the next one began.
+  // The resumed leg still ended at its waypoint before the next one began, and it flew there
+  // after the resume (the pause stopped it well short), within its fresh timeout.
   const auto done = sim.of(EventKind::kModeFinished);
+  ASSERT_GE(done.size(), 2u);
   EXPECT_LT((done[1].goal - Eigen::Vector3d(20, 0, -10)).norm(), 1e-9);
+  EXPECT_GT(done[1].t - sim.of(EventKind::kResumed)[0].t, 3.0);
+  EXPECT_LT((held - Eigen::Vector3d(20, 0, -10)).norm(), 15.0);
+  EXPECT_GT((held - Eigen::Vector3d(20, 0, -10)).norm(), 10.0);
 }
 
 TEST(Sequencer, AbortHoversThenWaitsForCommands) {
