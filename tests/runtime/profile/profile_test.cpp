@@ -96,10 +96,14 @@ TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
   EXPECT_DOUBLE_EQ(p.geofence.x_max_m, d.geofence.x_max_m);
   EXPECT_DOUBLE_EQ(p.geofence.y_min_m, d.geofence.y_min_m);
   EXPECT_DOUBLE_EQ(p.geofence.y_max_m, d.geofence.y_max_m);
+  EXPECT_DOUBLE_EQ(p.home.lat_deg, d.home.lat_deg);
+  EXPECT_DOUBLE_EQ(p.home.lon_deg, d.home.lon_deg);
+  EXPECT_DOUBLE_EQ(p.home.alt_m, d.home.alt_m);
 }
 
 // The documented example spells out every field: each key it lists is one the loader accepts,
-// and there are as many as VehicleProfile has fields (14, and the fence's 4 sides).
+// and there are as many as VehicleProfile has fields (14, the fence's 4 sides and the home's 3
+// coordinates).
 TEST(Profile, DocumentedExampleListsEveryKey) {
   const auto text = [] {
     std::ifstream in(std::string(FMS_SOURCE_DIR) + "/docs/vehicle-profile.json");
@@ -117,6 +121,23 @@ TEST(Profile, DocumentedExampleListsEveryKey) {
     EXPECT_TRUE(r.ok) << it.key() << ": " << r.error;
     keys += it->is_object() ? it->size() : 1;
   }
-  EXPECT_EQ(keys, 18u) << "a profile field was added or removed: update "
+  EXPECT_EQ(keys, 21u) << "a profile field was added or removed: update "
                           "docs/vehicle-profile.json and DocumentedExampleIsExactlyTheDefaults";
-}
+
+  TEST(Profile, HomePositionIsReadAndChecked) {
+    const auto r =
+        parse_profile(R"({"home": {"lat_deg": -33.5, "lon_deg": 151.25, "alt_m": 20}})", "p.json");
+    ASSERT_TRUE(r.ok) << r.error;
+    EXPECT_DOUBLE_EQ(r.profile.home.lat_deg, -33.5);
+    EXPECT_DOUBLE_EQ(r.profile.home.lon_deg, 151.25);
+    EXPECT_DOUBLE_EQ(r.profile.home.alt_m, 20);
+    auto bad = [](const char* text, const char* want) {
+      const auto b = parse_profile(text, "p.json");
+      EXPECT_FALSE(b.ok) << text;
+      EXPECT_NE(b.error.find(want), std::string::npos) << b.error;
+    };
+    bad(R"({"home": [1, 2, 3]})", "'home' must be an object");
+    bad(R"({"home": {"lat_deg": 91}})", "'home.lat_deg' must be a number in [-90, 90]");
+    bad(R"({"home": {"lon_deg": "east"}})", "'home.lon_deg' must be a number");
+    bad(R"({"home": {"alt": 3}})", "unknown key 'home.alt'");
+  }
