@@ -123,21 +123,22 @@ TEST(Profile, DocumentedExampleListsEveryKey) {
   }
   EXPECT_EQ(keys, 21u) << "a profile field was added or removed: update "
                           "docs/vehicle-profile.json and DocumentedExampleIsExactlyTheDefaults";
+}
 
-  TEST(Profile, HomePositionIsReadAndChecked) {
-    const auto r =
-        parse_profile(R"({"home": {"lat_deg": -33.5, "lon_deg": 151.25, "alt_m": 20}})", "p.json");
-    ASSERT_TRUE(r.ok) << r.error;
-    EXPECT_DOUBLE_EQ(r.profile.home.lat_deg, -33.5);
-    EXPECT_DOUBLE_EQ(r.profile.home.lon_deg, 151.25);
-    EXPECT_DOUBLE_EQ(r.profile.home.alt_m, 20);
-    auto bad = [](const char* text, const char* want) {
-      const auto b = parse_profile(text, "p.json");
-      EXPECT_FALSE(b.ok) << text;
-      EXPECT_NE(b.error.find(want), std::string::npos) << b.error;
-    };
-    bad(R"({"home": [1, 2, 3]})", "'home' must be an object");
-    bad(R"({"home": {"lat_deg": 91}})", "'home.lat_deg' must be a number in [-90, 90]");
-    bad(R"({"home": {"lon_deg": "east"}})", "'home.lon_deg' must be a number");
-    bad(R"({"home": {"alt": 3}})", "unknown key 'home.alt'");
-  }
+TEST(Profile, HomePositionIsReadAndChecked) {
+  const auto r =
+      parse_profile(R"({"home": {"lat_deg": -33.5, "lon_deg": 151.25, "alt_m": 20}})", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_DOUBLE_EQ(r.profile.home.lat_deg, -33.5);
+  EXPECT_DOUBLE_EQ(r.profile.home.lon_deg, 151.25);
+  EXPECT_DOUBLE_EQ(r.profile.home.alt_m, 20);
+  auto bad = [](const char* text, const char* want) {
+    const auto b = parse_profile(text, "p.json");
+    EXPECT_FALSE(b.ok) << text;
+    EXPECT_NE(b.error.find(want), std::string::npos) << b.error;
+  };
+  bad(R"({"home": [1, 2, 3]})", "'home' must be an object");
+  bad(R"({"home": {"lat_deg": 91}})", "'home.lat_deg' must be a number in [-90, 90]");
+  bad(R"({"home": {"lon_deg": "east"}})", "'home.lon_deg' must be a number");
+  bad(R"({"home": {"alt": 3}})", "unknown key 'home.alt'");
+}
