@@ -339,6 +339,69 @@ TEST(Examples, BoltzmannIsDeterministicForAFixedStream) {
   EXPECT_NE(run(7), run(8));
 }
 
+// docs/lua-api.md, Randomness: the ctx.random() calls act makes, in call order, then one
+// draw to sample the distribution act returned, by inverse CDF in action order.
+TEST(Randomness, DrawOrderIsTheDocumentedOne) {
+  auto p =
+      Policy::load(src("return {name='order', act=function(ctx)\n"
+                       " local a, b = ctx.random(), ctx.random()\n"
+                       " assert(a == 0.25 and b == 0.75, 'act saw ' .. a .. ', ' .. b)\n"
+                       " return {N = 1, S = 1} end}"));
+  auto scripted = [](std::vector<double> values, int* calls) -> Uniform01 {
+    return [values, calls] { return values.at(static_cast<std::size_t>((*calls)++)); };
+  };
+  int calls = 0;
+  Decision d = p->act(probe_view(), scripted({0.25, 0.75, 0.6}, &calls));
+  EXPECT_EQ(calls, 3);
+  EXPECT_TRUE(d.sampled);
+  EXPECT_DOUBLE_EQ(d.distribution[static_cast<std::size_t>(Action::kN)], 0.5);
+  EXPECT_DOUBLE_EQ(d.distribution[static_cast<std::size_t>(Action::kS)], 0.5);
+  EXPECT_EQ(d.action, Action::kS);  // 0.6 is past N's half of the CDF
+  calls = 0;
+  d = p->act(probe_view(), scripted({0.25, 0.75, 0.4}, &calls));
+  EXPECT_EQ(d.action, Action::kN);  // N comes first in action order
+  calls = 0;
+  d = p->act(probe_view(), scripted({0.25, 0.75, 0.5}, &calls));
+  EXPECT_EQ(d.action, Action::kS);  // the CDF's steps are closed on the right: [0, 0.5), [0.5, 1)
+  // A plain action takes no draw of its own.
+  auto plain = Policy::load(
+      src("return {name='plain', act=function(ctx) local a = ctx.random() return 'E' end}"));
+  calls = 0;
+  d = plain->act(probe_view(), scripted({0.9}, &calls));
+  EXPECT_EQ(calls, 1);
+  EXPECT_FALSE(d.sampled);
+  EXPECT_EQ(d.action, Action::kE);
+}
+
+// The shipped Boltzmann policy draws nothing itself: each decision is exactly one draw of the
+// host's stream, turned into an action by the inverse CDF of the distribution, in action order.
+TEST(Randomness, BoltzmannTakesOneDrawPerDecisionByInverseCdf) {
+  auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 3})"));
+  Grid g(10, 10);
+  g.pursuers = {{3, 3}, {8, 8}};
+  g.concentrate({6, 2});
+  for (const double u : {0.0, 0.05, 0.35, 0.5, 0.65, 0.95, 0.999}) {
+    int calls = 0;
+    const Uniform01 scripted = [u, &calls] {
+      ++calls;
+      return u;
+    };
+    const Decision d = p->act(g.view(), scripted);
+    EXPECT_EQ(calls, 1) << u;
+    ASSERT_TRUE(d.sampled);
+    double cumulative = 0;
+    int expected = -1;
+    for (int a = 0; a < kActionCount; ++a) {
+      const double pa = d.distribution[static_cast<std::size_t>(a)];
+      if (pa <= 0) continue;
+      expected = a;
+      cumulative += pa;
+      if (u < cumulative) break;
+    }
+    EXPECT_EQ(static_cast<int>(d.action), expected) << u;
+  }
+}
+
 TEST(Examples, BoltzmannPrefersTheMassAtHighBeta) {
   auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 200})"));
   Grid g(10, 10);
