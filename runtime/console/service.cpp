@@ -93,8 +93,9 @@ json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
     if (d.severity != compiler::Severity::kError) continue;
     ++errors;
     if (line.empty())
-      line = d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.col) +
-             ": error: " + d.message;
+      line = d.col == 0 ? compiler::format_diagnostic(d)  // the gate: "file: instruction ..."
+                        : d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.col) +
+                              ": error: " + d.message;
     full += compiler::format_diagnostic(d, source) + "\n";
     list.push_back({{"file", d.file}, {"line", d.line}, {"col", d.col}, {"message", d.message}});
   }
@@ -400,6 +401,17 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
   if (op == "load") {
     const std::string file = request.value("file", std::string("<console>"));
     bytecode::Program program;
+    // Source and bytecode alike are checked against the vehicle's profile and its state now.
+    compiler::CompileOptions options;
+    options.file_name = file;
+    options.profile = host_.profile(i);
+    const vm::Status s = host_.status(i);
+    options.start.x = s.position.x();
+    options.start.y = s.position.y();
+    options.start.z = s.position.z();
+    options.start.heading = s.heading;
+    options.start.airborne = -s.position.z() > 0.3;
+    options.start.position_given = true;
     if (request.contains("vclb_hex")) {
       bool ok = false;
       const std::string bytes = from_hex(request.value("vclb_hex", std::string()), ok);
@@ -407,19 +419,13 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
       const bytecode::LoadResult lr =
           bytecode::load({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, file);
       if (!lr.ok) return fail(lr.error);
+      // The gate: the envelope the compiler checks source against, on the bytecode.
+      const std::vector<compiler::Diagnostic> gate =
+          compiler::check_program(lr.program, options.profile, options.start, file);
+      if (compiler::error_count(gate) > 0) return diagnostics_reply(gate, {}, file + ": rejected");
       program = lr.program;
     } else {
       const std::string text = request.value("vcl", std::string());
-      compiler::CompileOptions options;
-      options.file_name = file;
-      options.profile = host_.profile(i);
-      const vm::Status s = host_.status(i);
-      options.start.x = s.position.x();
-      options.start.y = s.position.y();
-      options.start.z = s.position.z();
-      options.start.heading = s.heading;
-      options.start.airborne = -s.position.z() > 0.3;
-      options.start.position_given = true;
       const compiler::CompileResult cr = compiler::compile(text, options);
       if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, file + ": rejected");
       program = cr.program;

@@ -41,6 +41,13 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
         alt_max = std::max(alt_max, -q.z());
       }
     }
+    // Waypoints the turns cut inside of must still be on the map.
+    for (const ModeRecord& m : v.modes) {
+      n_min = std::min(n_min, m.goal.x());
+      n_max = std::max(n_max, m.goal.x());
+      e_min = std::min(e_min, m.goal.y());
+      e_max = std::max(e_max, m.goal.y());
+    }
   }
   if (n_min > n_max) n_min = n_max = e_min = e_max = 0;
   // Square metres: one scale for both axes, with a margin.

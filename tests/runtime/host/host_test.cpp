@@ -3,6 +3,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 
@@ -310,6 +311,66 @@ TEST(VehicleHost, BytecodeCommandsPassTheGate) {
   const CommandResult r = host.submit(0, p, vm::Placement::kAppend);
   EXPECT_FALSE(r.ok);
   EXPECT_FALSE(r.diagnostics.empty());
+}
+
+// Bypasses the gate and the modes: full negative collective, whatever the reference.
+class DiveTracker : public tracker::Tracker {
+ public:
+  double step_s() const override { return 0.05; }
+  int horizon() const override { return 2; }
+  void reset(const model::State&) override {}
+  tracker::TrackerOutput step(const model::State&, std::span<const tracker::ReferencePoint>,
+                              std::span<const tracker::NeighbourPrediction>) override {
+    tracker::TrackerOutput out;
+    out.input = model::trim_hover({}, 0.0).u;
+    out.input[model::kUthetaM] = model::Params{}.input_min[model::kUthetaM];
+    out.predicted.assign(3, model::State::Zero());
+    out.stats.status = tracker::SolveStatus::kSolved;
+    return out;
+  }
+};
+
+TEST(VehicleHost, AVehicleFlownIntoTheGroundCrashesAndStopsThere) {
+  HostConfig hc;
+  hc.make_tracker = [](std::size_t, std::size_t) { return std::make_unique<DiveTracker>(); };
+  VehicleHost host(hc);
+  VehicleSpec s;
+  s.name = "diver";
+  s.initial = airborne(5, 0);
+  s.program = hover_program(30.0);
+  host.add_vehicle(std::move(s));
+  struct Failsafes : Observer {
+    std::vector<std::string> messages;
+    void on_event(const VehicleHost&, std::size_t, const vm::Event& e) override {
+      if (e.kind == vm::EventKind::kFailsafe) messages.push_back(e.message);
+    }
+  } failsafes;
+  host.add_observer(&failsafes);
+  for (int k = 0; k < 100; ++k) {
+    host.step();
+    ASSERT_LE(host.true_state(0)[model::kZ], 0.0) << "below the ground at tick " << k;
+  }
+  EXPECT_TRUE(host.crashed(0));
+  EXPECT_TRUE(host.on_ground(0));
+  EXPECT_FALSE(host.sequencer(0)->completed());
+  bool said = false;
+  for (const std::string& m : failsafes.messages)
+    said = said || m.find("crashed into the ground") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
+TEST(LoadMission, AQgcPlanIsImportedAndChecked) {
+  const std::string plan = std::string(FMS_BINARY_DIR) + "/host_test_demo.plan";
+  const std::string cmd = std::string(FMS_BINARY_DIR) + "/compiler/vclc " + FMS_SOURCE_DIR +
+                          "/missions/demo.vcl --emit plan -o " + plan;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const LoadedMission m = load_mission(plan, {});
+  ASSERT_TRUE(m.ok) << m.error;
+  EXPECT_TRUE(has_flight(m.program));
+  const LoadedMission broken =
+      load_mission(write_file("broken.plan", "{\"fileType\": \"Plan\""), {});
+  EXPECT_FALSE(broken.ok);
+  EXPECT_FALSE(broken.formatted.empty());
 }
 
 }  // namespace
