@@ -112,10 +112,11 @@ TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
   EXPECT_DOUBLE_EQ(p.home.lat_deg, d.home.lat_deg);
   EXPECT_DOUBLE_EQ(p.home.lon_deg, d.home.lon_deg);
   EXPECT_DOUBLE_EQ(p.home.alt_m, d.home.alt_m);
+  EXPECT_DOUBLE_EQ(p.max_wind_mps, d.max_wind_mps);
 }
 
 // The documented example spells out every field: each key it lists is one the loader accepts,
-// and there are as many as VehicleProfile has fields (14, the fence's 4 sides and the home's 3
+// and there are as many as VehicleProfile has fields (15, the fence's 4 sides and the home's 3
 // coordinates).
 TEST(Profile, DocumentedExampleListsEveryKey) {
   const auto text = [] {
@@ -134,7 +135,7 @@ TEST(Profile, DocumentedExampleListsEveryKey) {
     EXPECT_TRUE(r.ok) << it.key() << ": " << r.error;
     keys += it->is_object() ? it->size() : 1;
   }
-  EXPECT_EQ(keys, 21u) << "a profile field was added or removed: update "
+  EXPECT_EQ(keys, 22u) << "a profile field was added or removed: update "
                           "docs/vehicle-profile.json and DocumentedExampleIsExactlyTheDefaults";
 }
 
