@@ -48,6 +48,55 @@ function(fms_warnings target)
   endif()
 endfunction()
 
+# Layers the build enforces. Every library's headers are included as "part/header.h" from one
+# root, but each library gets a root of its own, staged in the build tree as symbolic links:
+# its consumers see only the headers it names PUBLIC; its own sources (and its unit tests, via
+# fms_internals) also see the rest of its folder. A file that includes a header of a library it
+# does not link, or a private header of one it does, fails to compile ("No such file").
+# fms_headers(target PART part PUBLIC a.h b.h [SKIP sub/]): the headers of the current folder
+# and below, except sub-folders that are libraries of their own (SKIP).
+function(fms_headers target)
+  cmake_parse_arguments(H "" "PART" "PUBLIC;SKIP" ${ARGN})
+  set(H_DIR ${CMAKE_CURRENT_SOURCE_DIR})
+  set(public_root ${CMAKE_BINARY_DIR}/include/${target})
+  set(private_root ${CMAKE_BINARY_DIR}/include-private/${target})
+  file(REMOVE_RECURSE ${public_root} ${private_root})
+  file(GLOB_RECURSE all_headers CONFIGURE_DEPENDS RELATIVE ${H_DIR} ${H_DIR}/*.h ${H_DIR}/*.def)
+  foreach(skip IN LISTS H_SKIP)
+    list(FILTER all_headers EXCLUDE REGEX "^${skip}")
+  endforeach()
+  foreach(header IN LISTS all_headers)
+    if(header IN_LIST H_PUBLIC)
+      set(root ${public_root})
+    else()
+      set(root ${private_root})
+    endif()
+    get_filename_component(sub ${H_PART}/${header} DIRECTORY)
+    file(MAKE_DIRECTORY ${root}/${sub})
+    file(CREATE_LINK ${H_DIR}/${header} ${root}/${H_PART}/${header} SYMBOLIC)
+  endforeach()
+  foreach(header IN LISTS H_PUBLIC)
+    if(NOT header IN_LIST all_headers)
+      message(FATAL_ERROR "fms_headers(${target}): no header ${H_DIR}/${header}")
+    endif()
+  endforeach()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE ${public_root})
+  else()
+    file(MAKE_DIRECTORY ${public_root} ${private_root})
+    target_include_directories(${target} PUBLIC ${public_root} PRIVATE ${private_root})
+  endif()
+endfunction()
+
+# fms_internals(target lib...): target (a unit test of lib, or code compiled from lib's
+# sources) may include lib's private headers too.
+function(fms_internals target)
+  foreach(lib IN LISTS ARGN)
+    target_include_directories(${target} PRIVATE ${CMAKE_BINARY_DIR}/include-private/${lib})
+  endforeach()
+endfunction()
+
 find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)

@@ -1,10 +1,13 @@
 include(GoogleTest)
 
-# fms_add_test(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2): one GoogleTest executable, tests
-# registered with CTest individually. FMS_SOURCE_DIR lets tests find missions/ and golden files.
+# fms_add_test(NAME SOURCES a.cpp b.cpp LIBS lib1 lib2 [INTERNALS lib1]): one GoogleTest
+# executable, tests registered with CTest individually; INTERNALS: libraries whose private
+# headers the test may include (see fms_internals). FMS_SOURCE_DIR lets tests find missions/
+# and golden files.
 function(fms_add_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;INTERNALS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
+  fms_internals(${name} ${T_INTERNALS})
   fms_warnings(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
   target_compile_definitions(${name} PRIVATE FMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -7,7 +7,7 @@ find_library(GEOGRAPHICLIB_LIBRARY NAMES GeographicLib REQUIRED)
 add_library(vcl_exchange STATIC geodetic.cpp export.cpp readers.cpp import.cpp)
 fms_warnings(vcl_exchange)
 # Headers are included as "exchange/exchange.h".
-target_include_directories(vcl_exchange PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+fms_headers(vcl_exchange PART compiler/exchange PUBLIC exchange.h)
 target_include_directories(vcl_exchange SYSTEM PUBLIC ${GEOGRAPHICLIB_INCLUDE_DIR})
 target_link_libraries(vcl_exchange PUBLIC vcl_compiler fms_bytecode fms_profile ${GEOGRAPHICLIB_LIBRARY}
                                    PRIVATE nlohmann_json::nlohmann_json)

@@ -1,5 +1,5 @@
 # The bytecode format (opcodes.h, bytecode.h), its loader/verifier and disassembler.
 add_library(fms_bytecode STATIC bytecode.cpp disasm.cpp)
 fms_warnings(fms_bytecode)
-target_include_directories(fms_bytecode PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+fms_headers(fms_bytecode PART bytecode PUBLIC bytecode.h disasm.h opcodes.h)
 target_link_libraries(fms_bytecode PUBLIC nlohmann_json::nlohmann_json)

@@ -3,5 +3,5 @@
 add_library(fms_estimate estimator.cpp offset_free.cpp)
 fms_warnings(fms_estimate)
 # Headers are included as "estimate/estimator.h" from the runtime root.
-target_include_directories(fms_estimate PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+fms_headers(fms_estimate PART estimate PUBLIC estimator.h offset_free.h)
 target_link_libraries(fms_estimate PUBLIC fms_model fms_nmpc)

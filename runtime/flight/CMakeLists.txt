@@ -4,5 +4,5 @@ add_library(fms_flight STATIC
   speed_profile.cpp leg.cpp mode.cpp
   takeoff_to.cpp hover.cpp fly_to.cpp move_to.cpp bank_to_turn.cpp land.cpp hold.cpp)
 fms_warnings(fms_flight)
-target_include_directories(fms_flight PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+fms_headers(fms_flight PART flight PUBLIC mode.h)
 target_link_libraries(fms_flight PUBLIC fms_bytecode fms_profile fms_path Eigen3::Eigen)

@@ -2,5 +2,5 @@
 # observers) that every front end drives.
 add_library(fms_host STATIC host.cpp maneuvers.cpp)
 fms_warnings(fms_host)
-target_include_directories(fms_host PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/runtime)
+fms_headers(fms_host PART host PUBLIC host.h maneuvers.h)
 target_link_libraries(fms_host PUBLIC fms_vm fms_tracker fms_sim vcl_compiler PRIVATE fms_vm_dynamic fms_nmpc vcl_exchange)

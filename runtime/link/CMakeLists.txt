@@ -3,6 +3,6 @@
 find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 add_library(fms_link STATIC frame.cpp key.cpp payload.cpp server.cpp client.cpp)
 fms_warnings(fms_link)
-target_include_directories(fms_link PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+fms_headers(fms_link PART link PUBLIC client.h server.h key.h frame.h)
 target_link_libraries(fms_link PUBLIC nlohmann_json::nlohmann_json Threads::Threads
                                PRIVATE OpenSSL::Crypto)

@@ -2,5 +2,5 @@
 add_library(fms_model model.cpp)
 fms_warnings(fms_model)
 # Headers are included as "model/model.h" from the runtime root.
-target_include_directories(fms_model PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+fms_headers(fms_model PART model PUBLIC model.h params.h)
 target_link_libraries(fms_model PUBLIC Eigen3::Eigen)
