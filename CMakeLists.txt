@@ -53,15 +53,20 @@ endfunction()
 # its consumers see only the headers it names PUBLIC; its own sources (and its unit tests, via
 # fms_internals) also see the rest of its folder. A file that includes a header of a library it
 # does not link, or a private header of one it does, fails to compile ("No such file").
-# fms_headers(target PART part PUBLIC a.h b.h [SKIP sub/]): the headers of the current folder
-# and below, except sub-folders that are libraries of their own (SKIP).
+# fms_headers(target PART part PUBLIC a.h b.h [SKIP regex...] [ONLY a.h ...]): the headers of
+# the current folder and below, except those matching SKIP (sub-folders or files that belong to
+# another library of the folder), or only those listed in ONLY.
 function(fms_headers target)
-  cmake_parse_arguments(H "" "PART" "PUBLIC;SKIP" ${ARGN})
+  cmake_parse_arguments(H "" "PART" "PUBLIC;SKIP;ONLY" ${ARGN})
   set(H_DIR ${CMAKE_CURRENT_SOURCE_DIR})
   set(public_root ${CMAKE_BINARY_DIR}/include/${target})
   set(private_root ${CMAKE_BINARY_DIR}/include-private/${target})
   file(REMOVE_RECURSE ${public_root} ${private_root})
-  file(GLOB_RECURSE all_headers CONFIGURE_DEPENDS RELATIVE ${H_DIR} ${H_DIR}/*.h ${H_DIR}/*.def)
+  if(H_ONLY)
+    set(all_headers ${H_ONLY})
+  else()
+    file(GLOB_RECURSE all_headers CONFIGURE_DEPENDS RELATIVE ${H_DIR} ${H_DIR}/*.h ${H_DIR}/*.def)
+  endif()
   foreach(skip IN LISTS H_SKIP)
     list(FILTER all_headers EXCLUDE REGEX "^${skip}")
   endforeach()

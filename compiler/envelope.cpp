@@ -5,7 +5,7 @@
 #include <numbers>
 #include <sstream>
 
-#include "path/corner.h"
+#include "flight/corner.h"
 
 namespace fms::compiler {
 

@@ -16,10 +16,10 @@
 #include <memory>
 #include <optional>
 
+#include "flight/corner.h"
 #include "flight/leg.h"
 #include "flight/mode_common.h"
 #include "flight/modes.h"
-#include "path/corner.h"
 
 namespace fms::flight {
 namespace {

@@ -2,7 +2,7 @@
 #include <numbers>
 
 #include "flight/mode.h"
-#include "path/track_metrics.h"
+#include "flight/track_metrics.h"
 #include "report/report.h"
 
 namespace fms::report {

@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "flight/corner.h"
 #include "flight/mode.h"
-#include "path/corner.h"
 
 namespace fms::flight {
 namespace {

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "path/corner.h"
+#include "flight/corner.h"
 
 namespace fms::path {
 namespace {

@@ -1,4 +1,4 @@
-#include "path/corner.h"
+#include "flight/corner.h"
 
 #include <algorithm>
 #include <cmath>

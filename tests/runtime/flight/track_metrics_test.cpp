@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "path/track_metrics.h"
+#include "flight/track_metrics.h"
 
 namespace fms::path {
 namespace {

@@ -1,4 +1,4 @@
-#include "path/track_metrics.h"
+#include "flight/track_metrics.h"
 
 #include <algorithm>
 #include <limits>
