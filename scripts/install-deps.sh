@@ -13,6 +13,7 @@ packages=(
   libgeographiclib-dev
   clang clang-format libclang-rt-14-dev
   libnlopt-cxx-dev libopenmpi-dev openmpi-bin
+  python3
 )
 
 missing=()

@@ -27,7 +27,8 @@ void OffsetFreeTracker::reset(const model::State& x) {
 nmpc::TrackerOutput OffsetFreeTracker::step(const model::State& measured,
                                             std::span<const nmpc::ReferencePoint> reference,
                                             std::span<const nmpc::NeighbourPrediction> neighbours) {
-  if (!started_) {
+  if (!started_ || on_ground_) {
+    // Start, or stand on the ground: the state is the measurement, the wind estimate is held.
     if (model::all_finite(measured)) estimator_.reset(measured, estimator_.wind_ned());
     started_ = true;
   } else {
@@ -36,6 +37,8 @@ nmpc::TrackerOutput OffsetFreeTracker::step(const model::State& measured,
   nmpc_.set_disturbance(estimator_.wind_ned());
   nmpc::TrackerOutput out = nmpc_.step(estimator_.state(), reference, neighbours);
   last_input_ = out.input;
+  out.disturbance_estimated = true;
+  out.disturbance_ned = estimator_.wind_ned();
   return out;
 }
 

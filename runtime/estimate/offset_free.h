@@ -19,6 +19,9 @@ class OffsetFreeTracker final : public nmpc::Tracker {
   double step_s() const override { return nmpc_.step_s(); }
   int horizon() const override { return nmpc_.horizon(); }
   void reset(const model::State& x) override;
+  // On the ground the estimator is re-anchored at the measurement each step and its wind
+  // estimate held: the ground's reaction would otherwise be read as wind.
+  void set_on_ground(bool on_ground) override { on_ground_ = on_ground; }
   nmpc::TrackerOutput step(const model::State& measured,
                            std::span<const nmpc::ReferencePoint> reference,
                            std::span<const nmpc::NeighbourPrediction> neighbours) override;
@@ -31,6 +34,7 @@ class OffsetFreeTracker final : public nmpc::Tracker {
   Estimator estimator_;
   model::Input last_input_ = model::Input::Zero();
   bool started_ = false;
+  bool on_ground_ = false;
 };
 
 }  // namespace fms::estimate

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "estimate/offset_free.h"
 #include "host/maneuvers.h"
 #include "nmpc/nmpc.h"
 #include "report/report.h"
@@ -22,10 +23,13 @@ namespace {
 constexpr const char* kBenchUsage =
     "usage: fms bench nmpc [--json] [options]\n"
     "\n"
-    "Flies hover in gusts, a 10 m hover-to-hover step, a circle (r 10 m, 5 m/s) and a figure\n"
-    "eight in the simulator with the NMPC tracker, then the same with a naive configuration\n"
-    "(cold start, limited-memory Hessian, Ipopt defaults, no iteration cap), and reports\n"
-    "tracking error, solve times, iterations, deadline misses and fallbacks.\n"
+    "Flies hover in gusts, hover in a steady wind with gusts (10 m/s + 2 m/s), a 10 m\n"
+    "hover-to-hover step, a circle (r 10 m, 5 m/s) and a figure eight in the simulator on the\n"
+    "vehicle host with the tracker it flies by default (the state and wind estimator in front\n"
+    "of the NMPC), then the same with a naive configuration (the NMPC alone: cold start,\n"
+    "limited-memory Hessian, Ipopt defaults, no iteration cap), and reports tracking error (RMS,\n"
+    "max, steady state: the mean offset over the second half), solve times, iterations,\n"
+    "deadline misses and fallbacks.\n"
     "\n"
     "options:\n"
     "  --json                 one JSON object on stdout\n"
@@ -37,10 +41,13 @@ constexpr const char* kBenchUsage =
     "  --warm-multipliers     also warm-start Ipopt's multipliers\n"
     "  --multiplier-init      let Ipopt estimate the initial multipliers (least squares)\n"
     "  --mumps-mem-percent P  MUMPS workspace head-room, percent (default 10)\n"
-    "  --gust S               gust standard deviation in m/s for the hover (default 2)\n"
+    "  --gust S               gust standard deviation in m/s for both hovers (default 2)\n"
+    "  --wind S               steady wind of hover_wind, m/s towards north (default 10)\n"
+    "  --estimator on|off     the estimator in front of the tuned NMPC (default on)\n"
     "  --noise                add sensor noise (2 cm, 0.3 deg, 2 cm/s, 0.5 deg/s)\n"
     "  --duration-scale F     scale every manoeuvre's duration (default 1)\n"
-    "  --maneuver NAME        only this one (hover_gusts, step_10m, circle, figure_eight)\n"
+    "  --maneuver NAME        only this one (hover_gusts, hover_wind, step_10m, circle,\n"
+    "                         figure_eight)\n"
     "  --no-baseline          skip the naive configuration\n"
     "  --seed N               simulator seed (default 1)\n"
     "  --telemetry FILE       per-tick records of the tuned runs (CSV, or JSON lines if the\n"
@@ -50,6 +57,7 @@ struct Summary {
   std::string name;
   double rms_m, max_err_m, solve_ms_median, solve_ms_p99, solve_ms_max, iters_median;
   double cpu_ms_median, cpu_ms_p99;
+  double steady_err_m, steady_heading_err_deg;
   int deadline_misses, fallbacks, hover_fallbacks, ticks;
   bool inputs_valid;
 };
@@ -67,6 +75,8 @@ Summary summarise(const host::LoopResult& r) {
           host::median(iters),
           host::median(r.cpu_ms),
           host::percentile(r.cpu_ms, 0.99),
+          r.steady_err_m,
+          r.steady_heading_err_deg,
           r.deadline_misses,
           r.fallbacks,
           r.hover_fallbacks,
@@ -78,6 +88,8 @@ nlohmann::json to_json(const Summary& s) {
   return {{"name", s.name},
           {"rms_m", s.rms_m},
           {"max_err_m", s.max_err_m},
+          {"steady_err_m", s.steady_err_m},
+          {"steady_heading_err_deg", s.steady_heading_err_deg},
           {"solve_ms_median", s.solve_ms_median},
           {"solve_ms_p99", s.solve_ms_p99},
           {"solve_ms_max", s.solve_ms_max},
@@ -119,16 +131,16 @@ nlohmann::json config_json(const nmpc::NmpcConfig& c, const sim::WorldConfig& w)
 }
 
 void print_header(const char* title) {
-  std::printf("%s\n  %-13s %7s %7s %8s %8s %8s %8s %6s %6s %6s\n", title, "maneuver", "rms_m",
-              "max_m", "med_ms", "p99_ms", "max_ms", "cpu_med", "iters", "miss", "fallb");
+  std::printf("%s\n  %-13s %7s %7s %7s %8s %8s %8s %8s %6s %6s %6s\n", title, "maneuver", "rms_m",
+              "max_m", "ss_m", "med_ms", "p99_ms", "max_ms", "cpu_med", "iters", "miss", "fallb");
 }
 
 void print_table(const std::vector<Summary>& rows) {
   for (const Summary& s : rows)
-    std::printf("  %-13s %7.3f %7.3f %8.2f %8.2f %8.2f %8.2f %6.1f %6d %6d%s\n", s.name.c_str(),
-                s.rms_m, s.max_err_m, s.solve_ms_median, s.solve_ms_p99, s.solve_ms_max,
-                s.cpu_ms_median, s.iters_median, s.deadline_misses, s.fallbacks + s.hover_fallbacks,
-                s.inputs_valid ? "" : "  INVALID INPUT");
+    std::printf("  %-13s %7.3f %7.3f %7.3f %8.2f %8.2f %8.2f %8.2f %6.1f %6d %6d%s\n",
+                s.name.c_str(), s.rms_m, s.max_err_m, s.steady_err_m, s.solve_ms_median,
+                s.solve_ms_p99, s.solve_ms_max, s.cpu_ms_median, s.iters_median, s.deadline_misses,
+                s.fallbacks + s.hover_fallbacks, s.inputs_valid ? "" : "  INVALID INPUT");
 }
 
 double overall_median(const std::vector<host::LoopResult>& runs) {
@@ -138,8 +150,8 @@ double overall_median(const std::vector<host::LoopResult>& runs) {
 }
 
 int bench_nmpc(const std::vector<std::string>& args) {
-  bool json = false, baseline = true, noise = false;
-  double duration_scale = 1.0, gust = 2.0;
+  bool json = false, baseline = true, noise = false, estimator = true;
+  double duration_scale = 1.0, gust = 2.0, wind = 10.0;
   std::optional<std::string> only, telemetry_path;
   nmpc::NmpcConfig cfg;
   sim::WorldConfig world;
@@ -177,6 +189,12 @@ int bench_nmpc(const std::vector<std::string>& args) {
       cfg.warm_start_multipliers = true;
     } else if (a == "--gust") {
       gust = std::stod(value(i));
+    } else if (a == "--wind") {
+      wind = std::stod(value(i));
+    } else if (a == "--estimator") {
+      const std::string& e = value(i);
+      if (e != "on" && e != "off") throw std::invalid_argument("--estimator takes on or off");
+      estimator = e == "on";
     } else if (a == "--noise") {
       noise = true;
     } else if (a == "--duration-scale") {
@@ -211,6 +229,7 @@ int bench_nmpc(const std::vector<std::string>& args) {
   const model::Params& p = cfg.params;
   std::vector<host::Maneuver> maneuvers = {
       host::hover_in_gusts(p, 20.0 * duration_scale, gust),
+      host::hover_in_wind(p, 30.0 * duration_scale, wind, gust),
       host::hover_step(p, 10.0 * duration_scale, 10.0),
       host::circle(p, 16.0 * duration_scale, 10.0, 5.0),
       host::figure_eight(p, 24.0 * duration_scale, 10.0, 4.0),
@@ -247,7 +266,17 @@ int bench_nmpc(const std::vector<std::string>& args) {
   std::vector<host::LoopResult> tuned_runs, naive_runs;
   std::vector<Summary> tuned_rows, naive_rows;
   for (const host::Maneuver& m : maneuvers) {
-    auto tuned = [&](std::size_t, std::size_t) { return std::make_unique<nmpc::NmpcTracker>(cfg); };
+    auto tuned = [&](std::size_t, std::size_t) -> std::unique_ptr<tracker::Tracker> {
+      if (!estimator) return std::make_unique<nmpc::NmpcTracker>(cfg);
+      estimate::EstimatorConfig ec;
+      if (noise) {  // the filter's sensor noise, matched to the simulator's
+        ec.r_position_m = world.noise.position_m;
+        ec.r_angle_rad = world.noise.angle_rad;
+        ec.r_velocity_mps = world.noise.velocity_mps;
+        ec.r_rate_radps = world.noise.rate_radps;
+      }
+      return std::make_unique<estimate::OffsetFreeTracker>(cfg, ec);
+    };
     std::vector<host::Observer*> observers;
     if (tel) observers.push_back(tel.get());
     tuned_runs.push_back(host::fly_maneuver(tuned, m, world, observers));
@@ -277,6 +306,8 @@ int bench_nmpc(const std::vector<std::string>& args) {
     j["config"] = config_json(cfg, world);
     j["config"]["gust_stddev_mps"] = gust;
     j["config"]["sensor_noise"] = noise;
+    j["config"]["estimator"] = estimator;
+    j["config"]["wind_steady_mps"] = wind;
     j["maneuvers"] = nlohmann::json::array();
     for (const Summary& s : tuned_rows) j["maneuvers"].push_back(to_json(s));
     if (baseline) {

@@ -20,7 +20,6 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "estimate/offset_free.h"
 #include "host/host.h"
 #include "report/report.h"
 
@@ -33,8 +32,11 @@ constexpr const char* kFlyUsage =
     "\n"
     "Compiles each .vcl (diagnostics as vclc prints them) or loads each .vclb through the\n"
     "verifier, then flies every mission in the simulator, one vehicle per mission in one world,\n"
-    "with the NMPC tracker (collision avoidance between vehicles on). Prints one line per mode\n"
-    "as it starts and ends, then a summary. Exit status: 0 every mission completed, 1 a mission\n"
+    "with the NMPC tracker (collision avoidance between vehicles on). Warns on stderr before\n"
+    "take-off when the wind (steady plus gust level) exceeds the profile's max_wind_mps; in the\n"
+    "air a wind above it, or a tracker that keeps failing, lands the vehicle (a failsafe).\n"
+    "Prints one line per mode as it starts and ends, then a summary. Exit status: 0 every mission "
+    "completed, 1 a mission\n"
     "was rejected or a failsafe ended it, 2 usage or I/O error.\n"
     "\n"
     "options:\n"
@@ -47,8 +49,9 @@ constexpr const char* kFlyUsage =
     "  --svg OUT.svg      top view and altitude profile: reference, flown path, waypoints\n"
     "  --log OUT.csv      per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)\n"
     "  --realtime         fly at wall-clock speed (default: as fast as it computes)\n"
-    "  --offset-free      put the state and wind estimator in front of the NMPC (offset-free\n"
-    "                     tracking in wind, docs/nmpc.md)\n"
+    "  --estimator on|off the state and wind estimator in front of the NMPC (offset-free\n"
+    "                     tracking in wind, docs/nmpc.md; default on); off: the NMPC alone on\n"
+    "                     the measured state, for comparison\n"
     "  --max-time S       give up after S simulated seconds (default 1800)\n"
     "  --at T,[V:]ACTION  dynamic mode: at simulated time T, for vehicle V (default 0): pause,\n"
     "                     resume, abort, or append:VCL, next:VCL, replace:VCL (the VCL is\n"
@@ -71,7 +74,7 @@ struct Options {
   sim::WindConfig wind;
   std::uint64_t seed = 1;
   std::vector<Eigen::Vector2d> starts;
-  bool realtime = false, json = false, quiet = false, offset_free = false;
+  bool realtime = false, json = false, quiet = false, estimator = true;
   double max_time_s = 1800;
   std::vector<Scheduled> commands;  // --at
 };
@@ -136,8 +139,10 @@ Options parse_options(const std::vector<std::string>& args) {
       o.max_time_s = v[0];
     } else if (a == "--realtime") {
       o.realtime = true;
-    } else if (a == "--offset-free") {
-      o.offset_free = true;
+    } else if (a == "--estimator") {
+      const std::string& v = value();
+      if (v != "on" && v != "off") usage_error("--estimator takes on or off");
+      o.estimator = v == "on";
     } else if (a == "--json") {
       o.json = true;
     } else if (a == "--at") {
@@ -309,14 +314,15 @@ int cmd_fly(const std::vector<std::string>& args) {
   hc.world.seed = opt.seed;
   hc.world.wind = opt.wind;
   hc.enforce_deadline = opt.realtime;
-  if (opt.offset_free) {
-    hc.make_tracker = [&hc, n = specs.size()](std::size_t, std::size_t) {
-      nmpc::NmpcConfig nc;
-      nc.params = hc.world.params;
-      if (n > 1) nc.collision_weight = hc.collision_weight;
-      nc.enforce_deadline = hc.enforce_deadline;
-      return std::make_unique<estimate::OffsetFreeTracker>(nc, estimate::EstimatorConfig{});
-    };
+  hc.estimator = opt.estimator;  // the host's default tracker; no factory holding references
+  const double wind_mps = opt.wind.steady_ned.norm() + opt.wind.gust_stddev_mps;
+  if (wind_mps > profile.max_wind_mps) {
+    std::fprintf(stderr,
+                 "fms fly: warning: the wind (steady %.1f m/s plus gusts %.1f m/s = %.1f m/s) "
+                 "exceeds the vehicle's limit max_wind_mps %.1f m/s; in the air an estimated wind "
+                 "that stays above it (averaged, 15 %% margin) lands the vehicle (failsafe)\n",
+                 opt.wind.steady_ned.norm(), opt.wind.gust_stddev_mps, wind_mps,
+                 profile.max_wind_mps);
   }
   host::VehicleHost host(hc);
   for (host::VehicleSpec& s : specs) {

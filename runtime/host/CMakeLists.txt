@@ -3,4 +3,4 @@
 add_library(fms_host STATIC host.cpp maneuvers.cpp)
 fms_warnings(fms_host)
 target_include_directories(fms_host PUBLIC ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/runtime)
-target_link_libraries(fms_host PUBLIC fms_vm fms_tracker fms_sim vcl_compiler PRIVATE fms_vm_dynamic fms_nmpc vcl_exchange)
+target_link_libraries(fms_host PUBLIC fms_vm fms_tracker fms_sim vcl_compiler PRIVATE fms_vm_dynamic fms_nmpc fms_estimate vcl_exchange)

@@ -3,12 +3,15 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
+#include "estimate/offset_free.h"
 #include "exchange/exchange.h"
 #include "flight/mode.h"
 #include "nmpc/nmpc.h"
@@ -31,6 +34,11 @@ struct VehicleHost::Vehicle {
   std::vector<Eigen::Vector3d> shifted;    // the previous tick's plan, one step on
   tracker::TrackerOutput output;
   double sequencer_us = 0;
+  // The host's failsafes.
+  int unsolved_steps = 0;         // consecutive control steps without a solved plan
+  double wind_avg_mps = 0.0;      // averaged estimated wind magnitude, in the air
+  double wind_above_since = -1;   // since when the average is above the limit
+  bool failsafe_landing = false;  // a host failsafe is landing it: not again
 };
 
 namespace {
@@ -48,6 +56,16 @@ std::unique_ptr<tracker::Tracker> default_tracker(const HostConfig& config, std:
   nc.params = config.world.params;
   if (count > 1) nc.collision_weight = config.collision_weight;
   nc.enforce_deadline = config.enforce_deadline;
+  if (config.estimator) {
+    estimate::EstimatorConfig ec;
+    // Matched to the simulator's sensors where they are noisier than the filter's defaults.
+    const sim::NoiseConfig& n = config.world.noise;
+    ec.r_position_m = std::max(ec.r_position_m, n.position_m);
+    ec.r_angle_rad = std::max(ec.r_angle_rad, n.angle_rad);
+    ec.r_velocity_mps = std::max(ec.r_velocity_mps, n.velocity_mps);
+    ec.r_rate_radps = std::max(ec.r_rate_radps, n.rate_radps);
+    return std::make_unique<estimate::OffsetFreeTracker>(nc, ec);
+  }
   return std::make_unique<nmpc::NmpcTracker>(nc);
 }
 
@@ -73,6 +91,9 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
   if (!v->reference_fn) {
     vm::SequencerOptions so = config_.sequencer;
     so.profile = spec.profile;
+    // The host's fallback failsafe lands; the sequencer's would only hold.
+    if (config_.fallback_land_steps > 0)
+      so.fallback_persist_s = std::numeric_limits<double>::infinity();
     v->seq = std::make_unique<vm::Sequencer>(so);
     if (spec.program) {
       if (std::string why = v->seq->load(std::move(*spec.program)); !why.empty()) {
@@ -218,6 +239,10 @@ bool VehicleHost::on_ground(std::size_t vehicle) const {
   return v.world_id >= 0 && world_.on_ground(v.world_id);
 }
 
+double VehicleHost::averaged_wind_mps(std::size_t vehicle) const {
+  return at(vehicle).wind_avg_mps;
+}
+
 const model::State& VehicleHost::true_state(std::size_t vehicle) const {
   return world_.true_state(at(vehicle).world_id);
 }
@@ -304,8 +329,10 @@ void VehicleHost::fly() {
       if (j != i) neighbours_[n++].positions = active_[j]->shifted;
     }
     const model::State& x = world_.observed_state(v.world_id);
+    v.tracker->set_on_ground(world_.on_ground(v.world_id));
     v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(count - 1));
     if (v.seq) v.seq->report_tracker(v.output.stats, t);
+    watch(i, t);
     world_.set_input(v.world_id, v.output.input);
     for (std::size_t k = 0; k < v.predicted.size() && k < v.output.predicted.size(); ++k) {
       v.predicted[k] = v.output.predicted[k].segment<3>(model::kX);
@@ -346,6 +373,55 @@ void VehicleHost::fly() {
       for (Observer* o : observers_) o->on_event(*this, i, e);
     }
   }
+}
+
+void VehicleHost::watch(std::size_t i, double t) {
+  Vehicle& v = *active_[i];
+  const bool solved = v.output.stats.status == tracker::SolveStatus::kSolved;
+  v.unsolved_steps = solved ? 0 : v.unsolved_steps + 1;
+  const bool airborne = !world_.on_ground(v.world_id);
+  if (v.output.disturbance_estimated && airborne && config_.wind_average_s > 0) {
+    const double a = std::min(1.0, step_s_ / config_.wind_average_s);
+    v.wind_avg_mps += a * (v.output.disturbance_ned.norm() - v.wind_avg_mps);
+  }
+  const double limit = config_.wind_limit_factor * v.profile.max_wind_mps;
+  if (v.wind_avg_mps > limit && config_.wind_persist_s > 0) {
+    if (v.wind_above_since < 0) v.wind_above_since = t;
+  } else {
+    v.wind_above_since = -1;
+  }
+  if (!v.seq || v.failsafe_landing || !airborne || v.seq->finished()) return;
+  std::string why;
+  char msg[200];
+  if (config_.fallback_land_steps > 0 && v.unsolved_steps >= config_.fallback_land_steps) {
+    std::snprintf(msg, sizeof msg,
+                  "tracker_fallback: no solved plan for %d control steps (%s): landing under the "
+                  "fallback controller",
+                  v.unsolved_steps, tracker::to_string(v.output.stats.status));
+    why = msg;
+  } else if (v.wind_above_since >= 0 && t - v.wind_above_since >= config_.wind_persist_s) {
+    std::snprintf(msg, sizeof msg,
+                  "wind: estimated wind %.1f m/s (averaged) above the vehicle's limit %.1f m/s "
+                  "(max_wind_mps %.1f) for %.1f s: landing",
+                  v.wind_avg_mps, limit, v.profile.max_wind_mps, t - v.wind_above_since);
+    why = msg;
+  }
+  if (why.empty()) return;
+  // Ends the mission (abort) and lands where the vehicle is; the commands apply at the next
+  // tick, in this order. The failsafe stays in the record (the mission did not complete).
+  v.failsafe_landing = true;
+  vm::Event e;
+  e.kind = vm::EventKind::kFailsafe;
+  e.t = t;
+  const vm::Status st = v.seq->status();
+  e.line = st.line;
+  e.command = st.command;
+  e.message = why;
+  v.seq->abort();
+  const vm::DynamicResult land =
+      vm::submit_vcl(*v.seq, "Land", vm::Placement::kAppend, v.profile, "<failsafe>");
+  if (!land.ok) e.message += " (the landing was refused: " + land.error + "; holding)";
+  for (Observer* o : observers_) o->on_event(*this, i, e);
 }
 
 void VehicleHost::step() {

@@ -74,6 +74,21 @@ struct HostConfig {
   TrackerFactory make_tracker;
   bool enforce_deadline = false;
   double collision_weight = 200.0;
+  // The default tracker puts the state and wind estimator in front of the NMPC (offset-free
+  // tracking, estimate::OffsetFreeTracker); false: the NMPC alone on the measured state.
+  bool estimator = true;
+  // Failsafes the host owns (docs/nmpc.md, "The fallback" and "The wind limit"). Both end
+  // the mission and land the vehicle where it is, flown by whatever the tracker can give
+  // (under a persistent fallback: the NMPC's LQR); 0 disables each.
+  // - this many consecutive control steps without a solved plan (1 s at 20 Hz); it replaces
+  //   the sequencer's own fallback failsafe, which would only hold;
+  int fallback_land_steps = 20;
+  // - the tracker's estimated wind, averaged (exponential, wind_average_s from zero at
+  //   take-off), above wind_limit_factor x the profile's max_wind_mps (steady plus gusts)
+  //   for wind_persist_s in the air.
+  double wind_average_s = 20.0;
+  double wind_limit_factor = 1.15;
+  double wind_persist_s = 3.0;
   // Sequencer settings other than the profile (which comes with each vehicle).
   vm::SequencerOptions sequencer;
 };
@@ -168,6 +183,8 @@ class VehicleHost {
   // the vehicle's flight (a failsafe event says where and how fast).
   bool crashed(std::size_t vehicle) const;
   bool on_ground(std::size_t vehicle) const;
+  // The wind-limit failsafe's averaged estimate of the wind (m/s; 0 without an estimator).
+  double averaged_wind_mps(std::size_t vehicle) const;
 
   // Runs step() with pacing until done, the max time or the stop token, whichever comes first.
   // The control thread is the caller's.
@@ -178,6 +195,8 @@ class VehicleHost {
   void join_pending();
   bool tick_sequencers();  // phase 3; true when every vehicle is done
   void fly();              // phases 4 and 5
+  // The host's failsafes for vehicle i after its tracker step (persistent fallback, wind).
+  void watch(std::size_t i, double t);
   Vehicle& at(std::size_t vehicle) const;
 
   HostConfig config_;

@@ -38,6 +38,19 @@ Maneuver hover_in_gusts(const model::Params& p, double duration_s, double gust_s
   return m;
 }
 
+Maneuver hover_in_wind(const model::Params& p, double duration_s, double steady_mps,
+                       double gust_stddev_mps) {
+  Maneuver m;
+  m.name = "hover_wind";
+  m.duration_s = duration_s;
+  m.reference = [](double) { return ReferencePoint{0.0, 0.0, -kAltitude, 0.0}; };
+  m.start = hover_at(p, 0.0, 0.0, 0.0);
+  m.wind.steady_ned = {steady_mps, 0.0, 0.0};
+  m.wind.gust_stddev_mps = gust_stddev_mps;
+  m.wind.gust_time_constant_s = 1.0;
+  return m;
+}
+
 Maneuver hover_step(const model::Params& p, double duration_s, double step_m) {
   Maneuver m;
   m.name = "step_10m";
@@ -109,14 +122,29 @@ class LoopStats : public Observer {
     r_->deadline_misses += st.deadline_missed;
     r_->fallbacks += st.status == tracker::SolveStatus::kFallback;
     r_->hover_fallbacks += st.status == tracker::SolveStatus::kHoverFallback;
+    if (r_->ticks >= settle_from_ && model::all_finite(*s.truth)) {
+      steady_sum_ += err.head<2>();
+      heading_sum_ += std::fabs(model::wrap_angle((*s.truth)[model::kPsi] - s.reference->psi));
+      ++steady_n_;
+    }
     ++r_->ticks;
   }
   double sum2() const { return sum2_; }
+  void settle_from(int tick) { settle_from_ = tick; }
+  void finish() const {
+    if (steady_n_ == 0) return;
+    r_->steady_err_m = (steady_sum_ / steady_n_).norm();
+    r_->steady_heading_err_deg = heading_sum_ / steady_n_ * 180.0 / kPi;
+  }
 
  private:
   LoopResult* r_;
   const model::Params& p_;
   double sum2_ = 0.0;
+  int settle_from_ = 0;
+  Eigen::Vector2d steady_sum_ = Eigen::Vector2d::Zero();
+  double heading_sum_ = 0.0;
+  int steady_n_ = 0;
 };
 
 }  // namespace
@@ -142,8 +170,10 @@ LoopResult fly_maneuver(const TrackerFactory& make_tracker, const Maneuver& m,
   // The first tick makes the tracker, whose step fixes the tick count.
   host.step();
   const int ticks = static_cast<int>(std::lround(m.duration_s / host.step_s()));
+  stats.settle_from(ticks / 2);
   for (int i = 1; i < ticks; ++i) host.step();
   r.rms_m = r.ticks > 0 ? std::sqrt(stats.sum2() / r.ticks) : 0.0;
+  stats.finish();
   return r;
 }
 

@@ -27,6 +27,10 @@ struct Maneuver {
 // and ease into their speed (phase rate reaches 63 % of nominal after ease_s), so that every
 // manoeuvre starts from hover trim and the tracking error includes the whole transient.
 Maneuver hover_in_gusts(const model::Params& p, double duration_s, double gust_stddev_mps);
+// Hover in a steady wind blowing towards north at steady_mps, with gusts: the offset-free tracker's
+// manoeuvre (issue 15: 10 m/s and 2 m/s).
+Maneuver hover_in_wind(const model::Params& p, double duration_s, double steady_mps,
+                       double gust_stddev_mps);
 Maneuver hover_step(const model::Params& p, double duration_s, double step_m);
 Maneuver circle(const model::Params& p, double duration_s, double radius_m, double speed_mps);
 Maneuver figure_eight(const model::Params& p, double duration_s, double size_m, double speed_mps);
@@ -44,6 +48,10 @@ struct LoopResult {
   int hover_fallbacks = 0;   // kHoverFallback
   bool inputs_valid = true;  // every input finite and inside the limits
   double final_err_m = 0.0;
+  // Over the second half of the run: |mean(p_true - p_ref)| horizontally (the offset a steady
+  // disturbance leaves; gusts average out) and the mean |heading error|.
+  double steady_err_m = 0.0;
+  double steady_heading_err_deg = 0.0;
 };
 
 // Flies one manoeuvre on a vehicle host (one vehicle tracking the manoeuvre's reference with the

@@ -46,4 +46,21 @@ Input HoverLqr::input(const State& x, const Eigen::Vector4d& reference) const {
   return model::clamp_input(trim_.u - k_ * dx, config_.params);
 }
 
+Input HoverLqr::feedback(const State& x, const State& x_plan, const Input& u_plan) const {
+  if (!x_plan.allFinite() || !u_plan.allFinite())  // no usable plan: hold where it is
+    return input(x, Eigen::Vector4d(x[model::kX], x[model::kY], x[model::kZ], x[model::kPsi]));
+  if (!x.allFinite()) return model::clamp_input(u_plan, config_.params);
+  const double psi = x_plan[model::kPsi];
+  const double c = std::cos(psi), s = std::sin(psi);
+  Eigen::Vector3d e = x.head<3>() - x_plan.head<3>();
+  const double n = e.norm();
+  if (n > config_.max_position_error_m) e *= config_.max_position_error_m / n;
+  State dx = x - x_plan;
+  dx[model::kX] = c * e.x() + s * e.y();
+  dx[model::kY] = -s * e.x() + c * e.y();
+  dx[model::kZ] = e.z();
+  dx[model::kPsi] = model::wrap_angle(x[model::kPsi] - psi);
+  return model::clamp_input(u_plan - k_ * dx, config_.params);
+}
+
 }  // namespace fms::nmpc

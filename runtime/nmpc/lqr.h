@@ -33,6 +33,11 @@ class HoverLqr {
   // The input holding (x_ref, y_ref, z_ref, psi_ref), clamped to the limits; never NaN (a
   // non-finite state gives the trim input).
   model::Input input(const model::State& x, const Eigen::Vector4d& reference) const;
+  // Feedback about a planned point instead of hover: u_plan - K (x - x_plan), the position
+  // error in x_plan's heading frame and cut as in input(), clamped to the limits. The NMPC's
+  // fallback flies its previous plan closed loop with it. A non-finite x gives u_plan.
+  model::Input feedback(const model::State& x, const model::State& x_plan,
+                        const model::Input& u_plan) const;
 
   using Gain = Eigen::Matrix<double, model::kNumInputs, model::kNumStates>;
   const Gain& gain() const { return k_; }

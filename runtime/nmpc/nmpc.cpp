@@ -682,8 +682,13 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
       cold_guess(lay, x, nlp.trim_input(), c, nlp.wind(), &nlp.guess());
     nlp.set_problem(x, reference, neighbours);
     ++m.solves;
-    if (c.force_failure_every > 0 && m.solves % c.force_failure_every == 0) nlp.force_failure();
-    nlp.start_clock(c.deadline_ms * 1e-3, c.enforce_deadline);
+    const bool hooked = m.solves >= c.force_from_solve;
+    if (hooked && c.force_failure_every > 0 && m.solves % c.force_failure_every == 0)
+      nlp.force_failure();
+    if (hooked && c.force_deadline_miss_every > 0 && m.solves % c.force_deadline_miss_every == 0)
+      nlp.start_clock(-1.0, true);  // past the deadline at the first iteration
+    else
+      nlp.start_clock(c.deadline_ms * 1e-3, c.enforce_deadline);
     // The NLP's structure never changes: re-optimising keeps Ipopt's set-up (and MUMPS's
     // symbolic analysis) from the first solve instead of redoing it every control step.
     const bool reuse = c.tuned_options && m.optimized_once;
@@ -710,21 +715,36 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
   }
   if (!solved) {
     if (m.have_plan && m.plan_age + 1 < n) {
-      // Fallback: the previous plan, one step on.
+      // Fallback: the previous plan, one step on, flown closed loop: its input for this step
+      // plus the LQR's feedback on the state it predicted for now (never open loop).
+      const State x_plan = nlp.state(m.plan.data(), 1);
+      const Input u_plan = nlp.input(m.plan.data(), 1);
       std::vector<double>& w = nlp.guess();
-      shifted(lay, m.plan, 1, measured_ok ? x : nlp.state(m.plan.data(), 1), c, nlp.wind(), &w);
+      shifted(lay, m.plan, 1, measured_ok ? x : x_plan, c, nlp.wind(), &w);
       m.plan = w;
       ++m.plan_age;
       out.stats.status = SolveStatus::kFallback;
       out.stats.cost = nlp.cost(m.plan.data(), nullptr);
       fill_output(m.plan);
+      out.input =
+          measured_ok ? m.lqr->feedback(x, x_plan, u_plan) : model::clamp_input(u_plan, c.params);
     } else {
       m.have_plan = false;
       out.stats.status = SolveStatus::kHoverFallback;
-      // No plan: the LQR about hover holds the current reference point (never open loop).
+      // No plan: the LQR about hover holds the current reference point (never open loop),
+      // about the hover trim in the estimated wind once the NLP has one (set_problem ran).
       const ReferencePoint& r0 = reference.front();
-      out.input = measured_ok ? m.lqr->input(x, Eigen::Vector4d(r0.x, r0.y, r0.z, r0.psi))
-                              : model::clamp_input(nlp.trim_input(), c.params);
+      if (measured_ok && !nlp.wind().isZero()) {
+        State hover = nlp.trim_state();
+        hover[model::kX] = r0.x;
+        hover[model::kY] = r0.y;
+        hover[model::kZ] = r0.z;
+        hover[model::kPsi] = r0.psi;
+        out.input = m.lqr->feedback(x, hover, nlp.trim_input());
+      } else {
+        out.input = measured_ok ? m.lqr->input(x, Eigen::Vector4d(r0.x, r0.y, r0.z, r0.psi))
+                                : model::clamp_input(nlp.trim_input(), c.params);
+      }
       for (auto& s : out.predicted) s = measured_ok ? x : nlp.trim_state();
       out.stats.cost = std::numeric_limits<double>::quiet_NaN();
     }

@@ -67,8 +67,13 @@ struct NmpcConfig {
   // |x_{k+1} - F(x_k, u_k)| is below this; otherwise the step falls back.
   double max_plan_gap = 0.2;
 
-  // Testing hook: every n-th solve is made to fail (0: never).
+  // Testing hooks (0: never): every n-th solve is made to fail (the NLP reports an evaluation
+  // error), or is stopped at its first iteration as a deadline miss would stop it, whether or
+  // not the deadline is enforced. Either applies only from solve number force_from_solve on
+  // (solves count from 1), so a test can fly a good plan first.
   int force_failure_every = 0;
+  int force_deadline_miss_every = 0;
+  int force_from_solve = 1;
 };
 
 class NmpcTracker final : public Tracker {

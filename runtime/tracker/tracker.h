@@ -42,6 +42,10 @@ struct TrackerOutput {
   model::Input input;                   // always finite and inside the input limits
   std::vector<model::State> predicted;  // x_0..x_N of the returned plan
   TrackerStats stats;
+  // The disturbance the tracker estimated and flew against (wind, NED, m/s), if it estimates
+  // one: the host's wind-limit failsafe watches it.
+  bool disturbance_estimated = false;
+  Eigen::Vector3d disturbance_ned = Eigen::Vector3d::Zero();
 };
 
 class Tracker {
@@ -50,6 +54,9 @@ class Tracker {
   virtual double step_s() const = 0;              // reference spacing (controller step), s
   virtual int horizon() const = 0;                // N; step() takes N+1 reference points
   virtual void reset(const model::State& x) = 0;  // forget warm starts
+  // The host says, before each step, whether the vehicle stands on the ground: the ground's
+  // reaction is then no disturbance to estimate (an estimator holds its estimate).
+  virtual void set_on_ground(bool /*on_ground*/) {}
   virtual TrackerOutput step(const model::State& x, std::span<const ReferencePoint> reference,
                              std::span<const NeighbourPrediction> neighbours) = 0;
 };
