@@ -1,6 +1,7 @@
 // Cost per control step of what issue 15 adds to the loop: one estimator update (predict with
 // the model's RK4 and its finite-difference Jacobian, correct with 12 measurements) and one
-// LQR fallback input. Target: under 0.5 ms together. Run: build/bench/estimate/estimate_bench
+// LQR fallback input (hover, or feedback about the previous plan). Target: under 0.5 ms
+// together. Run: build/bench/estimate/estimate_bench
 #include <cmath>
 
 #include <benchmark/benchmark.h>
@@ -35,6 +36,20 @@ void BM_LqrFallbackInput(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LqrFallbackInput)->Unit(benchmark::kMicrosecond);
+
+// The plan fallback's input: the previous plan's input plus the LQR's feedback on its state.
+void BM_LqrPlanFeedback(benchmark::State& state) {
+  const fms::nmpc::HoverLqr lqr{fms::nmpc::HoverLqrConfig{}};
+  fms::model::State plan = lqr.trim().x;
+  plan[fms::model::kPsi] = 0.3;
+  fms::model::State x = plan;
+  x[fms::model::kX] = 0.5;
+  for (auto _ : state) {
+    const fms::model::Input u = lqr.feedback(x, plan, lqr.trim().u);
+    benchmark::DoNotOptimize(u.data());
+  }
+}
+BENCHMARK(BM_LqrPlanFeedback)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

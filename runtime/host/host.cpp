@@ -39,6 +39,7 @@ struct VehicleHost::Vehicle {
   double wind_avg_mps = 0.0;      // averaged estimated wind magnitude, in the air
   double wind_above_since = -1;   // since when the average is above the limit
   bool failsafe_landing = false;  // a host failsafe is landing it: not again
+  bool flown = false;             // the world has stepped since it joined
 };
 
 namespace {
@@ -329,7 +330,10 @@ void VehicleHost::fly() {
       if (j != i) neighbours_[n++].positions = active_[j]->shifted;
     }
     const model::State& x = world_.observed_state(v.world_id);
-    v.tracker->set_on_ground(world_.on_ground(v.world_id));
+    // Standing where it joined counts too: the world sets its flag at its first step.
+    const bool standing = !v.flown && config_.world.ground.solid &&
+                          v.initial[model::kZ] >= config_.world.ground.ground_z_m - 1e-9;
+    v.tracker->set_on_ground(world_.on_ground(v.world_id) || standing);
     v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(count - 1));
     if (v.seq) v.seq->report_tracker(v.output.stats, t);
     watch(i, t);
@@ -351,6 +355,7 @@ void VehicleHost::fly() {
   for (Observer* o : observers_) o->after_tick(*this);
   const std::size_t crashes_before = world_.crashes().size();
   world_.step(step_s_);
+  for (Vehicle* v : active_) v->flown = true;
   // A crash ends the vehicle's flight: its sequencer is stopped, observers hear why.
   for (std::size_t c = crashes_before; c < world_.crashes().size(); ++c) {
     const sim::Crash& crash = world_.crashes()[c];
@@ -391,6 +396,8 @@ void VehicleHost::watch(std::size_t i, double t) {
     v.wind_above_since = -1;
   }
   if (!v.seq || v.failsafe_landing || !airborne || v.seq->finished()) return;
+  const vm::Status st = v.seq->status();
+  if (std::string_view(st.command) == "Land") return;  // landing already
   std::string why;
   char msg[200];
   if (config_.fallback_land_steps > 0 && v.unsolved_steps >= config_.fallback_land_steps) {
@@ -408,18 +415,18 @@ void VehicleHost::watch(std::size_t i, double t) {
   }
   if (why.empty()) return;
   // Ends the mission (abort) and lands where the vehicle is; the commands apply at the next
-  // tick, in this order. The failsafe stays in the record (the mission did not complete).
+  // tick, in this order (the Land is compiled as following the mode in progress, which is in
+  // the air). The failsafe stays in the record (the mission did not complete).
   v.failsafe_landing = true;
   vm::Event e;
   e.kind = vm::EventKind::kFailsafe;
   e.t = t;
-  const vm::Status st = v.seq->status();
   e.line = st.line;
   e.command = st.command;
   e.message = why;
   v.seq->abort();
   const vm::DynamicResult land =
-      vm::submit_vcl(*v.seq, "Land", vm::Placement::kAppend, v.profile, "<failsafe>");
+      vm::submit_vcl(*v.seq, "Land", vm::Placement::kInsertNext, v.profile, "<failsafe>");
   if (!land.ok) e.message += " (the landing was refused: " + land.error + "; holding)";
   for (Observer* o : observers_) o->on_event(*this, i, e);
 }

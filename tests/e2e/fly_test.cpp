@@ -293,6 +293,57 @@ TEST(Failsafe, AFlightEndedByAFailsafeExitsOneAndSaysWhy) {
   EXPECT_NE(text.out.find("NOT completed"), std::string::npos) << text.out;
 }
 
+// Issue 15, the lean closed-loop part (scripts/wind-sweep.sh runs every mission and seed):
+// the demo in 10 m/s with 2 m/s gusts completes and lands within 0.5 m of its landing point;
+// in 14 m/s with 3 m/s gusts it is never lost (completes, or a failsafe lands it, never below
+// the ground, never crashed).
+TEST(Wind, DemoInTenPlusTwoCompletesAndLandsOnItsPoint) {
+  const ToolRun r = fms("fly " + kSource + "/missions/demo.vcl --wind 10,0,2 --json");
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  const auto& v = nlohmann::json::parse(r.out)["vehicles"][0];
+  EXPECT_TRUE(v["completed"].get<bool>());
+  EXPECT_TRUE(v["failsafe"].is_null());
+  EXPECT_TRUE(v["final"]["landed"].get<bool>());
+  EXPECT_NEAR(v["final"]["x"].get<double>(), 0.0, 0.5);
+  EXPECT_NEAR(v["final"]["y"].get<double>(), 0.0, 0.5);
+  // 12 m/s of steady wind plus gusts is above the default profile's 10 m/s: warned.
+  EXPECT_NE(r.err.find("warning: the wind"), std::string::npos) << r.err;
+}
+
+TEST(Wind, FourteenPlusThreeIsNeverLost) {
+  const ToolRun r = fms("fly " + kSource + "/missions/demo.vcl --wind 14,3,3 --seed 2 --json");
+  const auto& v = nlohmann::json::parse(r.out)["vehicles"][0];
+  const auto& f = v["final"];
+  EXPECT_GE(f["z"].get<double>(), -0.01) << v.dump();  // on the ground, not below it
+  EXPECT_LE(f["z"].get<double>(), 0.01) << v.dump();
+  EXPECT_TRUE(f["landed"].get<bool>() || v["completed"].get<bool>()) << v.dump();
+  if (!v["completed"].get<bool>()) {
+    ASSERT_TRUE(v["failsafe"].is_string());
+    EXPECT_EQ(v["failsafe"].get<std::string>().find("crashed"), std::string::npos) << v.dump();
+    EXPECT_EQ(r.status, 1);
+  }
+}
+
+// The warning before take-off, only when the configured wind (steady plus gusts) is above the
+// profile's max_wind_mps; --estimator off is accepted (the comparison), a bad value is not.
+TEST(Wind, WarnsBeforeTakeoffOnlyAboveTheProfileLimit) {
+  const std::string demo = kSource + "/missions/demo.vcl --max-time 0.5 --json";
+  const ToolRun above = fms("fly " + demo + " --wind 8,6,0.5");  // 10 + 0.5 > 10
+  EXPECT_NE(above.err.find("warning: the wind (steady 10.0 m/s plus gusts 0.5 m/s"),
+            std::string::npos)
+      << above.err;
+  const ToolRun below = fms("fly " + demo + " --wind 6,0,3");  // 9 <= 10
+  EXPECT_EQ(below.err.find("warning"), std::string::npos) << below.err;
+  const std::string profile = temp_path("windy.json");
+  std::ofstream(profile) << R"({"max_wind_mps": 15})";
+  const ToolRun allowed = fms("fly " + demo + " --wind 12,0,2 --vehicle " + profile);
+  EXPECT_EQ(allowed.err.find("warning"), std::string::npos) << allowed.err;
+  fs::remove(profile);
+  const ToolRun off = fms("fly " + demo + " --estimator off");
+  EXPECT_EQ(off.status, 1) << off.err;  // stopped by --max-time, but flown
+  EXPECT_EQ(fms("fly " + demo + " --estimator maybe").status, 2);
+}
+
 // --realtime paces the flight by the wall clock: it never runs ahead of it. (A loaded machine
 // can only make it slower, so this bound cannot flake.)
 TEST(Realtime, TheFlightKeepsToTheWallClock) {

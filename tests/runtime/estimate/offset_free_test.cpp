@@ -97,5 +97,36 @@ TEST(OffsetFree, CrossWindWithGustsStaysClose) {
               s.horizontal_m, s.rms_m, s.heading_deg);
 }
 
+// On the ground the skids hold the vehicle still whatever the rotor does: the model, which
+// knows no ground, would read that reaction as wind. Here the reference is a metre below the
+// ground (as a landing's may end), so the NMPC lowers the collective and the model predicts a
+// descent that the ground stops. Told it stands on the ground, the tracker holds its wind
+// estimate (here: zero) and tracks from the measured state; not told, the same measurements
+// drag the estimate off.
+TEST(OffsetFree, OnTheGroundTheWindEstimateIsHeld) {
+  const nmpc::NmpcConfig c = deterministic();
+  model::State x = model::trim_hover(c.params).x;
+  x[model::kZ] = 0.0;
+  const std::vector<tracker::ReferencePoint> ref(static_cast<std::size_t>(c.horizon) + 1,
+                                                 {0.0, 0.0, 1.0, 0.0});
+  auto fly = [&](bool on_ground) {
+    OffsetFreeTracker t(c, EstimatorConfig{});
+    t.reset(x);
+    double worst = 0.0;
+    for (int k = 0; k < 40; ++k) {
+      t.set_on_ground(on_ground);
+      const tracker::TrackerOutput out = t.step(x, ref, {});  // the skids: no motion at all
+      EXPECT_TRUE(out.disturbance_estimated);
+      worst = std::fmax(worst, out.disturbance_ned.norm());
+      if (on_ground) {
+        EXPECT_LT((t.estimator().state() - x).norm(), 1e-12);
+      }
+    }
+    return worst;
+  };
+  EXPECT_EQ(fly(true), 0.0);
+  EXPECT_GT(fly(false), 0.3);
+}
+
 }  // namespace
 }  // namespace fms::estimate

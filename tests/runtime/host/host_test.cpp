@@ -359,6 +359,32 @@ TEST(VehicleHost, AVehicleFlownIntoTheGroundCrashesAndStopsThere) {
   EXPECT_TRUE(said);
 }
 
+// The host tells the tracker, before each step, whether the vehicle stands on the ground
+// (an estimator must not read the ground's reaction as wind).
+TEST(VehicleHost, TellsTheTrackerWhenTheVehicleStandsOnTheGround) {
+  struct GroundTracker : TrimTracker {
+    std::vector<bool>* told;
+    explicit GroundTracker(std::vector<bool>* t) : TrimTracker(0, nullptr), told(t) {}
+    void set_on_ground(bool on_ground) override { told->push_back(on_ground); }
+  };
+  std::vector<bool> grounded, flying;
+  for (auto* told : {&grounded, &flying}) {
+    HostConfig hc;
+    hc.make_tracker = [told](std::size_t, std::size_t) {
+      return std::make_unique<GroundTracker>(told);
+    };
+    VehicleHost host(hc);
+    VehicleSpec s;
+    s.name = "v";
+    if (told == &flying) s.initial = airborne(0, 0);  // else: standing at the origin
+    s.program = hover_program(10.0);
+    host.add_vehicle(std::move(s));
+    for (int k = 0; k < 3; ++k) host.step();
+  }
+  EXPECT_EQ(grounded, std::vector<bool>(3, true));
+  EXPECT_EQ(flying, std::vector<bool>(3, false));
+}
+
 TEST(LoadMission, AQgcPlanIsImportedAndChecked) {
   const std::string plan = std::string(FMS_BINARY_DIR) + "/host_test_demo.plan";
   const std::string cmd = std::string(FMS_BINARY_DIR) + "/compiler/vclc " + FMS_SOURCE_DIR +

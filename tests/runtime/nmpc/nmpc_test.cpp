@@ -199,6 +199,113 @@ TEST(Nmpc, RunsOutOfPlanAfterTheHorizon) {
   EXPECT_EQ(t.step(x, ref, {}).stats.status, SolveStatus::kSolved);
 }
 
+// Issue 16: a deadline miss with a previous plan falls back to that plan, shifted, not to
+// hover; and the fallback flies it closed loop (issue 15): the plan's input plus the LQR's
+// feedback on the state the plan predicted. The miss is forced (force_deadline_miss_every),
+// so the test does not depend on the machine's speed.
+TEST(Nmpc, ForcedDeadlineMissFliesTheShiftedPlanClosedLoop) {
+  NmpcConfig c = test_config();
+  c.force_deadline_miss_every = 3;
+  NmpcTracker t(c), twin(c), on_plan(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
+  std::vector<TrackerOutput> outs;
+  for (int i = 0; i < 2; ++i) {
+    if (i > 0) x = model::step_rk4(x, outs.back().input, c.step_s, c.params);
+    outs.push_back(t.step(x, ref, {}));
+    twin.step(x, ref, {});
+    on_plan.step(x, ref, {});
+  }
+  ASSERT_EQ(outs[1].stats.status, SolveStatus::kSolved);
+  EXPECT_FALSE(outs[1].stats.deadline_missed);
+  const TrackerOutput& prev = outs[1];
+  x = model::step_rk4(x, prev.input, c.step_s, c.params);
+  // The twin sees the vehicle 0.2 m east of where it is, and 0.1 m/s faster forward; the
+  // third exactly where the plan said it would be.
+  State pushed = x;
+  pushed[model::kY] += 0.2;
+  pushed[model::kU] += 0.1;
+  const State predicted = prev.predicted[1];
+  const TrackerOutput miss = t.step(x, ref, {});
+  const TrackerOutput miss_pushed = twin.step(pushed, ref, {});
+  const TrackerOutput miss_on_plan = on_plan.step(predicted, ref, {});
+  for (const TrackerOutput* o : {&miss, &miss_pushed, &miss_on_plan}) {
+    ASSERT_EQ(o->stats.status, SolveStatus::kFallback);
+    EXPECT_TRUE(o->stats.deadline_missed);
+    EXPECT_EQ(o->stats.iterations, 0);
+    EXPECT_TRUE(input_ok(o->input, c.params));
+  }
+  // Not hover: the previous plan one step on (its x_k is the previous x_{k+1}).
+  for (int k = 1; k < c.horizon; ++k) {
+    EXPECT_LT((miss.predicted[k] - prev.predicted[k + 1]).norm(), 1e-12) << "k=" << k;
+  }
+  EXPECT_GT(miss.predicted.back()[model::kX] - x[model::kX], 0.05);
+  // On the plan the fallback applies the plan's input, which moves towards the reference:
+  // neither the trim nor the LQR's hover input.
+  const Input u_plan = miss_on_plan.input;
+  HoverLqrConfig lc;
+  lc.step_s = c.step_s;
+  const HoverLqr lqr(lc);
+  EXPECT_GT((u_plan - model::trim_hover(c.params).u).norm(), 1e-3);
+  EXPECT_GT((u_plan - lqr.input(predicted, {3.0, 0.0, 0.0, 0.0})).norm(), 1e-3);
+  // Off the plan, closed loop: u_plan - K (x - x_plan) (an open-loop replay of the plan would
+  // give u_plan for all three).
+  EXPECT_LT((miss.input - lqr.feedback(x, predicted, u_plan)).norm(), 1e-9);
+  EXPECT_LT((miss_pushed.input - lqr.feedback(pushed, predicted, u_plan)).norm(), 1e-9);
+  EXPECT_GT((miss_pushed.input - miss.input).norm(), 1e-3);
+  // Pushed east, it steers west (b1s down, as the hover LQR does).
+  EXPECT_LT(miss_pushed.input[model::kUb1s], miss.input[model::kUb1s]);
+}
+
+// Issue 16: every solve from the second on misses its deadline: the first plan is flown on,
+// shifted, for N - 1 steps, then the tracker has no plan left and the LQR about hover (the
+// stabilising controller) takes over, not the trim.
+TEST(Nmpc, DeadlineMissesRunOutOfPlanAfterNMinusOneFallbacks) {
+  NmpcConfig c = test_config();
+  c.force_deadline_miss_every = 1;
+  c.force_from_solve = 2;
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params).x;
+  const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
+  TrackerOutput out = t.step(x, ref, {});
+  ASSERT_EQ(out.stats.status, SolveStatus::kSolved);
+  int fallbacks = 0;
+  for (;;) {
+    x = model::step_rk4(x, out.input, c.step_s, c.params);
+    out = t.step(x, ref, {});
+    EXPECT_TRUE(out.stats.deadline_missed);
+    EXPECT_TRUE(input_ok(out.input, c.params));
+    if (out.stats.status != SolveStatus::kFallback) break;
+    ASSERT_LT(++fallbacks, 10 * c.horizon);
+  }
+  EXPECT_EQ(fallbacks, c.horizon - 1);
+  ASSERT_EQ(out.stats.status, SolveStatus::kHoverFallback);
+  HoverLqrConfig lc;
+  lc.step_s = c.step_s;
+  const HoverLqr lqr(lc);
+  EXPECT_LT((out.input - lqr.input(x, {3.0, 0.0, 0.0, 0.0})).norm(), 1e-12);
+  EXPECT_GT((out.input - model::trim_hover(c.params).u).norm(), 1e-3);
+}
+
+// In a known wind the hover fallback holds about the hover trim in that wind: at that trim,
+// on the reference, it applies the trim input (the calm-air LQR would apply the calm trim).
+TEST(Lqr, HoverFallbackInWindHoldsAboutTheWindTrim) {
+  NmpcConfig c = test_config();
+  c.force_failure_every = 1;
+  NmpcTracker t(c);
+  const Eigen::Vector3d wind(10.0, 0.0, 0.0);
+  t.set_disturbance(wind);
+  const model::Trim trim = model::trim_hover(c.params, 0.0, wind);
+  ASSERT_TRUE(trim.ok);
+  State x = trim.x;
+  x[model::kZ] = -10.0;
+  const auto ref = constant_reference(c.horizon, {0.0, 0.0, -10.0, 0.0});
+  const TrackerOutput out = t.step(x, ref, {});
+  ASSERT_EQ(out.stats.status, SolveStatus::kHoverFallback);
+  EXPECT_LT((out.input - trim.u).norm(), 1e-6);
+  EXPECT_GT((out.input - model::trim_hover(c.params).u).norm(), 1e-2);
+}
+
 // A solve that runs past the deadline is stopped at its first iteration and falls back; not
 // enforced, the same solve finishes and is only counted as a miss; a deadline it meets is not
 // a miss. (1 us: no solve of this NLP, on any machine, finishes within it.)
