@@ -22,7 +22,10 @@ Augmented propagate(const Augmented& z, const Input& u, const EstimatorConfig& c
   Augmented out;
   const State x = z.head<model::kNumStates>();
   const Eigen::Vector3d wind = z.tail<kNumWind>();
-  out.head<model::kNumStates>() = model::step_rk4(x, u, c.step_s, c.params, wind);
+  State s = x;
+  const double h = c.step_s / c.substeps;
+  for (int i = 0; i < c.substeps; ++i) s = model::step_rk4(s, u, h, c.params, wind);
+  out.head<model::kNumStates>() = s;
   out.tail<kNumWind>() = wind;
   return out;
 }
@@ -31,9 +34,10 @@ Augmented propagate(const Augmented& z, const Input& u, const EstimatorConfig& c
 
 Estimator::Estimator(const EstimatorConfig& config) : config_(config) {
   const EstimatorConfig& c = config_;
-  if (!(c.step_s > 0.0) || !(c.r_position_m > 0.0) || !(c.r_angle_rad > 0.0) ||
+  if (!(c.step_s > 0.0) || c.substeps < 1 || !(c.r_position_m > 0.0) || !(c.r_angle_rad > 0.0) ||
       !(c.r_velocity_mps > 0.0) || !(c.r_rate_radps > 0.0))
-    throw std::invalid_argument("estimate: step_s and every measurement noise must be positive");
+    throw std::invalid_argument(
+        "estimate: step_s, substeps and every measurement noise must be positive");
   auto var = [&](double sigma) { return sigma * sigma * c.step_s; };
   using namespace model;
   for (int i : {kX, kY, kZ}) q_(i, i) = var(c.q_position_m);

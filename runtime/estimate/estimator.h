@@ -25,6 +25,11 @@ extern const int kMeasuredIndex[kNumMeasured];
 
 struct EstimatorConfig {
   double step_s = 0.05;  // time between updates (the control step)
+  // RK4 steps per update in the prediction (and its Jacobian): the rotor's flapping is fast
+  // next to one 50 ms step, and what a single step gets wrong in a transient the filter reads
+  // as wind (measured: one step made a resumed FlyTo accelerate late, 0.9 s lost; five match
+  // the simulator's 200 Hz integration to within the flight's reporting).
+  int substeps = 5;
   model::Params params;
 
   // Process noise: standard deviation of the white noise driving each state group, per

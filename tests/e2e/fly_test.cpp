@@ -300,7 +300,8 @@ TEST(Failsafe, AFlightEndedByAFailsafeExitsOneAndSaysWhy) {
 TEST(Wind, DemoInTenPlusTwoCompletesAndLandsOnItsPoint) {
   const ToolRun r = fms("fly " + kSource + "/missions/demo.vcl --wind 10,0,2 --json");
   ASSERT_EQ(r.status, 0) << r.err << r.out;
-  const auto& v = nlohmann::json::parse(r.out)["vehicles"][0];
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& v = j["vehicles"][0];
   EXPECT_TRUE(v["completed"].get<bool>());
   EXPECT_TRUE(v["failsafe"].is_null());
   EXPECT_TRUE(v["final"]["landed"].get<bool>());
@@ -312,7 +313,8 @@ TEST(Wind, DemoInTenPlusTwoCompletesAndLandsOnItsPoint) {
 
 TEST(Wind, FourteenPlusThreeIsNeverLost) {
   const ToolRun r = fms("fly " + kSource + "/missions/demo.vcl --wind 14,3,3 --seed 2 --json");
-  const auto& v = nlohmann::json::parse(r.out)["vehicles"][0];
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& v = j["vehicles"][0];
   const auto& f = v["final"];
   EXPECT_GE(f["z"].get<double>(), -0.01) << v.dump();  // on the ground, not below it
   EXPECT_LE(f["z"].get<double>(), 0.01) << v.dump();
