@@ -9,8 +9,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.h"
 #include "estimate/offset_free.h"
+#include "fms/commands.h"
 #include "host/maneuvers.h"
 #include "nmpc/nmpc.h"
 #include "report/report.h"

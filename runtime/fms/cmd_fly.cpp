@@ -19,7 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.h"
+#include "fms/commands.h"
 #include "host/host.h"
 #include "report/report.h"
 

@@ -11,8 +11,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "compiler/exchange/exchange.h"
 #include "estimate/offset_free.h"
-#include "exchange/exchange.h"
 #include "flight/mode.h"
 #include "nmpc/nmpc.h"
 #include "vm/dynamic.h"
