@@ -6,7 +6,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "estimate/estimator.h"
+#include "nmpc/estimator.h"
 #include "nmpc/lqr.h"
 
 namespace {

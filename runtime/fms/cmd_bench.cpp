@@ -9,10 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "estimate/offset_free.h"
 #include "fms/commands.h"
 #include "host/maneuvers.h"
 #include "nmpc/nmpc.h"
+#include "nmpc/offset_free.h"
 #include "report/report.h"
 #include "sim/sim.h"
 

@@ -12,9 +12,9 @@
 #include <thread>
 
 #include "compiler/exchange/exchange.h"
-#include "estimate/offset_free.h"
 #include "flight/mode.h"
 #include "nmpc/nmpc.h"
+#include "nmpc/offset_free.h"
 #include "vm/dynamic.h"
 
 namespace fms::host {

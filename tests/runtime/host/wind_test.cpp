@@ -8,8 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "compiler/compiler.h"
-#include "estimate/offset_free.h"
 #include "host/host.h"
+#include "nmpc/offset_free.h"
 
 namespace fms::host {
 namespace {

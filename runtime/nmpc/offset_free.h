@@ -7,7 +7,7 @@
 
 #include <span>
 
-#include "estimate/estimator.h"
+#include "nmpc/estimator.h"
 #include "nmpc/nmpc.h"
 
 namespace fms::estimate {

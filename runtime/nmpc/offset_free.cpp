@@ -1,4 +1,4 @@
-#include "estimate/offset_free.h"
+#include "nmpc/offset_free.h"
 
 #include <stdexcept>
 

@@ -1,4 +1,4 @@
-#include "estimate/estimator.h"
+#include "nmpc/estimator.h"
 
 #include <cmath>
 #include <stdexcept>

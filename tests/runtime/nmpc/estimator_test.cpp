@@ -1,7 +1,7 @@
 // The estimator on logged flights: the simulator flies open loop (trim plus a cyclic and
 // collective excitation, no tracker) in wind with sensor noise; the log of inputs, noisy
 // observations and true states is then filtered and the estimate compared with the truth.
-#include "estimate/estimator.h"
+#include "nmpc/estimator.h"
 
 #include <cmath>
 #include <stdexcept>

@@ -1,7 +1,7 @@
 // Offset-free tracking in wind: the estimator in front of the NMPC removes the steady error a
 // steady wind leaves on the plain NMPC (issue 15: under 0.05 m and 2 deg in 10 m/s).
 // Flown on the vehicle host (host::fly_maneuver).
-#include "estimate/offset_free.h"
+#include "nmpc/offset_free.h"
 
 #include <cmath>
 #include <numbers>
