@@ -7,6 +7,7 @@
 #include <iostream>
 #include <iterator>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -310,6 +311,17 @@ int run_import(const Args& a, const std::string& source, fms::exchange::Format f
   return kExitOk;
 }
 
+// Reads and verifies a bytecode file (--disasm, --check, --emit): on failure the verifier's
+// message goes to stderr (and, with --json, as {"error": ...} to stdout).
+std::optional<fms::bytecode::Program> load_bytecode(const Args& a,
+                                                    std::span<const std::uint8_t> bytes) {
+  fms::bytecode::LoadResult loaded = fms::bytecode::load(bytes, a.input);
+  if (loaded.ok) return std::move(loaded.program);
+  if (a.json) std::cout << nlohmann::json{{"error", loaded.error}}.dump(2) << "\n";
+  std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
+  return std::nullopt;
+}
+
 int run(int argc, char** argv) {
   Args a;
   if (int rc = parse_args(argc, argv, a); rc != kExitOk) return rc < 0 ? kExitOk : rc;
@@ -323,18 +335,12 @@ int run(int argc, char** argv) {
   const std::span<const std::uint8_t> byte_span(bytes, source.size());
 
   if (a.mode == Args::Mode::kDisasm && fms::bytecode::looks_like_bytecode(byte_span)) {
-    const fms::bytecode::LoadResult loaded = fms::bytecode::load(byte_span, a.input);
-    if (!loaded.ok) {
-      if (a.json) {
-        std::cout << nlohmann::json{{"error", loaded.error}}.dump(2) << "\n";
-      }
-      std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
-      return kExitRejected;
-    }
+    const std::optional<fms::bytecode::Program> loaded = load_bytecode(a, byte_span);
+    if (!loaded) return kExitRejected;
     if (a.json) {
-      std::cout << fms::bytecode::program_json(loaded.program).dump(2) << "\n";
+      std::cout << fms::bytecode::program_json(*loaded).dump(2) << "\n";
     } else {
-      std::fputs(fms::bytecode::disassemble(loaded.program).c_str(), stdout);
+      std::fputs(fms::bytecode::disassemble(*loaded).c_str(), stdout);
     }
     return kExitOk;
   }
@@ -353,12 +359,9 @@ int run(int argc, char** argv) {
   }
   if (a.home) options.profile.home = *a.home;
   if (bytecode_input && (a.emit == "plan" || a.emit == "wpl")) {
-    const fms::bytecode::LoadResult loaded = fms::bytecode::load(byte_span, a.input);
-    if (!loaded.ok) {
-      std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
-      return kExitRejected;
-    }
-    return emit_exchange(a, loaded.program, options);
+    const std::optional<fms::bytecode::Program> loaded = load_bytecode(a, byte_span);
+    if (!loaded) return kExitRejected;
+    return emit_exchange(a, *loaded, options);
   }
   const fms::exchange::Format format = fms::exchange::detect_format(a.input, source);
   if (format != fms::exchange::Format::kVcl || a.emit == "vcl")
@@ -366,16 +369,11 @@ int run(int argc, char** argv) {
   fms::compiler::CompileResult r;
   if (a.mode == Args::Mode::kCheck && fms::bytecode::looks_like_bytecode(byte_span)) {
     // Bytecode is checked by the gate before flight: the same envelope, placed at instructions.
-    fms::bytecode::LoadResult loaded = fms::bytecode::load(byte_span, a.input);
-    if (!loaded.ok) {
-      if (a.json) std::cout << nlohmann::json{{"error", loaded.error}}.dump(2) << "\n";
-      std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
-      return kExitRejected;
-    }
-    r.diagnostics =
-        fms::compiler::check_program(loaded.program, options.profile, options.start, a.input);
+    std::optional<fms::bytecode::Program> loaded = load_bytecode(a, byte_span);
+    if (!loaded) return kExitRejected;
+    r.diagnostics = fms::compiler::check_program(*loaded, options.profile, options.start, a.input);
     r.ok = r.error_count() == 0;
-    r.program = std::move(loaded.program);
+    r.program = std::move(*loaded);
   } else {
     r = fms::compiler::compile(source, options);
   }
