@@ -7,6 +7,8 @@ function(fms_add_test name)
   add_executable(${name} ${T_SOURCES})
   fms_warnings(${name})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main Threads::Threads)
+  # tests/ itself: the shared doubles, "support/tracker_doubles.h".
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE FMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              FMS_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -6,30 +6,11 @@
 
 #include "host/host.h"
 #include "report/report.h"
+#include "support/tracker_doubles.h"
 
 namespace {
 
 using namespace fms;
-
-class ConstantTracker : public tracker::Tracker {
- public:
-  double step_s() const override { return 0.05; }
-  int horizon() const override { return 20; }
-  void reset(const model::State& x) override {
-    trim_ = model::trim_hover({}, x[model::kPsi]);
-    out_.input = trim_.u;
-    out_.predicted.assign(21, trim_.x);
-    out_.stats.status = tracker::SolveStatus::kSolved;
-  }
-  tracker::TrackerOutput step(const model::State&, std::span<const tracker::ReferencePoint>,
-                              std::span<const tracker::NeighbourPrediction>) override {
-    return out_;
-  }
-
- private:
-  model::Trim trim_ = model::trim_hover({}, 0.0);
-  tracker::TrackerOutput out_;
-};
 
 // A long hover, airborne, so that the sequencer runs a real mode every tick.
 bytecode::Program hover() {
@@ -48,7 +29,9 @@ void host_tick(benchmark::State& state) {
   const auto vehicles = static_cast<std::size_t>(state.range(0));
   const bool record = state.range(1) != 0;
   host::HostConfig hc;
-  hc.make_tracker = [](std::size_t, std::size_t) { return std::make_unique<ConstantTracker>(); };
+  hc.make_tracker = [](std::size_t, std::size_t) {
+    return std::make_unique<test::TrimTracker>(20);
+  };
   host::VehicleHost host(hc);
   for (std::size_t i = 0; i < vehicles; ++i) {
     host::VehicleSpec s;

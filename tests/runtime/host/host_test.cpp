@@ -12,51 +12,35 @@
 #include "bytecode/bytecode.h"
 #include "host/host.h"
 #include "model/model.h"
+#include "support/tracker_doubles.h"
 
 namespace fms::host {
 namespace {
 
 constexpr int kHorizon = 4;
 
-// Holds the hover trim; its plan encodes (vehicle, tick) in the positions so that a test can
-// tell which tick's plan a neighbour saw. Records what it was given.
-class TrimTracker : public tracker::Tracker {
- public:
-  TrimTracker(std::size_t id, std::vector<std::vector<double>>* seen) : id_(id), seen_(seen) {}
-  double step_s() const override { return 0.05; }
-  int horizon() const override { return kHorizon; }
-  void reset(const model::State& x) override { trim_ = model::trim_hover({}, x[model::kPsi]); }
-  tracker::TrackerOutput step(const model::State& /*x*/,
-                              std::span<const tracker::ReferencePoint> reference,
-                              std::span<const tracker::NeighbourPrediction> neighbours) override {
-    EXPECT_EQ(reference.size(), static_cast<std::size_t>(kHorizon + 1));
-    for (const auto& n : neighbours) {
-      if (seen_) (*seen_)[id_].push_back(n.positions.at(0).x());
-    }
-    tracker::TrackerOutput out;
-    out.input = trim_.u;
-    out.predicted.assign(kHorizon + 1, trim_.x);
-    // Plan position k at tick n of vehicle id: x = 1000 id + 10 n + k.
-    for (int k = 0; k <= kHorizon; ++k) {
-      out.predicted[k][model::kX] = 1000.0 * static_cast<double>(id_) + 10.0 * ticks_ + k;
-    }
-    ++ticks_;
-    out.stats.status = tracker::SolveStatus::kSolved;
-    return out;
-  }
-
- private:
-  std::size_t id_;
-  std::vector<std::vector<double>>* seen_;
-  model::Trim trim_ = model::trim_hover({}, 0.0);
-  int ticks_ = 0;
-};
+// The hover trim; its plan encodes (vehicle, tick) in the positions so that a test can tell
+// which tick's plan a neighbour saw: x = 1000 id + 10 tick + k at step k. Records the
+// neighbours' first positions it was given.
+std::unique_ptr<tracker::Tracker> trim_tracker(std::size_t id,
+                                               std::vector<std::vector<double>>* seen) {
+  return std::make_unique<test::TrimTracker>(
+      kHorizon, [id, seen](tracker::TrackerOutput& out, int tick,
+                           std::span<const tracker::ReferencePoint> reference,
+                           std::span<const tracker::NeighbourPrediction> neighbours) {
+        EXPECT_EQ(reference.size(), static_cast<std::size_t>(kHorizon + 1));
+        for (const auto& n : neighbours) {
+          if (seen) (*seen)[id].push_back(n.positions.at(0).x());
+        }
+        for (int k = 0; k <= kHorizon; ++k) {
+          out.predicted[k][model::kX] = 1000.0 * static_cast<double>(id) + 10.0 * tick + k;
+        }
+      });
+}
 
 HostConfig trim_config(std::vector<std::vector<double>>* seen = nullptr) {
   HostConfig c;
-  c.make_tracker = [seen](std::size_t i, std::size_t) {
-    return std::make_unique<TrimTracker>(i, seen);
-  };
+  c.make_tracker = [seen](std::size_t i, std::size_t) { return trim_tracker(i, seen); };
   return c;
 }
 
