@@ -2,7 +2,7 @@
 # where the vehicle host exists, HostService: the command set executed on the host, which
 # `fms repl` runs in-process and `fms serve` puts behind the link.
 pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)
-add_library(fms_console STATIC console.cpp repl.cpp remote.cpp)
+add_library(fms_console STATIC console.cpp options.cpp repl.cpp remote.cpp)
 fms_warnings(fms_console)
 target_include_directories(fms_console PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(fms_console PUBLIC fms_link nlohmann_json::nlohmann_json Threads::Threads

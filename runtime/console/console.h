@@ -5,12 +5,14 @@
 // (the reply's "text"), or the reply itself with --json, so both backends print the same.
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <istream>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,10 +31,23 @@ class Backend {
   virtual void close() = 0;
 };
 
-// Connects to `fms serve` at HOST:PORT with the key in key_file (as the link checks it).
-// Throws std::runtime_error saying why it could not.
-std::unique_ptr<Backend> connect(const std::string& host_port, const std::string& key_file,
-                                 bool command);
+// The link's command-line options, shared by `fms repl` (--connect HOST:PORT, --key FILE)
+// and `fms serve` (--port P, --key FILE).
+struct LinkArgs {
+  std::string key_file;               // --key FILE
+  std::string host;                   // --connect's HOST
+  std::optional<std::uint16_t> port;  // --port P (0: any free port) or --connect's PORT
+};
+enum LinkOption : unsigned { kKeyOption = 1, kPortOption = 2, kConnectOption = 4 };
+// If args[i] is one of the `accepted` link options, takes it and its value into `out`
+// (i moves to the value) and returns true; a missing or malformed value sets `error`, which
+// names the option and the bad text. Returns false for any other argument.
+bool parse_link_option(const std::vector<std::string>& args, std::size_t& i, unsigned accepted,
+                       LinkArgs& out, std::string& error);
+
+// Connects to `fms serve` at the host and port of `args` with the key in its key file (as the
+// link checks it). Throws std::runtime_error saying why it could not.
+std::unique_ptr<Backend> connect(const LinkArgs& args, bool command);
 
 struct CommandInfo {
   const char* name;

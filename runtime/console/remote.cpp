@@ -49,25 +49,14 @@ class RemoteBackend : public Backend {
 
 }  // namespace
 
-std::unique_ptr<Backend> connect(const std::string& host_port, const std::string& key_file,
-                                 bool command) {
-  const auto colon = host_port.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == host_port.size())
-    throw std::runtime_error("--connect wants HOST:PORT, not '" + host_port + "'");
+std::unique_ptr<Backend> connect(const LinkArgs& args, bool command) {
+  if (args.host.empty() || !args.port) throw std::runtime_error("no server given (HOST:PORT)");
   link::ClientOptions o;
-  o.host = host_port.substr(0, colon);
-  int port = 0;
-  try {
-    port = std::stoi(host_port.substr(colon + 1));
-  } catch (const std::exception&) {
-  }
-  if (port <= 0 || port > 65535)
-    throw std::runtime_error("--connect: '" + host_port.substr(colon + 1) + "' is not a port");
-  o.port = static_cast<std::uint16_t>(port);
-  o.key = link::load_key(key_file);
+  o.host = args.host;
+  o.port = *args.port;
+  o.key = link::load_key(args.key_file);
   o.command = command;
-  auto backend = std::make_unique<RemoteBackend>(std::move(o), host_port);
-  return backend;
+  return std::make_unique<RemoteBackend>(std::move(o), args.host + ":" + std::to_string(o.port));
 }
 
 }  // namespace fms::console

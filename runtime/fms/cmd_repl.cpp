@@ -50,13 +50,18 @@ int usage_error(const std::string& why) {
 }  // namespace
 
 int cmd_repl(const std::vector<std::string>& args) {
-  std::string connect, key, script, vehicle_file, history;
+  std::string script, vehicle_file, history;
+  console::LinkArgs link_args;
   bool json = false, keep_going = false, telemetry_only = false;
   double speed = 1.0;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
-    if (a == "--help" || a == "-h") {
+    std::string bad;
+    if (console::parse_link_option(args, i, console::kConnectOption | console::kKeyOption,
+                                   link_args, bad)) {
+      if (!bad.empty()) return usage_error(bad);
+    } else if (a == "--help" || a == "-h") {
       std::fputs(kReplUsage, stdout);
       return kExitOk;
     } else if (a == "--json") {
@@ -65,13 +70,8 @@ int cmd_repl(const std::vector<std::string>& args) {
       keep_going = true;
     } else if (a == "--telemetry-only") {
       telemetry_only = true;
-    } else if (has_value && (a == "--connect" || a == "--key" || a == "--script" ||
-                             a == "--vehicle" || a == "--history")) {
-      (a == "--connect"   ? connect
-       : a == "--key"     ? key
-       : a == "--script"  ? script
-       : a == "--vehicle" ? vehicle_file
-                          : history) = args[++i];
+    } else if (has_value && (a == "--script" || a == "--vehicle" || a == "--history")) {
+      (a == "--script" ? script : a == "--vehicle" ? vehicle_file : history) = args[++i];
     } else if (a == "--speed" && has_value) {
       try {
         speed = std::stod(args[++i]);
@@ -83,7 +83,8 @@ int cmd_repl(const std::vector<std::string>& args) {
       return usage_error("unknown argument '" + a + "'");
     }
   }
-  if (connect.empty() != key.empty()) return usage_error("--connect and --key go together");
+  const bool remote = !link_args.host.empty();
+  if (remote != !link_args.key_file.empty()) return usage_error("--connect and --key go together");
 
   std::ifstream script_in;
   if (!script.empty()) {
@@ -95,7 +96,7 @@ int cmd_repl(const std::vector<std::string>& args) {
   std::unique_ptr<host::VehicleHost> host;
   std::unique_ptr<console::HostService> service;
   std::unique_ptr<console::Backend> backend;
-  if (connect.empty()) {
+  if (!remote) {
     profile::VehicleProfile profile;
     if (!vehicle_file.empty()) {
       profile::ProfileResult p = profile::load_profile(vehicle_file);
@@ -116,7 +117,7 @@ int cmd_repl(const std::vector<std::string>& args) {
     backend = console::local_backend(*service);
   } else {
     try {
-      backend = console::connect(connect, key, !telemetry_only);
+      backend = console::connect(link_args, !telemetry_only);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "fms repl: %s\n", e.what());
       return kExitUsage;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "console/console.h"
 #include "console/service.h"
 #include "host/host.h"
 #include "link/key.h"
@@ -59,31 +60,30 @@ void log_line(const std::string& line) {
 }  // namespace
 
 int cmd_serve(const std::vector<std::string>& args) {
-  std::string key_file, bind = "127.0.0.1", vehicle_file;
+  std::string bind = "127.0.0.1", vehicle_file;
+  console::LinkArgs link_args;
   std::vector<std::string> missions;
-  int port = 0;
   double speed = 1.0, land_after = 30;
   bool new_key = false;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
     try {
-      if (a == "--help" || a == "-h") {
+      std::string bad;
+      if (console::parse_link_option(args, i, console::kPortOption | console::kKeyOption, link_args,
+                                     bad)) {
+        if (!bad.empty()) return usage_error(bad);
+      } else if (a == "--help" || a == "-h") {
         std::fputs(kServeUsage, stdout);
         return kExitOk;
       } else if (a == "--new-key") {
         new_key = true;
-      } else if (a == "--key" && has_value) {
-        key_file = args[++i];
       } else if (a == "--bind" && has_value) {
         bind = args[++i];
       } else if (a == "--vehicle" && has_value) {
         vehicle_file = args[++i];
       } else if (a == "--mission" && has_value) {
         missions.push_back(args[++i]);
-      } else if (a == "--port" && has_value) {
-        port = std::stoi(args[++i]);
-        if (port < 0 || port > 65535) return usage_error("--port must be 0..65535");
       } else if (a == "--speed" && has_value) {
         speed = std::stod(args[++i]);
         if (!(speed >= 0)) return usage_error("--speed must be 0 or more");
@@ -97,7 +97,8 @@ int cmd_serve(const std::vector<std::string>& args) {
       return usage_error(a + " wants a number");
     }
   }
-  if (key_file.empty()) return usage_error("--key FILE is required");
+  if (link_args.key_file.empty()) return usage_error("--key FILE is required");
+  const std::string& key_file = link_args.key_file;
 
   link::ServerOptions so;
   try {
@@ -156,7 +157,7 @@ int cmd_serve(const std::vector<std::string>& args) {
   service_options.speed = speed;
   console::HostService service(host, service_options);
   so.bind = bind;
-  so.port = static_cast<std::uint16_t>(port);
+  so.port = link_args.port.value_or(0);
   so.failsafe_land_after_s = land_after;
   so.log = log_line;
   std::unique_ptr<link::Server> server;

@@ -2,3 +2,5 @@
 add_test(NAME fms_help COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/help_test.sh $<TARGET_FILE:fms>)
 add_test(NAME fms_policy_kind
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/policy_kind_test.sh $<TARGET_FILE:fms> ${PROJECT_SOURCE_DIR})
+add_test(NAME fms_link_options
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/link_options_test.sh $<TARGET_FILE:fms>)
