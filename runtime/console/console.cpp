@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstring>
 #include <fstream>
@@ -106,10 +107,18 @@ void on_interrupt(int) {
   g_interrupted = 1;
 }
 
-bool parse_point(const std::string& s, double& n, double& e) {
-  char comma = 0;
-  std::istringstream in(s);
-  return (in >> n >> comma >> e) && comma == ',' && in.peek() == EOF;
+// "N,E" in metres. An empty result is success; otherwise what is wrong, naming the coordinate.
+std::string parse_point(const std::string& s, double& n, double& e) {
+  const auto comma = s.find(',');
+  if (comma == std::string::npos) return "'" + s + "' is not N,E (north and east in metres)";
+  const auto number = [](const std::string& text, double& out) {
+    std::istringstream in(text);
+    return (in >> out) && in.peek() == EOF && std::isfinite(out);
+  };
+  const std::string north = s.substr(0, comma), east = s.substr(comma + 1);
+  if (!number(north, n)) return "north '" + north + "' in '" + s + "' is not a number";
+  if (!number(east, e)) return "east '" + east + "' in '" + s + "' is not a number";
+  return {};
 }
 
 }  // namespace
@@ -281,10 +290,15 @@ bool Console::execute(const std::string& raw) {
     request = {{"op", "vehicles"}};
   } else if (command == "spawn") {
     double n = 0, e = 0;
-    if (!(words.size() == 2 ||
-          (words.size() == 4 && words[2] == "at" && parse_point(words[3], n, e)))) {
+    if (!(words.size() == 2 || (words.size() == 4 && words[2] == "at"))) {
       print(fail("usage: spawn NAME [at N,E]"));
       return false;
+    }
+    if (words.size() == 4) {
+      if (const std::string bad = parse_point(words[3], n, e); !bad.empty()) {
+        print(fail("spawn: " + bad + " (spawn NAME at N,E)"));
+        return false;
+      }
     }
     request = {{"op", "spawn"}, {"name", words[1]}, {"at", {n, e}}};
   } else if (command == "load") {

@@ -93,9 +93,12 @@ json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
     if (d.severity != compiler::Severity::kError) continue;
     ++errors;
     if (line.empty())
-      line = d.col == 0 ? compiler::format_diagnostic(d)  // the gate: "file: instruction ..."
-                        : d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.col) +
-                              ": error: " + d.message;
+      line =
+          d.col == 0
+              ? compiler::format_diagnostic(d)  // the gate: "file: instruction ..."
+                                                // the console prints "error: " before it: said once
+              : d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.col) + ": " +
+                    d.message;
     full += compiler::format_diagnostic(d, source) + "\n";
     list.push_back({{"file", d.file}, {"line", d.line}, {"col", d.col}, {"message", d.message}});
   }
