@@ -1,6 +1,7 @@
 // Hold: brake to rest and stay there with the heading frozen, indefinitely (never done). What
-// the sequencer flies while paused, after an abort or failsafe, and once a mission is over; on
-// the ground it keeps the vehicle on the ground.
+// the sequencer flies while paused, after an abort or failsafe, and once a mission is over. On
+// the ground (the simulator reports contact when it starts) it holds kGroundPressM below the
+// ground, so the vehicle stays resting on its skids (mode.h).
 #include <limits>
 #include <memory>
 
@@ -25,7 +26,7 @@ class Hold final : public Mode {
     heading_ = now.heading;
     if (!fixed_point_) {
       point_ = stopping_point(now.position, now.velocity, p_);
-      point_.z() = now.position.z();
+      point_.z() = now.on_ground ? kGroundZ + kGroundPressM : now.position.z();
     }
     const double v = std::max(now.velocity.norm(), p_.cruise_speed_mps);
     leg_ = StraightLeg(now.position, point_, now.velocity, v, false, p_);

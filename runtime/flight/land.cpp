@@ -1,8 +1,10 @@
 // Land: brake to a stop (horizontally, at the profile's acceleration), descend vertically at
-// the descent rate to kFlareHeightM above the ground, then settle onto the ground at
-// kTouchdownSpeedMps. Heading kept. Touchdown is detected, and the mode done, when the vehicle
-// has been within kTouchdownHeightM of the ground, with a vertical speed below
-// kTouchdownVzMps, for kTouchdownHoldS; the reference then stays on the ground.
+// the descent rate to kFlareHeightM above the ground, then settle onto it at kTouchdownSpeedMps
+// (below the simulator's landing speed, so a touchdown is never a crash). The last leg aims
+// kGroundPressM below the ground, so the reference keeps pressing the skids down once they
+// touch. The mode is done when the simulator has reported ground contact, with the vehicle at
+// rest (slower than kAtRestMps), for kTouchdownHoldS without a break; the reference then stays
+// pressed into the ground, and so does the Hold that follows (hold.cpp). Heading kept.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -16,8 +18,7 @@ namespace {
 
 constexpr double kFlareHeightM = 1.5;
 constexpr double kTouchdownSpeedMps = 0.4;
-constexpr double kTouchdownHeightM = 0.15;
-constexpr double kTouchdownVzMps = 0.25;
+constexpr double kAtRestMps = 0.1;
 constexpr double kTouchdownHoldS = 0.5;
 
 class Land final : public Mode {
@@ -35,6 +36,7 @@ class Land final : public Mode {
     const Eigen::Vector3d above(stop.x(), stop.y(),
                                 std::max(now.position.z(), kGroundZ - kFlareHeightM));
     const Eigen::Vector3d ground(stop.x(), stop.y(), kGroundZ);
+    const Eigen::Vector3d pressed(stop.x(), stop.y(), kGroundZ + kGroundPressM);
     goal_ = ground;
     heading_ = now.heading;
     chain_.clear();
@@ -42,7 +44,7 @@ class Land final : public Mode {
                            std::max(horizontal.norm(), p_.stop_speed_mps), false, p_));
     chain_.add(StraightLeg({stop.x(), stop.y(), now.position.z()}, above, Eigen::Vector3d::Zero(),
                            p_.max_descent_rate_mps, false, p_));
-    chain_.add(StraightLeg(above, ground, Eigen::Vector3d::Zero(),
+    chain_.add(StraightLeg(above, pressed, Eigen::Vector3d::Zero(),
                            std::min(kTouchdownSpeedMps, p_.max_descent_rate_mps), false, p_));
   }
 
@@ -52,8 +54,8 @@ class Land final : public Mode {
 
   ModeStatus check(const Kinematics& now, double t) override {
     if (!detail::finite(now)) return ModeStatus::kFailed;
-    const bool down = kGroundZ - now.position.z() <= kTouchdownHeightM &&
-                      std::abs(now.velocity.z()) <= kTouchdownVzMps;
+    // Contact as the simulator reports it: a vehicle hovering just above the ground is not down.
+    const bool down = now.on_ground && now.velocity.norm() <= kAtRestMps;
     if (!down) {
       down_since_ = -1;
       return ModeStatus::kRunning;

@@ -17,12 +17,19 @@
 namespace fms::flight {
 
 inline constexpr double kGroundZ = 0.0;
+// How far below the ground the reference of a vehicle standing on it lies (a finished Land, a
+// Hold on the ground): the tracker then asks for less thrust than the weight and the vehicle
+// rests on its skids instead of hovering a millimetre above them. The simulator's ground stops
+// it at z = kGroundZ, so this is never flown, only pressed against.
+inline constexpr double kGroundPressM = 0.3;
 
 // What a mode may know about the vehicle: the tracked outputs and their rates.
 struct Kinematics {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // NED m
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // NED m/s
   double heading = 0.0;                                // rad
+  // The simulator reports ground contact (sim::World::on_ground): skids on the ground.
+  bool on_ground = false;
 };
 
 // One point of the reference trajectory.

@@ -273,7 +273,9 @@ bool VehicleHost::tick_sequencers() {
     }
     const model::State& x = world_.observed_state(v.world_id);
     const auto c0 = std::chrono::steady_clock::now();
-    v.seq->tick(kinematics(x), t);
+    flight::Kinematics now = kinematics(x);
+    now.on_ground = world_.on_ground(v.world_id);  // contact is the simulator's, not a height
+    v.seq->tick(now, t);
     v.seq->reference(t, dt, v.setpoints);
     v.sequencer_us =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();

@@ -154,10 +154,10 @@ struct RunInfo {
   std::vector<bool> finished;
 };
 
-// "landed" in the summary: on the ground or within kLandedBelowM of it, slower than
-// kRestBelowMps, not crashed, after a Land that completed.
-inline constexpr double kLandedBelowM = 0.2;
-inline constexpr double kRestBelowMps = 0.25;
+// "landed" in the summary: the simulator reports ground contact (VehicleHost::on_ground), the
+// vehicle is slower than kRestBelowMps, not crashed, and its last mode was a Land that
+// completed. Height alone never counts: a vehicle hovering just above the ground is not landed.
+inline constexpr double kRestBelowMps = 0.1;
 
 // The JSON summary `fms fly --json` prints: {"completed", "vehicles": [...],
 // "min_separation_m", "flight_time_s", "wall_time_s", "realtime_factor",

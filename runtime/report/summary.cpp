@@ -55,12 +55,11 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
                        {"max_err_m", m.max_err_m}});
     }
     const model::State& x = host.true_state(i);
-    // On (or within kLandedBelowM of) the ground, at rest, not crashed, after a Land that
-    // completed. Land completes at touchdown height; it does not yet settle onto the skids.
-    const bool down = host.on_ground(i) || flight::kGroundZ - x[model::kZ] < kLandedBelowM;
-    const bool landed = down && !crashed && model::velocity_ned(x).norm() < kRestBelowMps &&
-                        !v.modes.empty() && v.modes.back().command == "Land" &&
-                        v.modes.back().status == "done";
+    // On the ground as the simulator says (contact), at rest, not crashed, after a completed
+    // Land (report.h).
+    const bool landed = host.on_ground(i) && !crashed &&
+                        model::velocity_ned(x).norm() < kRestBelowMps && !v.modes.empty() &&
+                        v.modes.back().command == "Land" && v.modes.back().status == "done";
     jv.push_back(
         {{"mission", host.name(i)},
          {"completed", completed},

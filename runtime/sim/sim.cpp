@@ -24,6 +24,8 @@ int World::add_vehicle(const State& x0, const Input& hold) {
                                 " m, ground at z " + std::to_string(config_.ground.ground_z_m) +
                                 " m, NED)");
   Vehicle v{x0, x0, model::clamp_input(hold, config_.params)};
+  // Standing on the ground from the start (as contact() would say after the first step).
+  v.on_ground = config_.ground.solid && x0[model::kZ] >= config_.ground.ground_z_m - 1e-3;
   observe(&v);
   vehicles_.push_back(v);
   return num_vehicles() - 1;

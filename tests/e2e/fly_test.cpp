@@ -99,10 +99,13 @@ TEST_P(Missions, FliesToCompletionAndLandsWhereItShould) {
   EXPECT_EQ(v["modes"].front()["command"], "TakeoffTo");
   EXPECT_EQ(v["modes"].back()["command"], "Land");
   const auto& f = v["final"];
+  // On the ground at rest: the simulator reports contact and the vehicle is still (landed),
+  // resting on the ground surface (the simulator's contact tolerance is 1 mm), not hovering
+  // above it.
   EXPECT_TRUE(f["landed"].get<bool>());
   EXPECT_NEAR(f["x"].get<double>(), e.x, e.tol);
   EXPECT_NEAR(f["y"].get<double>(), e.y, e.tol);
-  EXPECT_NEAR(f["z"].get<double>(), 0.0, 0.2);
+  EXPECT_NEAR(f["z"].get<double>(), 0.0, 1e-3);
   EXPECT_GT(j["flight_time_s"].get<double>(), 10.0);
   // Issue 13's targets, calm air, default profile: every waypoint passed within the pass radius
   // (the planned turn passes within pass_radius_m - 0.5 m, the tracker stays within 0.5 m of

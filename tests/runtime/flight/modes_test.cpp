@@ -1,5 +1,6 @@
 // Each mode in isolation: its reference (continuity, limits, where it ends) and its completion
 // test, flown by a perfect tracker (the vehicle is exactly where the reference says).
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -21,8 +22,21 @@ using Eigen::Vector3d;
 constexpr double kDt = 0.05;
 constexpr double kPi = std::numbers::pi;
 
+// The vehicle exactly on the reference, except that the ground stops it, as the simulator's
+// does: never below kGroundZ, no motion into or along it, and contact reported.
 Kinematics at(const Setpoint& s) {
-  return {s.position, s.velocity, s.heading};
+  Kinematics k{s.position, s.velocity, s.heading};
+  if (k.position.z() >= kGroundZ && k.velocity.z() >= 0) {
+    k.position.z() = kGroundZ;
+    k.velocity.setZero();
+    k.on_ground = true;
+  }
+  return k;
+}
+Kinematics grounded(double x, double y, const Vector3d& velocity = Vector3d::Zero()) {
+  Kinematics k{{x, y, kGroundZ}, velocity, 0};
+  k.on_ground = true;
+  return k;
 }
 Kinematics still(double x, double y, double z, double heading = 0) {
   return {{x, y, z}, Vector3d::Zero(), heading};
@@ -310,22 +324,68 @@ TEST_F(Modes, LandDescendsAtTheDescentRateAndDetectsTouchdown) {
   const Flight f = fly(*m, {{10, 0, -12}, {3, 0, 0}, 0.5});
   ASSERT_TRUE(f.done);
   EXPECT_NEAR(f.final.position.z(), kGroundZ, 1e-9);
+  EXPECT_TRUE(f.final.on_ground);
   // Braked along its track first: 3 m/s at 1.5 m/s^2 stops 3 m on.
   EXPECT_NEAR(f.final.position.x(), 13, 1e-9);
   EXPECT_LE(f.max_descent, p.max_descent_rate_mps + 1e-9);
   EXPECT_DOUBLE_EQ(f.final.heading, 0.5);
+  // Done 0.5 s after contact, not before.
+  double contact = -1;
+  for (double t = 0; t <= f.t_end; t += kDt) {
+    if (m->reference(t).position.z() >= kGroundZ) {
+      contact = t;
+      break;
+    }
+  }
+  ASSERT_GE(contact, 0);
+  EXPECT_GE(f.t_end - contact, 0.5 - kDt - 1e-9);
+  EXPECT_LE(f.t_end - contact, 0.5 + 2 * kDt);
 }
 
-TEST_F(Modes, LandNeedsToStayDownToCountAsTouchdown) {
+TEST_F(Modes, LandSettlesSlowerThanTheLandingSpeedAndKeepsPressingTheGround) {
+  auto m = make_mode(make(Opcode::kLand), p);
+  m->start(still(0, 0, -12), 0);
+  double near_ground_speed = 0;
+  for (double t = 0; t < 60; t += kDt) {
+    const Setpoint r = m->reference(t);
+    if (r.position.z() > kGroundZ - 1.0)
+      near_ground_speed = std::max(near_ground_speed, r.velocity.norm());
+  }
+  // The last metre at the settling speed, under the simulator's 1.5 m/s landing speed.
+  EXPECT_GT(near_ground_speed, 0.1);
+  EXPECT_LE(near_ground_speed, 0.4 + 1e-9);
+  // The reference ends, and stays, below the ground: the skids stay pressed down.
+  EXPECT_NEAR(m->reference(1000).position.z(), kGroundZ + kGroundPressM, 1e-9);
+  EXPECT_LT(m->reference(1000).velocity.norm(), 1e-9);
+  EXPECT_NEAR(m->goal().z(), kGroundZ, 1e-12);
+}
+
+TEST_F(Modes, LandIsDoneOnlyOnTheGroundAtRestForHalfASecond) {
   auto m = make_mode(make(Opcode::kLand), p);
   m->start(still(0, 0, -5), 0);
   EXPECT_EQ(m->check(still(0, 0, -1), 50), ModeStatus::kRunning);
-  EXPECT_EQ(m->check(still(0, 0, -0.05), 50), ModeStatus::kRunning);                 // just arrived
-  EXPECT_EQ(m->check({{0, 0, -0.05}, {0, 0, 0.5}, 0}, 50.2), ModeStatus::kRunning);  // bounced
-  EXPECT_EQ(m->check(still(0, 0, -0.05), 50.3), ModeStatus::kRunning);
-  // The bounce restarted the touchdown hold: 0.4 s since 50.3 is not enough yet.
-  EXPECT_EQ(m->check(still(0, 0, -0.05), 50.7), ModeStatus::kRunning);
-  EXPECT_EQ(m->check(still(0, 0, -0.05), 50.9), ModeStatus::kDone);
+  // Hovering 5 cm above the ground, still, for ever: no contact, never done.
+  for (double t = 50; t < 60; t += kDt)
+    ASSERT_EQ(m->check(still(0, 0, -0.05), t), ModeStatus::kRunning);
+  // Even a millimetre above it, without contact reported, is not down.
+  EXPECT_EQ(m->check(still(0, 0, -1e-6), 60.5), ModeStatus::kRunning);
+  EXPECT_EQ(m->check(still(0, 0, -1e-6), 61.5), ModeStatus::kRunning);
+  EXPECT_EQ(m->check(grounded(0, 0), 70), ModeStatus::kRunning);                  // just touched
+  EXPECT_EQ(m->check(grounded(0, 0, {0, 0, -0.5}), 70.2), ModeStatus::kRunning);  // lifting off
+  EXPECT_EQ(m->check(grounded(0, 0), 70.3), ModeStatus::kRunning);
+  // The lift restarted the hold: 0.4 s since 70.3 is not enough yet.
+  EXPECT_EQ(m->check(grounded(0, 0), 70.7), ModeStatus::kRunning);
+  EXPECT_EQ(m->check(grounded(0, 0), 70.9), ModeStatus::kDone);
+}
+
+TEST_F(Modes, HoldOnTheGroundPressesTheGroundAndInTheAirHoldsItsHeight) {
+  auto ground = make_hold(p);
+  ground->start(grounded(3, 4), 0);
+  EXPECT_NEAR(ground->reference(20).position.z(), kGroundZ + kGroundPressM, 1e-9);
+  EXPECT_NEAR(ground->reference(20).position.x(), 3, 1e-9);
+  auto air = make_hold(p);
+  air->start(still(3, 4, -0.05), 0);  // just above, no contact: holds where it is
+  EXPECT_NEAR(air->reference(20).position.z(), -0.05, 1e-9);
 }
 
 TEST_F(Modes, HoldBrakesAndNeverFinishes) {

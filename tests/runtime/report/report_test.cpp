@@ -10,6 +10,7 @@
 
 #include "host/host.h"
 #include "report/report.h"
+#include "support/tracker_doubles.h"
 
 namespace fms::report {
 namespace {
@@ -137,26 +138,15 @@ TEST(Telemetry, CsvAndJsonLines) {
 
 // Deterministic flights for the golden files: a tracker double that holds the hover trim and
 // plans nothing, so no optimiser's last bits and no wall-clock figures enter the reports.
-class TrimTracker : public tracker::Tracker {
- public:
-  double step_s() const override { return 0.05; }
-  int horizon() const override { return 3; }
-  void reset(const model::State& x) override { trim_ = model::trim_hover({}, x[model::kPsi]); }
-  tracker::TrackerOutput step(const model::State&, std::span<const tracker::ReferencePoint>,
-                              std::span<const tracker::NeighbourPrediction>) override {
-    tracker::TrackerOutput out;
-    out.input = trim_.u;
-    out.predicted.assign(4, trim_.x);
-    out.stats.status =
-        ++n_ % 7 == 0 ? tracker::SolveStatus::kFallback : tracker::SolveStatus::kSolved;
-    out.stats.solve_ms = 1.0 + n_ % 5;
-    return out;
-  }
-
- private:
-  model::Trim trim_ = model::trim_hover({}, 0.0);
-  int n_ = 0;
-};
+// A fallback every 7th tick, solve times 2..5 ms in turn.
+std::unique_ptr<tracker::Tracker> golden_tracker() {
+  return std::make_unique<test::TrimTracker>(3, [](tracker::TrackerOutput& out, int tick, auto,
+                                                   auto) {
+    const int n = tick + 1;
+    out.stats.status = n % 7 == 0 ? tracker::SolveStatus::kFallback : tracker::SolveStatus::kSolved;
+    out.stats.solve_ms = 1.0 + n % 5;
+  });
+}
 
 bytecode::Program hovers(double first_s, double second_s) {
   bytecode::Program p;
@@ -202,7 +192,7 @@ nlohmann::json rounded(const nlohmann::json& j) {
 
 TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
   host::HostConfig hc;
-  hc.make_tracker = [](std::size_t, std::size_t) { return std::make_unique<TrimTracker>(); };
+  hc.make_tracker = [](std::size_t, std::size_t) { return golden_tracker(); };
   host::VehicleHost host(hc);
   for (int i = 0; i < 2; ++i) {
     host::VehicleSpec s;
@@ -239,6 +229,85 @@ TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
   write_svg(svg, rec, summary, run);
   expect_golden("flight.svg", read(svg));
   EXPECT_THROW(write_svg("/nonexistent-dir/x.svg", rec, summary, run), std::runtime_error);
+}
+
+bytecode::Program land_only() {
+  bytecode::Program p;
+  p.source_name = "land.vcl";
+  bytecode::Instruction l;
+  l.op = bytecode::Opcode::kLand;
+  l.line = 1;
+  p.code.push_back(l);
+  return p;
+}
+
+host::VehicleSpec low_vehicle(double height_m) {
+  host::VehicleSpec s;
+  s.name = "land.vcl";
+  model::State x = model::trim_hover({}, 0.0).x;
+  x[model::kZ] = -height_m;
+  s.initial = x;
+  s.program = land_only();
+  return s;
+}
+
+// The tracker holds the hover trim 10 cm above the ground: Land never gets contact, so it is
+// never done and the vehicle is not landed, however close to the ground and still it stays.
+TEST(Summary, ALandThatCannotReachTheGroundIsNotLanded) {
+  host::HostConfig hc;
+  hc.make_tracker = [](std::size_t, std::size_t) { return std::make_unique<test::TrimTracker>(3); };
+  host::VehicleHost host(hc);
+  host.add_vehicle(low_vehicle(0.1));
+  FlightRecorder recorder;
+  host.add_observer(&recorder);
+  host::RunOptions ro;
+  ro.max_time_s = 60;
+  host.run(ro);
+  RunInfo run;
+  const nlohmann::json j = summarise(host, recorder, run);
+  const auto& v = j["vehicles"][0];
+  EXPECT_FALSE(v["final"]["landed"].get<bool>()) << v.dump();
+  EXPECT_NEAR(v["final"]["z"].get<double>(), -0.1, 1e-6);
+  ASSERT_FALSE(v["modes"].empty());
+  EXPECT_EQ(v["modes"].back()["command"], "Land");
+  EXPECT_NE(v["modes"].back()["status"], "done");
+  EXPECT_FALSE(host.on_ground(0));
+}
+
+// Collective a little under the trim settles the vehicle onto the ground: Land completes and
+// it is landed. A moment over the trim lifts it off: a centimetre up and rising slowly, it is
+// no longer landed, although it is near the ground and the Land did complete.
+TEST(Summary, LandedMeansGroundContactNowNotHeight) {
+  double collective_offset = -0.01;
+  host::HostConfig hc;
+  hc.make_tracker = [&collective_offset](std::size_t, std::size_t) {
+    return std::make_unique<test::TrimTracker>(
+        3, [&collective_offset](tracker::TrackerOutput& out, int, auto, auto) {
+          out.input[model::kUthetaM] += collective_offset;
+        });
+  };
+  host::VehicleHost host(hc);
+  host.add_vehicle(low_vehicle(0.3));
+  FlightRecorder recorder;
+  host.add_observer(&recorder);
+  for (int k = 0; k < 400 && !host.sequencer(0)->completed(); ++k) host.step();
+  ASSERT_TRUE(host.sequencer(0)->completed());
+  ASSERT_FALSE(host.crashed(0));
+  RunInfo run;
+  nlohmann::json j = summarise(host, recorder, run);
+  EXPECT_TRUE(j["vehicles"][0]["final"]["landed"].get<bool>()) << j["vehicles"][0].dump();
+  EXPECT_TRUE(host.on_ground(0));
+
+  // Over the trim until a centimetre up (a few ticks, still slower than kRestBelowMps).
+  collective_offset = 0.004;
+  for (int k = 0; k < 100 && host.true_state(0)[model::kZ] > -0.01; ++k) host.step();
+  ASSERT_FALSE(host.on_ground(0));
+  const model::State& x = host.true_state(0);
+  ASSERT_LT(-x[model::kZ], 0.2);
+  ASSERT_LT(model::velocity_ned(x).norm(), kRestBelowMps);
+  j = summarise(host, recorder, run);
+  EXPECT_FALSE(j["vehicles"][0]["final"]["landed"].get<bool>()) << j["vehicles"][0].dump();
+  EXPECT_EQ(j["vehicles"][0]["modes"].back()["status"], "done");
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 // A perfect-tracking test double: the vehicle is wherever the reference said it would be one
-// tick later. With it the sequencer's logic is tested without a model or an optimiser.
+// tick later, except that the ground stops it as the simulator's does (never below kGroundZ,
+// no motion into or along it, contact reported: what a Land waits for). With it the
+// sequencer's logic is tested without a model or an optimiser.
 #pragma once
 
 #include <array>
@@ -15,7 +17,7 @@ inline constexpr double kDt = 0.05;
 struct PerfectTracking {
   explicit PerfectTracking(Sequencer& s) : seq(s) {}
   Sequencer& seq;
-  flight::Kinematics vehicle;  // starts on the ground at the origin
+  flight::Kinematics vehicle = on_ground_at_origin();
   double t = 0;
   std::vector<Event> events;
 
@@ -25,6 +27,11 @@ struct PerfectTracking {
     std::array<flight::Setpoint, 2> horizon;
     seq.reference(t, kDt, horizon);
     vehicle = {horizon[1].position, horizon[1].velocity, horizon[1].heading};
+    if (vehicle.position.z() >= flight::kGroundZ && vehicle.velocity.z() >= 0) {
+      vehicle.position.z() = flight::kGroundZ;
+      vehicle.velocity.setZero();
+      vehicle.on_ground = true;
+    }
     t += kDt;
     for (Event& e : seq.take_events()) events.push_back(std::move(e));
   }
@@ -36,6 +43,11 @@ struct PerfectTracking {
   void run_for(double seconds) {
     const double end = t + seconds;
     while (t < end) tick();
+  }
+  static flight::Kinematics on_ground_at_origin() {
+    flight::Kinematics k;
+    k.on_ground = true;
+    return k;
   }
   std::vector<Event> of(EventKind kind) const {
     std::vector<Event> out;
