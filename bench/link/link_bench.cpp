@@ -1,11 +1,19 @@
-// link_bench [--json] [--calls N] [--clients N] [--seconds S]: measures the link on loopback.
+// link_bench [--json] [--calls N] [--clients N] [--seconds S] [--mission FILE]
+//            [--fly-seconds S]: measures the link on loopback.
 //  1. Command round trip: one commanding console sends N requests one after the other and
 //     waits for each reply (frame, HMAC both ways, TCP, the server's poll loop); median and
 //     99th percentile, for a link-level ping and for a request the service answers.
 //  2. Fan-out: N telemetry consoles attached while the server sends its snapshot at 10 Hz and
 //     an event stream; how many messages each got, gaps in the server's sequence, and the
-//     round trip measured again meanwhile.
-// The service behind the server answers at once (this measures the link, not the vehicles).
+//     round trip measured again meanwhile. The service behind the server answers at once
+//     (this measures the link, not the vehicles).
+//  3. The control loop while a mission flies: `fms serve`'s own service (console::HostService
+//     on a vehicle host with the NMPC, at real time) behind the server, flying the mission for
+//     --fly-seconds, first with no console attached, then with N telemetry consoles at 10 Hz.
+//     Per tick, the host's compute time (from the tick's start to its last observer: sequencer,
+//     NMPC solve, observers) and the pacing lateness (how late the tick started against real
+//     time: the loop's jitter); p50, p99 and max of each, and the ticks that overran the 50 ms
+//     control period.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -18,6 +26,8 @@
 #include <thread>
 #include <vector>
 
+#include "console/service.h"
+#include "host/host.h"
 #include "link/client.h"
 #include "link/server.h"
 
@@ -97,12 +107,112 @@ json to_json(const Stats& s) {
   return {{"median_ms", s.median_ms}, {"p99_ms", s.p99_ms}, {"max_ms", s.max_ms}};
 }
 
+json percentiles(std::vector<double> ms) {
+  if (ms.empty()) return {{"p50_ms", nullptr}, {"p99_ms", nullptr}, {"max_ms", nullptr}};
+  std::sort(ms.begin(), ms.end());
+  return {{"p50_ms", ms[ms.size() / 2]},
+          {"p99_ms", ms[std::min(ms.size() - 1, ms.size() * 99 / 100)]},
+          {"max_ms", ms.back()}};
+}
+
+// Times every host tick on the control thread: compute from before_tick to after_tick, and
+// the tick's start against the real-time schedule set by the first tick.
+class TickTimer : public fms::host::Observer {
+ public:
+  void before_tick(fms::host::VehicleHost&, double t_s) override {
+    const auto now = std::chrono::steady_clock::now();
+    if (ticks_ == 0) {
+      wall0_ = now;
+      t0_ = t_s;
+    } else {
+      const auto due = wall0_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(t_s - t0_));
+      lateness_ms_.push_back(std::chrono::duration<double, std::milli>(now - due).count());
+    }
+    start_ = now;
+    ++ticks_;
+  }
+  void after_tick(const fms::host::VehicleHost&) override {
+    compute_ms_.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+            .count());
+  }
+  // Read after the host has stopped.
+  json report(double period_ms) const {
+    std::size_t overruns = 0;
+    for (double ms : compute_ms_) overruns += ms > period_ms;
+    return {{"ticks", compute_ms_.size()},
+            {"tick_compute", percentiles(compute_ms_)},
+            {"tick_lateness", percentiles(lateness_ms_)},
+            {"ticks_over_period", overruns}};
+  }
+
+ private:
+  std::uint64_t ticks_ = 0;
+  std::chrono::steady_clock::time_point wall0_, start_;
+  double t0_ = 0;
+  std::vector<double> compute_ms_, lateness_ms_;
+};
+
+// One flight of the mission at real time behind a server, with `clients` telemetry consoles.
+json control_loop(const std::string& mission, double fly_s, int clients, const fl::Key& key) {
+  const fms::profile::VehicleProfile profile;
+  fms::host::LoadedMission m = fms::host::load_mission(mission, profile);
+  if (!m.ok) {
+    std::fprintf(
+        stderr, "link_bench: %s: %s\n", mission.c_str(),
+        m.error.empty() ? "rejected (see `fms fly` for the diagnostics)" : m.error.c_str());
+    std::exit(1);
+  }
+  fms::host::VehicleHost host;
+  fms::host::VehicleSpec spec;
+  spec.name = "bench";
+  spec.start = fms::host::default_start(m.program);
+  spec.program = std::move(m.program);
+  spec.profile = profile;
+  host.add_vehicle(std::move(spec));
+  TickTimer timer;
+  host.add_observer(&timer);  // before the service starts the host's thread
+  std::uint64_t min_msgs = ~0ull, skipped = 0;
+  {
+    fms::console::ServiceOptions so;
+    so.speed = 1.0;
+    fms::console::HostService service(host, so);
+    fl::ServerOptions sv;
+    sv.key = key;
+    fl::Server server(service, sv);
+    std::vector<std::unique_ptr<std::atomic<std::uint64_t>>> seen;
+    std::vector<std::unique_ptr<fl::Client>> watchers;
+    for (int i = 0; i < clients; ++i) {
+      seen.push_back(std::make_unique<std::atomic<std::uint64_t>>(0));
+      fl::ClientOptions wo;
+      wo.port = server.port();
+      wo.key = key;
+      wo.command = false;
+      wo.on_telemetry = [n = seen.back().get()](const json&) { ++*n; };
+      watchers.push_back(std::make_unique<fl::Client>(wo));
+    }
+    std::this_thread::sleep_for(std::chrono::duration<double>(fly_s));
+    for (auto& w : watchers) w->close(false);
+    for (const auto& n : seen) min_msgs = std::min<std::uint64_t>(min_msgs, n->load());
+    skipped = server.stats().telemetry_skipped;
+    server.stop();
+  }  // the service stops the host's thread
+  json r = timer.report(host.step_s() * 1000);
+  r["clients"] = clients;
+  r["flown_s"] = host.time_s();
+  r["messages_per_client_min"] = clients > 0 ? json(min_msgs) : json(nullptr);
+  r["telemetry_skipped"] = skipped;
+  return r;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   bool as_json = false;
   int calls = 2000, clients = 50;
-  double seconds = 5;
+  double seconds = 5, fly_seconds = 30;
+  std::string mission = std::string(FMS_SOURCE_DIR) + "/missions/demo.vcl";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json") {
@@ -113,8 +223,14 @@ int main(int argc, char** argv) {
       clients = std::max(1, std::atoi(argv[++i]));
     } else if (a == "--seconds" && i + 1 < argc) {
       seconds = std::max(1.0, std::atof(argv[++i]));
+    } else if (a == "--fly-seconds" && i + 1 < argc) {
+      fly_seconds = std::max(1.0, std::atof(argv[++i]));
+    } else if (a == "--mission" && i + 1 < argc) {
+      mission = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: link_bench [--json] [--calls N] [--clients N] [--seconds S]\n");
+      std::fprintf(stderr,
+                   "usage: link_bench [--json] [--calls N] [--clients N] [--seconds S]\n"
+                   "                  [--mission FILE] [--fly-seconds S]\n");
       return a == "--help" ? 0 : 2;
     }
   }
@@ -204,6 +320,13 @@ int main(int argc, char** argv) {
                   {"calls", loaded_calls}}}}}};
   for (auto& w : watchers) w->close(false);
   commander.close(true);
+  watchers.clear();
+  server.stop();
+  // The control loop flying a mission, alone, then with the telemetry consoles.
+  const json quiet = control_loop(mission, fly_seconds, 0, key);
+  const json watched = control_loop(mission, fly_seconds, clients, key);
+  out["control_loop"] = {
+      {"mission", mission}, {"period_ms", 50.0}, {"no_clients", quiet}, {"with_clients", watched}};
   if (as_json) {
     std::printf("%s\n", out.dump().c_str());
   } else {
@@ -220,6 +343,17 @@ int main(int argc, char** argv) {
         static_cast<unsigned long long>(st.telemetry_skipped));
     std::printf("round trip meanwhile: median %.3f ms, worst p99 %.3f ms\n", loaded.median_ms,
                 loaded.p99_ms);
+    for (const json* c : {&quiet, &watched}) {
+      const json& tc = (*c)["tick_compute"];
+      const json& tl = (*c)["tick_lateness"];
+      std::printf(
+          "control loop, %d telemetry consoles, %zu ticks: compute p50 %.2f p99 %.2f max %.2f ms;"
+          " lateness p50 %.2f p99 %.2f max %.2f ms; %zu ticks over 50 ms\n",
+          (*c)["clients"].get<int>(), (*c)["ticks"].get<std::size_t>(), tc["p50_ms"].get<double>(),
+          tc["p99_ms"].get<double>(), tc["max_ms"].get<double>(), tl["p50_ms"].get<double>(),
+          tl["p99_ms"].get<double>(), tl["max_ms"].get<double>(),
+          (*c)["ticks_over_period"].get<std::size_t>());
+    }
   }
   return 0;
 }
