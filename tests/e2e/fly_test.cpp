@@ -225,6 +225,23 @@ TEST(Dynamic, PauseResumeInsertAppendWhileFlying) {
   EXPECT_TRUE(f["landed"].get<bool>());
 }
 
+// A Land that cannot reach the ground is not landed: paused (holding) a second into the Land
+// of the console's hop (take off 3 m, hover 1 s, Land from 4.1 s) and never resumed, the vehicle
+// hovers above the ground until the time limit.
+TEST(Dynamic, ALandHeldAboveTheGroundIsNotLanded) {
+  const ToolRun r =
+      fms("fly " + kSource + "/tests/runtime/console/hop.vcl --json --at 5,pause --max-time 20");
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["completed"].get<bool>());
+  const auto& v = j["vehicles"][0];
+  ASSERT_FALSE(v["modes"].empty());
+  EXPECT_EQ(v["modes"].back()["command"], "Land");
+  EXPECT_NE(v["modes"].back()["status"], "done");
+  EXPECT_FALSE(v["final"]["landed"].get<bool>());
+  EXPECT_LT(v["final"]["z"].get<double>(), -1.0);  // still in the air
+}
+
 TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
   const ToolRun r = fms("fly " + kSource +
                         "/tests/e2e/crossing_north.vcl --json --at 10,abort --at 14,append:Land");
