@@ -146,6 +146,32 @@ TEST(Missions, EveryMissionInTheFolderIsCovered) {
   }
 }
 
+// A mission that lands and takes off again from the ground: the second TakeoffTo starts from
+// a vehicle resting on its skids (its reference pressed into the ground) and climbs as the
+// first did; both Lands end on the ground at rest.
+TEST(Missions, TakesOffAgainFromTheGroundAfterALanding) {
+  const ToolRun r = fms("fly " + kSource + "/tests/e2e/two_hops.vcl --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());
+  const auto& modes = j["vehicles"][0]["modes"];
+  ASSERT_EQ(modes.size(), 6u);
+  for (const auto& m : modes) {
+    EXPECT_EQ(m["status"], "done") << m.dump();
+    EXPECT_LT(m["max_err_m"].get<double>(), 1.0) << m.dump();
+  }
+  EXPECT_EQ(modes[3]["command"], "TakeoffTo");
+  // The second climb took about as long as the first (5 m at the climb rate, then settling).
+  const double first = modes[0]["t_end"].get<double>() - modes[0]["t_start"].get<double>();
+  const double second = modes[3]["t_end"].get<double>() - modes[3]["t_start"].get<double>();
+  EXPECT_NEAR(second, first, 1.0);
+  const auto& f = j["vehicles"][0]["final"];
+  EXPECT_TRUE(f["landed"].get<bool>());
+  EXPECT_NEAR(f["x"].get<double>(), 0, 0.5);
+  EXPECT_NEAR(f["y"].get<double>(), 0, 0.5);
+  EXPECT_NEAR(f["z"].get<double>(), 0, 1e-3);
+}
+
 TEST(TwoVehicles, HeadOnCrossingKeepsTheSafetyDistance) {
   const std::string dir = kSource + "/tests/e2e/";
   const ToolRun r = fms("fly " + dir + "crossing_north.vcl " + dir + "crossing_south.vcl --json");
