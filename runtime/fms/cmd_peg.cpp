@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
+#include "fms/commands.h"
 #include "peg/script_policy.h"
 
 #ifndef FMS_LUA_DIR

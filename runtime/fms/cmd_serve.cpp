@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
 #include "console/console.h"
 #include "console/service.h"
+#include "fms/commands.h"
 #include "host/host.h"
 #include "link/key.h"
 #include "link/server.h"
