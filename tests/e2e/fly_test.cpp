@@ -99,10 +99,13 @@ TEST_P(Missions, FliesToCompletionAndLandsWhereItShould) {
   EXPECT_EQ(v["modes"].front()["command"], "TakeoffTo");
   EXPECT_EQ(v["modes"].back()["command"], "Land");
   const auto& f = v["final"];
+  // On the ground at rest: the simulator reports contact and the vehicle is still (landed),
+  // resting on the ground surface (the simulator's contact tolerance is 1 mm), not hovering
+  // above it.
   EXPECT_TRUE(f["landed"].get<bool>());
   EXPECT_NEAR(f["x"].get<double>(), e.x, e.tol);
   EXPECT_NEAR(f["y"].get<double>(), e.y, e.tol);
-  EXPECT_NEAR(f["z"].get<double>(), 0.0, 0.2);
+  EXPECT_NEAR(f["z"].get<double>(), 0.0, 1e-3);
   EXPECT_GT(j["flight_time_s"].get<double>(), 10.0);
   // Issue 13's targets, calm air, default profile: every waypoint passed within the pass radius
   // (the planned turn passes within pass_radius_m - 0.5 m, the tracker stays within 0.5 m of
@@ -141,6 +144,32 @@ TEST(Missions, EveryMissionInTheFolderIsCovered) {
                 m == "patrol.vcl" || m == "zigzag.vcl")
         << m << " has no end-to-end flight in tests/e2e/fly_test.cpp";
   }
+}
+
+// A mission that lands and takes off again from the ground: the second TakeoffTo starts from
+// a vehicle resting on its skids (its reference pressed into the ground) and climbs as the
+// first did; both Lands end on the ground at rest.
+TEST(Missions, TakesOffAgainFromTheGroundAfterALanding) {
+  const ToolRun r = fms("fly " + kSource + "/tests/e2e/two_hops.vcl --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());
+  const auto& modes = j["vehicles"][0]["modes"];
+  ASSERT_EQ(modes.size(), 6u);
+  for (const auto& m : modes) {
+    EXPECT_EQ(m["status"], "done") << m.dump();
+    EXPECT_LT(m["max_err_m"].get<double>(), 1.0) << m.dump();
+  }
+  EXPECT_EQ(modes[3]["command"], "TakeoffTo");
+  // The second climb took about as long as the first (5 m at the climb rate, then settling).
+  const double first = modes[0]["t_end"].get<double>() - modes[0]["t_start"].get<double>();
+  const double second = modes[3]["t_end"].get<double>() - modes[3]["t_start"].get<double>();
+  EXPECT_NEAR(second, first, 1.0);
+  const auto& f = j["vehicles"][0]["final"];
+  EXPECT_TRUE(f["landed"].get<bool>());
+  EXPECT_NEAR(f["x"].get<double>(), 0, 0.5);
+  EXPECT_NEAR(f["y"].get<double>(), 0, 0.5);
+  EXPECT_NEAR(f["z"].get<double>(), 0, 1e-3);
 }
 
 TEST(TwoVehicles, HeadOnCrossingKeepsTheSafetyDistance) {
@@ -220,6 +249,23 @@ TEST(Dynamic, PauseResumeInsertAppendWhileFlying) {
   EXPECT_NEAR(f["x"].get<double>(), 5, 0.5);
   EXPECT_NEAR(f["y"].get<double>(), 5, 0.5);
   EXPECT_TRUE(f["landed"].get<bool>());
+}
+
+// A Land that cannot reach the ground is not landed: paused (holding) a second into the Land
+// of the console's hop (take off 3 m, hover 1 s, Land from 4.1 s) and never resumed, the vehicle
+// hovers above the ground until the time limit.
+TEST(Dynamic, ALandHeldAboveTheGroundIsNotLanded) {
+  const ToolRun r =
+      fms("fly " + kSource + "/tests/runtime/console/hop.vcl --json --at 5,pause --max-time 20");
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["completed"].get<bool>());
+  const auto& v = j["vehicles"][0];
+  ASSERT_FALSE(v["modes"].empty());
+  EXPECT_EQ(v["modes"].back()["command"], "Land");
+  EXPECT_NE(v["modes"].back()["status"], "done");
+  EXPECT_FALSE(v["final"]["landed"].get<bool>());
+  EXPECT_LT(v["final"]["z"].get<double>(), -1.0);  // still in the air
 }
 
 TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
