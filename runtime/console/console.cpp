@@ -46,7 +46,12 @@ const std::vector<CommandInfo> kCommands = {
      "first; on failure the running one stays"},
     {"reward", "reward FILE", "the selected vehicle's reward script (operator objectives)"},
     {"prior", "prior FILE", "the selected vehicle's prior script (a priori knowledge)"},
-    {"peg", "peg ...", "the pursuit-evasion planner (when this build has it)"},
+    {"peg", "peg start [FLAGS] | status | wait | stop",
+     "the pursuit-evasion game flown (docs/peg.md): the first vehicles are the pursuers (missing "
+     "ones are spawned), each decision a FlyTo through the envelope gate; 'wait' until it is "
+     "over, 'stop' holds them. FLAGS: --grid N (10) --cell M (10) --altitude M (10) --policy "
+     "FILE (lua/greedy.lua) --params FILE --set NAME=VALUE --seed S (1) --max-steps K (40) "
+     "--step-period S --centre N,E and the game flags of 'fms peg fly --help'"},
     {"log", "log FILE | log off", "append every event to FILE as JSON lines"},
     {"take", "take", "take command authority (over the link)"},
     {"release", "release", "give command authority up (over the link)"},
@@ -216,8 +221,6 @@ json Console::local(const std::string& command, const std::vector<std::string>& 
     log_name_ = words[1];
     return {{"ok", true}, {"file", log_name_}, {"text", "logging events to " + log_name_}};
   }
-  if (command == "peg")
-    return fail("peg: the pursuit-evasion planner (runtime/peg) is not available in this build");
   (void)rest;
   return fail("unknown command '" + command + "' (help lists the commands)");
 }
@@ -361,6 +364,17 @@ bool Console::execute(const std::string& raw) {
       return false;
     }
     request = for_vehicle({{"op", command}, {"file", words[1]}, {"text", *text}});
+  } else if (command == "peg") {
+    const std::string sub = words.size() > 1 ? words[1] : "";
+    if (sub == "start") {
+      request = {{"op", "peg_start"},
+                 {"args", std::vector<std::string>(words.begin() + 2, words.end())}};
+    } else if ((sub == "status" || sub == "wait" || sub == "stop") && words.size() == 2) {
+      request = {{"op", "peg_" + sub}};
+    } else {
+      print(fail("usage: peg start [FLAGS] | status | wait | stop"));
+      return false;
+    }
   } else if (command == "take" || command == "release") {
     if (!needs_args(0, command.c_str())) return false;
     request = {{"op", command}};

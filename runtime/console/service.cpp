@@ -10,7 +10,12 @@
 
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
+#include "peg/flight.h"
 #include "script_host.h"
+
+#ifndef FMS_LUA_DIR
+#define FMS_LUA_DIR "lua"
+#endif
 
 namespace fms::console {
 
@@ -168,6 +173,16 @@ void HostService::on_event(const host::VehicleHost&, std::size_t vehicle, const 
   changed_.notify_all();
 }
 
+void HostService::before_tick(host::VehicleHost& host, double t_s) {
+  std::lock_guard lock(peg_mutex_);
+  if (peg_) peg_->before_tick(host, t_s);
+}
+
+void HostService::on_tick(const host::TickSample& sample) {
+  std::lock_guard lock(peg_mutex_);
+  if (peg_) peg_->on_tick(sample);
+}
+
 void HostService::after_tick(const host::VehicleHost& host) {
   time_s_ = host.time_s();
   ++ticks_;
@@ -224,7 +239,8 @@ json HostService::status_json(std::size_t i) const {
 }
 
 bool HostService::needs_authority(const std::string& op) const {
-  return !(op == "vehicles" || op == "status" || op == "wait");
+  return !(op == "vehicles" || op == "status" || op == "wait" || op == "peg_status" ||
+           op == "peg_wait");
 }
 
 json HostService::snapshot() {
@@ -382,6 +398,8 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
         std::move(respond));
     return nullptr;
   }
+
+  if (op.starts_with("peg_")) return peg(op, request, respond);
 
   std::string error;
   const std::size_t i = vehicle_index(request, error);
@@ -582,6 +600,111 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     }
   }
   return fail("unknown command '" + op + "'");
+}
+
+// --- the pursuit-evasion game (runtime/peg/flight.h) -------------------------------------------
+
+json HostService::peg_reply(const std::string& prefix) {
+  std::lock_guard lock(peg_mutex_);
+  if (!peg_)
+    return {{"ok", true}, {"peg", json()}, {"text", prefix + "no game ('peg start' begins one)"}};
+  json j = {{"ok", true}, {"peg", peg::flight_json(*peg_)}};
+  j["text"] = prefix + peg::flight_text(*peg_);
+  return j;
+}
+
+// peg_start {args: [game flags]}, peg_status, peg_wait (until the game is over), peg_stop. The
+// pursuers are the host's first vehicles; missing ones are spawned on the start cells the seed
+// draws. The game flies its legs from the host's control thread (before_tick).
+json HostService::peg(const std::string& op, const json& request, link::Respond& respond) {
+  if (op == "peg_status") return peg_reply("peg: ");
+  if (op == "peg_wait") {
+    {
+      std::lock_guard lock(peg_mutex_);
+      if (!peg_) return fail("peg: no game ('peg start' begins one)");
+    }
+    wait_for(
+        [this] {
+          std::lock_guard lock(peg_mutex_);
+          return !peg_ || peg_->finished();
+        },
+        [this] { return peg_reply("peg: "); }, opt_.max_wait_s,
+        "peg: the game is not over after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
+        std::move(respond));
+    return nullptr;
+  }
+  if (op == "peg_stop") {
+    {
+      std::lock_guard lock(peg_mutex_);
+      if (!peg_ || peg_->finished()) return fail("peg: no game is running");
+      peg_->stop(host_, "stopped by the operator");
+    }
+    answer_when_applied([this] { return peg_reply("peg: "); }, std::move(respond));
+    return nullptr;
+  }
+  if (op != "peg_start") return fail("peg: unknown command '" + op.substr(4) + "'");
+  {
+    std::lock_guard lock(peg_mutex_);
+    if (peg_ && !peg_->finished()) return fail("peg: a game is running ('peg stop' ends it)");
+  }
+  std::vector<std::string> args;
+  for (const json& a : request.value("args", json::array())) {
+    if (!a.is_string()) return fail("peg start: the arguments must be strings");
+    args.push_back(a.get<std::string>());
+  }
+  peg::FlightArgs fa;
+  std::unique_ptr<peg::FlightGame> game;
+  std::string spawned;
+  std::vector<std::size_t> vehicles;
+  try {
+    fa = peg::parse_flight_args(args, opt_.lua_dir.empty() ? FMS_LUA_DIR : opt_.lua_dir, false);
+    const peg::GameConfig& g = fa.settings.game;
+    const std::vector<double> prior = peg::script_prior(fa.scripts, g.grid);
+    const peg::DeciderFactory factory = peg::script_factory(fa.scripts);
+    const auto k = static_cast<std::size_t>(g.pursuers);
+    for (std::size_t i = 0; i < std::min(k, host_.vehicle_count()); ++i) vehicles.push_back(i);
+    // Where the missing pursuers stand: their start cells as the seed draws them.
+    const std::vector<peg::Cell> start = peg::FlightGame::start_cells(g, fa.settings.seed, prior);
+    std::vector<Eigen::Vector2d> taken;
+    for (std::size_t j = 0; j < host_.vehicle_count(); ++j)
+      taken.push_back(host_.status(j).position.head<2>());
+    for (std::size_t p = vehicles.size(); p < k; ++p) {
+      std::string name;
+      for (std::size_t n = host_.vehicle_count() + 1; name.empty() || host_.find(name); ++n)
+        name = "uav" + std::to_string(n);
+      host::VehicleSpec spec;
+      spec.name = name;
+      spec.start = peg::cell_centre(fa.settings, start[p]);
+      for (const Eigen::Vector2d& t : taken)
+        if ((t - spec.start).norm() < 0.25 * g.cell) spec.start.y() += g.cell / 3.0;
+      const Eigen::Vector2d at = spec.start;
+      taken.push_back(at);
+      vehicles.push_back(host_.add_vehicle(std::move(spec)));
+      spawned +=
+          (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
+    }
+    game = std::make_unique<peg::FlightGame>(fa.settings, factory(), vehicles, prior);
+  } catch (const peg::FlightUsageError& e) {
+    return fail(std::string("peg start: ") + e.what() + " ('help peg' lists the flags)");
+  } catch (const fs::ScriptError& e) {
+    return fail("peg start: " + e.location());
+  } catch (const std::exception& e) {
+    return fail(std::string("peg start: ") + e.what());
+  }
+  const peg::GameConfig& g = fa.settings.game;
+  std::string text = "peg: started a " + std::to_string(g.grid) + "x" + std::to_string(g.grid) +
+                     " game of " + fixed(g.cell) + " m cells at " + fixed(fa.settings.altitude_m) +
+                     " m, policy " + fa.scripts.policy_file + ", seed " +
+                     std::to_string(fa.settings.seed) + ", pursuers";
+  for (std::size_t p = 0; p < vehicles.size(); ++p)
+    text += (p ? ", " : " ") + host_.name(vehicles[p]);
+  if (!spawned.empty()) text += " (spawned " + spawned + ")";
+  {
+    std::lock_guard lock(peg_mutex_);
+    peg_ = std::move(game);
+  }
+  answer_when_applied([text] { return json{{"ok", true}, {"text", text}}; }, std::move(respond));
+  return nullptr;
 }
 
 // --- the in-process backend ----------------------------------------------------------------

@@ -24,6 +24,10 @@
 #include "host/host.h"
 #include "link/server.h"
 
+namespace fms::peg {
+class FlightGame;
+}  // namespace fms::peg
+
 namespace fms::script {
 class PolicySlot;
 class RewardScript;
@@ -37,6 +41,7 @@ struct ServiceOptions {
   // A `wait done` gives up after this much simulated time.
   double max_wait_s = 3600;
   std::size_t max_events = 10000;  // queued for take_events(); older ones are dropped
+  std::string lua_dir;             // `peg start`'s default policy is here; empty: the build's lua/
 };
 
 class HostService : public link::Service, private host::Observer {
@@ -70,10 +75,15 @@ class HostService : public link::Service, private host::Observer {
     link::Respond respond;
   };
 
-  // host::Observer, on the control thread: copy and hand on, nothing more.
+  // host::Observer, on the control thread: copy and hand on, nothing more (the pursuit-evasion
+  // game, when one runs, gets its ticks here and issues its legs from before_tick).
+  void before_tick(host::VehicleHost& host, double t_s) override;
   void on_event(const host::VehicleHost& host, std::size_t vehicle,
                 const vm::Event& event) override;
+  void on_tick(const host::TickSample& sample) override;
   void after_tick(const host::VehicleHost& host) override;
+  nlohmann::json peg(const std::string& op, const nlohmann::json& request, link::Respond& respond);
+  nlohmann::json peg_reply(const std::string& prefix);
 
   nlohmann::json dispatch(const nlohmann::json& request, link::Respond& respond);
   // Answers with reply() once the commands issued so far have been applied.
@@ -99,6 +109,9 @@ class HostService : public link::Service, private host::Observer {
   std::vector<Waiter> waiters_;
   std::map<std::size_t, std::unique_ptr<Slot>> slots_;
   bool stopping_ = false;
+
+  std::mutex peg_mutex_;  // guards peg_; held by the control thread while the game ticks
+  std::unique_ptr<peg::FlightGame> peg_;
 
   std::thread worker_;
   std::jthread runner_;

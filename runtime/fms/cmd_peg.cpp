@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "peg/flight.h"
 #include "peg/script_policy.h"
 
 #ifndef FMS_LUA_DIR
@@ -27,6 +28,8 @@ const char* kUsage =
     "                    [--threads T] [--T LOOKAHEAD] --out FILE [game flags] [--json]\n"
     "       fms peg table1 [--search] [--runs R] [--seed S] [--threads T] [--max-evals E]\n"
     "                    [--lua-dir DIR] [--json]\n"
+    "       fms peg fly [--grid N] [--cell M] [--policy FILE] [--params FILE] [--seed S]\n"
+    "                    [--svg OUT] [--json] [--max-steps K] [flight flags] (fms peg fly --help)\n"
     "  game flags: --cell M (1) --pursuers K (2) --view CELLS (2) --capture M (1.5)\n"
     "              --evader-stay P (0.2) --p-miss Q (0) --p-false P (0)\n"
     "              --reward FILE --prior FILE (Lua reward and prior scripts)\n"
@@ -71,7 +74,7 @@ int integer(const std::string& flag, const std::string& text) {
 
 Options parse(const std::vector<std::string>& args) {
   Options o;
-  if (args.empty()) throw UsageError("missing eval, search or table1");
+  if (args.empty()) throw UsageError("missing eval, search, table1 or fly");
   o.mode = args[0];
   if (o.mode != "eval" && o.mode != "search" && o.mode != "table1")
     throw UsageError("unknown mode '" + o.mode + "'");
@@ -339,9 +342,100 @@ int run_table1(Options o) {
   return kExitOk;
 }
 
+const char* kFlyUsage =
+    "usage: fms peg fly [--grid N] [--cell M] [--policy FILE] [--params FILE] [--seed S]\n"
+    "                   [--svg OUT] [--json] [--max-steps K] [flags]\n"
+    "  The game with the pursuers as simulated helicopters on the vehicle host (NMPC, collision\n"
+    "  avoidance): each decision is a dynamic-VCL FlyTo to the chosen cell's centre, checked by\n"
+    "  the envelope gate; capture is judged from the flown positions (docs/peg.md).\n"
+    "  flags (default):\n";
+
+int run_fly(const std::vector<std::string>& args) {
+  peg::FlightArgs a;
+  try {
+    a = peg::parse_flight_args(args, FMS_LUA_DIR, true);
+  } catch (const peg::FlightUsageError& e) {
+    std::fprintf(stderr, "fms peg fly: %s\n%s%s", e.what(), kFlyUsage, peg::kFlightFlagsHelp);
+    return kExitUsage;
+  }
+  const peg::GameConfig& game = a.settings.game;
+  const std::vector<double> prior = peg::script_prior(a.scripts, game.grid);
+  const peg::DeciderFactory factory = peg::script_factory(a.scripts);
+  // The pursuers stand on their start cells as `fms peg eval` draws them for this seed (two
+  // on one cell stand a third of a cell apart).
+  const std::vector<peg::Cell> start = peg::FlightGame::start_cells(game, a.settings.seed, prior);
+  std::vector<std::size_t> vehicles;
+  for (std::size_t k = 0; k < start.size(); ++k) vehicles.push_back(k);
+  peg::FlightGame g(a.settings, factory(), vehicles, prior, start);
+  host::VehicleHost host;
+  for (std::size_t k = 0; k < start.size(); ++k) {
+    host::VehicleSpec spec;
+    spec.name = "pursuer" + std::to_string(k + 1);
+    spec.start = g.centre_of(start[k]);
+    for (std::size_t j = 0; j < k; ++j)
+      if (start[j] == start[k]) spec.start.y() += game.cell / 3.0;
+    if (host.add_vehicle(std::move(spec)) != k) throw std::logic_error("vehicle index");
+  }
+  const bool json = a.json;
+  g.set_progress([&](const peg::FlightGame& fg) {
+    const peg::FlightResult& r = fg.result();
+    std::FILE* out = json ? stderr : stdout;
+    if (fg.finished()) return;
+    char b[256];
+    std::snprintf(b, sizeof b, "step %d at %.1f s:", r.step, host.time_s());
+    std::string line = b;
+    for (std::size_t k = 0; k < r.names.size(); ++k) {
+      std::snprintf(b, sizeof b, " %s (%d,%d) -> (%d,%d)", r.names[k].c_str(), r.pursuer_cells[k].x,
+                    r.pursuer_cells[k].y, fg.targets()[k].x, fg.targets()[k].y);
+      line += b;
+    }
+    std::snprintf(b, sizeof b, "; evader (%d,%d)", r.evader.x, r.evader.y);
+    std::fprintf(out, "%s%s\n", line.c_str(), b);
+    std::fflush(out);
+  });
+  host.add_observer(&g);
+  host::RunOptions run;
+  run.max_time_s =
+      300.0 + a.settings.max_steps * std::max(a.settings.max_leg_s, a.settings.step_period_s);
+  host.run(run);
+  if (!g.finished()) g.stop(host, "the host stopped at its time limit");
+  if (!a.svg.empty()) peg::write_flight_svg(a.svg, g.trace(), g.result());
+  const peg::FlightResult& r = g.result();
+  if (json) {
+    nlohmann::json j = peg::flight_json(g);
+    j["svg"] = a.svg.empty() ? nlohmann::json() : nlohmann::json(a.svg);
+    std::printf("%s\n", j.dump().c_str());
+  } else {
+    std::printf("%s\n", peg::flight_text(g).c_str());
+    if (!a.svg.empty()) std::printf("wrote %s\n", a.svg.c_str());
+  }
+  const bool ok = r.phase == peg::FlightPhase::kCaptured || r.phase == peg::FlightPhase::kCapped;
+  return ok ? kExitOk : kExitRejected;
+}
+
 }  // namespace
 
 int cmd_peg(const std::vector<std::string>& args) {
+  if (!args.empty() && args[0] == "fly") {
+    const std::vector<std::string> rest(args.begin() + 1, args.end());
+    for (const auto& a : rest)
+      if (a == "--help" || a == "-h") {
+        std::printf("%s%s", kFlyUsage, peg::kFlightFlagsHelp);
+        return kExitOk;
+      }
+    try {
+      return run_fly(rest);
+    } catch (const script::ScriptError& e) {
+      std::fprintf(stderr, "fms peg fly: %s\n", e.what());
+      return kExitRejected;
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "fms peg fly: %s\n", e.what());
+      return kExitRejected;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "fms peg fly: %s\n", e.what());
+      return kExitUsage;
+    }
+  }
   for (const auto& a : args)
     if (a == "--help" || a == "-h") {
       std::printf("%s", kUsage);

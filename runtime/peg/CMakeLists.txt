@@ -19,3 +19,10 @@ endif()
 add_library(fms_peg_script STATIC script_policy.cpp)
 fms_warnings(fms_peg_script)
 target_link_libraries(fms_peg_script PUBLIC fms_peg fms_script PRIVATE nlohmann_json::nlohmann_json)
+
+# fms_peg_flight: the game flown on the vehicle host (fms peg fly, the console's peg commands).
+if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
+  add_library(fms_peg_flight STATIC flight.cpp flight_args.cpp)
+  fms_warnings(fms_peg_flight)
+  target_link_libraries(fms_peg_flight PUBLIC fms_peg_script fms_host nlohmann_json::nlohmann_json)
+endif()

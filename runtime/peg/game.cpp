@@ -140,7 +140,8 @@ void EvaderMap::reset(std::span<const double> prior) {
   predict(config_.grid, config_.evader_stay, posterior_, predicted_);
 }
 
-void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected) {
+void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected,
+                       std::span<const std::uint8_t> cleared) {
   const int n = config_.grid;
   const std::size_t cells = posterior_.size();
   require(detected.size() >= pursuers.size() * cells, "evader map: too few readings");
@@ -177,7 +178,12 @@ void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint
       }
   }
   // The game goes on, so no pursuer has the evader in its capture region.
-  for (const Cell at : pursuers) {
+  if (!cleared.empty()) {
+    require(cleared.size() == cells, "evader map: the cleared cells do not match the grid");
+    for (std::size_t i = 0; i < cells; ++i)
+      if (cleared[i]) posterior_[i] = 0.0;
+  }
+  for (const Cell at : cleared.empty() ? pursuers : std::span<const Cell>()) {
     const int c = static_cast<int>(std::ceil(config_.capture / config_.cell)) + 1;
     for (int y = std::max(1, at.y - c); y <= std::min(n, at.y + c); ++y)
       for (int x = std::max(1, at.x - c); x <= std::min(n, at.x + c); ++x)

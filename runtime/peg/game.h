@@ -72,7 +72,10 @@ class EvaderMap {
   // capture happened, so the capture cells of every pursuer are empty for certain; each
   // reading multiplies in P(z | evader there) = 1-q or q, P(z | evader elsewhere) = p or 1-p.
   // Throws std::invalid_argument if the readings are impossible under the model.
-  void update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected);
+  // `cleared`, if given (one flag per cell), replaces the capture cells as the cells known
+  // empty: the flown game (flight.h) clears what the flown positions would have captured.
+  void update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected,
+              std::span<const std::uint8_t> cleared = {});
   std::span<const double> posterior() const { return posterior_; }
   std::span<const double> predicted() const { return predicted_; }
 

@@ -9,3 +9,7 @@ if(FMS_MPIRUN)
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_btl=self,vader;OMPI_MCA_oob_tcp_if_include=lo;OMPI_MCA_btl_vader_single_copy_mechanism=none;OMPI_MCA_rmaps_base_oversubscribe=1")
 endif()
 add_test(NAME peg_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:fms> ${PROJECT_SOURCE_DIR})
+# The game flown on the vehicle host, with the hover LQR as the tracker double.
+if(TARGET fms_peg_flight)
+  fms_add_test(peg_flight_test SOURCES flight_test.cpp LIBS fms_peg_flight fms_nmpc)
+endif()

@@ -1,0 +1,420 @@
+// The flown game: the step of Game::run with the pursuers' moves flown on the vehicle host.
+// The draws are Game::run's (start, evader, sensor, decision streams of (seed, scenario 0)), so
+// a flight whose pursuers reach their cells plays the same game as `fms peg eval` would.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+#include "peg/flight.h"
+
+namespace fms::peg {
+
+namespace {
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
+
+int pick(double u, int count) {
+  return std::min(count - 1, static_cast<int>(u * count));
+}
+
+std::size_t idx(int n, Cell c) {
+  return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(n) +
+         static_cast<std::size_t>(c.x - 1);
+}
+
+std::string metres(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", std::abs(v) < 0.005 ? 0.0 : v);
+  return b;
+}
+
+}  // namespace
+
+const char* to_string(FlightPhase p) {
+  switch (p) {
+    case FlightPhase::kTakeoff:
+      return "taking off";
+    case FlightPhase::kPlaying:
+      return "playing";
+    case FlightPhase::kCaptured:
+      return "captured";
+    case FlightPhase::kCapped:
+      return "capped";
+    case FlightPhase::kRefused:
+      return "refused";
+    case FlightPhase::kStopped:
+      return "stopped";
+    case FlightPhase::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+std::vector<Cell> FlightGame::start_cells(const GameConfig& config, std::uint64_t seed,
+                                          std::span<const double>) {
+  const ScenarioStream stream(seed, 0);
+  const int n = config.grid;
+  std::vector<Cell> cells;
+  for (int k = 0; k < config.pursuers; ++k) {
+    const int i =
+        pick(stream.uniform(Draw::kStart, 0, static_cast<std::uint64_t>(k) + 1, 0), n * n);
+    cells.push_back({i % n + 1, i / n + 1});
+  }
+  return cells;
+}
+
+FlightGame::FlightGame(const FlightSettings& settings, std::unique_ptr<Decider> decider,
+                       std::vector<std::size_t> vehicles, std::vector<double> prior,
+                       std::vector<Cell> start_cells)
+    : settings_(settings),
+      decider_(std::move(decider)),
+      vehicles_(std::move(vehicles)),
+      prior_(std::move(prior)),
+      start_(std::move(start_cells)),
+      stream_(settings.seed, 0),
+      map_(settings.game) {
+  const GameConfig& g = settings_.game;
+  require(decider_ != nullptr, "peg fly: no policy");
+  require(vehicles_.size() == static_cast<std::size_t>(g.pursuers),
+          "peg fly: " + std::to_string(g.pursuers) + " pursuers need as many vehicles");
+  require(std::isfinite(settings_.altitude_m) && settings_.altitude_m > 0.0,
+          "--altitude must be > 0");
+  require(settings_.speed_mps >= 0.0 && std::isfinite(settings_.speed_mps), "--speed must be >= 0");
+  require(settings_.step_period_s >= 0.0 && std::isfinite(settings_.step_period_s),
+          "--step-period must be >= 0");
+  require(settings_.max_leg_s > 0.0 && std::isfinite(settings_.max_leg_s), "--max-leg must be > 0");
+  require(settings_.max_steps >= 1, "--max-steps must be >= 1");
+  require(start_.empty() || start_.size() == vehicles_.size(),
+          "peg fly: one start cell per pursuer");
+  if (settings_.arrive_radius_m < 0.0) settings_.arrive_radius_m = 0.25 * g.cell;
+  for (const Cell c : start_)
+    require(c.x >= 1 && c.y >= 1 && c.x <= g.grid && c.y <= g.grid,
+            "peg fly: a start cell is off the grid");
+  const auto cells = static_cast<std::size_t>(g.grid) * static_cast<std::size_t>(g.grid);
+  map_.reset(prior_);  // validates the prior
+  weights_.assign(cells, 1.0);
+  detected_.assign(vehicles_.size() * cells, 0);
+  cleared_.assign(cells, 0);
+  position_.assign(vehicles_.size(), Eigen::Vector3d::Zero());
+  last_position_ = position_;
+  has_last_.assign(vehicles_.size(), false);
+  cells_.assign(vehicles_.size(), Cell{});
+  targets_ = cells_;
+  flying_ = cells_;
+  result_.distance_m.assign(vehicles_.size(), 0.0);
+  result_.min_separation_m = std::numeric_limits<double>::infinity();
+  trace_.grid = g.grid;
+  trace_.cell = g.cell;
+  trace_.centre = settings_.centre;
+  trace_.tracks.assign(vehicles_.size(), {});
+  // The evader's start, drawn from the initial map as Game::run draws it.
+  const double u = stream_.uniform(Draw::kStart, 0, 0, 0);
+  const std::span<const double> p = map_.posterior();
+  double c = 0.0;
+  std::size_t i = 0;
+  for (; i + 1 < cells; ++i) {
+    c += p[i];
+    if (u < c) break;
+  }
+  result_.evader = {static_cast<int>(i % static_cast<std::size_t>(g.grid)) + 1,
+                    static_cast<int>(i / static_cast<std::size_t>(g.grid)) + 1};
+  trace_.evader.push_back(result_.evader);
+  decider_->start();
+}
+
+Eigen::Vector2d cell_centre(const FlightSettings& s, Cell c) {
+  const double mid = 0.5 * (s.game.grid + 1);
+  return s.centre + s.game.cell * Eigen::Vector2d(mid - c.y, c.x - mid);
+}
+
+Eigen::Vector2d FlightGame::centre_of(Cell c) const {
+  return cell_centre(settings_, c);
+}
+
+Cell FlightGame::cell_at(const Eigen::Vector2d& ne) const {
+  const int n = settings_.game.grid;
+  const double mid = 0.5 * (n + 1);
+  const Eigen::Vector2d d = (ne - settings_.centre) / settings_.game.cell;
+  const auto clamp = [n](double v) {
+    return static_cast<int>(std::clamp(std::round(v), 1.0, static_cast<double>(n)));
+  };
+  return {clamp(mid + d.y()), clamp(mid - d.x())};
+}
+
+bool FlightGame::finished() const {
+  return result_.phase != FlightPhase::kTakeoff && result_.phase != FlightPhase::kPlaying;
+}
+
+void FlightGame::fail(FlightPhase phase, const std::string& why) {
+  result_.phase = phase;
+  result_.message = why;
+  result_.time_flown_s = result_.step > 0 ? now_s_ - result_.t_start_s : 0.0;
+  trace_.final_map.assign(map_.posterior().begin(), map_.posterior().end());
+  if (progress_) progress_(*this);
+}
+
+void FlightGame::stop(host::VehicleHost& host, const std::string& why) {
+  if (finished()) return;
+  for (const std::size_t v : vehicles_) host.abort(v);
+  fail(FlightPhase::kStopped, why);
+}
+
+// One FlyTo per pursuer to its target cell's centre (after a take-off from the ground). The
+// first refusal stops the game: the pursuers given a leg already are told to hold.
+bool FlightGame::submit_legs(host::VehicleHost& host, bool takeoff) {
+  const double z = -settings_.altitude_m;
+  std::string speed;
+  if (settings_.speed_mps > 0.0) speed = " vel " + metres(settings_.speed_mps) + " mps";
+  for (std::size_t k = 0; k < vehicles_.size(); ++k) {
+    // A pursuer still flying to the cell it is sent to again keeps its leg (a periodic step
+    // shorter than a leg would otherwise restart it from rest every time).
+    if (!takeoff && targets_[k] == flying_[k] &&
+        host.status(vehicles_[k]).state == vm::RunState::kRunning)
+      continue;
+    flying_[k] = targets_[k];
+    const Eigen::Vector2d to = centre_of(targets_[k]);
+    std::string text;
+    if (takeoff && host.status(vehicles_[k]).on_ground_after_current) {
+      const Eigen::Vector3d& at = position_[k];
+      text = "TakeoffTo (" + metres(at.x()) + ", " + metres(at.y()) + ", " + metres(z) + ") abs; ";
+    }
+    text += "FlyTo (" + metres(to.x()) + ", " + metres(to.y()) + ", " + metres(z) + ") abs" +
+            speed + " stopover";
+    const std::string source = "<peg step " + std::to_string(result_.step) + ">";
+    const host::CommandResult r =
+        host.submit_vcl(vehicles_[k], text, vm::Placement::kReplaceRest, source);
+    if (!r.ok) {
+      std::string why = r.error;
+      for (const compiler::Diagnostic& d : r.diagnostics)
+        if (d.severity == compiler::Severity::kError) {
+          why = compiler::format_diagnostic(d);
+          why = why.substr(0, why.find('\n'));  // the message, not the caret lines
+          break;
+        }
+      for (std::size_t j = 0; j < k; ++j) host.abort(vehicles_[j]);
+      fail(FlightPhase::kRefused, host.name(vehicles_[k]) + ": " + text + ": " + why);
+      return false;
+    }
+  }
+  leg_tick_ = ticks_;
+  leg_start_s_ = now_s_;
+  return true;
+}
+
+bool FlightGame::arrived(const host::VehicleHost& host) const {
+  for (std::size_t k = 0; k < vehicles_.size(); ++k) {
+    const vm::Status s = host.status(vehicles_[k]);
+    const bool done =
+        s.queued_instructions == 0 &&
+        (s.state == vm::RunState::kIdle ||
+         (s.state == vm::RunState::kHolding && s.last_failsafe == vm::Failsafe::kModeTimeout));
+    const Eigen::Vector2d off = position_[k].head<2>() - centre_of(targets_[k]);
+    const bool near = off.norm() <= settings_.arrive_radius_m &&
+                      s.velocity.norm() <= settings_.arrive_speed_mps &&
+                      std::abs(-position_[k].z() - settings_.altitude_m) <= 1.0;
+    if (!done && !near) return false;
+  }
+  return true;
+}
+
+void FlightGame::before_tick(host::VehicleHost& host, double t_s) {
+  now_s_ = t_s;
+  ++ticks_;
+  if (finished()) return;
+  // The vehicles have joined once each has been seen on a tick.
+  for (bool seen : has_last_)
+    if (!seen) return;
+  for (std::size_t k = 0; k < vehicles_.size(); ++k) {
+    const std::size_t v = vehicles_[k];
+    position_[k] = host.true_state(v).segment<3>(model::kX);
+    if (host.crashed(v)) {
+      fail(FlightPhase::kFailed, host.name(v) + " crashed");
+      return;
+    }
+    const vm::Status s = host.status(v);
+    if (started_ && ticks_ > leg_tick_ + 2 && s.state == vm::RunState::kHolding &&
+        s.last_failsafe != vm::Failsafe::kModeTimeout) {
+      fail(FlightPhase::kFailed, host.name(v) + " is holding after a failsafe");
+      return;
+    }
+  }
+  record();
+  if (!started_) {
+    started_ = true;
+    for (std::size_t k = 0; k < vehicles_.size(); ++k) {
+      result_.names.push_back(host.name(vehicles_[k]));
+      targets_[k] = start_.empty() ? cell_at(position_[k].head<2>()) : start_[k];
+    }
+    submit_legs(host, true);
+    return;
+  }
+  // A command applies at the vehicle's next tick: judge a leg only after that.
+  if (ticks_ < leg_tick_ + 3) return;
+  const double leg = t_s - leg_start_s_;
+  const bool periodic = settings_.step_period_s > 0.0 && result_.phase == FlightPhase::kPlaying;
+  bool ready = periodic ? leg >= settings_.step_period_s - 1e-9 : arrived(host);
+  if (!ready && !periodic && leg >= settings_.max_leg_s) {
+    ready = true;
+    ++result_.late_legs;
+  }
+  if (!ready) return;
+  if (result_.phase == FlightPhase::kTakeoff) {
+    result_.phase = FlightPhase::kPlaying;
+    result_.t_start_s = t_s;
+    for (std::size_t k = 0; k < vehicles_.size(); ++k) cells_[k] = cell_at(position_[k].head<2>());
+    result_.pursuer_cells = cells_;
+    decide_and_fly(host);
+    return;
+  }
+  judge(host);
+  if (finished()) return;
+  if (result_.step >= settings_.max_steps) {
+    fail(FlightPhase::kCapped, "not captured in " + std::to_string(settings_.max_steps) + " steps");
+    return;
+  }
+  decide_and_fly(host);
+}
+
+void FlightGame::on_tick(const host::TickSample& s) {
+  for (std::size_t k = 0; k < vehicles_.size(); ++k)
+    if (vehicles_[k] == s.vehicle) has_last_[k] = true;
+}
+
+// Distances, the separation and the tracks, from the positions of one moment.
+void FlightGame::record() {
+  if (result_.phase == FlightPhase::kPlaying) {
+    for (std::size_t k = 0; k < vehicles_.size(); ++k)
+      result_.distance_m[k] += (position_[k] - last_position_[k]).norm();
+    for (std::size_t i = 0; i < vehicles_.size(); ++i)
+      for (std::size_t j = i + 1; j < vehicles_.size(); ++j)
+        result_.min_separation_m =
+            std::min(result_.min_separation_m, (position_[i] - position_[j]).norm());
+    result_.time_flown_s = now_s_ - result_.t_start_s;
+  }
+  last_position_ = position_;
+  if (now_s_ - last_sample_s_ >= 0.5 - 1e-9) {
+    last_sample_s_ = now_s_;
+    for (std::size_t k = 0; k < vehicles_.size(); ++k)
+      trace_.tracks[k].push_back(position_[k].head<2>());
+  }
+}
+
+void FlightGame::decide_and_fly(host::VehicleHost& host) {
+  const GameConfig& g = settings_.game;
+  const int n = g.grid;
+  const int t = result_.step + 1;
+  has_weights_ = decider_->reward(n, t, weights_);
+  forecast_.reset(n, g.evader_stay, map_.predicted());
+  PlannerView view;
+  view.width = n;
+  view.height = n;
+  view.belief = map_.predicted();
+  view.pursuers = cells_;
+  view.reward_weights =
+      has_weights_ ? std::span<const double>(weights_) : std::span<const double>();
+  view.time_step = t;
+  view.visibility_radius = g.view;
+  view.visibility_shape = VisibilityShape::kSquare;
+  view.evader_stay = g.evader_stay;
+  view.forecast = &forecast_;
+  std::uint64_t draw_k = 0, draw_j = 0;
+  const Uniform01 uniform = [&] {
+    return stream_.uniform(Draw::kDecision, static_cast<std::uint64_t>(t), draw_k, draw_j++);
+  };
+  for (std::size_t k = 0; k < vehicles_.size(); ++k) {
+    view.acting_pursuer = static_cast<int>(k);
+    draw_k = k;
+    draw_j = 0;
+    Action a = Action::kStay;
+    try {
+      a = decider_->decide(view, uniform);
+    } catch (const std::exception& e) {
+      fail(FlightPhase::kFailed, std::string("the policy failed: ") + e.what());
+      return;
+    }
+    const Cell to = step(cells_[k], a);
+    if (to.x < 1 || to.y < 1 || to.x > n || to.y > n) {
+      fail(FlightPhase::kFailed, "policy chose " + std::string(action_name(a)) + " at (" +
+                                     std::to_string(cells_[k].x) + ", " +
+                                     std::to_string(cells_[k].y) + "), which leaves the grid");
+      return;
+    }
+    targets_[k] = to;
+  }
+  result_.step = t;
+  trace_.decisions.push_back(targets_);
+  if (submit_legs(host, false) && progress_) progress_(*this);
+}
+
+void FlightGame::judge(host::VehicleHost&) {
+  const GameConfig& g = settings_.game;
+  const int n = g.grid;
+  const int t = result_.step;
+  // The evader moves, as in Game::run.
+  Cell& e = result_.evader;
+  const double u = stream_.uniform(Draw::kEvader, static_cast<std::uint64_t>(t), 0, 0);
+  if (u >= g.evader_stay) {
+    Cell options[8];
+    int count = 0;
+    for (int a = 1; a < kActionCount; ++a) {
+      const Cell c = step(e, static_cast<Action>(a));
+      if (c.x >= 1 && c.y >= 1 && c.x <= n && c.y <= n) options[count++] = c;
+    }
+    if (count > 0) {
+      const double s = g.evader_stay;
+      e = options[pick(s < 1.0 ? (u - s) / (1.0 - s) : 0.0, count)];
+    }
+  }
+  trace_.evader.push_back(e);
+  // Capture from the flown positions: the horizontal distance from where the pursuer IS to the
+  // evader's cell centre, the evader inside the view region of the cell below the pursuer.
+  const auto captures = [&](std::size_t k, Cell c) {
+    const Eigen::Vector2d off = position_[k].head<2>() - centre_of(c);
+    return in_view(g, cells_[k], c) && off.norm() <= g.capture;
+  };
+  for (std::size_t k = 0; k < vehicles_.size(); ++k) cells_[k] = cell_at(position_[k].head<2>());
+  result_.pursuer_cells = cells_;
+  for (std::size_t k = 0; k < vehicles_.size(); ++k)
+    if (captures(k, e)) {
+      result_.captured_by = static_cast<int>(k);
+      result_.phase = FlightPhase::kCaptured;
+      result_.time_flown_s = now_s_ - result_.t_start_s;
+      trace_.final_map.assign(map_.posterior().begin(), map_.posterior().end());
+      if (progress_) progress_(*this);
+      return;
+    }
+  // The readings, from the cells below the pursuers, and what the flown positions cleared.
+  const std::size_t cells = cleared_.size();
+  const int r = g.view;
+  std::fill(cleared_.begin(), cleared_.end(), 0);
+  for (std::size_t k = 0; k < vehicles_.size(); ++k) {
+    const Cell at = cells_[k];
+    std::uint8_t* z = detected_.data() + k * cells;
+    for (int y = std::max(1, at.y - r); y <= std::min(n, at.y + r); ++y)
+      for (int x = std::max(1, at.x - r); x <= std::min(n, at.x + r); ++x) {
+        const Cell c{x, y};
+        const bool here = c == e;
+        bool z_c = here;
+        if ((here && g.p_miss > 0.0) || (!here && g.p_false > 0.0)) {
+          const double v =
+              stream_.uniform(Draw::kSensor, static_cast<std::uint64_t>(t), k, idx(n, c));
+          z_c = here ? v >= g.p_miss : v < g.p_false;
+        }
+        z[idx(n, c)] = z_c ? 1 : 0;
+        if (captures(k, c)) cleared_[idx(n, c)] = 1;
+      }
+  }
+  try {
+    map_.update(cells_, detected_, cleared_);
+  } catch (const std::invalid_argument& ex) {
+    fail(FlightPhase::kFailed, ex.what());
+    return;
+  }
+  trace_.final_map.assign(map_.posterior().begin(), map_.posterior().end());
+}
+
+}  // namespace fms::peg

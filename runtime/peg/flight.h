@@ -1,0 +1,178 @@
+// The pursuit-evasion game flown: the pursuers are helicopters on the vehicle host
+// (runtime/host), the evader moves on the grid by the game's model. Every decision of the
+// policy (the same Decider as `fms peg eval`) becomes a dynamic-VCL FlyTo to the chosen cell's
+// centre through VehicleHost::submit_vcl, so it passes the same compiler checks and envelope
+// gate as any mission; a refused fragment stops the game and is reported, never flown.
+// Capture, the readings and the map's "no capture" information are taken from the FLOWN
+// positions. `fms peg fly` and the console's `peg` commands both drive a FlightGame
+// (docs/peg.md, "Flying the game").
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "host/host.h"
+#include "peg/game.h"
+#include "peg/script_policy.h"
+
+namespace fms::peg {
+
+struct FlightSettings {
+  GameConfig game;           // game.cell is metres on the ground (the flying default is 10)
+  double altitude_m = 10.0;  // the pursuers fly at this height
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  // the grid's centre, north/east m
+  double speed_mps = 0.0;                            // FlyTo speed; 0: the profile's cruise speed
+  // 0: the next decision once every pursuer has arrived (its FlyTo done, or within
+  // arrive_radius_m of the cell centre and slower than arrive_speed_mps), or max_leg_s after the
+  // decision, whichever is first. > 0: a decision every step_period_s seconds, wherever the
+  // pursuers are then.
+  double step_period_s = 0.0;
+  double arrive_radius_m = -1.0;  // < 0: a quarter of a cell
+  double arrive_speed_mps = 0.5;
+  double max_leg_s = 60.0;
+  int max_steps = 40;
+  std::uint64_t seed = 1;  // the scenario stream (seed, scenario 0): the same draws as eval
+};
+
+// A malformed flag (unknown, missing or non-numeric value, out of range): a usage error.
+struct FlightUsageError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+// A command line of game flags, shared by `fms peg fly` and the console's `peg start`.
+struct FlightArgs {
+  FlightSettings settings;
+  ScriptSetup scripts;  // policy (default lua_dir/greedy.lua), params, reward, prior
+  bool capture_given = false;
+  std::string svg;  // --svg OUT (the CLI only)
+  bool json = false;
+};
+// Throws FlightUsageError naming the flag; a bad parameter file throws std::invalid_argument
+// (std::runtime_error if it cannot be read). `allow_output`: --svg and --json accepted.
+FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
+                             bool allow_output);
+// The flags, for --help and the console's help.
+extern const char* const kFlightFlagsHelp;
+
+enum class FlightPhase { kTakeoff, kPlaying, kCaptured, kCapped, kRefused, kStopped, kFailed };
+const char* to_string(FlightPhase phase);
+
+// What happened, at any moment (FlightGame::snapshot) and at the end.
+struct FlightResult {
+  FlightPhase phase = FlightPhase::kTakeoff;
+  int step = 0;                     // decisions made (the capture step once captured)
+  double t_start_s = 0.0;           // host time of the first decision
+  double time_flown_s = 0.0;        // from the first decision to now or to the end
+  double min_separation_m = 0;      // least 3D distance between two pursuers during the game
+  std::vector<double> distance_m;   // per pursuer, path flown during the game (3D)
+  std::vector<std::string> names;   // the pursuers' vehicle names
+  std::vector<Cell> pursuer_cells;  // the cells below the pursuers at the last decision
+  Cell evader{};
+  int captured_by = -1;  // pursuer index
+  std::string message;   // why it was refused, stopped or failed
+  int late_legs = 0;     // legs cut short by max_leg_s
+};
+
+// A cell's centre (north, east) on the ground for these settings: the grid is centred on
+// settings.centre, row 1 on its north edge, column 1 on its west edge.
+Eigen::Vector2d cell_centre(const FlightSettings& settings, Cell c);
+
+// The record for the SVG: flown tracks, the evader's cells, the final map.
+struct FlightTrace {
+  int grid = 0;
+  double cell = 1.0;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  std::vector<std::vector<Eigen::Vector2d>> tracks;  // per pursuer, north/east, every 0.5 s
+  std::vector<Cell> evader;                          // per step, from t = 0
+  std::vector<std::vector<Cell>> decisions;          // per step: the chosen cells
+  std::vector<double> final_map;                     // the posterior at the end
+};
+
+// Plays one game on `vehicles` of the host (one per pursuer). Attach it as an observer (or
+// forward the observer calls to it) before the host ticks; it issues its commands from
+// before_tick on the control thread. Not thread-safe: callers that read it from another thread
+// hold their own lock around it and the forwarded calls.
+class FlightGame : public host::Observer {
+ public:
+  // `start_cells` empty: the cell below each vehicle (nearest, clamped into the grid). Throws
+  // std::invalid_argument if the settings are invalid or there are too few vehicles.
+  FlightGame(const FlightSettings& settings, std::unique_ptr<Decider> decider,
+             std::vector<std::size_t> vehicles, std::vector<double> prior = {},
+             std::vector<Cell> start_cells = {});
+
+  // host::Observer
+  void before_tick(host::VehicleHost& host, double t_s) override;
+  void on_tick(const host::TickSample& sample) override;
+  bool pending() const override { return !finished(); }
+
+  bool finished() const;
+  // Ends the game (the pursuers hold where they are); a finished game is left as it is.
+  void stop(host::VehicleHost& host, const std::string& why);
+  const FlightResult& result() const { return result_; }
+  const FlightTrace& trace() const { return trace_; }
+  const std::vector<Cell>& targets() const { return targets_; }  // the cells flown to now
+  const FlightSettings& settings() const { return settings_; }
+  const GameConfig& config() const { return settings_.game; }
+  // Called after every decision and once at the end (on the control thread).
+  void set_progress(std::function<void(const FlightGame&)> progress) {
+    progress_ = std::move(progress);
+  }
+
+  // The grid geometry: a cell's centre (north, east) and the cell nearest a point.
+  Eigen::Vector2d centre_of(Cell c) const;
+  Cell cell_at(const Eigen::Vector2d& north_east) const;
+  // The evader's start cell and each pursuer's start cell as `fms peg eval` draws them for
+  // (seed, scenario 0), so a flight and an eval run start alike.
+  static std::vector<Cell> start_cells(const GameConfig& config, std::uint64_t seed,
+                                       std::span<const double> prior = {});
+
+ private:
+  bool submit_legs(host::VehicleHost& host, bool takeoff);
+  bool arrived(const host::VehicleHost& host) const;
+  void decide_and_fly(host::VehicleHost& host);
+  void judge(host::VehicleHost& host);  // capture, readings, map update after a leg
+  void record();
+  void fail(FlightPhase phase, const std::string& why);
+
+  FlightSettings settings_;
+  std::unique_ptr<Decider> decider_;
+  std::vector<std::size_t> vehicles_;
+  std::vector<double> prior_, weights_;
+  std::vector<Cell> start_;
+  ScenarioStream stream_;
+  EvaderMap map_;
+  Forecast forecast_;
+  std::vector<Cell> cells_, targets_, flying_;  // below, chosen, last sent
+  std::vector<std::uint8_t> detected_, cleared_;
+  std::vector<Eigen::Vector3d> position_, last_position_;
+  std::vector<bool> has_last_;
+  bool started_ = false, has_weights_ = false;
+  std::uint64_t ticks_ = 0, leg_tick_ = 0;
+  double leg_start_s_ = 0.0, last_sample_s_ = -1e9, now_s_ = 0.0;
+  FlightResult result_;
+  FlightTrace trace_;
+  std::function<void(const FlightGame&)> progress_;
+};
+
+// The game as JSON with stable keys (fms peg fly --json, the console's peg replies):
+// result, captured, step, time_flown_s, takeoff_s, min_separation_m (null before two pursuers
+// have flown), pursuers [{name, distance_m, cell, target}], evader, captured_by, late_legs,
+// message, grid, cell_m, seed, max_steps.
+nlohmann::json flight_json(const FlightGame& game);
+// One line: the phase, the step, time flown, where everyone is, separation, distances.
+std::string flight_text(const FlightGame& game);
+
+// The SVG of a flown game: the grid shaded by the final map, both tracks, the evader's path.
+// Throws std::ios_base::failure if the file cannot be written.
+void write_flight_svg(const std::string& path, const FlightTrace& trace,
+                      const FlightResult& result);
+
+}  // namespace fms::peg

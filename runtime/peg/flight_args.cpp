@@ -1,0 +1,285 @@
+// The flags of the flown game (fms peg fly, the console's peg start) and its SVG.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "peg/flight.h"
+
+namespace fms::peg {
+
+const char* const kFlightFlagsHelp =
+    "  --grid N (10)  --cell M (10 m)  --altitude M (10 m)  --centre N,E (0,0)\n"
+    "  --policy FILE (lua/greedy.lua)  --params FILE  --set NAME=VALUE  --reward FILE\n"
+    "  --prior FILE  --seed S (1)  --max-steps K (40)  --speed MPS (cruise)\n"
+    "  --step-period S (0: decide when both pursuers have arrived)  --max-leg S (60)\n"
+    "  --pursuers K (2)  --view CELLS (3)  --capture M (1.5 cells)  --evader-stay P (0.2)\n"
+    "  --p-miss Q (0.4)  --p-false P (0.05)\n";
+
+namespace {
+
+double number(const std::string& flag, const std::string& text) {
+  std::size_t used = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(v))
+    throw FlightUsageError(flag + " expects a number, got '" + text + "'");
+  return v;
+}
+
+int integer(const std::string& flag, const std::string& text) {
+  const double v = number(flag, text);
+  if (v != std::floor(v) || std::fabs(v) > 1e9)
+    throw FlightUsageError(flag + " expects an integer, got '" + text + "'");
+  return static_cast<int>(v);
+}
+
+}  // namespace
+
+FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
+                             bool allow_output) {
+  FlightArgs o;
+  FlightSettings& s = o.settings;
+  GameConfig& g = s.game;
+  g.cell = 10.0;
+  std::string params_file;
+  std::vector<std::string> sets;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& f = args[i];
+    auto value = [&]() -> const std::string& {
+      if (i + 1 >= args.size()) throw FlightUsageError(f + " needs a value");
+      return args[++i];
+    };
+    if (f == "--grid")
+      g.grid = integer(f, value());
+    else if (f == "--cell")
+      g.cell = number(f, value());
+    else if (f == "--pursuers")
+      g.pursuers = integer(f, value());
+    else if (f == "--view")
+      g.view = integer(f, value());
+    else if (f == "--capture") {
+      g.capture = number(f, value());
+      o.capture_given = true;
+    } else if (f == "--evader-stay")
+      g.evader_stay = number(f, value());
+    else if (f == "--p-miss")
+      g.p_miss = number(f, value());
+    else if (f == "--p-false")
+      g.p_false = number(f, value());
+    else if (f == "--altitude")
+      s.altitude_m = number(f, value());
+    else if (f == "--centre" || f == "--center") {
+      const std::string& v = value();
+      const auto comma = v.find(',');
+      if (comma == std::string::npos) throw FlightUsageError(f + " expects N,E");
+      s.centre = {number(f, v.substr(0, comma)), number(f, v.substr(comma + 1))};
+    } else if (f == "--speed")
+      s.speed_mps = number(f, value());
+    else if (f == "--step-period")
+      s.step_period_s = number(f, value());
+    else if (f == "--max-leg")
+      s.max_leg_s = number(f, value());
+    else if (f == "--max-steps")
+      s.max_steps = integer(f, value());
+    else if (f == "--seed") {
+      const double v = number(f, value());
+      if (v < 0 || v != std::floor(v) || v > 9e15)
+        throw FlightUsageError("--seed expects an integer >= 0");
+      s.seed = static_cast<std::uint64_t>(v);
+    } else if (f == "--policy")
+      o.scripts.policy_file = value();
+    else if (f == "--params")
+      params_file = value();
+    else if (f == "--set")
+      sets.push_back(value());
+    else if (f == "--reward")
+      o.scripts.reward_file = value();
+    else if (f == "--prior")
+      o.scripts.prior_file = value();
+    else if (allow_output && f == "--svg")
+      o.svg = value();
+    else if (allow_output && f == "--json")
+      o.json = true;
+    else
+      throw FlightUsageError("unknown option '" + f + "'");
+  }
+  if (!o.capture_given) g.capture = 1.5 * g.cell;  // the 3x3 block, as in the game
+  try {
+    validate(g);
+  } catch (const std::invalid_argument& e) {
+    throw FlightUsageError(e.what());
+  }
+  if (!(s.altitude_m > 0.0)) throw FlightUsageError("--altitude must be > 0");
+  if (s.speed_mps < 0.0) throw FlightUsageError("--speed must be >= 0");
+  if (s.step_period_s < 0.0) throw FlightUsageError("--step-period must be >= 0");
+  if (!(s.max_leg_s > 0.0)) throw FlightUsageError("--max-leg must be > 0");
+  if (s.max_steps < 1 || s.max_steps > 100000)
+    throw FlightUsageError("--max-steps must be in 1..100000");
+  if (o.scripts.policy_file.empty()) o.scripts.policy_file = lua_dir + "/greedy.lua";
+  if (!params_file.empty()) o.scripts.overrides = read_param_file(params_file);
+  for (const std::string& set : sets) {
+    const auto eq = set.find('=');
+    if (eq == std::string::npos || eq == 0)
+      throw FlightUsageError("--set expects NAME=VALUE, got '" + set + "'");
+    const std::string name = set.substr(0, eq), text = set.substr(eq + 1);
+    if (text == "true" || text == "false")
+      o.scripts.overrides[name] = text == "true";
+    else
+      o.scripts.overrides[name] = number("--set " + name, text);
+  }
+  return o;
+}
+
+nlohmann::json flight_json(const FlightGame& g) {
+  const FlightResult& r = g.result();
+  nlohmann::json pursuers = nlohmann::json::array();
+  for (std::size_t k = 0; k < r.names.size(); ++k) {
+    nlohmann::json p = {{"name", r.names[k]}, {"distance_m", r.distance_m[k]}};
+    if (k < r.pursuer_cells.size()) p["cell"] = {r.pursuer_cells[k].x, r.pursuer_cells[k].y};
+    if (k < g.targets().size()) p["target"] = {g.targets()[k].x, g.targets()[k].y};
+    pursuers.push_back(p);
+  }
+  const GameConfig& c = g.config();
+  const bool sep = std::isfinite(r.min_separation_m);
+  return {{"result", to_string(r.phase)},
+          {"captured", r.phase == FlightPhase::kCaptured},
+          {"step", r.step},
+          {"time_flown_s", r.time_flown_s},
+          {"takeoff_s", r.t_start_s},
+          {"min_separation_m", sep ? nlohmann::json(r.min_separation_m) : nlohmann::json()},
+          {"pursuers", pursuers},
+          {"evader", {r.evader.x, r.evader.y}},
+          {"captured_by", r.captured_by >= 0
+                              ? nlohmann::json(r.names[static_cast<std::size_t>(r.captured_by)])
+                              : nlohmann::json()},
+          {"late_legs", r.late_legs},
+          {"message", r.message},
+          {"grid", c.grid},
+          {"cell_m", c.cell},
+          {"seed", g.settings().seed},
+          {"max_steps", g.settings().max_steps}};
+}
+
+std::string flight_text(const FlightGame& g) {
+  const FlightResult& r = g.result();
+  char b[256];
+  std::string s = to_string(r.phase);
+  if (r.phase == FlightPhase::kTakeoff) {
+    s += " to the start cells";
+  } else {
+    std::snprintf(b, sizeof b, " at step %d of %d, %.1f s flown", r.step, g.settings().max_steps,
+                  r.time_flown_s);
+    s += b;
+  }
+  if (r.captured_by >= 0) s += " by " + r.names[static_cast<std::size_t>(r.captured_by)];
+  for (std::size_t k = 0; k < r.names.size(); ++k) {
+    s += (k == 0 ? "; " : ", ") + r.names[k];
+    if (k < r.pursuer_cells.size() && r.phase != FlightPhase::kTakeoff) {
+      std::snprintf(b, sizeof b, " at (%d,%d)", r.pursuer_cells[k].x, r.pursuer_cells[k].y);
+      s += b;
+    }
+    if (!g.finished() && k < g.targets().size()) {
+      std::snprintf(b, sizeof b, " to (%d,%d)", g.targets()[k].x, g.targets()[k].y);
+      s += b;
+    }
+    std::snprintf(b, sizeof b, " flew %.1f m", r.distance_m[k]);
+    s += b;
+  }
+  std::snprintf(b, sizeof b, "; evader at (%d,%d)", r.evader.x, r.evader.y);
+  s += b;
+  if (std::isfinite(r.min_separation_m)) {
+    std::snprintf(b, sizeof b, "; min separation %.1f m", r.min_separation_m);
+    s += b;
+  }
+  if (r.late_legs > 0) s += "; " + std::to_string(r.late_legs) + " legs cut short";
+  if (!r.message.empty()) s += ": " + r.message;
+  return s;
+}
+
+void write_flight_svg(const std::string& path, const FlightTrace& t, const FlightResult& r) {
+  // Map north/east to the page: east right, north up, 10 px margin, about 600 px wide.
+  const int n = t.grid;
+  const double side = n * t.cell;
+  const double scale = 600.0 / side, margin = 20.0;
+  const double north0 = t.centre.x() + 0.5 * side, east0 = t.centre.y() - 0.5 * side;
+  const auto px = [&](const Eigen::Vector2d& ne) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.1f,%.1f", margin + (ne.y() - east0) * scale,
+                  margin + (north0 - ne.x()) * scale);
+    return std::string(b);
+  };
+  const auto centre = [&](Cell c) {
+    const double mid = 0.5 * (n + 1);
+    return Eigen::Vector2d(t.centre.x() + t.cell * (mid - c.y),
+                           t.centre.y() + t.cell * (c.x - mid));
+  };
+  std::ostringstream o;
+  const double w = 600.0 + 2 * margin;
+  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << w + 40
+    << "\" viewBox=\"0 0 " << w << " " << w + 40 << "\">\n";
+  o << "<title>fms peg fly: " << to_string(r.phase) << " at step " << r.step << "</title>\n";
+  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  double top = 0.0;
+  for (double p : t.final_map) top = std::max(top, p);
+  const double cpx = t.cell * scale;
+  o << "<g id=\"map\" stroke=\"#ccc\" stroke-width=\"0.5\">\n";
+  for (int y = 1; y <= n; ++y)
+    for (int x = 1; x <= n; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y - 1) * n + static_cast<std::size_t>(x - 1);
+      const double p = i < t.final_map.size() && top > 0 ? t.final_map[i] / top : 0.0;
+      char fill[16];
+      const int shade = static_cast<int>(std::lround(255 - 200 * p));
+      std::snprintf(fill, sizeof fill, "#%02x%02xff", shade, shade);
+      o << "<rect x=\"" << margin + (x - 1) * cpx << "\" y=\"" << margin + (y - 1) * cpx
+        << "\" width=\"" << cpx << "\" height=\"" << cpx << "\" fill=\"" << fill << "\"/>\n";
+    }
+  o << "</g>\n";
+  const char* colours[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2"};
+  for (std::size_t k = 0; k < t.tracks.size(); ++k) {
+    const char* c = colours[k % 6];
+    o << "<polyline id=\"track" << k + 1 << "\" fill=\"none\" stroke=\"" << c
+      << "\" stroke-width=\"2\" points=\"";
+    for (const Eigen::Vector2d& p : t.tracks[k]) o << px(p) << " ";
+    o << "\"/>\n";
+    if (!t.tracks[k].empty()) {
+      const std::string end = px(t.tracks[k].back());
+      const auto comma = end.find(',');
+      o << "<circle cx=\"" << end.substr(0, comma) << "\" cy=\"" << end.substr(comma + 1)
+        << "\" r=\"5\" fill=\"" << c << "\"/>\n";
+    }
+  }
+  o << "<polyline id=\"evader\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\" "
+       "stroke-dasharray=\"4,3\" points=\"";
+  for (const Cell c : t.evader) o << px(centre(c)) << " ";
+  o << "\"/>\n";
+  if (!t.evader.empty()) {
+    const std::string end = px(centre(t.evader.back()));
+    const auto comma = end.find(',');
+    o << "<rect x=\"" << std::stod(end.substr(0, comma)) - 5 << "\" y=\""
+      << std::stod(end.substr(comma + 1)) - 5 << "\" width=\"10\" height=\"10\" fill=\"black\"/>\n";
+  }
+  char caption[256];
+  std::snprintf(caption, sizeof caption,
+                "%dx%d cells of %.0f m: %s at step %d, %.1f s flown, min separation %.1f m", n, n,
+                t.cell, to_string(r.phase), r.step, r.time_flown_s,
+                std::isfinite(r.min_separation_m) ? r.min_separation_m : 0.0);
+  o << "<text x=\"" << margin << "\" y=\"" << w + 20
+    << "\" font-family=\"sans-serif\" font-size=\"14\">" << caption
+    << " (pursuers: coloured tracks; evader: dashed; map: blue)</text>\n";
+  o << "</svg>\n";
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!(f << o.str())) throw std::ios_base::failure("cannot write " + path);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::ios_base::failure("cannot write " + path);
+}
+
+}  // namespace fms::peg
