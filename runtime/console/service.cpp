@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <future>
 #include <numbers>
 #include <optional>
@@ -694,7 +695,8 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
   const peg::GameConfig& g = fa.settings.game;
   std::string text = "peg: started a " + std::to_string(g.grid) + "x" + std::to_string(g.grid) +
                      " game of " + fixed(g.cell) + " m cells at " + fixed(fa.settings.altitude_m) +
-                     " m, policy " + fa.scripts.policy_file + ", seed " +
+                     " m, policy " +
+                     std::filesystem::path(fa.scripts.policy_file).filename().string() + ", seed " +
                      std::to_string(fa.settings.seed) + ", pursuers";
   for (std::size_t p = 0; p < vehicles.size(); ++p)
     text += (p ? ", " : " ") + host_.name(vehicles[p]);

@@ -232,7 +232,8 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   for (int y = 1; y <= n; ++y)
     for (int x = 1; x <= n; ++x) {
       const std::size_t i = static_cast<std::size_t>(y - 1) * n + static_cast<std::size_t>(x - 1);
-      const double p = i < t.final_map.size() && top > 0 ? t.final_map[i] / top : 0.0;
+      // sqrt: a map after a detection is sharply peaked; the rest should still show.
+      const double p = i < t.final_map.size() && top > 0 ? std::sqrt(t.final_map[i] / top) : 0.0;
       char fill[16];
       const int shade = static_cast<int>(std::lround(255 - 200 * p));
       std::snprintf(fill, sizeof fill, "#%02x%02xff", shade, shade);
@@ -269,9 +270,11 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
                 "%dx%d cells of %.0f m: %s at step %d, %.1f s flown, min separation %.1f m", n, n,
                 t.cell, to_string(r.phase), r.step, r.time_flown_s,
                 std::isfinite(r.min_separation_m) ? r.min_separation_m : 0.0);
-  o << "<text x=\"" << margin << "\" y=\"" << w + 20
-    << "\" font-family=\"sans-serif\" font-size=\"14\">" << caption
-    << " (pursuers: coloured tracks; evader: dashed; map: blue)</text>\n";
+  o << "<text x=\"" << margin << "\" y=\"" << w + 5
+    << "\" font-family=\"sans-serif\" font-size=\"13\">" << caption << "</text>\n";
+  o << "<text x=\"" << margin << "\" y=\"" << w + 25
+    << "\" font-family=\"sans-serif\" font-size=\"13\">pursuers: coloured tracks (dot: end); "
+       "evader: dashed (square: end); final evader map: blue (sqrt scale)</text>\n";
   o << "</svg>\n";
   const std::string tmp = path + ".tmp";
   {

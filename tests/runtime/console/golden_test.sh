@@ -23,12 +23,12 @@ check() {  # name, mode (text|json), output file
 }
 
 # In-process.
-for s in fly errors two policy; do
+for s in fly errors two policy peg; do
   for mode in text json; do
     flag=; [ $mode = json ] && flag=--json
     timeout 300 "$fms" repl --speed 20 --keep-going $flag --script "$here/$s.fms" > "$tmp/$s.$mode" 2>"$tmp/$s.err"
     rc=$?
-    if [ $s = errors ] || [ $s = policy ]; then [ $rc -eq 1 ] || fail "$s: exit $rc, expected 1"
+    if [ $s = errors ] || [ $s = policy ] || [ $s = peg ]; then [ $rc -eq 1 ] || fail "$s: exit $rc, expected 1"
     else [ $rc -eq 0 ] || fail "$s: exit $rc: $(cat "$tmp/$s.err")"; fi
     check $s $mode "$tmp/$s.$mode" in-process
   done
@@ -42,7 +42,7 @@ printf 'status\nfrobnicate\nstatus\n' | "$fms" repl --speed 20 > "$tmp/stop.out"
 [ -n "$FMS_UPDATE_GOLDEN" ] && exit 0
 "$fms" serve --new-key --key "$tmp/key" --help > /dev/null || fail "fms serve --help"
 key_made=
-for s in fly errors policy two; do
+for s in fly errors policy two peg; do
   for mode in text json; do
     flag=; [ $mode = json ] && flag=--json
     new=; [ -z "$key_made" ] && new=--new-key && key_made=1
