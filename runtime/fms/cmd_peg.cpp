@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
+#include <stop_token>
 #include <string>
 #include <vector>
 
@@ -377,10 +378,14 @@ int run_fly(const std::vector<std::string>& args) {
     if (host.add_vehicle(std::move(spec)) != k) throw std::logic_error("vehicle index");
   }
   const bool json = a.json;
+  std::stop_source over;  // the run ends with the game
   g.set_progress([&](const peg::FlightGame& fg) {
     const peg::FlightResult& r = fg.result();
     std::FILE* out = json ? stderr : stdout;
-    if (fg.finished()) return;
+    if (fg.finished()) {
+      over.request_stop();
+      return;
+    }
     char b[256];
     std::snprintf(b, sizeof b, "step %d at %.1f s:", r.step, host.time_s());
     std::string line = b;
@@ -397,7 +402,7 @@ int run_fly(const std::vector<std::string>& args) {
   host::RunOptions run;
   run.max_time_s =
       300.0 + a.settings.max_steps * std::max(a.settings.max_leg_s, a.settings.step_period_s);
-  host.run(run);
+  host.run(run, over.get_token());
   if (!g.finished()) g.stop(host, "the host stopped at its time limit");
   if (!a.svg.empty()) peg::write_flight_svg(a.svg, g.trace(), g.result());
   const peg::FlightResult& r = g.result();
