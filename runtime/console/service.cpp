@@ -1,5 +1,6 @@
 #include "console/service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -666,23 +667,31 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
     for (std::size_t i = 0; i < std::min(k, host_.vehicle_count()); ++i) vehicles.push_back(i);
     // Where the missing pursuers stand: their start cells as the seed draws them.
     const std::vector<peg::Cell> start = peg::FlightGame::start_cells(g, fa.settings.seed, prior);
-    std::vector<Eigen::Vector2d> taken;
-    for (std::size_t j = 0; j < host_.vehicle_count(); ++j)
-      taken.push_back(host_.status(j).position.head<2>());
+    // A spawned pursuer stands on its drawn start cell, or the nearest cell no pursuer is on.
+    std::vector<peg::Cell> taken;
+    for (const std::size_t v : vehicles)
+      taken.push_back(peg::cell_below(fa.settings, host_.status(v).position.head<2>()));
+    const auto is_taken = [&](peg::Cell c) {
+      return std::find(taken.begin(), taken.end(), c) != taken.end();
+    };
     for (std::size_t p = vehicles.size(); p < k; ++p) {
+      peg::Cell cell = start[p];
+      for (int r = 1; is_taken(cell) && r < g.grid; ++r)
+        for (int dy = -r; dy <= r && is_taken(cell); ++dy)
+          for (int dx = -r; dx <= r && is_taken(cell); ++dx) {
+            const peg::Cell c{start[p].x + dx, start[p].y + dy};
+            if (c.x >= 1 && c.y >= 1 && c.x <= g.grid && c.y <= g.grid && !is_taken(c)) cell = c;
+          }
+      taken.push_back(cell);
       std::string name;
       for (std::size_t n = host_.vehicle_count() + 1; name.empty() || host_.find(name); ++n)
         name = "uav" + std::to_string(n);
       host::VehicleSpec spec;
       spec.name = name;
-      spec.start = peg::cell_centre(fa.settings, start[p]);
-      for (const Eigen::Vector2d& t : taken)
-        if ((t - spec.start).norm() < 0.25 * g.cell) spec.start.y() += g.cell / 3.0;
+      spec.start = peg::cell_centre(fa.settings, cell);
       const Eigen::Vector2d at = spec.start;
-      taken.push_back(at);
       vehicles.push_back(host_.add_vehicle(std::move(spec)));
-      spawned +=
-          (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
+      spawned += (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
     }
     game = std::make_unique<peg::FlightGame>(fa.settings, factory(), vehicles, prior);
   } catch (const peg::FlightUsageError& e) {

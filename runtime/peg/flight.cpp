@@ -136,9 +136,13 @@ Eigen::Vector2d FlightGame::centre_of(Cell c) const {
 }
 
 Cell FlightGame::cell_at(const Eigen::Vector2d& ne) const {
-  const int n = settings_.game.grid;
+  return cell_below(settings_, ne);
+}
+
+Cell cell_below(const FlightSettings& s, const Eigen::Vector2d& ne) {
+  const int n = s.game.grid;
   const double mid = 0.5 * (n + 1);
-  const Eigen::Vector2d d = (ne - settings_.centre) / settings_.game.cell;
+  const Eigen::Vector2d d = (ne - s.centre) / s.game.cell;
   const auto clamp = [n](double v) {
     return static_cast<int>(std::clamp(std::round(v), 1.0, static_cast<double>(n)));
   };

@@ -84,6 +84,8 @@ struct FlightResult {
 // A cell's centre (north, east) on the ground for these settings: the grid is centred on
 // settings.centre, row 1 on its north edge, column 1 on its west edge.
 Eigen::Vector2d cell_centre(const FlightSettings& settings, Cell c);
+// The cell nearest a point (north, east), clamped into the grid.
+Cell cell_below(const FlightSettings& settings, const Eigen::Vector2d& north_east);
 
 // The record for the SVG: flown tracks, the evader's cells, the final map.
 struct FlightTrace {
