@@ -242,7 +242,7 @@ void FlightGame::before_tick(host::VehicleHost& host, double t_s) {
     const vm::Status s = host.status(v);
     if (started_ && ticks_ > leg_tick_ + 2 && s.state == vm::RunState::kHolding &&
         s.last_failsafe != vm::Failsafe::kModeTimeout) {
-      fail(FlightPhase::kFailed, host.name(v) + " is holding after a failsafe");
+      fail(FlightPhase::kFailed, host.name(v) + " is holding (an abort or a failsafe)");
       return;
     }
   }
