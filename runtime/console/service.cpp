@@ -691,7 +691,8 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
       spec.start = peg::cell_centre(fa.settings, cell);
       const Eigen::Vector2d at = spec.start;
       vehicles.push_back(host_.add_vehicle(std::move(spec)));
-      spawned += (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
+      spawned +=
+          (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
     }
     game = std::make_unique<peg::FlightGame>(fa.settings, factory(), vehicles, prior);
   } catch (const peg::FlightUsageError& e) {

@@ -208,10 +208,14 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   const double side = n * t.cell;
   const double scale = 600.0 / side, margin = 20.0;
   const double north0 = t.centre.x() + 0.5 * side, east0 = t.centre.y() - 0.5 * side;
+  // Page coordinates of a point (north, east), and as "x,y" for a polyline.
+  const auto page = [&](const Eigen::Vector2d& ne) {
+    return Eigen::Vector2d(margin + (ne.y() - east0) * scale, margin + (north0 - ne.x()) * scale);
+  };
   const auto px = [&](const Eigen::Vector2d& ne) {
+    const Eigen::Vector2d p = page(ne);
     char b[64];
-    std::snprintf(b, sizeof b, "%.1f,%.1f", margin + (ne.y() - east0) * scale,
-                  margin + (north0 - ne.x()) * scale);
+    std::snprintf(b, sizeof b, "%.1f,%.1f", p.x(), p.y());
     return std::string(b);
   };
   const auto centre = [&](Cell c) {
@@ -249,10 +253,9 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
     for (const Eigen::Vector2d& p : t.tracks[k]) o << px(p) << " ";
     o << "\"/>\n";
     if (!t.tracks[k].empty()) {
-      const std::string end = px(t.tracks[k].back());
-      const auto comma = end.find(',');
-      o << "<circle cx=\"" << end.substr(0, comma) << "\" cy=\"" << end.substr(comma + 1)
-        << "\" r=\"5\" fill=\"" << c << "\"/>\n";
+      const Eigen::Vector2d end = page(t.tracks[k].back());
+      o << "<circle cx=\"" << end.x() << "\" cy=\"" << end.y() << "\" r=\"5\" fill=\"" << c
+        << "\"/>\n";
     }
   }
   o << "<polyline id=\"evader\" fill=\"none\" stroke=\"black\" stroke-width=\"1.5\" "
@@ -260,10 +263,9 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   for (const Cell c : t.evader) o << px(centre(c)) << " ";
   o << "\"/>\n";
   if (!t.evader.empty()) {
-    const std::string end = px(centre(t.evader.back()));
-    const auto comma = end.find(',');
-    o << "<rect x=\"" << std::stod(end.substr(0, comma)) - 5 << "\" y=\""
-      << std::stod(end.substr(comma + 1)) - 5 << "\" width=\"10\" height=\"10\" fill=\"black\"/>\n";
+    const Eigen::Vector2d end = page(centre(t.evader.back()));
+    o << "<rect x=\"" << end.x() - 5 << "\" y=\"" << end.y() - 5
+      << "\" width=\"10\" height=\"10\" fill=\"black\"/>\n";
   }
   char caption[256];
   std::snprintf(caption, sizeof caption,
@@ -273,8 +275,8 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   o << "<text x=\"" << margin << "\" y=\"" << w + 5
     << "\" font-family=\"sans-serif\" font-size=\"13\">" << caption << "</text>\n";
   o << "<text x=\"" << margin << "\" y=\"" << w + 25
-    << "\" font-family=\"sans-serif\" font-size=\"13\">pursuers: coloured tracks (dot: end); "
-       "evader: dashed (square: end); final evader map: blue (sqrt scale)</text>\n";
+    << "\" font-family=\"sans-serif\" font-size=\"13\">pursuers: tracks (dot: end); "
+       "evader: dashed (square: end); blue: final evader map (sqrt)</text>\n";
   o << "</svg>\n";
   const std::string tmp = path + ".tmp";
   {
