@@ -606,6 +606,29 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
 
 // --- the pursuit-evasion game (runtime/peg/flight.h) -------------------------------------------
 
+namespace {
+
+// Each pursuer decides with its vehicle's own policy slot when that runs a policy (so `policy
+// swap` and `policy rollback` act at the next decision), else with the game's --policy.
+class SlotDecider : public peg::Decider {
+ public:
+  SlotDecider(std::unique_ptr<peg::Decider> fallback, std::vector<fs::PolicySlot*> slots)
+      : fallback_(std::move(fallback)), slots_(std::move(slots)) {}
+  void start() override { fallback_->start(); }
+  peg::Action decide(const peg::PlannerView& view, const peg::Uniform01& uniform) override {
+    fs::PolicySlot* slot = slots_.at(static_cast<std::size_t>(view.acting_pursuer));
+    if (slot && !slot->running_name().empty()) return slot->act(view, uniform).action;
+    return fallback_->decide(view, uniform);
+  }
+  bool reward(int n, int t, std::span<double> out) override { return fallback_->reward(n, t, out); }
+
+ private:
+  std::unique_ptr<peg::Decider> fallback_;
+  std::vector<fs::PolicySlot*> slots_;
+};
+
+}  // namespace
+
 json HostService::peg_reply(const std::string& prefix) {
   std::lock_guard lock(peg_mutex_);
   if (!peg_)
@@ -658,6 +681,7 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
   std::unique_ptr<peg::FlightGame> game;
   std::string spawned;
   std::vector<std::size_t> vehicles;
+  std::string own_policies;
   try {
     fa = peg::parse_flight_args(args, opt_.lua_dir.empty() ? FMS_LUA_DIR : opt_.lua_dir, false);
     const peg::GameConfig& g = fa.settings.game;
@@ -694,7 +718,16 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
       spawned +=
           (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
     }
-    game = std::make_unique<peg::FlightGame>(fa.settings, factory(), vehicles, prior);
+    std::vector<fs::PolicySlot*> slots;
+    for (const std::size_t v : vehicles) {
+      fs::PolicySlot* own = slot(v).policy.get();
+      slots.push_back(own && !own->running_name().empty() ? own : nullptr);
+      if (slots.back())
+        own_policies += (own_policies.empty() ? "; " : ", ") + host_.name(v) +
+                        " flies its policy '" + own->running_name() + "'";
+    }
+    game = std::make_unique<peg::FlightGame>(
+        fa.settings, std::make_unique<SlotDecider>(factory(), std::move(slots)), vehicles, prior);
   } catch (const peg::FlightUsageError& e) {
     return fail(std::string("peg start: ") + e.what() + " ('help peg' lists the flags)");
   } catch (const fs::ScriptError& e) {
@@ -711,6 +744,7 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
   for (std::size_t p = 0; p < vehicles.size(); ++p)
     text += (p ? ", " : " ") + host_.name(vehicles[p]);
   if (!spawned.empty()) text += " (spawned " + spawned + ")";
+  text += own_policies;
   {
     std::lock_guard lock(peg_mutex_);
     peg_ = std::move(game);
