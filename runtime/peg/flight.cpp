@@ -90,7 +90,7 @@ FlightGame::FlightGame(const FlightSettings& settings, std::unique_ptr<Decider> 
   require(settings_.max_steps >= 1, "--max-steps must be >= 1");
   require(start_.empty() || start_.size() == vehicles_.size(),
           "peg fly: one start cell per pursuer");
-  if (settings_.arrive_radius_m < 0.0) settings_.arrive_radius_m = 0.25 * g.cell;
+  if (settings_.arrive_radius_m < 0.0) settings_.arrive_radius_m = 0.35 * g.cell;
   for (const Cell c : start_)
     require(c.x >= 1 && c.y >= 1 && c.x <= g.grid && c.y <= g.grid,
             "peg fly: a start cell is off the grid");

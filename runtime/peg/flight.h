@@ -35,7 +35,7 @@ struct FlightSettings {
   // decision, whichever is first. > 0: a decision every step_period_s seconds, wherever the
   // pursuers are then.
   double step_period_s = 0.0;
-  double arrive_radius_m = -1.0;  // < 0: a quarter of a cell
+  double arrive_radius_m = -1.0;  // < 0: 0.35 cell (two avoiding each other on one cell fit)
   double arrive_speed_mps = 0.5;
   double max_leg_s = 60.0;
   int max_steps = 40;

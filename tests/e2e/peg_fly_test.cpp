@@ -1,5 +1,6 @@
 // `fms peg fly` end to end: the real binary flies the game with the NMPC on a small grid
-// (--json keys, the SVG), refuses a grid beyond the geofence with exit 1, and its usage errors.
+// (--json keys, the SVG), keeps two pursuers sent to one cell apart, refuses a grid beyond the
+// geofence with exit 1, and its usage errors.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -77,6 +78,21 @@ TEST(PegFly, FliesASmallGameWithTheNmpcAndDrawsIt) {
   EXPECT_NE(text.find("id=\"evader\""), std::string::npos);
   EXPECT_NE(text.find("id=\"map\""), std::string::npos);
   fs::remove(svg);
+}
+
+// Both pursuers are sent to the centre cell: the NMPC's avoidance term (on with two vehicles)
+// keeps them apart, beyond its 3 m safety distance, and both still count as arrived.
+TEST(PegFly, TwoPursuersSentToOneCellAreKeptApart) {
+  const ToolRun r = fms("peg fly --grid 3 --policy " + std::string(FMS_SOURCE_DIR) +
+                        "/tests/e2e/peg_converge.lua --evader-stay 1 --capture 0.5 --view 0 "
+                        "--max-steps 2 --seed 1 --json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["result"], "capped");
+  EXPECT_EQ(j["pursuers"][0]["target"], nlohmann::json::array({2, 2}));
+  EXPECT_EQ(j["pursuers"][1]["target"], nlohmann::json::array({2, 2}));
+  EXPECT_GT(j["min_separation_m"].get<double>(), 3.0);
+  EXPECT_EQ(j["late_legs"], 0);
 }
 
 TEST(PegFly, AGridBeyondTheGeofenceIsRefusedByTheGate) {
