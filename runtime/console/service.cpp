@@ -13,7 +13,7 @@
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
 #include "peg/flight.h"
-#include "script_host.h"
+#include "script/script_host.h"
 
 #ifndef FMS_LUA_DIR
 #define FMS_LUA_DIR "lua"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
+#include "fms/commands.h"
 #include "peg/flight.h"
 #include "peg/script_policy.h"
 
