@@ -1,7 +1,9 @@
 #include "console/service.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <future>
 #include <numbers>
 #include <optional>
@@ -10,7 +12,12 @@
 
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
+#include "peg/flight.h"
 #include "script/script_host.h"
+
+#ifndef FMS_LUA_DIR
+#define FMS_LUA_DIR "lua"
+#endif
 
 namespace fms::console {
 
@@ -171,6 +178,16 @@ void HostService::on_event(const host::VehicleHost&, std::size_t vehicle, const 
   changed_.notify_all();
 }
 
+void HostService::before_tick(host::VehicleHost& host, double t_s) {
+  std::lock_guard lock(peg_mutex_);
+  if (peg_) peg_->before_tick(host, t_s);
+}
+
+void HostService::on_tick(const host::TickSample& sample) {
+  std::lock_guard lock(peg_mutex_);
+  if (peg_) peg_->on_tick(sample);
+}
+
 void HostService::after_tick(const host::VehicleHost& host) {
   time_s_ = host.time_s();
   ++ticks_;
@@ -227,7 +244,8 @@ json HostService::status_json(std::size_t i) const {
 }
 
 bool HostService::needs_authority(const std::string& op) const {
-  return !(op == "vehicles" || op == "status" || op == "wait");
+  return !(op == "vehicles" || op == "status" || op == "wait" || op == "peg_status" ||
+           op == "peg_wait");
 }
 
 json HostService::snapshot() {
@@ -385,6 +403,8 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
         std::move(respond));
     return nullptr;
   }
+
+  if (op.starts_with("peg_")) return peg(op, request, respond);
 
   std::string error;
   const std::size_t i = vehicle_index(request, error);
@@ -585,6 +605,155 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     }
   }
   return fail("unknown command '" + op + "'");
+}
+
+// --- the pursuit-evasion game (runtime/peg/flight.h) -------------------------------------------
+
+namespace {
+
+// Each pursuer decides with its vehicle's own policy slot when that runs a policy (so `policy
+// swap` and `policy rollback` act at the next decision), else with the game's --policy.
+class SlotDecider : public peg::Decider {
+ public:
+  SlotDecider(std::unique_ptr<peg::Decider> fallback, std::vector<fs::PolicySlot*> slots)
+      : fallback_(std::move(fallback)), slots_(std::move(slots)) {}
+  void start() override { fallback_->start(); }
+  peg::Action decide(const peg::PlannerView& view, const peg::Uniform01& uniform) override {
+    fs::PolicySlot* slot = slots_.at(static_cast<std::size_t>(view.acting_pursuer));
+    if (slot && !slot->running_name().empty()) return slot->act(view, uniform).action;
+    return fallback_->decide(view, uniform);
+  }
+  bool reward(int n, int t, std::span<double> out) override { return fallback_->reward(n, t, out); }
+
+ private:
+  std::unique_ptr<peg::Decider> fallback_;
+  std::vector<fs::PolicySlot*> slots_;
+};
+
+}  // namespace
+
+json HostService::peg_reply(const std::string& prefix) {
+  std::lock_guard lock(peg_mutex_);
+  if (!peg_)
+    return {{"ok", true}, {"peg", json()}, {"text", prefix + "no game ('peg start' begins one)"}};
+  json j = {{"ok", true}, {"peg", peg::flight_json(*peg_)}};
+  j["text"] = prefix + peg::flight_text(*peg_);
+  return j;
+}
+
+// peg_start {args: [game flags]}, peg_status, peg_wait (until the game is over), peg_stop. The
+// pursuers are the host's first vehicles; missing ones are spawned on the start cells the seed
+// draws. The game flies its legs from the host's control thread (before_tick).
+json HostService::peg(const std::string& op, const json& request, link::Respond& respond) {
+  if (op == "peg_status") return peg_reply("peg: ");
+  if (op == "peg_wait") {
+    {
+      std::lock_guard lock(peg_mutex_);
+      if (!peg_) return fail("peg: no game ('peg start' begins one)");
+    }
+    wait_for(
+        [this] {
+          std::lock_guard lock(peg_mutex_);
+          return !peg_ || peg_->finished();
+        },
+        [this] { return peg_reply("peg: "); }, opt_.max_wait_s,
+        "peg: the game is not over after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
+        std::move(respond));
+    return nullptr;
+  }
+  if (op == "peg_stop") {
+    {
+      std::lock_guard lock(peg_mutex_);
+      if (!peg_ || peg_->finished()) return fail("peg: no game is running");
+      peg_->stop(host_, "stopped by the operator");
+    }
+    answer_when_applied([this] { return peg_reply("peg: "); }, std::move(respond));
+    return nullptr;
+  }
+  if (op != "peg_start") return fail("peg: unknown command '" + op.substr(4) + "'");
+  {
+    std::lock_guard lock(peg_mutex_);
+    if (peg_ && !peg_->finished()) return fail("peg: a game is running ('peg stop' ends it)");
+  }
+  std::vector<std::string> args;
+  for (const json& a : request.value("args", json::array())) {
+    if (!a.is_string()) return fail("peg start: the arguments must be strings");
+    args.push_back(a.get<std::string>());
+  }
+  peg::FlightArgs fa;
+  std::unique_ptr<peg::FlightGame> game;
+  std::string spawned;
+  std::vector<std::size_t> vehicles;
+  std::string own_policies;
+  try {
+    fa = peg::parse_flight_args(args, opt_.lua_dir.empty() ? FMS_LUA_DIR : opt_.lua_dir, false);
+    const peg::GameConfig& g = fa.settings.game;
+    const std::vector<double> prior = peg::script_prior(fa.scripts, g.grid);
+    const peg::DeciderFactory factory = peg::script_factory(fa.scripts);
+    const auto k = static_cast<std::size_t>(g.pursuers);
+    for (std::size_t i = 0; i < std::min(k, host_.vehicle_count()); ++i) vehicles.push_back(i);
+    // Where the missing pursuers stand: their start cells as the seed draws them.
+    const std::vector<peg::Cell> start = peg::FlightGame::start_cells(g, fa.settings.seed, prior);
+    // A spawned pursuer stands on its drawn start cell, or the nearest cell no pursuer is on.
+    std::vector<peg::Cell> taken;
+    for (const std::size_t v : vehicles)
+      taken.push_back(peg::cell_below(fa.settings, host_.status(v).position.head<2>()));
+    const auto is_taken = [&](peg::Cell c) {
+      return std::find(taken.begin(), taken.end(), c) != taken.end();
+    };
+    for (std::size_t p = vehicles.size(); p < k; ++p) {
+      peg::Cell cell = start[p];
+      for (int r = 1; is_taken(cell) && r < g.grid; ++r)
+        for (int dy = -r; dy <= r && is_taken(cell); ++dy)
+          for (int dx = -r; dx <= r && is_taken(cell); ++dx) {
+            const peg::Cell c{start[p].x + dx, start[p].y + dy};
+            if (c.x >= 1 && c.y >= 1 && c.x <= g.grid && c.y <= g.grid && !is_taken(c)) cell = c;
+          }
+      taken.push_back(cell);
+      std::string name;
+      for (std::size_t n = host_.vehicle_count() + 1; name.empty() || host_.find(name); ++n)
+        name = "uav" + std::to_string(n);
+      host::VehicleSpec spec;
+      spec.name = name;
+      spec.start = peg::cell_centre(fa.settings, cell);
+      const Eigen::Vector2d at = spec.start;
+      vehicles.push_back(host_.add_vehicle(std::move(spec)));
+      spawned +=
+          (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
+    }
+    std::vector<fs::PolicySlot*> slots;
+    for (const std::size_t v : vehicles) {
+      fs::PolicySlot* own = slot(v).policy.get();
+      slots.push_back(own && !own->running_name().empty() ? own : nullptr);
+      if (slots.back())
+        own_policies += (own_policies.empty() ? "; " : ", ") + host_.name(v) +
+                        " flies its policy '" + own->running_name() + "'";
+    }
+    game = std::make_unique<peg::FlightGame>(
+        fa.settings, std::make_unique<SlotDecider>(factory(), std::move(slots)), vehicles, prior);
+  } catch (const peg::FlightUsageError& e) {
+    return fail(std::string("peg start: ") + e.what() + " ('help peg' lists the flags)");
+  } catch (const fs::ScriptError& e) {
+    return fail("peg start: " + e.location());
+  } catch (const std::exception& e) {
+    return fail(std::string("peg start: ") + e.what());
+  }
+  const peg::GameConfig& g = fa.settings.game;
+  std::string text = "peg: started a " + std::to_string(g.grid) + "x" + std::to_string(g.grid) +
+                     " game of " + fixed(g.cell) + " m cells at " + fixed(fa.settings.altitude_m) +
+                     " m, policy " +
+                     std::filesystem::path(fa.scripts.policy_file).filename().string() + ", seed " +
+                     std::to_string(fa.settings.seed) + ", pursuers";
+  for (std::size_t p = 0; p < vehicles.size(); ++p)
+    text += (p ? ", " : " ") + host_.name(vehicles[p]);
+  if (!spawned.empty()) text += " (spawned " + spawned + ")";
+  text += own_policies;
+  {
+    std::lock_guard lock(peg_mutex_);
+    peg_ = std::move(game);
+  }
+  answer_when_applied([text] { return json{{"ok", true}, {"text", text}}; }, std::move(respond));
+  return nullptr;
 }
 
 // --- the in-process backend ----------------------------------------------------------------
