@@ -63,26 +63,36 @@ double ScenarioStream::uniform(Draw kind, std::uint64_t t, std::uint64_t i, std:
 }
 
 void predict(int n, double stay, std::span<const double> in, std::span<double> out) {
+  // out(y) = stay in(y) + sum over the in-grid neighbours x of y of q(x), q = (1 - stay) in / n(x):
+  // the 3x3 box sum of q minus q(y), the box sum done separably (a row pass, then columns).
+  // The row sums live in a per-thread buffer sized once.
+  thread_local std::vector<double> rows;
+  const auto nn = static_cast<std::size_t>(n);
+  if (rows.size() < nn * nn) rows.resize(nn * nn);
   const double move = 1.0 - stay;
-  for (int y = 1; y <= n; ++y)
-    for (int x = 1; x <= n; ++x) out[idx(n, {x, y})] = stay * in[idx(n, {x, y})];
-  for (int y = 1; y <= n; ++y) {
-    const int ny = (y > 1) + (y < n) + 1;
-    for (int x = 1; x <= n; ++x) {
-      const double p = in[idx(n, {x, y})];
-      if (p == 0.0) continue;
-      const int nx = (x > 1) + (x < n) + 1;
-      const int neighbours = nx * ny - 1;
-      if (neighbours == 0) {
-        out[idx(n, {x, y})] += move * p;
-        continue;
-      }
-      const double share = move * p / neighbours;
-      for (int a = 1; a < kActionCount; ++a) {
-        const Cell c{x + kDx[a], y + kDy[a]};
-        if (on_grid(n, c)) out[idx(n, c)] += share;
-      }
+  const double edge = move / 5.0, corner = move / 3.0, inner = move / 8.0;
+  for (std::size_t y = 0; y < nn; ++y) {
+    const bool rim_y = y == 0 || y + 1 == nn;
+    const double* p = in.data() + y * nn;
+    double* h = rows.data() + y * nn;
+    double* q = out.data() + y * nn;  // q first, in out
+    for (std::size_t x = 0; x < nn; ++x) {
+      const bool rim_x = x == 0 || x + 1 == nn;
+      q[x] = p[x] * (rim_x ? (rim_y ? corner : edge) : (rim_y ? edge : inner));
     }
+    h[0] = q[0] + q[1];
+    for (std::size_t x = 1; x + 1 < nn; ++x) h[x] = q[x - 1] + q[x] + q[x + 1];
+    h[nn - 1] = q[nn - 2] + q[nn - 1];
+  }
+  for (std::size_t y = 0; y < nn; ++y) {
+    const double* up = rows.data() + (y > 0 ? y - 1 : y) * nn;
+    const double* mid = rows.data() + y * nn;
+    const double* down = rows.data() + (y + 1 < nn ? y + 1 : y) * nn;
+    const double w_up = y > 0 ? 1.0 : 0.0, w_down = y + 1 < nn ? 1.0 : 0.0;
+    const double* p = in.data() + y * nn;
+    double* o = out.data() + y * nn;
+    for (std::size_t x = 0; x < nn; ++x)
+      o[x] = stay * p[x] + (w_up * up[x] + mid[x] + w_down * down[x]) - o[x];
   }
 }
 
@@ -234,20 +244,28 @@ double fresh_mass(const PlannerView& v, const FeatureSettings& s, std::span<cons
     const int r = view_half_width(v);
     const int x0 = std::max(1, c.x - r), x1 = std::min(v.width, c.x + r);
     const int y0 = std::max(1, c.y - r), y1 = std::min(v.height, c.y + r);
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        if (from && std::abs(y - from->y) <= r) {
-          // inside the marked square's rows: jump over its columns
-          if (std::abs(x - from->x) <= r) {
-            x = std::min(x1, from->x + r);
-            continue;
-          }
-        }
-        const std::size_t i = index_of(v, {x, y});
-        if (scratch.mark[i] == epoch) continue;
-        sum += map[i] * weight(v, s, i);
-        if (take) scratch.mark[i] = epoch;
+    const double* m = map.data();
+    const double* w = s.weighted && !v.reward_weights.empty() ? v.reward_weights.data() : nullptr;
+    std::uint32_t* mark = scratch.mark.data();
+    // Cells [a, b] of row y, in order (the same order as a plain scan: the same sums).
+    auto run = [&](int y, int a, int b) {
+      const std::size_t row = static_cast<std::size_t>(y - 1) * static_cast<std::size_t>(v.width);
+      for (int x = a; x <= b; ++x) {
+        const std::size_t i = row + static_cast<std::size_t>(x - 1);
+        if (mark[i] == epoch) continue;
+        sum += w ? m[i] * w[i] : m[i];
+        if (take) mark[i] = epoch;
       }
+    };
+    for (int y = y0; y <= y1; ++y) {
+      if (from && std::abs(y - from->y) <= r) {
+        // inside the marked square's rows: only the columns left and right of it
+        run(y, x0, std::min(x1, from->x - r - 1));
+        run(y, std::max(x0, from->x + r + 1), x1);
+      } else {
+        run(y, x0, x1);
+      }
+    }
     return sum;
   }
   const int r = static_cast<int>(std::ceil(std::min(v.visibility_radius, 1e6)));
@@ -274,9 +292,10 @@ double frontier_value(const PlannerView& v, const FeatureSettings& s, Forecast& 
     if (tau >= s.horizon) break;
     g *= s.gamma2;
     const std::span<const double> ahead = fc.at(tau + 1);
+    // STAY uncovers nothing (mass exactly 0) and wins ties, so it is the starting best.
     Cell best = at;
-    double best_mass = -1.0;
-    for (int a = 0; a < kActionCount; ++a) {
+    double best_mass = 0.0;
+    for (int a = 1; a < kActionCount; ++a) {
       const Cell c{at.x + kDx[a], at.y + kDy[a]};
       if (!inside(v, c)) continue;
       const double m = fresh_mass(v, s, ahead, c, epoch, false, &at);
@@ -295,6 +314,19 @@ double frontier_value(const PlannerView& v, const FeatureSettings& s, Forecast& 
 // f3 over R(from, a): the cells c != from with -45 < angle(c - from, heading) <= 45 degrees,
 // measured clockwise on the map (so each diagonal or axis ray belongs to exactly two regions,
 // its own heading's and the one 45 degrees counter-clockwise of it).
+// Narrows [lo, hi] to the integers v with a v + b >= 0.
+void clip(int a, int b, int& lo, int& hi) {
+  if (a > 0) {
+    const int m = -b;  // v >= ceil(m / a)
+    lo = std::max(lo, m >= 0 ? (m + a - 1) / a : -((-m) / a));
+  } else if (a < 0) {
+    const int m = b, d = -a;  // v <= floor(m / d)
+    hi = std::min(hi, m >= 0 ? m / d : -((-m + d - 1) / d));
+  } else if (b < 0) {
+    hi = lo - 1;
+  }
+}
+
 double quadrant_value(const PlannerView& v, const FeatureSettings& s, Cell from, int a, Cell next) {
   const int hx = kDx[a], hy = kDy[a];
   const std::size_t bins = static_cast<std::size_t>(std::max(v.width, v.height)) + 2;
@@ -304,17 +336,25 @@ double quadrant_value(const PlannerView& v, const FeatureSettings& s, Cell from,
   }
   std::fill_n(scratch.mass.begin(), bins, 0.0);
   std::fill_n(scratch.count.begin(), bins, 0);
-  for (int y = 1; y <= v.height; ++y)
-    for (int x = 1; x <= v.width; ++x) {
-      const int vx = x - from.x, vy = y - from.y;
-      const int dot = vx * hx + vy * hy;
-      const int cross = hx * vy - hy * vx;  // > 0: clockwise of the heading (y grows south)
-      if (dot <= 0 || cross <= -dot || cross > dot) continue;
-      const auto d = static_cast<std::size_t>(chebyshev(next, {x, y}));
-      const std::size_t i = index_of(v, {x, y});
+  // Per row, the region is an interval of x: with v = c - from, dot = h.v > 0, cross + dot > 0
+  // and dot - cross >= 0 are each linear in v.x (cross = hx vy - hy vx > 0 is clockwise of the
+  // heading, y growing south).
+  for (int y = 1; y <= v.height; ++y) {
+    const int vy = y - from.y;
+    int lo = 1 - from.x, hi = v.width - from.x;
+    clip(hx, hy * vy - 1, lo, hi);
+    clip(hx - hy, (hx + hy) * vy - 1, lo, hi);
+    clip(hx + hy, (hy - hx) * vy, lo, hi);
+    const std::size_t row = static_cast<std::size_t>(y - 1) * static_cast<std::size_t>(v.width);
+    const int dy = std::abs(y - next.y);
+    for (int vx = lo; vx <= hi; ++vx) {
+      const int x = from.x + vx;
+      const auto d = static_cast<std::size_t>(std::max(dy, std::abs(x - next.x)));
+      const std::size_t i = row + static_cast<std::size_t>(x - 1);
       scratch.mass[d] += v.belief[i] * weight(v, s, i);
       ++scratch.count[d];
     }
+  }
   double sum = 0.0, g = 1.0;
   for (std::size_t d = 0; d < bins; ++d, g *= s.gamma3)
     if (scratch.count[d] > 0) sum += g / scratch.count[d] * scratch.mass[d];
