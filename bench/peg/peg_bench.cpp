@@ -1,4 +1,4 @@
-// The planner's hot paths on the 20x20 game of Table 1 (view 2, two pursuers):
+// The planner's hot paths on the 20x20 game of Table 1 (the defaults: view 3, two pursuers):
 //   BM_MapUpdate      one Bayes step (measurement + prediction): items/s = map updates/s
 //   BM_Features       the features of all nine actions for one pursuer, T = 5
 //   BM_Decision/lua   one decision of lua/greedy.lua or lua/boltzmann.lua through the sandbox
@@ -44,7 +44,7 @@ void BM_Features(benchmark::State& state) {
   v.width = v.height = 20;
   v.belief = m.predicted();
   v.pursuers = p;
-  v.visibility_radius = 2;
+  v.visibility_radius = c.view;
   v.visibility_shape = VisibilityShape::kSquare;
   v.forecast = &fc;
   FeatureSettings s;
@@ -69,7 +69,7 @@ void BM_Decision(benchmark::State& state, const char* file) {
   v.width = v.height = 20;
   v.belief = m.predicted();
   v.pursuers = p;
-  v.visibility_radius = 2;
+  v.visibility_radius = c.view;
   v.visibility_shape = VisibilityShape::kSquare;
   v.forecast = &fc;
   double x = 0.5;

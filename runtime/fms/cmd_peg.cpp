@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "commands.h"
@@ -24,11 +25,12 @@ const char* kUsage =
     "usage: fms peg eval --grid N --policy FILE [--params FILE] [--set NAME=VALUE]... [--runs R]\n"
     "                    [--seed S] [--max-steps C] [--threads T] [game flags] [--json]\n"
     "       fms peg search --grid N [--samples M] [--horizon H] [--max-evals E] [--seed S]\n"
-    "                    [--threads T] [--T LOOKAHEAD] --out FILE [game flags] [--json]\n"
+    "                    [--threads T] [--T LOOKAHEAD] [--start FILE] --out FILE [game flags]\n"
+    "                    [--json]\n"
     "       fms peg table1 [--search] [--runs R] [--seed S] [--threads T] [--max-evals E]\n"
     "                    [--lua-dir DIR] [--json]\n"
-    "  game flags: --cell M (1) --pursuers K (2) --view CELLS (2) --capture M (1.5)\n"
-    "              --evader-stay P (0.2) --p-miss Q (0) --p-false P (0)\n"
+    "  game flags: --cell M (1) --pursuers K (2) --view CELLS (3) --capture M (1.5)\n"
+    "              --evader-stay P (0.2) --p-miss Q (0.4) --p-false P (0.05)\n"
     "              --reward FILE --prior FILE (Lua reward and prior scripts)\n"
     "  search plays lua/boltzmann.lua (eq. 6-7) on M scenarios of seed S; under mpirun the\n"
     "  scenarios are split over the ranks. exit 0 ok, 1 input rejected, 2 usage or I/O\n";
@@ -42,7 +44,7 @@ struct Options {
   peg::GameConfig game;
   peg::ScriptSetup scripts;
   std::vector<std::string> sets;
-  std::string params_file, out, lua_dir = FMS_LUA_DIR;
+  std::string params_file, start_file, out, lua_dir = FMS_LUA_DIR;
   int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 300;
   int T = 5;
   std::uint64_t seed = 1;
@@ -111,6 +113,8 @@ Options parse(const std::vector<std::string>& args) {
       o.scripts.policy_file = value();
     else if (f == "--params")
       o.params_file = value();
+    else if (f == "--start")
+      o.start_file = value();
     else if (f == "--set")
       o.sets.push_back(value());
     else if (f == "--runs")
@@ -211,6 +215,9 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
   st.seed = o.seed;
   st.T = o.T;
   st.heldout_cap = o.max_steps;
+  if (!o.start_file.empty())
+    for (const auto& [k, v] : peg::read_param_file(o.start_file))
+      if (const double* d = std::get_if<double>(&v)) st.start[k] = *d;
   if (cluster.rank() == 0)
     st.progress = [&](int evals, double best, double elapsed) {
       const double left = elapsed / evals * (o.max_evals - evals);

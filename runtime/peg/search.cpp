@@ -159,10 +159,12 @@ Totals Evaluator::run(const ParamSet& theta, std::uint64_t seed, std::int64_t fi
 // Search
 
 const std::vector<Dimension>& search_space() {
+  // The weights' bounds are wide enough that no term is capped relative to alpha3 F2: on 20x20
+  // the per-cell probabilities are small, so the f3 terms need weights an order above F2's.
   static const std::vector<Dimension> space = {
-      {"alpha1", 0.0, 5.0, false},  {"alpha2", -1.0, 1.0, false}, {"alpha4", -2.0, 2.0, false},
-      {"alpha5", -2.0, 2.0, false}, {"alpha6", -2.0, 2.0, false}, {"beta", 0.0, 4.0, true},
-      {"gamma2", 0.0, 0.95, false}, {"gamma3", 0.0, 0.95, false},
+      {"alpha1", 0.0, 20.0, false},   {"alpha2", -5.0, 5.0, false},   {"alpha4", -5.0, 5.0, false},
+      {"alpha5", -20.0, 20.0, false}, {"alpha6", -10.0, 10.0, false}, {"beta", 0.0, 4.5, true},
+      {"gamma2", 0.0, 0.95, false},   {"gamma3", 0.0, 0.95, false},
   };
   return space;
 }
@@ -181,6 +183,21 @@ SearchResult pegasus_search(Evaluator& ev, const SearchSettings& s, const Cluste
   if (s.samples < 1) throw std::invalid_argument("--samples must be >= 1");
   if (s.horizon < 1) throw std::invalid_argument("--horizon must be >= 1");
   if (s.max_evals < 2) throw std::invalid_argument("--max-evals must be >= 2");
+  for (const auto& [name, value] : s.start) {
+    const auto& dims = search_space();
+    const bool searched =
+        std::any_of(dims.begin(), dims.end(), [&](const Dimension& d) { return d.name == name; });
+    if (!searched && name != "alpha3" && name != "T")
+      throw std::invalid_argument("the start point names '" + name + "', not a parameter of theta");
+    if (name == "T" && value != s.T)
+      throw std::invalid_argument("the start point's T differs from --T");
+  }
+  const auto a3 = s.start.find("alpha3");
+  if (a3 != s.start.end() && a3->second != 1.0)
+    throw std::invalid_argument("the start point must have alpha3 = 1 (the search fixes it)");
+  const auto b = s.start.find("beta");
+  if (b != s.start.end() && !(b->second > 0.0))
+    throw std::invalid_argument("the start point's beta must be > 0");
   const auto start = std::chrono::steady_clock::now();
   const auto& space = search_space();
   const unsigned n = static_cast<unsigned>(space.size());
@@ -214,7 +231,8 @@ SearchResult pegasus_search(Evaluator& ev, const SearchSettings& s, const Cluste
   };
 
   nlopt::srand(s.seed);
-  const int global_evals = std::max(1, s.max_evals * 3 / 4);
+  // Half the budget goes to the global CRS2, the rest to Sbplx restarts from the best point.
+  const int global_evals = std::max(1, s.max_evals / 2);
   {
     nlopt::opt opt(nlopt::GN_CRS2_LM, n);
     opt.set_lower_bounds(lo);
@@ -223,7 +241,18 @@ SearchResult pegasus_search(Evaluator& ev, const SearchSettings& s, const Cluste
     opt.set_maxeval(global_evals);
     opt.set_population(
         std::max(2u * (n + 1), std::min(10u * (n + 1), static_cast<unsigned>(global_evals / 3))));
-    for (unsigned i = 0; i < n; ++i) x[i] = 0.5 * (lo[i] + hi[i]);
+    // The one point CRS2 does not draw at random: the greedy end of the class with a look-ahead
+    // (alpha3 = 1 alone, beta 100, gamma2 = gamma3 = 0.5).
+    for (unsigned i = 0; i < n; ++i) {
+      const std::string& name = space[i].name;
+      x[i] = name == "beta" ? 2.0 : name.rfind("gamma", 0) == 0 ? 0.5 : std::max(lo[i], 0.0);
+      // A given start point replaces it (a warm start from an earlier search), clamped to the box.
+      const auto given = s.start.find(name);
+      if (given != s.start.end()) {
+        const double v = space[i].log10 ? std::log10(given->second) : given->second;
+        x[i] = std::clamp(v, lo[i], hi[i]);
+      }
+    }
     double f = 0.0;
     try {
       opt.optimize(x, f);
@@ -231,23 +260,29 @@ SearchResult pegasus_search(Evaluator& ev, const SearchSettings& s, const Cluste
       // a plateau: keep the best point so far
     }
   }
-  if (r.evals < s.max_evals && !best_x.empty()) {
+  // Sbplx from the best point; when a simplex collapses on a plateau (its values differ by less
+  // than one step of one scenario, 1/m) it restarts from the best point with a smaller step.
+  for (int restart = 0; r.evals < s.max_evals && !best_x.empty(); ++restart) {
     nlopt::opt opt(nlopt::LN_SBPLX, n);
     opt.set_lower_bounds(lo);
     opt.set_upper_bounds(hi);
     opt.set_min_objective(thunk, &objective);
     opt.set_maxeval(s.max_evals - r.evals);
+    opt.set_ftol_abs(0.5 / s.samples);
     std::vector<double> dx(n);
-    for (unsigned i = 0; i < n; ++i) dx[i] = 0.1 * (hi[i] - lo[i]);
+    const double scale = restart % 3 == 0 ? 0.1 : restart % 3 == 1 ? 0.03 : 0.01;
+    for (unsigned i = 0; i < n; ++i) dx[i] = scale * (hi[i] - lo[i]);
     opt.set_initial_step(dx);
     x = best_x;
+    const int before = r.evals;
     double f = 0.0;
     try {
       opt.optimize(x, f);
     } catch (const nlopt::roundoff_limited&) {
     }
+    if (r.evals == before) break;  // nothing left to try
   }
-  r.algorithm = "NLopt GN_CRS2_LM then LN_SBPLX";
+  r.algorithm = "NLopt GN_CRS2_LM then LN_SBPLX with restarts";
   r.value = best;
   r.theta = theta_from(best_x, s.T);
   r.heldout = ev.run(r.theta, s.seed, s.samples, s.heldout_runs, s.heldout_cap, cluster);

@@ -70,6 +70,7 @@ struct SearchSettings {
   int T = 5;               // the policy's look-ahead, fixed during the search
   int heldout_runs = 100;  // scenarios m .. m + runs - 1, played to heldout_cap steps
   int heldout_cap = 1000;
+  ParamSet start;  // the start point (alpha3 1 or absent); empty: the built-in one
   std::function<void(int evals, double best, double elapsed)> progress;  // rank 0 only
 };
 struct SearchResult {

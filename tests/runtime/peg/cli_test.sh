@@ -23,4 +23,16 @@ out=$("$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --out "$d
 for k in theta value evals heldout ranks threads seconds; do echo "$out" | grep -q "\"$k\"" || fail "search key $k: $out"; done
 grep -q '"command": "fms peg search' "$dir/s.json" || fail "command not recorded"
 "$fms" peg eval --grid 5 --policy "$src/lua/boltzmann.lua" --params "$dir/s.json" --runs 4 > /dev/null || fail "eval of a found file"
+# The shipped parameter files: each records the command that reproduces it (writing itself), and
+# its params played on its training scenarios (seed 1, runs 0..samples-1, to H + 1) give its value.
+for n in 10 20; do
+  f="$src/lua/boltzmann_${n}x${n}.json"
+  grep -q "\"command\": \"fms peg search --grid $n .*--out lua/boltzmann_${n}x${n}.json" "$f" || fail "$f: command"
+  field() { sed -n "s/^  \"$1\": \([0-9.e+-]*\),*$/\1/p" "$f"; }
+  value=$(field value); samples=$(field samples); horizon=$(field horizon); seed=$(field seed)
+  [ -n "$value" ] && [ -n "$samples" ] && [ -n "$horizon" ] && [ -n "$seed" ] || fail "$f: fields"
+  out=$("$fms" peg eval --grid $n --policy "$src/lua/boltzmann.lua" --params "$f" --seed "$seed" \
+        --runs "$samples" --max-steps $((horizon + 1)) --threads 2 --json) || fail "$f: eval"
+  echo "$out" | grep -q "\"mean\":$value," || fail "$f: value $value not reproduced: $out"
+done
 echo ok
