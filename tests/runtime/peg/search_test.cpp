@@ -2,7 +2,9 @@
 // (1 rank equals 2 is the peg_search_ranks CTest test, under mpirun.)
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "peg/script_policy.h"
 
@@ -59,6 +61,37 @@ TEST(Search, OneThreadEqualsTwo) {
   EXPECT_LE(a.value, s.horizon + 1.0);
   EXPECT_EQ(a.theta.at("alpha3"), 1.0);
   EXPECT_EQ(a.theta.at("T"), 5.0);
+}
+
+// A warm start is the first point the search plays, so the best is never worse than it.
+TEST(Search, StartPointIsPlayedFirstAndBadStartsAreRejected) {
+  GameConfig c;
+  c.grid = 6;
+  SearchSettings s;
+  s.samples = 16;
+  s.horizon = 10;
+  s.max_evals = 6;
+  s.seed = 5;
+  s.heldout_runs = 4;
+  s.start = {{"alpha1", 1.0}, {"alpha2", 0.3}, {"alpha4", 0.0}, {"alpha5", 0.5}, {"alpha6", 0.0},
+             {"beta", 50.0},  {"gamma2", 0.6}, {"gamma3", 0.4}, {"alpha3", 1.0}, {"T", 5.0}};
+  std::vector<double> seen;
+  s.progress = [&](int, double best, double) { seen.push_back(best); };
+  Evaluator ev(c, boltzmann(), 1);
+  const Totals at_start = ev.run(s.start, s.seed, 0, s.samples, s.horizon + 1);
+  const SearchResult r = pegasus_search(ev, s, nullptr);
+  ASSERT_FALSE(seen.empty());
+  EXPECT_EQ(seen.front(), at_start.mean());
+  EXPECT_LE(r.value, at_start.mean());
+  SearchSettings bad = s;
+  bad.start["alpha3"] = 2.0;
+  EXPECT_THROW(pegasus_search(ev, bad, nullptr), std::invalid_argument);
+  bad = s;
+  bad.start["alpha7"] = 1.0;
+  EXPECT_THROW(pegasus_search(ev, bad, nullptr), std::invalid_argument);
+  bad = s;
+  bad.start["T"] = 3.0;
+  EXPECT_THROW(pegasus_search(ev, bad, nullptr), std::invalid_argument);
 }
 
 }  // namespace
