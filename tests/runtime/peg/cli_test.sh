@@ -23,6 +23,13 @@ out=$("$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --out "$d
 for k in theta value evals heldout ranks threads seconds; do echo "$out" | grep -q "\"$k\"" || fail "search key $k: $out"; done
 grep -q '"command": "fms peg search' "$dir/s.json" || fail "command not recorded"
 "$fms" peg eval --grid 5 --policy "$src/lua/boltzmann.lua" --params "$dir/s.json" --runs 4 > /dev/null || fail "eval of a found file"
+"$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --start "$dir/s.json" --out "$dir/w.json" 2>/dev/null || fail "warm start from a found file"
+printf '{"params": {"alpha3": 2}}' > "$dir/a3.json"
+"$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --start "$dir/a3.json" --out "$dir/w.json" 2>"$dir/err"; [ $? -eq 1 ] || fail "start with alpha3 2 must exit 1"
+grep -q "alpha3" "$dir/err" || fail "start message: $(cat "$dir/err")"
+printf '{"params": {"nosuch": 1}}' > "$dir/ns.json"
+"$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --start "$dir/ns.json" --out "$dir/w.json" 2>/dev/null; [ $? -eq 1 ] || fail "start naming nosuch must exit 1"
+"$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --start /nonexistent.json --out "$dir/w.json" 2>/dev/null; [ $? -eq 2 ] || fail "missing start file must exit 2"
 # The shipped parameter files: each records the command that reproduces it (writing itself), and
 # its params played on its training scenarios (seed 1, runs 0..samples-1, to H + 1) give its value.
 for n in 10 20; do
