@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "bytecode.h"
+#include "bytecode/bytecode.h"
 
 namespace fms::compiler {
 

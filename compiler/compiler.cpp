@@ -1,10 +1,10 @@
 // compile(): the front end and lowering (lower.cpp, which runs the envelope on every
 // instruction), then the bytecode verifier; and the diagnostics' text form.
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 #include <algorithm>
 
-#include "lower.h"
+#include "compiler/lower.h"
 
 namespace fms::compiler {
 

@@ -7,8 +7,8 @@
 #include <string_view>
 #include <vector>
 
-#include "bytecode.h"
-#include "vehicle_profile.h"
+#include "bytecode/bytecode.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::compiler {
 

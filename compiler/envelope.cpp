@@ -1,4 +1,4 @@
-#include "envelope.h"
+#include "compiler/envelope.h"
 
 #include <algorithm>
 #include <cmath>

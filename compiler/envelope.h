@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "bytecode.h"
-#include "compiler.h"
-#include "vehicle_profile.h"
+#include "bytecode/bytecode.h"
+#include "compiler/compiler.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::compiler {
 

@@ -3,7 +3,7 @@
 // with recovery at statement level (clox's panic mode / synchronize). Its parts, in order:
 // frontend/prescan, frontend/antlr_tuning (lexer and parser), frontend/syntax_errors,
 // frontend/converter; the keywords are in frontend/keywords.
-#include "frontend.h"
+#include "compiler/frontend.h"
 
 #include <algorithm>
 #include <condition_variable>
@@ -11,11 +11,11 @@
 #include <optional>
 #include <thread>
 
-#include "frontend/antlr_tuning.h"
-#include "frontend/converter.h"
-#include "frontend/keywords.h"
-#include "frontend/prescan.h"
-#include "frontend/syntax_errors.h"
+#include "compiler/frontend/antlr_tuning.h"
+#include "compiler/frontend/converter.h"
+#include "compiler/frontend/keywords.h"
+#include "compiler/frontend/prescan.h"
+#include "compiler/frontend/syntax_errors.h"
 
 namespace fms::compiler {
 namespace {

@@ -6,8 +6,8 @@
 #include <string_view>
 #include <vector>
 
-#include "ast.h"
-#include "compiler.h"
+#include "compiler/ast.h"
+#include "compiler/compiler.h"
 
 namespace fms::compiler {
 

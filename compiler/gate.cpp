@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <cstdint>
 
-#include "compiler.h"
-#include "envelope.h"
+#include "compiler/compiler.h"
+#include "compiler/envelope.h"
 
 namespace fms::compiler {
 namespace {

@@ -2,7 +2,7 @@
 // operands converted to SI and checked against the vehicle (speed and turn radius, as the
 // envelope defines them), and every flight instruction is flown on paper by the envelope
 // (envelope.cpp) as it is emitted, with its messages placed at the source.
-#include "lower.h"
+#include "compiler/lower.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,9 +10,9 @@
 #include <optional>
 #include <unordered_map>
 
-#include "ast.h"
-#include "envelope.h"
-#include "frontend.h"
+#include "compiler/ast.h"
+#include "compiler/envelope.h"
+#include "compiler/frontend.h"
 
 namespace fms::compiler {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <string_view>
 
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 namespace fms::compiler {
 

@@ -12,9 +12,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "compiler.h"
-#include "disasm.h"
-#include "exchange/exchange.h"
+#include "bytecode/disasm.h"
+#include "compiler/compiler.h"
+#include "compiler/exchange/exchange.h"
 
 namespace {
 

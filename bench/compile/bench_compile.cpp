@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 namespace {
 

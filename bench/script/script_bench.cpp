@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "script_host.h"
+#include "script/script_host.h"
 
 namespace fs = fms::script;
 

@@ -10,8 +10,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "bytecode.h"
-#include "sequencer.h"
+#include "bytecode/bytecode.h"
+#include "vm/sequencer.h"
 
 namespace {
 

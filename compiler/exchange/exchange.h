@@ -13,9 +13,9 @@
 #include <string_view>
 #include <vector>
 
-#include "bytecode.h"
-#include "compiler.h"
-#include "vehicle_profile.h"
+#include "bytecode/bytecode.h"
+#include "compiler/compiler.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::exchange {
 

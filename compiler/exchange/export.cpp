@@ -16,9 +16,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "exchange/exchange.h"
-#include "exchange/geodetic.h"
-#include "exchange/items.h"
+#include "compiler/exchange/exchange.h"
+#include "compiler/exchange/geodetic.h"
+#include "compiler/exchange/items.h"
 
 namespace fms::exchange {
 namespace detail {

@@ -1,4 +1,4 @@
-#include "exchange/geodetic.h"
+#include "compiler/exchange/geodetic.h"
 
 #include <cmath>
 

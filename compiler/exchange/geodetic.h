@@ -9,7 +9,7 @@
 
 #include <GeographicLib/LocalCartesian.hpp>
 
-#include "vehicle_profile.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::exchange {
 

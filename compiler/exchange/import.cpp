@@ -13,10 +13,10 @@
 #include <numbers>
 #include <set>
 
-#include "exchange/exchange.h"
-#include "exchange/geodetic.h"
-#include "exchange/items.h"
-#include "exchange/readers.h"
+#include "compiler/exchange/exchange.h"
+#include "compiler/exchange/geodetic.h"
+#include "compiler/exchange/items.h"
+#include "compiler/exchange/readers.h"
 
 namespace fms::exchange {
 namespace {

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "exchange/readers.h"
+#include "compiler/exchange/readers.h"
 
 namespace fms::exchange::detail {
 namespace {

@@ -6,8 +6,8 @@
 #include <string_view>
 #include <vector>
 
-#include "exchange/exchange.h"
-#include "exchange/items.h"
+#include "compiler/exchange/exchange.h"
+#include "compiler/exchange/items.h"
 
 namespace fms::exchange::detail {
 

@@ -15,7 +15,7 @@
 
 #include "VclLexer.h"
 #include "VclParser.h"
-#include "frontend/keywords.h"
+#include "compiler/frontend/keywords.h"
 
 namespace fms::compiler::frontend {
 

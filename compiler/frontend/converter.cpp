@@ -1,11 +1,11 @@
-#include "frontend/converter.h"
+#include "compiler/frontend/converter.h"
 
 #include <cassert>
 #include <charconv>
 #include <limits>
 
-#include "frontend/keywords.h"
-#include "frontend/syntax_errors.h"
+#include "compiler/frontend/keywords.h"
+#include "compiler/frontend/syntax_errors.h"
 
 namespace fms::compiler::frontend {
 namespace {

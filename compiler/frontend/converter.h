@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "VclParser.h"
-#include "ast.h"
-#include "compiler.h"
+#include "compiler/ast.h"
+#include "compiler/compiler.h"
 
 namespace fms::compiler::frontend {
 

@@ -1,7 +1,7 @@
-#include "frontend/keywords.h"
+#include "compiler/frontend/keywords.h"
 
 #include "VclParser.h"
-#include "frontend.h"
+#include "compiler/frontend.h"
 
 namespace fms::compiler::frontend {
 

@@ -1,4 +1,4 @@
-#include "frontend/prescan.h"
+#include "compiler/frontend/prescan.h"
 
 #include <algorithm>
 #include <cstdio>

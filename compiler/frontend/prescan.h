@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 namespace fms::compiler::frontend {
 

@@ -1,11 +1,11 @@
-#include "frontend/syntax_errors.h"
+#include "compiler/frontend/syntax_errors.h"
 
 #include <algorithm>
 #include <initializer_list>
 
 #include "VclParser.h"
-#include "frontend.h"
-#include "frontend/keywords.h"
+#include "compiler/frontend.h"
+#include "compiler/frontend/keywords.h"
 
 namespace fms::compiler::frontend {
 

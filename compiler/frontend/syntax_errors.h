@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 namespace antlr4 {
 class ANTLRErrorStrategy;

@@ -1,4 +1,4 @@
-#include "bytecode.h"
+#include "bytecode/bytecode.h"
 
 #include <bit>
 #include <cmath>

@@ -57,7 +57,7 @@ inline constexpr std::size_t kMaxLoopDepth = 16;
 
 }  // namespace fms::bytecode
 
-#include "opcodes.h"
+#include "bytecode/opcodes.h"
 
 namespace fms::bytecode {
 

@@ -1,4 +1,4 @@
-#include "disasm.h"
+#include "bytecode/disasm.h"
 
 #include <cinttypes>
 #include <cstdarg>

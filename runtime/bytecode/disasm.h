@@ -6,7 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "bytecode.h"
+#include "bytecode/bytecode.h"
 
 namespace fms::bytecode {
 

@@ -10,7 +10,7 @@
 
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
-#include "script_host.h"
+#include "script/script_host.h"
 
 namespace fms::console {
 

@@ -9,9 +9,9 @@
 #include <cmath>
 #include <memory>
 
-#include "leg.h"
-#include "mode_common.h"
-#include "modes.h"
+#include "flight/leg.h"
+#include "flight/mode_common.h"
+#include "flight/modes.h"
 
 namespace fms::flight {
 namespace {

@@ -4,8 +4,8 @@
 #include <limits>
 #include <memory>
 
-#include "leg.h"
-#include "mode_common.h"
+#include "flight/leg.h"
+#include "flight/mode_common.h"
 
 namespace fms::flight {
 namespace {

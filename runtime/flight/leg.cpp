@@ -1,4 +1,4 @@
-#include "leg.h"
+#include "flight/leg.h"
 
 #include <algorithm>
 #include <cmath>

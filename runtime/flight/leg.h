@@ -4,8 +4,8 @@
 
 #include <Eigen/Core>
 
-#include "speed_profile.h"
-#include "vehicle_profile.h"
+#include "flight/speed_profile.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::flight {
 

@@ -1,6 +1,6 @@
-#include "mode.h"
+#include "flight/mode.h"
 
-#include "modes.h"
+#include "flight/modes.h"
 
 namespace fms::flight {
 

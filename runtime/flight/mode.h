@@ -11,8 +11,8 @@
 
 #include <Eigen/Core>
 
-#include "bytecode.h"
-#include "vehicle_profile.h"
+#include "bytecode/bytecode.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::flight {
 

@@ -6,8 +6,8 @@
 
 #include <Eigen/Core>
 
-#include "bytecode.h"
-#include "mode.h"
+#include "bytecode/bytecode.h"
+#include "flight/mode.h"
 
 namespace fms::flight::detail {
 

@@ -3,8 +3,8 @@
 
 #include <memory>
 
-#include "bytecode.h"
-#include "mode.h"
+#include "bytecode/bytecode.h"
+#include "flight/mode.h"
 
 namespace fms::flight {
 

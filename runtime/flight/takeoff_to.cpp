@@ -4,9 +4,9 @@
 #include <memory>
 #include <optional>
 
-#include "leg.h"
-#include "mode_common.h"
-#include "modes.h"
+#include "flight/leg.h"
+#include "flight/mode_common.h"
+#include "flight/modes.h"
 
 namespace fms::flight {
 namespace {

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.h"
+#include "fms/commands.h"
 #include "host/maneuvers.h"
 #include "nmpc/nmpc.h"
 #include "report/report.h"

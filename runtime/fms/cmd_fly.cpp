@@ -19,8 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "commands.h"
 #include "estimate/offset_free.h"
+#include "fms/commands.h"
 #include "host/host.h"
 #include "report/report.h"
 

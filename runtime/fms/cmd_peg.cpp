@@ -10,7 +10,7 @@
 #include <variant>
 #include <vector>
 
-#include "commands.h"
+#include "fms/commands.h"
 #include "peg/script_policy.h"
 
 #ifndef FMS_LUA_DIR

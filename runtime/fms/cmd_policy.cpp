@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
-#include "compiler.h"
-#include "script_host.h"
+#include "compiler/compiler.h"
+#include "fms/commands.h"
+#include "script/script_host.h"
 
 namespace fms {
 

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
 #include "console/console.h"
 #include "console/service.h"
+#include "fms/commands.h"
 #include "host/host.h"
 #include "profile/vehicle_profile.h"
 

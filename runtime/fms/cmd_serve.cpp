@@ -10,8 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
 #include "console/service.h"
+#include "fms/commands.h"
 #include "host/host.h"
 #include "link/key.h"
 #include "link/server.h"

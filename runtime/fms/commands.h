@@ -12,7 +12,7 @@ inline constexpr int kExitRejected = 1;
 inline constexpr int kExitUsage = 2;
 
 #define FMS_COMMAND(name, summary) int cmd_##name(const std::vector<std::string>& args);
-#include "commands.def"
+#include "fms/commands.def"
 #undef FMS_COMMAND
 
 }  // namespace fms

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "commands.h"
+#include "fms/commands.h"
 
 namespace {
 
@@ -17,7 +17,7 @@ struct Command {
 
 #define FMS_COMMAND(name, summary) {#name, fms::cmd_##name, summary},
 const Command kCommands[] = {
-#include "commands.def"
+#include "fms/commands.def"
     {nullptr, nullptr, nullptr},
 };
 #undef FMS_COMMAND

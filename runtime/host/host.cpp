@@ -9,7 +9,7 @@
 #include <stdexcept>
 #include <thread>
 
-#include "exchange/exchange.h"
+#include "compiler/exchange/exchange.h"
 #include "flight/mode.h"
 #include "nmpc/nmpc.h"
 #include "vm/dynamic.h"

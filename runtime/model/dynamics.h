@@ -6,7 +6,7 @@
 
 #include <Eigen/Core>
 
-#include "model.h"
+#include "model/model.h"
 
 namespace fms::model::detail {
 

@@ -1,4 +1,4 @@
-#include "model.h"
+#include "model/model.h"
 
 #include <cmath>
 #include <limits>
@@ -7,7 +7,7 @@
 #include <Eigen/LU>
 #include <unsupported/Eigen/AutoDiff>
 
-#include "dynamics.h"
+#include "model/dynamics.h"
 
 namespace fms::model {
 

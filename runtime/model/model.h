@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-#include "params.h"
+#include "model/params.h"
 
 namespace fms::model {
 

@@ -1,4 +1,4 @@
-#include "vehicle_profile.h"
+#include "profile/vehicle_profile.h"
 
 #include <algorithm>
 #include <cmath>

@@ -7,7 +7,7 @@
 #include <exception>
 
 #include "peg/game.h"
-#include "sandbox.h"
+#include "script/sandbox.h"
 
 namespace fms::script {
 

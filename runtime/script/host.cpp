@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "sandbox.h"
+#include "script/sandbox.h"
 
 namespace fms::script {
 

@@ -1,6 +1,6 @@
 // The sandbox: allocator with a budget, instruction-count hook, curated environment, protected
 // calls and error shaping. See sandbox.h for the longjmp rule every function here follows.
-#include "sandbox.h"
+#include "script/sandbox.h"
 
 #include <cstdlib>
 #include <cstring>

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <string>
 
-#include "script_host.h"
+#include "script/script_host.h"
 
 namespace fms::script {
 

@@ -1,4 +1,4 @@
-#include "sim.h"
+#include "sim/sim.h"
 
 #include <algorithm>
 #include <cmath>

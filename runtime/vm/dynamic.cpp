@@ -1,4 +1,4 @@
-#include "dynamic.h"
+#include "vm/dynamic.h"
 
 namespace fms::vm {
 

@@ -9,8 +9,8 @@
 #include <string_view>
 #include <vector>
 
-#include "compiler.h"
-#include "sequencer.h"
+#include "compiler/compiler.h"
+#include "vm/sequencer.h"
 
 namespace fms::vm {
 

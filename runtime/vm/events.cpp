@@ -1,4 +1,4 @@
-#include "events.h"
+#include "vm/events.h"
 
 namespace fms::vm {
 

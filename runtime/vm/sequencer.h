@@ -23,11 +23,11 @@
 #include <string>
 #include <vector>
 
-#include "bytecode.h"
-#include "events.h"
-#include "mode.h"
+#include "bytecode/bytecode.h"
+#include "flight/mode.h"
+#include "profile/vehicle_profile.h"
 #include "tracker/tracker.h"
-#include "vehicle_profile.h"
+#include "vm/events.h"
 
 namespace fms::vm {
 

@@ -11,7 +11,7 @@
 #include <set>
 #include <sstream>
 
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 namespace fs = std::filesystem;
 using fms::compiler::Diagnostic;

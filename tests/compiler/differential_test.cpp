@@ -10,11 +10,11 @@
 
 #include "../seed_missions.h"
 #include "antlr4-runtime.h"
-#include "frontend/antlr_tuning.h"
-#include "frontend/converter.h"
-#include "frontend/keywords.h"
-#include "frontend/prescan.h"
-#include "frontend/syntax_errors.h"
+#include "compiler/frontend/antlr_tuning.h"
+#include "compiler/frontend/converter.h"
+#include "compiler/frontend/keywords.h"
+#include "compiler/frontend/prescan.h"
+#include "compiler/frontend/syntax_errors.h"
 
 namespace fms::compiler::frontend {
 namespace {

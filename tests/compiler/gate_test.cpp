@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "../seed_missions.h"
-#include "compiler.h"
+#include "compiler/compiler.h"
 #include "vclb_writer.h"
 
 namespace {

@@ -8,8 +8,8 @@
 #include <set>
 #include <sstream>
 
-#include "compiler.h"
-#include "disasm.h"
+#include "bytecode/disasm.h"
+#include "compiler/compiler.h"
 
 namespace fs = std::filesystem;
 

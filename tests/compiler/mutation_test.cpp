@@ -6,7 +6,7 @@
 #include <random>
 
 #include "../seed_missions.h"
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 namespace {
 

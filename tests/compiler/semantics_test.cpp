@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 using fms::bytecode::Frame;
 using fms::bytecode::HeadingMode;

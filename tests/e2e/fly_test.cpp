@@ -16,9 +16,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "bytecode.h"
-#include "compiler.h"
-#include "vehicle_profile.h"
+#include "bytecode/bytecode.h"
+#include "compiler/compiler.h"
+#include "profile/vehicle_profile.h"
 
 namespace {
 

@@ -8,8 +8,8 @@
 #include <cstdlib>
 #include <string_view>
 
-#include "bytecode.h"
-#include "compiler.h"
+#include "bytecode/bytecode.h"
+#include "compiler/compiler.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view source(reinterpret_cast<const char*>(data), size);

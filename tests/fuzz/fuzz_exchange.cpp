@@ -8,8 +8,8 @@
 #include <string>
 #include <string_view>
 
-#include "bytecode.h"
-#include "exchange/exchange.h"
+#include "bytecode/bytecode.h"
+#include "compiler/exchange/exchange.h"
 
 namespace {
 

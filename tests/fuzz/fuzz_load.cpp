@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <cstdlib>
 
-#include "bytecode.h"
-#include "disasm.h"
+#include "bytecode/bytecode.h"
+#include "bytecode/disasm.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto r = fms::bytecode::load(std::span<const std::uint8_t>(data, size), "fuzz.vclb");

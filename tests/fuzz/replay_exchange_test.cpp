@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "../seed_missions.h"
-#include "compiler.h"
-#include "exchange/exchange.h"
+#include "compiler/compiler.h"
+#include "compiler/exchange/exchange.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 

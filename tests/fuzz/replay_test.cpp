@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "../seed_missions.h"
-#include "compiler.h"
+#include "compiler/compiler.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "exchange/geodetic.h"
+#include "compiler/exchange/geodetic.h"
 
 namespace {
 

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "exchange/exchange.h"
+#include "compiler/exchange/exchange.h"
 
 namespace {
 

@@ -12,8 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "compiler.h"
-#include "exchange/exchange.h"
+#include "compiler/compiler.h"
+#include "compiler/exchange/exchange.h"
 #include "path_oracle.h"
 
 namespace {

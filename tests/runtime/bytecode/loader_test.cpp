@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "bytecode.h"
-#include "disasm.h"
+#include "bytecode/bytecode.h"
+#include "bytecode/disasm.h"
 
 using namespace fms::bytecode;
 

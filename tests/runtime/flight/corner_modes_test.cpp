@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "mode.h"
+#include "flight/mode.h"
 #include "path/corner.h"
 
 namespace fms::flight {

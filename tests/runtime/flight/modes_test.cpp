@@ -5,8 +5,8 @@
 
 #include <gtest/gtest.h>
 
-#include "leg.h"
-#include "mode.h"
+#include "flight/leg.h"
+#include "flight/mode.h"
 
 namespace fms::flight {
 namespace {

@@ -1,4 +1,4 @@
-#include "speed_profile.h"
+#include "flight/speed_profile.h"
 
 #include <algorithm>
 #include <cmath>

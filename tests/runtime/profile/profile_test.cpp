@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "vehicle_profile.h"
+#include "profile/vehicle_profile.h"
 
 using fms::profile::parse_profile;
 

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "script_host.h"
+#include "script/script_host.h"
 
 namespace fms::script::test {
 

@@ -1,5 +1,5 @@
 // Dynamic VCL: text compiled against the vehicle's current state while it flies, then queued.
-#include "dynamic.h"
+#include "vm/dynamic.h"
 
 #include <gtest/gtest.h>
 

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "harness.h"
-#include "sequencer.h"
+#include "vm/sequencer.h"
 
 namespace fms::vm {
 namespace {

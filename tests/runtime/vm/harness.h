@@ -5,8 +5,8 @@
 #include <array>
 #include <vector>
 
-#include "bytecode.h"
-#include "sequencer.h"
+#include "bytecode/bytecode.h"
+#include "vm/sequencer.h"
 
 namespace fms::vm::testing {
 

@@ -1,4 +1,4 @@
-#include "sequencer.h"
+#include "vm/sequencer.h"
 
 #include <atomic>
 #include <chrono>
