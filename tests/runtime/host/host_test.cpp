@@ -346,9 +346,9 @@ TEST(VehicleHost, AVehicleFlownIntoTheGroundCrashesAndStopsThere) {
 // The host tells the tracker, before each step, whether the vehicle stands on the ground
 // (an estimator must not read the ground's reaction as wind).
 TEST(VehicleHost, TellsTheTrackerWhenTheVehicleStandsOnTheGround) {
-  struct GroundTracker : TrimTracker {
+  struct GroundTracker : test::TrimTracker {
     std::vector<bool>* told;
-    explicit GroundTracker(std::vector<bool>* t) : TrimTracker(0, nullptr), told(t) {}
+    explicit GroundTracker(std::vector<bool>* t) : test::TrimTracker(0), told(t) {}
     void set_on_ground(bool on_ground) override { told->push_back(on_ground); }
   };
   std::vector<bool> grounded, flying;
