@@ -52,10 +52,10 @@ flight::Kinematics kinematics(const model::State& x) {
   return {model::position_ned(x), model::velocity_ned(x), model::heading(x)};
 }
 
-std::unique_ptr<tracker::Tracker> default_tracker(const HostConfig& config, std::size_t count) {
+std::unique_ptr<tracker::Tracker> default_tracker(const HostConfig& config) {
   nmpc::NmpcConfig nc;
   nc.params = config.world.params;
-  if (count > 1) nc.collision_weight = config.collision_weight;
+  nc.collision_weight = config.collision_weight;
   nc.enforce_deadline = config.enforce_deadline;
   if (config.estimator) {
     estimate::EstimatorConfig ec;
@@ -269,7 +269,7 @@ void VehicleHost::join_pending() {
     Vehicle& v = *vehicles_[joined_];
     active_.push_back(&v);
     v.tracker = config_.make_tracker ? config_.make_tracker(joined_, count)
-                                     : default_tracker(config_, count);
+                                     : default_tracker(config_);
     if (!v.tracker) throw std::logic_error("the tracker factory returned no tracker");
     v.world_id = world_.add_vehicle(
         v.initial, model::trim_hover(config_.world.params, v.initial[model::kPsi]).u);

@@ -67,8 +67,9 @@ using TrackerFactory =
 
 struct HostConfig {
   sim::WorldConfig world;
-  // Empty: the NMPC (runtime/nmpc), its collision-avoidance term on when the world holds more
-  // than one vehicle at the first tick, its wall-clock deadline enforced only when
+  // Empty: the NMPC (runtime/nmpc), its collision-avoidance term always on (it sums over the
+  // other vehicles, so it is exactly zero while a vehicle flies alone, and a vehicle that flew
+  // alone avoids the ones that join later), its wall-clock deadline enforced only when
   // enforce_deadline is set (faster than real time, a deadline would make a seeded flight
   // depend on the machine's load).
   TrackerFactory make_tracker;
