@@ -39,7 +39,6 @@ struct VehicleHost::Vehicle {
   double wind_avg_mps = 0.0;      // averaged estimated wind magnitude, in the air
   double wind_above_since = -1;   // since when the average is above the limit
   bool failsafe_landing = false;  // a host failsafe is landing it: not again
-  bool flown = false;             // the world has stepped since it joined
 };
 
 namespace {
@@ -268,8 +267,8 @@ void VehicleHost::join_pending() {
   for (; joined_ < count; ++joined_) {
     Vehicle& v = *vehicles_[joined_];
     active_.push_back(&v);
-    v.tracker = config_.make_tracker ? config_.make_tracker(joined_, count)
-                                     : default_tracker(config_);
+    v.tracker =
+        config_.make_tracker ? config_.make_tracker(joined_, count) : default_tracker(config_);
     if (!v.tracker) throw std::logic_error("the tracker factory returned no tracker");
     v.world_id = world_.add_vehicle(
         v.initial, model::trim_hover(config_.world.params, v.initial[model::kPsi]).u);
@@ -332,10 +331,7 @@ void VehicleHost::fly() {
       if (j != i) neighbours_[n++].positions = active_[j]->shifted;
     }
     const model::State& x = world_.observed_state(v.world_id);
-    // Standing where it joined counts too: the world sets its flag at its first step.
-    const bool standing = !v.flown && config_.world.ground.solid &&
-                          v.initial[model::kZ] >= config_.world.ground.ground_z_m - 1e-9;
-    v.tracker->set_on_ground(world_.on_ground(v.world_id) || standing);
+    v.tracker->set_on_ground(world_.on_ground(v.world_id));
     v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(count - 1));
     if (v.seq) v.seq->report_tracker(v.output.stats, t);
     watch(i, t);
@@ -357,7 +353,6 @@ void VehicleHost::fly() {
   for (Observer* o : observers_) o->after_tick(*this);
   const std::size_t crashes_before = world_.crashes().size();
   world_.step(step_s_);
-  for (Vehicle* v : active_) v->flown = true;
   // A crash ends the vehicle's flight: its sequencer is stopped, observers hear why.
   for (std::size_t c = crashes_before; c < world_.crashes().size(); ++c) {
     const sim::Crash& crash = world_.crashes()[c];
