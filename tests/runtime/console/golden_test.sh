@@ -2,7 +2,8 @@
 # Golden transcripts of scripted console sessions: each SESSION.fms is run in-process and over
 # the authenticated link to `fms serve`, and both outputs must equal SESSION.golden (text) and
 # SESSION.json.golden (--json) once the numbers that depend on the moment are masked (decimals,
-# percentages, headings). Run from the source directory. FMS_UPDATE_GOLDEN=1 rewrites them.
+# percentages, headings). Run from the source directory. FMS_UPDATE_GOLDEN=1 rewrites the ones
+# the in-process run changed, and then fails, so that a leaked variable cannot pass silently.
 # usage: golden_test.sh FMS SOURCE_DIR
 fms=$1
 src=$2
@@ -13,12 +14,17 @@ server=
 trap '[ -n "$server" ] && kill $server 2>/dev/null; rm -rf "$tmp"' EXIT
 cd "$src" || exit 2
 fail() { echo "FAIL: $*"; exit 1; }
+rewritten=
 mask() { sed -E 's/-?[0-9]+\.[0-9]+(e-?[0-9]+)?/#/g; s/[0-9]+%/#%/g; s/heading [0-9]+ deg/heading # deg/g; s/"heading_deg":[0-9]+/"heading_deg":#/g; s/"(t|progress|altitude_m|max_err_m|seconds)":-?[0-9]+/"\1":#/g; s/"(position|velocity)":\[[^]]*\]/"\1":[#]/g'; }
 check() {  # name, mode (text|json), output file
   want=$here/$1.$2.golden
   [ "$2" = text ] && want=$here/$1.golden
   mask < "$3" > "$3.masked"
-  if [ -n "$FMS_UPDATE_GOLDEN" ]; then cp "$3.masked" "$want"; return; fi
+  if [ -n "$FMS_UPDATE_GOLDEN" ] && [ "$4" = in-process ] && ! cmp -s "$want" "$3.masked"; then
+    cp "$3.masked" "$want"
+    rewritten="$rewritten $(basename "$want")"
+    return
+  fi
   diff -u "$want" "$3.masked" || fail "$1 ($2, $4) differs from $(basename "$want")"
 }
 
@@ -38,8 +44,8 @@ printf 'status\nfrobnicate\nstatus\n' | "$fms" repl --speed 20 > "$tmp/stop.out"
 [ $? -eq 1 ] || fail "a failed command did not give exit status 1"
 [ "$(wc -l < "$tmp/stop.out")" -eq 2 ] || fail "the script went on after a failure: $(cat "$tmp/stop.out")"
 
-# Over the link: the same sessions against `fms serve` (a fresh world for each), the same output.
-[ -n "$FMS_UPDATE_GOLDEN" ] && exit 0
+# Over the link: the same sessions against `fms serve` (a fresh world for each), the same output
+# (compared with the files just rewritten, if any).
 "$fms" serve --new-key --key "$tmp/key" --help > /dev/null || fail "fms serve --help"
 key_made=
 for s in fly errors policy two peg; do
@@ -60,4 +66,5 @@ for s in fly errors policy two peg; do
   done
 done
 grep -q "authenticated" "$tmp/serve.log" || fail "the server logged no authenticated console"
+[ -z "$rewritten" ] || fail "golden files rewritten:$rewritten; review them, then run without FMS_UPDATE_GOLDEN"
 echo "ok"
