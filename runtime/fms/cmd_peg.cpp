@@ -2,8 +2,6 @@
 // This file only parses options and prints; the game and the search are runtime/peg.
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <stop_token>
@@ -13,6 +11,7 @@
 
 #include "fms/commands.h"
 #include "peg/flight.h"
+#include "peg/game_flags.h"
 #include "peg/script_policy.h"
 
 #ifndef FMS_LUA_DIR
@@ -39,41 +38,18 @@ const char* kUsage =
     "  search plays lua/boltzmann.lua (eq. 6-7) on M scenarios of seed S; under mpirun the\n"
     "  scenarios are split over the ranks. exit 0 ok, 1 input rejected, 2 usage or I/O\n";
 
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
+using UsageError = peg::FlagError;
 
 struct Options {
   std::string mode;
-  peg::GameConfig game;
-  peg::ScriptSetup scripts;
-  std::vector<std::string> sets;
-  std::string params_file, start_file, out, lua_dir = FMS_LUA_DIR;
+  peg::GameFlags flags;  // the game, the scripts, --params and --set
+  std::string start_file, out, lua_dir = FMS_LUA_DIR;
   int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 300;
   int T = 5;
   std::uint64_t seed = 1;
   bool seed_given = false, json = false, search = false;
   std::string command;  // as typed, recorded in --out
 };
-
-double number(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(v))
-    throw UsageError(flag + " expects a number, got '" + text + "'");
-  return v;
-}
-
-int integer(const std::string& flag, const std::string& text) {
-  const double v = number(flag, text);
-  if (v != std::floor(v) || std::fabs(v) > 1e9) throw UsageError(flag + " expects an integer");
-  return static_cast<int>(v);
-}
 
 Options parse(const std::vector<std::string>& args) {
   Options o;
@@ -89,61 +65,33 @@ Options parse(const std::vector<std::string>& args) {
       if (i + 1 >= args.size()) throw UsageError(f + " needs a value");
       return args[++i];
     };
+    if (peg::parse_game_flag(args, i, o.flags)) continue;
     if (f == "--json")
       o.json = true;
     else if (f == "--search")
       o.search = true;
-    else if (f == "--grid")
-      o.game.grid = integer(f, value());
-    else if (f == "--cell")
-      o.game.cell = number(f, value());
-    else if (f == "--pursuers")
-      o.game.pursuers = integer(f, value());
-    else if (f == "--view")
-      o.game.view = integer(f, value());
-    else if (f == "--capture")
-      o.game.capture = number(f, value());
-    else if (f == "--evader-stay")
-      o.game.evader_stay = number(f, value());
-    else if (f == "--p-miss")
-      o.game.p_miss = number(f, value());
-    else if (f == "--p-false")
-      o.game.p_false = number(f, value());
-    else if (f == "--reward")
-      o.scripts.reward_file = value();
-    else if (f == "--prior")
-      o.scripts.prior_file = value();
-    else if (f == "--policy")
-      o.scripts.policy_file = value();
-    else if (f == "--params")
-      o.params_file = value();
     else if (f == "--start")
       o.start_file = value();
-    else if (f == "--set")
-      o.sets.push_back(value());
     else if (f == "--runs")
-      o.runs = integer(f, value());
+      o.runs = peg::flag_integer(f, value());
     else if (f == "--max-steps")
-      o.max_steps = integer(f, value());
+      o.max_steps = peg::flag_integer(f, value());
     else if (f == "--threads")
-      o.threads = integer(f, value());
+      o.threads = peg::flag_integer(f, value());
     else if (f == "--samples")
-      o.samples = integer(f, value());
+      o.samples = peg::flag_integer(f, value());
     else if (f == "--horizon")
-      o.horizon = integer(f, value());
+      o.horizon = peg::flag_integer(f, value());
     else if (f == "--max-evals")
-      o.max_evals = integer(f, value());
+      o.max_evals = peg::flag_integer(f, value());
     else if (f == "--T")
-      o.T = integer(f, value());
+      o.T = peg::flag_integer(f, value());
     else if (f == "--out")
       o.out = value();
     else if (f == "--lua-dir")
       o.lua_dir = value();
     else if (f == "--seed") {
-      const double s = number(f, value());
-      if (s < 0 || s != std::floor(s) || s > 9e15)
-        throw UsageError("--seed expects an integer >= 0");
-      o.seed = static_cast<std::uint64_t>(s);
+      o.seed = peg::flag_seed(f, value());
       o.seed_given = true;
     } else {
       throw UsageError("unknown option '" + f + "'");
@@ -152,26 +100,10 @@ Options parse(const std::vector<std::string>& args) {
   if (o.runs < 1) throw UsageError("--runs must be >= 1");
   if (o.max_steps < 1) throw UsageError("--max-steps must be >= 1");
   if (o.T < 0 || o.T > 50) throw UsageError("--T must be in 0..50");
-  if (o.mode == "eval" && o.scripts.policy_file.empty())
+  if (o.mode == "eval" && o.flags.scripts.policy_file.empty())
     throw UsageError("eval needs --policy FILE");
   if (o.mode == "search" && o.out.empty()) throw UsageError("search needs --out FILE");
   return o;
-}
-
-script::Params overrides(const Options& o) {
-  script::Params p;
-  if (!o.params_file.empty()) p = peg::read_param_file(o.params_file);
-  for (const std::string& s : o.sets) {
-    const auto eq = s.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw UsageError("--set expects NAME=VALUE, got '" + s + "'");
-    const std::string name = s.substr(0, eq), text = s.substr(eq + 1);
-    if (text == "true" || text == "false")
-      p[name] = text == "true";
-    else
-      p[name] = number("--set " + name, text);
-  }
-  return p;
 }
 
 nlohmann::json stats_json(const peg::Totals& t) {
@@ -187,9 +119,9 @@ peg::Totals evaluate(const Options& o, const peg::GameConfig& game, const peg::S
 }
 
 int run_eval(const Options& o) {
-  peg::ScriptSetup s = o.scripts;
-  s.overrides = overrides(o);
-  const peg::Totals t = evaluate(o, o.game, s);
+  peg::ScriptSetup s = o.flags.scripts;
+  s.overrides = peg::parameter_overrides(o.flags.params_file, o.flags.sets);
+  const peg::Totals t = evaluate(o, o.flags.game, s);
   const nlohmann::json j = stats_json(t);
   if (o.json) {
     std::printf("%s\n", j.dump().c_str());
@@ -197,7 +129,7 @@ int run_eval(const Options& o) {
     std::printf(
         "%s on %dx%d, %lld runs (seed %llu): capture time mean %.2f std %.2f, 95%% CI "
         "[%.2f, %.2f], max %lld, %lld reached the cap of %d steps\n",
-        s.policy_file.c_str(), o.game.grid, o.game.grid, static_cast<long long>(t.runs),
+        s.policy_file.c_str(), o.flags.game.grid, o.flags.game.grid, static_cast<long long>(t.runs),
         static_cast<unsigned long long>(o.seed), t.mean(), t.std(), j["ci95"][0].get<double>(),
         j["ci95"][1].get<double>(), static_cast<long long>(t.max),
         static_cast<long long>(t.runs - t.captured), o.max_steps);
@@ -208,9 +140,9 @@ int run_eval(const Options& o) {
 // Runs the search; rank 0 writes `out` (atomically) and returns the result for printing.
 peg::SearchResult search(const Options& o, const peg::GameConfig& game, const std::string& out,
                          const peg::Cluster& cluster) {
-  peg::ScriptSetup s = o.scripts;
+  peg::ScriptSetup s = o.flags.scripts;
   s.policy_file = o.lua_dir + "/boltzmann.lua";
-  s.overrides = overrides(o);
+  s.overrides = peg::parameter_overrides(o.flags.params_file, o.flags.sets);
   peg::Evaluator ev(game, peg::script_factory(s), o.threads, peg::script_prior(s, game.grid));
   peg::SearchSettings st;
   st.samples = o.samples;
@@ -233,44 +165,14 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
   const peg::SearchResult r = peg::pegasus_search(ev, st, &cluster);
   if (cluster.rank() == 0) {
     std::fprintf(stderr, "\n");
-    nlohmann::json file = {
-        {"policy", "boltzmann.lua"},
-        {"params", r.theta},
-        {"value", r.value},
-        {"evals", r.evals},
-        {"algorithm", r.algorithm},
-        {"seed", o.seed},
-        {"samples", o.samples},
-        {"horizon", o.horizon},
-        {"game",
-         {{"grid", game.grid},
-          {"cell", game.cell},
-          {"pursuers", game.pursuers},
-          {"view", game.view},
-          {"capture", game.capture},
-          {"evader_stay", game.evader_stay},
-          {"p_miss", game.p_miss},
-          {"p_false", game.p_false}}},
-        {"heldout",
-         {{"mean", r.heldout.mean()}, {"std", r.heldout.std()}, {"runs", r.heldout.runs}}},
-        {"ranks", cluster.size()},
-        {"threads", o.threads},
-        {"seconds", r.seconds},
-        {"command", o.command},
-    };
-    const std::string tmp = out + ".tmp";
-    {
-      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-      if (!(f << file.dump(2) << "\n")) throw std::ios_base::failure("cannot write " + tmp);
-    }
-    std::filesystem::rename(tmp, out);
+    peg::write_param_file(out, r, st, game, cluster.size(), o.threads, o.command);
   }
   return r;
 }
 
 int run_search(const Options& o) {
   peg::Cluster cluster;
-  const peg::SearchResult r = search(o, o.game, o.out, cluster);
+  const peg::SearchResult r = search(o, o.flags.game, o.out, cluster);
   if (cluster.rank() != 0) return kExitOk;
   if (o.json) {
     const nlohmann::json j = {{"theta", r.theta},
@@ -301,7 +203,7 @@ int run_table1(Options o) {
   peg::Cluster cluster;
   nlohmann::json rows = nlohmann::json::array();
   for (const Paper& p : paper) {
-    peg::GameConfig game = o.game;
+    peg::GameConfig game = o.flags.game;
     game.grid = p.grid;
     const std::string params =
         o.lua_dir + "/boltzmann_" + std::to_string(p.grid) + "x" + std::to_string(p.grid) + ".json";
@@ -310,10 +212,10 @@ int run_table1(Options o) {
       so.seed = 1;
       search(so, game, params, cluster);
     }
-    peg::ScriptSetup greedy = o.scripts;
+    peg::ScriptSetup greedy = o.flags.scripts;
     greedy.policy_file = o.lua_dir + "/greedy.lua";
     const peg::Totals g = evaluate(o, game, greedy);
-    peg::ScriptSetup ps = o.scripts;
+    peg::ScriptSetup ps = o.flags.scripts;
     ps.policy_file = o.lua_dir + "/boltzmann.lua";
     ps.overrides = peg::read_param_file(params);
     const peg::Totals s = evaluate(o, game, ps);
@@ -333,7 +235,7 @@ int run_table1(Options o) {
     return kExitOk;
   }
   std::printf("Table 1: capture time, mean (std) over %d runs, n_p = %d (seed %llu)\n", o.runs,
-              o.game.pursuers, static_cast<unsigned long long>(o.seed));
+              o.flags.game.pursuers, static_cast<unsigned long long>(o.seed));
   std::printf("%-6s | %-14s %-14s | %-14s %-14s\n", "grid", "greedy (ours)", "greedy (paper)",
               "search (ours)", "search (paper)");
   for (const auto& r : rows) {

@@ -16,9 +16,9 @@ if(MPI_CXX_FOUND)
   target_compile_definitions(fms_peg PRIVATE FMS_HAVE_MPI=1)
 endif()
 
-add_library(fms_peg_script STATIC script_policy.cpp)
+add_library(fms_peg_script STATIC script_policy.cpp game_flags.cpp)
 fms_warnings(fms_peg_script)
-fms_headers(fms_peg_script PART peg PUBLIC script_policy.h)
+fms_headers(fms_peg_script PART peg PUBLIC script_policy.h game_flags.h)
 target_link_libraries(fms_peg_script PUBLIC fms_peg fms_script PRIVATE nlohmann_json::nlohmann_json)
 
 # fms_peg_flight: the game flown on the vehicle host (fms peg fly, the console's peg commands).

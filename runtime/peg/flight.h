@@ -21,6 +21,7 @@
 
 #include "host/host.h"
 #include "peg/game.h"
+#include "peg/game_flags.h"
 #include "peg/script_policy.h"
 
 namespace fms::peg {
@@ -43,9 +44,7 @@ struct FlightSettings {
 };
 
 // A malformed flag (unknown, missing or non-numeric value, out of range): a usage error.
-struct FlightUsageError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
-};
+using FlightUsageError = FlagError;
 
 // A command line of game flags, shared by `fms peg fly` and the console's `peg start`.
 struct FlightArgs {

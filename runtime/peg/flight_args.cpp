@@ -17,91 +17,37 @@ const char* const kFlightFlagsHelp =
     "  --pursuers K (2)  --view CELLS (3)  --capture M (1.5 cells)  --evader-stay P (0.2)\n"
     "  --p-miss Q (0.4)  --p-false P (0.05)\n";
 
-namespace {
-
-double number(const std::string& flag, const std::string& text) {
-  std::size_t used = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(v))
-    throw FlightUsageError(flag + " expects a number, got '" + text + "'");
-  return v;
-}
-
-int integer(const std::string& flag, const std::string& text) {
-  const double v = number(flag, text);
-  if (v != std::floor(v) || std::fabs(v) > 1e9)
-    throw FlightUsageError(flag + " expects an integer, got '" + text + "'");
-  return static_cast<int>(v);
-}
-
-}  // namespace
-
 FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
                              bool allow_output) {
   FlightArgs o;
   FlightSettings& s = o.settings;
-  GameConfig& g = s.game;
-  g.cell = 10.0;
-  std::string params_file;
-  std::vector<std::string> sets;
+  GameFlags flags;
+  flags.game = s.game;
+  flags.game.cell = 10.0;
   for (std::size_t i = 0; i < args.size(); ++i) {
     const std::string& f = args[i];
     auto value = [&]() -> const std::string& {
       if (i + 1 >= args.size()) throw FlightUsageError(f + " needs a value");
       return args[++i];
     };
-    if (f == "--grid")
-      g.grid = integer(f, value());
-    else if (f == "--cell")
-      g.cell = number(f, value());
-    else if (f == "--pursuers")
-      g.pursuers = integer(f, value());
-    else if (f == "--view")
-      g.view = integer(f, value());
-    else if (f == "--capture") {
-      g.capture = number(f, value());
-      o.capture_given = true;
-    } else if (f == "--evader-stay")
-      g.evader_stay = number(f, value());
-    else if (f == "--p-miss")
-      g.p_miss = number(f, value());
-    else if (f == "--p-false")
-      g.p_false = number(f, value());
-    else if (f == "--altitude")
-      s.altitude_m = number(f, value());
+    if (parse_game_flag(args, i, flags)) continue;
+    if (f == "--altitude")
+      s.altitude_m = flag_number(f, value());
     else if (f == "--centre" || f == "--center") {
       const std::string& v = value();
       const auto comma = v.find(',');
       if (comma == std::string::npos) throw FlightUsageError(f + " expects N,E");
-      s.centre = {number(f, v.substr(0, comma)), number(f, v.substr(comma + 1))};
+      s.centre = {flag_number(f, v.substr(0, comma)), flag_number(f, v.substr(comma + 1))};
     } else if (f == "--speed")
-      s.speed_mps = number(f, value());
+      s.speed_mps = flag_number(f, value());
     else if (f == "--step-period")
-      s.step_period_s = number(f, value());
+      s.step_period_s = flag_number(f, value());
     else if (f == "--max-leg")
-      s.max_leg_s = number(f, value());
+      s.max_leg_s = flag_number(f, value());
     else if (f == "--max-steps")
-      s.max_steps = integer(f, value());
-    else if (f == "--seed") {
-      const double v = number(f, value());
-      if (v < 0 || v != std::floor(v) || v > 9e15)
-        throw FlightUsageError("--seed expects an integer >= 0");
-      s.seed = static_cast<std::uint64_t>(v);
-    } else if (f == "--policy")
-      o.scripts.policy_file = value();
-    else if (f == "--params")
-      params_file = value();
-    else if (f == "--set")
-      sets.push_back(value());
-    else if (f == "--reward")
-      o.scripts.reward_file = value();
-    else if (f == "--prior")
-      o.scripts.prior_file = value();
+      s.max_steps = flag_integer(f, value());
+    else if (f == "--seed")
+      s.seed = flag_seed(f, value());
     else if (allow_output && f == "--svg")
       o.svg = value();
     else if (allow_output && f == "--json")
@@ -109,6 +55,10 @@ FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::st
     else
       throw FlightUsageError("unknown option '" + f + "'");
   }
+  s.game = flags.game;
+  GameConfig& g = s.game;
+  o.scripts = flags.scripts;
+  o.capture_given = flags.capture_given;
   if (!o.capture_given) g.capture = 1.5 * g.cell;  // the 3x3 block, as in the game
   try {
     validate(g);
@@ -122,17 +72,7 @@ FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::st
   if (s.max_steps < 1 || s.max_steps > 100000)
     throw FlightUsageError("--max-steps must be in 1..100000");
   if (o.scripts.policy_file.empty()) o.scripts.policy_file = lua_dir + "/greedy.lua";
-  if (!params_file.empty()) o.scripts.overrides = read_param_file(params_file);
-  for (const std::string& set : sets) {
-    const auto eq = set.find('=');
-    if (eq == std::string::npos || eq == 0)
-      throw FlightUsageError("--set expects NAME=VALUE, got '" + set + "'");
-    const std::string name = set.substr(0, eq), text = set.substr(eq + 1);
-    if (text == "true" || text == "false")
-      o.scripts.overrides[name] = text == "true";
-    else
-      o.scripts.overrides[name] = number("--set " + name, text);
-  }
+  o.scripts.overrides = parameter_overrides(flags.params_file, flags.sets);
   return o;
 }
 

@@ -1,4 +1,5 @@
 // Lua policies as Deciders: one sandboxed state per worker, reloaded with theta on configure.
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -85,6 +86,44 @@ fs::Params read_param_file(const std::string& path) {
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }
+}
+
+void write_param_file(const std::string& path, const SearchResult& result,
+                      const SearchSettings& settings, const GameConfig& game, int ranks,
+                      int threads, const std::string& command) {
+  const nlohmann::json file = {
+      {"policy", "boltzmann.lua"},
+      {"params", result.theta},
+      {"value", result.value},
+      {"evals", result.evals},
+      {"algorithm", result.algorithm},
+      {"seed", settings.seed},
+      {"samples", settings.samples},
+      {"horizon", settings.horizon},
+      {"game",
+       {{"grid", game.grid},
+        {"cell", game.cell},
+        {"pursuers", game.pursuers},
+        {"view", game.view},
+        {"capture", game.capture},
+        {"evader_stay", game.evader_stay},
+        {"p_miss", game.p_miss},
+        {"p_false", game.p_false}}},
+      {"heldout",
+       {{"mean", result.heldout.mean()},
+        {"std", result.heldout.std()},
+        {"runs", result.heldout.runs}}},
+      {"ranks", ranks},
+      {"threads", threads},
+      {"seconds", result.seconds},
+      {"command", command},
+  };
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!(f << file.dump(2) << "\n")) throw std::ios_base::failure("cannot write " + tmp);
+  }
+  std::filesystem::rename(tmp, path);
 }
 
 }  // namespace fms::peg

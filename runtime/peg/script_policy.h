@@ -26,5 +26,10 @@ std::vector<double> script_prior(const ScriptSetup& setup, int n);
 // A parameter file: a JSON object of numbers, booleans and strings, or an object whose
 // "params" member is one (the files `fms peg search --out` writes). Throws on bad input.
 script::Params read_param_file(const std::string& path);
+// The file `fms peg search --out` writes, atomically (a temporary beside it, then renamed): the
+// params found and their value, the search's settings and game, and the command that found them.
+void write_param_file(const std::string& path, const SearchResult& result,
+                      const SearchSettings& settings, const GameConfig& game, int ranks,
+                      int threads, const std::string& command);
 
 }  // namespace fms::peg

@@ -1,0 +1,43 @@
+// The game's command-line flags, parsed alike by `fms peg eval|search|table1`, `fms peg fly`
+// and the console's `peg start` (docs/peg.md lists them).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "peg/game.h"
+#include "peg/script_policy.h"
+
+namespace fms::peg {
+
+// A malformed flag (unknown, missing or non-numeric value, out of range): a usage error.
+struct FlagError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+// FLAG's value as a finite number, an integer (|v| <= 1e9) or a seed (an integer >= 0); a
+// FlagError names FLAG and what it got.
+double flag_number(const std::string& flag, const std::string& text);
+int flag_integer(const std::string& flag, const std::string& text);
+std::uint64_t flag_seed(const std::string& flag, const std::string& text);
+
+// What the game flags set: the rules of the game and the scripts that play it.
+struct GameFlags {
+  GameConfig game;
+  ScriptSetup scripts;  // policy, reward and prior files (the overrides: parameter_overrides)
+  std::string params_file;
+  std::vector<std::string> sets;  // --set NAME=VALUE, in the order given
+  bool capture_given = false;
+};
+// When args[i] is a game flag (--grid --cell --pursuers --view --capture --evader-stay --p-miss
+// --p-false --policy --params --set --reward --prior), takes it and its value into `flags`,
+// leaves i at the value and returns true; otherwise changes nothing and returns false.
+bool parse_game_flag(const std::vector<std::string>& args, std::size_t& i, GameFlags& flags);
+// The parameter file (none if empty), then each NAME=VALUE over it (true, false or a number).
+script::Params parameter_overrides(const std::string& params_file,
+                                   const std::vector<std::string>& sets);
+
+}  // namespace fms::peg
