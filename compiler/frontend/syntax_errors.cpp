@@ -363,7 +363,7 @@ class VclErrorStrategy : public antlr4::DefaultErrorStrategy {
     emit(t, prev, false, std::move(message));
   }
 
-  const std::string& file_;
+  const std::string file_;  // a copy: callers pass temporaries (the ASan build caught one)
   std::vector<Diagnostic>& out_;
 };
 

@@ -18,7 +18,8 @@ namespace fms::compiler::frontend {
 // "end of line", "'FlyTo'", ...: a token as messages name it.
 std::string token_display(antlr4::Token* t);
 
-// The strategy for one chunk's parser; it appends its diagnostics to out.
+// The strategy for one chunk's parser; it appends its diagnostics to out (which must outlive
+// it; the file name is copied).
 std::shared_ptr<antlr4::ANTLRErrorStrategy> make_error_strategy(const std::string& file,
                                                                 std::vector<Diagnostic>& out);
 
