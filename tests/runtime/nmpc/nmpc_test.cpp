@@ -35,9 +35,12 @@ bool input_ok(const Input& u, const model::Params& p) {
 
 // Deadline enforcement depends on the machine's load; tests that check behaviour, not speed,
 // switch it off so that they are deterministic.
+// Results that do not depend on the machine: no solve is stopped, and none counts as a miss
+// for being slow (under the sanitizers and a loaded machine a solve takes over 40 ms).
 NmpcConfig test_config() {
   NmpcConfig c;
   c.enforce_deadline = false;
+  c.deadline_ms = 1e6;
   return c;
 }
 
