@@ -48,6 +48,10 @@ bool parse_link_option(const std::vector<std::string>& args, std::size_t& i, uns
 // Connects to `fms serve` at the host and port of `args` with the key in its key file (as the
 // link checks it). Throws std::runtime_error saying why it could not.
 std::unique_ptr<Backend> connect(const LinkArgs& args, bool command);
+// How long a console over the link waits for the reply to request `op`, in wall seconds: a wait
+// (`wait`, `peg wait`) lasts as long as the mission or game it waits for, and the server bounds
+// it in the host's time; any other request is answered at once or fails after 60 s.
+double reply_timeout_s(const std::string& op);
 
 struct CommandInfo {
   const char* name;

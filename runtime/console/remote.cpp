@@ -23,9 +23,7 @@ class RemoteBackend : public Backend {
 
   nlohmann::json call(const nlohmann::json& request) override {
     try {
-      // A wait may last as long as a mission; its reply comes when the vehicle is done.
-      const bool waits = request.value("op", std::string()) == "wait";
-      return client_->call(request, waits ? 24 * 3600.0 : 60.0);
+      return client_->call(request, reply_timeout_s(request.value("op", std::string())));
     } catch (const link::LinkError& e) {
       return {{"ok", false}, {"error", e.what()}};
     }
@@ -48,6 +46,10 @@ class RemoteBackend : public Backend {
 };
 
 }  // namespace
+
+double reply_timeout_s(const std::string& op) {
+  return op == "wait" || op == "peg_wait" ? 24 * 3600.0 : 60.0;
+}
 
 std::unique_ptr<Backend> connect(const LinkArgs& args, bool command) {
   if (args.host.empty() || !args.port) throw std::runtime_error("no server given (HOST:PORT)");

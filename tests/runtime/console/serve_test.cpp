@@ -9,6 +9,7 @@
 #include <mutex>
 #include <thread>
 
+#include "console/console.h"
 #include "console/service.h"
 #include "host/host.h"
 #include "link/client.h"
@@ -69,6 +70,15 @@ json load(const std::string& vcl) {
 }
 
 }  // namespace
+
+// A console over the link waits for a game or a mission as long as it lasts: under load a
+// 5x5 game at 20x took over a minute of wall time, and `peg wait` used to give up at 60 s.
+TEST(ConsoleRemote, WaitsLastAsLongAsWhatTheyWaitFor) {
+  EXPECT_GE(fms::console::reply_timeout_s("wait"), 3600.0);
+  EXPECT_GE(fms::console::reply_timeout_s("peg_wait"), 3600.0);
+  EXPECT_EQ(fms::console::reply_timeout_s("status"), 60.0);
+  EXPECT_EQ(fms::console::reply_timeout_s("peg_status"), 60.0);
+}
 
 TEST(ConsoleServe, FiftyTelemetryConsolesWhileAMissionFlies) {
   Served w(30);
