@@ -222,11 +222,13 @@ void Server::accept_all(double t) {
       ++stats_.accepted;
     }
     if (connections_.size() >= opt_.max_connections) {
-      ::close(fd);
       log("server: turned away " + who + ": " + std::to_string(opt_.max_connections) +
           " connections open");
-      std::lock_guard lock(stats_mutex_);
-      ++stats_.turned_away;
+      {
+        std::lock_guard lock(stats_mutex_);
+        ++stats_.turned_away;
+      }
+      ::close(fd);
       continue;
     }
     set_nonblocking(fd);
@@ -480,12 +482,14 @@ void Server::write_to(Connection& c) {
   c.out_pos = 0;
 }
 
+// The reason is logged (and counted, by the callers) before the peer can see the close, so
+// whoever sees a connection closed finds why.
 void Server::close(Connection& c, const std::string& why) {
   if (c.dead) return;
   c.dead = true;
-  ::close(c.fd);
   if (!why.empty()) log("server: " + c.name() + " closed: " + why);
   if (commander_ == &c) lose_commander(c.name() + ": " + (why.empty() ? "closed" : why), now());
+  ::close(c.fd);
 }
 
 void Server::lose_commander(const std::string& why, double t) {
@@ -513,9 +517,11 @@ void Server::check_timers(double t) {
   for (auto& c : connections_) {
     if (c->dead || c->closing) continue;
     if (!c->authenticated && t - c->opened_at > opt_.auth_timeout_s) {
+      {
+        std::lock_guard lock(stats_mutex_);
+        ++stats_.closed_idle;
+      }
       close(*c, "did not authenticate within " + seconds(opt_.auth_timeout_s));
-      std::lock_guard lock(stats_mutex_);
-      ++stats_.closed_idle;
     }
   }
   if (commander_ && t - commander_->last_frame_at > opt_.command_silence_s) {
