@@ -16,6 +16,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "support/tool_run.h"
+
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
 #include "profile/vehicle_profile.h"
@@ -27,40 +29,15 @@ namespace fs = std::filesystem;
 const std::string kFms = std::string(FMS_BINARY_DIR) + "/runtime/fms/fms";
 const std::string kSource = FMS_SOURCE_DIR;
 
-struct ToolRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using fms::testing::slurp;
+using fms::testing::ToolRun;
 
 std::string temp_path(const std::string& name) {
-  // Unique per test and process: ctest runs tests of several build trees side by side.
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  std::string test = std::string(info->test_suite_name()) + "_" + info->name();
-  for (char& c : test) {
-    if (c == '/') c = '_';
-  }
-  return (fs::temp_directory_path() /
-          ("fms_e2e_" + std::to_string(getpid()) + "_" + test + "_" + name))
-      .string();
+  return fms::testing::temp_path("fms_e2e", name);
 }
 
 ToolRun fms(const std::string& args) {
-  const std::string err = temp_path("stderr.txt");
-  ToolRun r;
-  FILE* p = popen((kFms + " " + args + " 2>" + err).c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int raw = pclose(p);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.err = slurp(err);
-  return r;
+  return fms::testing::run_tool(kFms + " " + args, "fms_e2e");
 }
 
 // Where each mission must end: on the ground at (x, y), within tol metres. The circuit, the

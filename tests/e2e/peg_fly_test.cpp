@@ -7,11 +7,12 @@
 #include <iterator>
 #include <string>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+
+#include "support/tool_run.h"
 
 namespace {
 
@@ -19,36 +20,15 @@ namespace fs = std::filesystem;
 
 const std::string kFms = std::string(FMS_BINARY_DIR) + "/runtime/fms/fms";
 
-struct ToolRun {
-  int status = -1;
-  std::string out, err;
-};
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using fms::testing::slurp;
+using fms::testing::ToolRun;
 
 std::string temp_path(const std::string& name) {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return (fs::temp_directory_path() /
-          ("fms_pegfly_" + std::to_string(getpid()) + "_" + info->name() + "_" + name))
-      .string();
+  return fms::testing::temp_path("fms_pegfly", name);
 }
 
 ToolRun fms(const std::string& args) {
-  const std::string err = temp_path("stderr.txt");
-  ToolRun r;
-  FILE* p = popen((kFms + " " + args + " 2>" + err).c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int raw = pclose(p);
-  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-  r.err = slurp(err);
-  fs::remove(err);
-  return r;
+  return fms::testing::run_tool(kFms + " " + args, "fms_pegfly");
 }
 
 TEST(PegFly, FliesASmallGameWithTheNmpcAndDrawsIt) {
