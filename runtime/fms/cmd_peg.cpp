@@ -108,8 +108,13 @@ Options parse(const std::vector<std::string>& args) {
 
 nlohmann::json stats_json(const peg::Totals& t) {
   const double half = t.runs > 1 ? 1.96 * t.std() / std::sqrt(static_cast<double>(t.runs)) : 0.0;
-  return {{"mean", t.mean()}, {"std", t.std()}, {"ci95", {t.mean() - half, t.mean() + half}},
-          {"max", t.max},     {"runs", t.runs}, {"capped", t.runs - t.captured}};
+  return {{"mean", t.mean()},
+          {"std", t.std()},
+          {"ci95", {t.mean() - half, t.mean() + half}},
+          {"max", t.max},
+          {"runs", t.runs},
+          {"capped", t.runs - t.captured},
+          {"first_sight", t.mean_first_sight()}};
 }
 
 peg::Totals evaluate(const Options& o, const peg::GameConfig& game, const peg::ScriptSetup& s,
@@ -128,11 +133,12 @@ int run_eval(const Options& o) {
   } else {
     std::printf(
         "%s on %dx%d, %lld runs (seed %llu): capture time mean %.2f std %.2f, 95%% CI "
-        "[%.2f, %.2f], max %lld, %lld reached the cap of %d steps\n",
+        "[%.2f, %.2f], max %lld, %lld reached the cap of %d steps; the evader first in view "
+        "at step %.2f on average\n",
         s.policy_file.c_str(), o.flags.game.grid, o.flags.game.grid, static_cast<long long>(t.runs),
         static_cast<unsigned long long>(o.seed), t.mean(), t.std(), j["ci95"][0].get<double>(),
         j["ci95"][1].get<double>(), static_cast<long long>(t.max),
-        static_cast<long long>(t.runs - t.captured), o.max_steps);
+        static_cast<long long>(t.runs - t.captured), o.max_steps, t.mean_first_sight());
   }
   return kExitOk;
 }

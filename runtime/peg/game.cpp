@@ -501,8 +501,10 @@ Outcome Game::run(Decider& decider, const ScenarioStream& stream, int cap, Trace
       trace->pursuers.push_back(pursuers_);
       trace->evader.push_back(evader);
     }
-    for (const Cell p : pursuers_)
+    for (const Cell p : pursuers_) {
+      if (out.first_sight == 0 && in_view(config_, p, evader)) out.first_sight = t;
       if (in_capture(config_, p, evader)) out.captured = true;
+    }
     if (out.captured) {
       out.steps = t;
       break;
@@ -529,16 +531,19 @@ Outcome Game::run(Decider& decider, const ScenarioStream& stream, int cap, Trace
     map_.update(pursuers_, detected_);
     out.steps = t;
   }
+  if (out.first_sight == 0) out.first_sight = out.steps;
   if (trace) trace->final_map.assign(map_.posterior().begin(), map_.posterior().end());
   return out;
 }
 
-void Totals::add(std::int64_t steps, bool was_captured) {
+void Totals::add(const Outcome& o) {
+  const std::int64_t steps = o.steps;
   ++runs;
-  captured += was_captured ? 1 : 0;
+  captured += o.captured ? 1 : 0;
   sum += steps;
   sum_sq += steps * steps;
   max = std::max(max, steps);
+  first_sight_sum += o.first_sight;
 }
 
 void Totals::merge(const Totals& o) {
@@ -547,10 +552,15 @@ void Totals::merge(const Totals& o) {
   sum += o.sum;
   sum_sq += o.sum_sq;
   max = std::max(max, o.max);
+  first_sight_sum += o.first_sight_sum;
 }
 
 double Totals::mean() const {
   return runs > 0 ? static_cast<double>(sum) / static_cast<double>(runs) : 0.0;
+}
+
+double Totals::mean_first_sight() const {
+  return runs > 0 ? static_cast<double>(first_sight_sum) / static_cast<double>(runs) : 0.0;
 }
 
 double Totals::std() const {

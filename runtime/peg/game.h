@@ -127,6 +127,9 @@ class Decider {
 struct Outcome {
   int steps = 0;  // capture step, or the cap when not captured
   bool captured = false;
+  // The first step after whose moves the evader was in a pursuer's visibility region (the search
+  // ends there and the chase begins), or `steps` if it never was.
+  int first_sight = 0;
 };
 struct Trace {
   std::vector<std::vector<Cell>> pursuers;  // per step 0..steps
@@ -153,10 +156,11 @@ class Game {
 
 // Integer totals of many runs, so that sums over threads and ranks are exact.
 struct Totals {
-  std::int64_t runs = 0, captured = 0, sum = 0, sum_sq = 0, max = 0;
-  void add(std::int64_t steps, bool was_captured);
+  std::int64_t runs = 0, captured = 0, sum = 0, sum_sq = 0, max = 0, first_sight_sum = 0;
+  void add(const Outcome& outcome);
   void merge(const Totals& other);
   double mean() const;
+  double mean_first_sight() const;
   double std() const;  // sample standard deviation
 };
 

@@ -117,7 +117,7 @@ Totals Evaluator::run(const ParamSet& theta, std::uint64_t seed, std::int64_t fi
         const std::int64_t scenario = first + rank + j * ranks;
         const Outcome o =
             w.game.run(*w.decider, ScenarioStream(seed, static_cast<std::uint64_t>(scenario)), cap);
-        w.totals.add(o.steps, o.captured);
+        w.totals.add(o);
       }
     } catch (...) {
       w.error = std::current_exception();
@@ -142,12 +142,13 @@ Totals Evaluator::run(const ParamSet& theta, std::uint64_t seed, std::int64_t fi
   }
   if (cluster) {
     // The failure flag travels with the sums, so every rank stops together.
-    std::int64_t sums[5] = {total.runs, total.captured, total.sum, total.sum_sq, failed};
-    cluster->sum(sums, 5);
+    std::int64_t sums[6] = {total.runs,   total.captured,        total.sum,
+                            total.sum_sq, total.first_sight_sum, failed};
+    cluster->sum(sums, 6);
     std::int64_t mx = total.max;
     cluster->max(&mx, 1);
-    total = Totals{sums[0], sums[1], sums[2], sums[3], mx};
-    failed = sums[4];
+    total = Totals{sums[0], sums[1], sums[2], sums[3], mx, sums[4]};
+    failed = sums[5];
   }
   for (auto& w : workers_)
     if (w->error) std::rethrow_exception(w->error);

@@ -5,7 +5,7 @@ fail() { echo "FAIL: $*"; exit 1; }
 dir="${TMPDIR:-/tmp}/fms_peg_cli_$$"; mkdir -p "$dir"; trap 'rm -rf "$dir"' EXIT
 "$fms" peg --help | grep -q "fms peg eval" || fail "help"
 out=$("$fms" peg eval --grid 6 --policy "$src/lua/greedy.lua" --runs 8 --json) || fail "eval exit $?"
-for k in mean std ci95 max runs capped; do echo "$out" | grep -q "\"$k\"" || fail "eval key $k: $out"; done
+for k in mean std ci95 max runs capped first_sight; do echo "$out" | grep -q "\"$k\"" || fail "eval key $k: $out"; done
 "$fms" peg eval --grid 6 --policy "$src/lua/global_max.lua" --runs 4 > /dev/null || fail "global_max"
 "$fms" peg eval --grid 6 --policy "$src/lua/boltzmann.lua" --set beta=5 --runs 4 --reward "$src/lua/reward_protect_area.lua" > /dev/null || fail "reward"
 "$fms" peg eval --grid 10 --policy "$src/lua/greedy.lua" --runs 4 --prior "$src/lua/prior_last_seen.lua" > /dev/null || fail "prior"

@@ -86,6 +86,42 @@ TEST(Game, NoViewNoCapture) {
   }
 }
 
+// The first sight is read off the trace: the first step t >= 1 whose positions put the evader in
+// the pursuer's 3x3 view (the start is not a reading), or the run's length if none did.
+TEST(Game, FirstSightIsTheFirstStepWithTheEvaderInView) {
+  GameConfig c;
+  c.grid = 8;
+  c.view = 1;
+  c.capture = 0.0;  // the pursuer's own cell: sightings without capture happen
+  c.pursuers = 1;
+  Game g(c);
+  Fixed stay(Action::kStay);
+  int seen_before_capture = 0, never_seen = 0;
+  Totals totals;
+  for (std::uint64_t s = 0; s < 40; ++s) {
+    Trace t;
+    const Outcome o = g.run(stay, ScenarioStream(5, s), 30, &t);
+    int expected = o.steps;
+    for (std::size_t k = 1; k < t.evader.size(); ++k)
+      if (chebyshev(t.pursuers[k][0], t.evader[k]) <= 1) {
+        expected = static_cast<int>(k);
+        break;
+      }
+    EXPECT_EQ(o.first_sight, expected) << "scenario " << s;
+    EXPECT_LE(o.first_sight, o.steps);
+    seen_before_capture += o.first_sight < o.steps;
+    never_seen +=
+        expected == o.steps && !o.captured && chebyshev(t.pursuers.back()[0], t.evader.back()) > 1;
+    totals.add(o);
+  }
+  EXPECT_GT(seen_before_capture, 0);
+  EXPECT_GT(never_seen, 0);  // both branches of the rule were played
+  std::int64_t sum = 0;
+  for (std::uint64_t s = 0; s < 40; ++s) sum += g.run(stay, ScenarioStream(5, s), 30).first_sight;
+  EXPECT_EQ(totals.first_sight_sum, sum);
+  EXPECT_DOUBLE_EQ(totals.mean_first_sight(), static_cast<double>(sum) / 40.0);
+}
+
 TEST(Game, AnActionLeavingTheGridIsRejected) {
   GameConfig c;
   c.grid = 3;

@@ -19,7 +19,7 @@ DeciderFactory boltzmann() {
 
 bool same(const Totals& a, const Totals& b) {
   return a.runs == b.runs && a.captured == b.captured && a.sum == b.sum && a.sum_sq == b.sum_sq &&
-         a.max == b.max;
+         a.max == b.max && a.first_sight_sum == b.first_sight_sum;
 }
 
 TEST(Evaluator, SameSeedSameTotalsAndThreadsDoNotMatter) {
