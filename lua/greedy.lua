@@ -7,7 +7,7 @@
 local P = {
   name = "greedy",
   params = {
-    beta = 10.0,       -- Boltzmann inverse temperature; large values approach argmax
+    beta = 15.0,       -- Boltzmann inverse temperature; large values approach argmax
     use_reward = true, -- weight the map by the operator's reward weights
   },
 }

@@ -33,7 +33,7 @@ const char* kUsage =
     "       fms peg fly [--grid N] [--cell M] [--policy FILE] [--params FILE] [--seed S]\n"
     "                    [--svg OUT] [--json] [--max-steps K] [flight flags] (fms peg fly --help)\n"
     "  game flags: --cell M (1) --pursuers K (2) --view CELLS (4) --capture M (1.5)\n"
-    "              --evader-stay P (0.2) --p-miss Q (0.2) --p-false P (0.05)\n"
+    "              --evader-stay P (0.2) --p-miss Q (0.2) --p-false P (0.1)\n"
     "              --reward FILE --prior FILE (Lua reward and prior scripts)\n"
     "  search plays lua/boltzmann.lua (eq. 6-7) on M scenarios of seed S; under mpirun the\n"
     "  scenarios are split over the ranks. exit 0 ok, 1 input rejected, 2 usage or I/O\n";

@@ -15,7 +15,7 @@ const char* const kFlightFlagsHelp =
     "  --prior FILE  --seed S (1)  --max-steps K (40)  --speed MPS (cruise)\n"
     "  --step-period S (0: decide when both pursuers have arrived)  --max-leg S (60)\n"
     "  --pursuers K (2)  --view CELLS (4)  --capture M (1.5 cells)  --evader-stay P (0.2)\n"
-    "  --p-miss Q (0.2)  --p-false P (0.05)\n";
+    "  --p-miss Q (0.2)  --p-false P (0.1)\n";
 
 FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
                              bool allow_output) {

@@ -24,7 +24,7 @@ struct GameConfig {
   double capture = 1.5;      // capture distance, metres (1.5 with 1 m cells: the 3x3 block)
   double evader_stay = 0.2;  // probability that the evader stays; else a uniform 8-neighbour
   double p_miss = 0.2;       // false-negative rate q of a visible cell holding the evader
-  double p_false = 0.05;     // false-positive rate p of a visible empty cell
+  double p_false = 0.1;      // false-positive rate p of a visible empty cell
 };
 // Throws std::invalid_argument naming the flag ("--p-miss must be in [0, 1)").
 void validate(const GameConfig& config);
