@@ -685,9 +685,11 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
   std::string spawned;
   std::vector<std::size_t> vehicles;
   std::string own_policies;
+  std::string other_game;
   try {
     fa = peg::parse_flight_args(args, opt_.lua_dir.empty() ? FMS_LUA_DIR : opt_.lua_dir, false);
     const peg::GameConfig& g = fa.settings.game;
+    if (!fa.params_file.empty()) other_game = peg::param_file_game_differences(fa.params_file, g);
     const std::vector<double> prior = peg::script_prior(fa.scripts, g.grid);
     const peg::DeciderFactory factory = peg::script_factory(fa.scripts);
     const auto k = static_cast<std::size_t>(g.pursuers);
@@ -748,6 +750,9 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
     text += (p ? ", " : " ") + host_.name(vehicles[p]);
   if (!spawned.empty()) text += " (spawned " + spawned + ")";
   text += own_policies;
+  if (!other_game.empty())
+    text += "; warning: " + std::filesystem::path(fa.params_file).filename().string() +
+            " was searched on another game: " + other_game;
   {
     std::lock_guard lock(peg_mutex_);
     peg_ = std::move(game);

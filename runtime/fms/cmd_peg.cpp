@@ -117,6 +117,15 @@ nlohmann::json stats_json(const peg::Totals& t) {
           {"first_sight", t.mean_first_sight()}};
 }
 
+// A parameter file searched on another game still plays, but the operator should know.
+void warn_if_searched_on_another_game(const std::string& params_file, const peg::GameConfig& game) {
+  if (params_file.empty()) return;
+  const std::string differences = peg::param_file_game_differences(params_file, game);
+  if (!differences.empty())
+    std::fprintf(stderr, "fms peg: warning: %s was searched on another game: %s\n",
+                 params_file.c_str(), differences.c_str());
+}
+
 peg::Totals evaluate(const Options& o, const peg::GameConfig& game, const peg::ScriptSetup& s,
                      const peg::ParamSet& theta = {}) {
   peg::Evaluator ev(game, peg::script_factory(s), o.threads, peg::script_prior(s, game.grid));
@@ -126,6 +135,7 @@ peg::Totals evaluate(const Options& o, const peg::GameConfig& game, const peg::S
 int run_eval(const Options& o) {
   peg::ScriptSetup s = o.flags.scripts;
   s.overrides = peg::parameter_overrides(o.flags.params_file, o.flags.sets);
+  warn_if_searched_on_another_game(o.flags.params_file, o.flags.game);
   const peg::Totals t = evaluate(o, o.flags.game, s);
   const nlohmann::json j = stats_json(t);
   if (o.json) {
@@ -157,9 +167,11 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
   st.seed = o.seed;
   st.T = o.T;
   st.heldout_cap = o.max_steps;
-  if (!o.start_file.empty())
+  if (!o.start_file.empty()) {
     for (const auto& [k, v] : peg::read_param_file(o.start_file))
       if (const double* d = std::get_if<double>(&v)) st.start[k] = *d;
+    if (cluster.rank() == 0) warn_if_searched_on_another_game(o.start_file, game);
+  }
   if (cluster.rank() == 0)
     st.progress = [&](int evals, double best, double elapsed) {
       const double left = elapsed / evals * (o.max_evals - evals);
@@ -224,6 +236,7 @@ int run_table1(Options o) {
     peg::ScriptSetup ps = o.flags.scripts;
     ps.policy_file = o.lua_dir + "/boltzmann.lua";
     ps.overrides = peg::read_param_file(params);
+    if (cluster.rank() == 0) warn_if_searched_on_another_game(params, game);
     const peg::Totals s = evaluate(o, game, ps);
     rows.push_back(
         {{"grid", p.grid},
@@ -275,6 +288,7 @@ int run_fly(const std::vector<std::string>& args) {
     return kExitUsage;
   }
   const peg::GameConfig& game = a.settings.game;
+  warn_if_searched_on_another_game(a.params_file, game);
   const std::vector<double> prior = peg::script_prior(a.scripts, game.grid);
   const peg::DeciderFactory factory = peg::script_factory(a.scripts);
   // The pursuers stand on their start cells as `fms peg eval` draws them for this seed (two

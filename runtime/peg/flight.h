@@ -49,7 +49,8 @@ using FlightUsageError = FlagError;
 // A command line of game flags, shared by `fms peg fly` and the console's `peg start`.
 struct FlightArgs {
   FlightSettings settings;
-  ScriptSetup scripts;  // policy (default lua_dir/greedy.lua), params, reward, prior
+  ScriptSetup scripts;      // policy (default lua_dir/greedy.lua), params, reward, prior
+  std::string params_file;  // --params FILE, already read into scripts.overrides
   bool capture_given = false;
   std::string svg;  // --svg OUT (the CLI only)
   bool json = false;

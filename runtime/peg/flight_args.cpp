@@ -73,6 +73,7 @@ FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::st
     throw FlightUsageError("--max-steps must be in 1..100000");
   if (o.scripts.policy_file.empty()) o.scripts.policy_file = lua_dir + "/greedy.lua";
   o.scripts.overrides = parameter_overrides(flags.params_file, flags.sets);
+  o.params_file = flags.params_file;
   return o;
 }
 

@@ -1,4 +1,7 @@
 // Lua policies as Deciders: one sandboxed state per worker, reloaded with theta on configure.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -69,23 +72,68 @@ std::vector<double> script_prior(const ScriptSetup& setup, int n) {
   return prior->apply(uniform, n, n);
 }
 
-fs::Params read_param_file(const std::string& path) {
+namespace {
+
+nlohmann::json read_json_file(const std::string& path, std::string& text) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  nlohmann::json j;
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  text = buffer.str();
   try {
-    j = nlohmann::json::parse(text.str());
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }
+}
+
+std::string shortest(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+fs::Params read_param_file(const std::string& path) {
+  std::string text;
+  const nlohmann::json j = read_json_file(path, text);
   try {
     if (j.is_object() && j.contains("params")) return fs::parse_params_json(j["params"].dump());
-    return fs::parse_params_json(text.str());
+    return fs::parse_params_json(text);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }
+}
+
+std::string param_file_game_differences(const std::string& path, const GameConfig& game) {
+  std::string text;
+  const nlohmann::json j = read_json_file(path, text);
+  if (!j.is_object() || !j.contains("game") || !j["game"].is_object()) return "";
+  const nlohmann::json& g = j["game"];
+  const auto recorded = [&](const char* key, double& value) {
+    const auto it = g.find(key);
+    if (it == g.end() || !it->is_number()) return false;
+    value = it->get<double>();
+    return true;
+  };
+  std::string out;
+  const auto compare = [&](const std::string& what, double there, double here, const char* unit) {
+    if (std::abs(there - here) <= 1e-12 * std::max(1.0, std::abs(here))) return;
+    out += (out.empty() ? "" : ", ") + what + " " + shortest(there) + unit + " (here " +
+           shortest(here) + unit + ")";
+  };
+  double v = 0.0;
+  if (recorded("grid", v)) compare("--grid", v, game.grid, "");
+  if (recorded("pursuers", v)) compare("--pursuers", v, game.pursuers, "");
+  if (recorded("view", v)) compare("--view", v, game.view, "");
+  double capture = 0.0, cell = 0.0;
+  if (recorded("capture", capture) && recorded("cell", cell) && cell > 0.0 && game.cell > 0.0)
+    compare("capture", capture / cell, game.capture / game.cell, " cells");
+  if (recorded("evader_stay", v)) compare("--evader-stay", v, game.evader_stay, "");
+  if (recorded("p_miss", v)) compare("--p-miss", v, game.p_miss, "");
+  if (recorded("p_false", v)) compare("--p-false", v, game.p_false, "");
+  return out;
 }
 
 void write_param_file(const std::string& path, const SearchResult& result,

@@ -26,6 +26,11 @@ std::vector<double> script_prior(const ScriptSetup& setup, int n);
 // A parameter file: a JSON object of numbers, booleans and strings, or an object whose
 // "params" member is one (the files `fms peg search --out` writes). Throws on bad input.
 script::Params read_param_file(const std::string& path);
+// How the game a parameter file was searched on (the "game" member `fms peg search --out`
+// writes) differs from `game`, as flags: "--p-false 0.05 (here 0.1)". Capture is compared in
+// cells (the flown game scales it with the cell). Empty when they agree, or when the file
+// records no game. Throws as read_param_file does.
+std::string param_file_game_differences(const std::string& path, const GameConfig& game);
 // The file `fms peg search --out` writes, atomically (a temporary beside it, then renamed): the
 // params found and their value, the search's settings and game, and the command that found them.
 void write_param_file(const std::string& path, const SearchResult& result,

@@ -42,4 +42,14 @@ for n in 10 20; do
         --runs "$samples" --max-steps $((horizon + 1)) --threads 2 --json) || fail "$f: eval"
   echo "$out" | grep -q "\"mean\":$value," || fail "$f: value $value not reproduced: $out"
 done
+# A parameter file searched on another game still plays, with a warning naming what differs;
+# played on its own game (or from a file that records none), it says nothing.
+f="$src/lua/boltzmann_10x10.json"
+"$fms" peg eval --grid 10 --policy "$src/lua/boltzmann.lua" --params "$f" --runs 2 >/dev/null 2>"$dir/err" || fail "eval on its game"
+[ ! -s "$dir/err" ] || fail "no warning on the file's own game: $(cat "$dir/err")"
+"$fms" peg eval --grid 12 --policy "$src/lua/boltzmann.lua" --params "$f" --runs 2 --p-false 0.05 --cell 2 >/dev/null 2>"$dir/err" || fail "eval on another game"
+grep -q "warning: .*boltzmann_10x10.json was searched on another game: --grid 10 (here 12), capture 1.5 cells (here 0.75 cells), --p-false 0.1 (here 0.05)" "$dir/err" || fail "another-game warning: $(cat "$dir/err")"
+printf '{"params": {"beta": 5}, "game": "not an object"}' > "$dir/g.json"
+"$fms" peg eval --grid 12 --policy "$src/lua/boltzmann.lua" --params "$dir/g.json" --runs 1 >/dev/null 2>"$dir/err" || fail "a file with a malformed game record still plays"
+[ ! -s "$dir/err" ] || fail "no warning without a game record: $(cat "$dir/err")"
 echo ok
