@@ -17,6 +17,25 @@ namespace {
 
 namespace fs = fms::script;
 
+nlohmann::json read_json_file(const std::string& path, std::string& text) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  text = buffer.str();
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw std::invalid_argument(path + ": " + e.what());
+  }
+}
+
+std::string shortest(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 class ScriptDecider : public Decider {
  public:
   ScriptDecider(std::shared_ptr<const fs::Source> policy, fs::Params overrides,
@@ -71,29 +90,6 @@ std::vector<double> script_prior(const ScriptSetup& setup, int n) {
   const std::vector<double> uniform(cells, 1.0 / static_cast<double>(cells));
   return prior->apply(uniform, n, n);
 }
-
-namespace {
-
-nlohmann::json read_json_file(const std::string& path, std::string& text) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  text = buffer.str();
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw std::invalid_argument(path + ": " + e.what());
-  }
-}
-
-std::string shortest(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-}  // namespace
 
 fs::Params read_param_file(const std::string& path) {
   std::string text;
