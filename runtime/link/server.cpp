@@ -176,6 +176,8 @@ void Server::run() {
       if (re & (POLLIN | POLLHUP | POLLERR)) read_from(c, t);
       if (!c.dead && (re & POLLOUT)) write_to(c);
     }
+    // Peers that left in this poll make room for those arriving in it.
+    reap_closed();
     if (fds[0].revents & POLLIN) accept_all(t);
 
     send_replies();
@@ -193,13 +195,17 @@ void Server::run() {
     for (auto& c : connections_)
       if (!c->dead && c->closing && (c->queued() == 0 || t - c->closing_since > kCloseFlushS))
         close(*c, "");
-    const auto gone = std::remove_if(connections_.begin(), connections_.end(),
-                                     [](const auto& c) { return c->dead; });
-    connections_.erase(gone, connections_.end());
-    std::lock_guard lock(stats_mutex_);
-    stats_.connections = connections_.size();
-    stats_.has_commander = commander_ != nullptr;
+    reap_closed();
   }
+}
+
+void Server::reap_closed() {
+  const auto gone = std::remove_if(connections_.begin(), connections_.end(),
+                                   [](const auto& c) { return c->dead; });
+  connections_.erase(gone, connections_.end());
+  std::lock_guard lock(stats_mutex_);
+  stats_.connections = connections_.size();
+  stats_.has_commander = commander_ != nullptr;
 }
 
 void Server::accept_all(double t) {
@@ -244,6 +250,11 @@ void Server::accept_all(double t) {
       }
     }
     connections_.push_back(std::make_unique<Connection>(fd, id, who, opt_.key, t));
+    {
+      // Counted at once, as turned_away is, so the two figures agree whenever they are read.
+      std::lock_guard lock(stats_mutex_);
+      stats_.connections = connections_.size();
+    }
     Connection& c = *connections_.back();
     log("server: " + c.name() + " connected");
     send(c, FrameType::kHello,

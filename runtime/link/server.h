@@ -105,6 +105,7 @@ class Server {
   void broadcast(const nlohmann::json& telemetry);
   void write_to(Connection& c);
   void close(Connection& c, const std::string& why);
+  void reap_closed();  // drops closed connections and updates the open count in stats
   void check_timers(double now);
   void lose_commander(const std::string& why, double now);
   void log(const std::string& line);

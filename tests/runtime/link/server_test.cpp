@@ -50,6 +50,16 @@ bool eventually(const std::function<bool()>& pred, double limit_s = 10) {
 class FakeService : public fl::Service {
  public:
   void handle(const json& request, fl::Respond respond) override {
+    if (request["op"] == "hold") {
+      // Keeps the server's thread here until released, so that what peers do meanwhile reaches
+      // it in one poll.
+      held = true;
+      const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+      while (!released && std::chrono::steady_clock::now() < end)
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      respond({{"ok", true}});
+      return;
+    }
     if (request["op"] == "later") {
       // Answers from another thread, after a while, as a service waiting on the vehicles does.
       std::thread([respond, v = request.value("value", 0)] {
@@ -104,6 +114,7 @@ class FakeService : public fl::Service {
     return field;
   }
 
+  std::atomic<bool> held{false}, released{false};
   std::mutex mutex;
   int value = 0, sets = 0, lost = 0, landed = 0;
   std::string lost_why;
@@ -407,6 +418,28 @@ TEST_F(LinkServer, MoreConnectionsThanServedAreTurnedAway) {
   peers.clear();
   EXPECT_TRUE(eventually([&] { return server->stats().connections == 0; }));
   expect_alive();
+}
+
+TEST_F(LinkServer, AClientArrivingAsAnotherLeavesIsServedIfThatMakesRoom) {
+  // The server is full when one peer leaves and another arrives; both reach it in the same poll.
+  fl::ServerOptions o = fast_options(log);
+  o.max_connections = 2;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  RawPeer holder(port());
+  ASSERT_TRUE(holder.hello());
+  holder.send_bytes(holder.command_bytes(1, {{"op", "attach"}, {"role", "command"}}));
+  ASSERT_EQ((*holder.reply())["commander"], true);
+  auto leaving = std::make_unique<RawPeer>(port());
+  ASSERT_TRUE(leaving->hello());
+  holder.send_bytes(holder.command_bytes(2, {{"op", "hold"}}));
+  ASSERT_TRUE(eventually([&] { return service.held.load(); }));
+  leaving.reset();
+  RawPeer newcomer(port());
+  service.released = true;
+  EXPECT_TRUE(newcomer.hello()) << "turned away " << server->stats().turned_away;
+  EXPECT_EQ(server->stats().turned_away, 0u);
+  EXPECT_TRUE(eventually([&] { return server->stats().connections == 2; }));
 }
 
 TEST_F(LinkServer, OneCommanderAtATimeOthersTakeExplicitly) {
