@@ -1,6 +1,7 @@
 #include "flight/track_metrics.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace fms::path {
@@ -49,9 +50,29 @@ TrackMetrics track_metrics(const std::vector<TrackSample>& track,
     if (d < inf && d > m.max_cross_track_m) {
       m.max_cross_track_m = d;
       m.max_cross_track_t = s.t;
+      m.max_cross_track_at = s.position;
+      m.max_cross_track_mode = mode;
     }
   }
   return m;
+}
+
+TrackVerdict judge_track(const TrackMetrics& metrics, const std::vector<TrackWaypoint>& waypoints,
+                         const profile::VehicleProfile& profile) {
+  TrackVerdict v;
+  v.waypoint_tolerance_m = profile.pass_radius_m;
+  v.cross_track_tolerance_m = profile.cross_track_tolerance_m;
+  for (std::size_t k = 0; k < waypoints.size() && k < metrics.waypoints.size(); ++k) {
+    const double d = metrics.waypoints[k].closest_m;
+    if (!waypoints[k].judged || !std::isfinite(d)) continue;
+    if (!v.worst_waypoint || d > v.worst_miss_m) {
+      v.worst_waypoint = k;
+      v.worst_miss_m = d;
+    }
+  }
+  v.waypoint_missed = v.worst_waypoint && v.worst_miss_m > v.waypoint_tolerance_m;
+  v.off_track = metrics.max_cross_track_m > v.cross_track_tolerance_m;
+  return v;
 }
 
 }  // namespace fms::path

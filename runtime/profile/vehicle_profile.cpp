@@ -54,6 +54,7 @@ const Field kFields[] = {
     {"acceptance_radius_m", &VehicleProfile::acceptance_radius_m, 0, 1e3},
     {"stop_speed_mps", &VehicleProfile::stop_speed_mps, 0, 10},
     {"pass_radius_m", &VehicleProfile::pass_radius_m, 0, 1e3},
+    {"cross_track_tolerance_m", &VehicleProfile::cross_track_tolerance_m, 0, 1e3},
     {"default_turn_radius_m", &VehicleProfile::default_turn_radius_m, 0, 1e5},
     {"max_wind_mps", &VehicleProfile::max_wind_mps, 0, 100},
 };
@@ -160,6 +161,8 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
     }
     p.*(f->member) = v;
   }
+  if (!j.contains("cross_track_tolerance_m"))
+    p.cross_track_tolerance_m = p.pass_radius_m + kCrossTrackAllowanceM;
   if (p.cruise_speed_mps > p.max_speed_mps) return fail("cruise_speed_mps exceeds max_speed_mps");
   if (p.floor_m >= p.ceiling_m) return fail("floor_m must be below ceiling_m");
   if (p.geofence.x_min_m >= p.geofence.x_max_m || p.geofence.y_min_m >= p.geofence.y_max_m) {

@@ -35,6 +35,17 @@ struct VehicleProfile {
   double acceptance_radius_m = 0.5;  // stop-over reached within this distance ...
   double stop_speed_mps = 0.3;       // ... and below this speed
   double pass_radius_m = 3.0;        // pass-by switches to the next leg within this distance
+  // The verdict's limit on the cross-track error, the horizontal distance of the flown track
+  // from the waypoint polyline (report: a completed flight beyond it "deviated"). The planned
+  // reference stays within pass_radius_m of the polyline (a pass-by's turn passes within
+  // pass_radius_m - 0.5 m of its waypoint, nearer still to its legs), and the tracker adds its
+  // error: under 0.5 m in calm air, 0.23-0.33 m on every mission in 10 m/s with 2 m/s gusts,
+  // at most 0.68 m in a completed flight beyond the wind limit (12 + 3 m/s; docs/nmpc.md,
+  // "Flying in wind, measured"). So the default is pass_radius_m plus kCrossTrackAllowanceM,
+  // 2 m (three times the worst tracking error measured): 5 m; a profile file that sets
+  // pass_radius_m alone gets its pass radius plus 2 m. It flags a plan that is broken (a
+  // reference tens of metres off), not the tracker's ordinary error in gusts.
+  double cross_track_tolerance_m = 5.0;
   double default_turn_radius_m = 15.0;
   // Strongest wind (steady plus gusts, m/s) the vehicle is flown in: 10 m/s (about 20 kn),
   // the usual limit for a small helicopter of this class (REFERENCES.md, unverified) and the
@@ -65,11 +76,14 @@ struct ProfileResult {
   std::string error;  // "<file>: <what is wrong>"
 };
 
-// Parses a profile from JSON text; every key is optional and defaults as above. Unknown keys,
-// wrong types and inconsistent limits are errors.
+// Parses a profile from JSON text; every key is optional and defaults as above (but
+// cross_track_tolerance_m follows the file's pass_radius_m). Unknown keys, wrong types and
+// inconsistent limits are errors.
 ProfileResult parse_profile(const std::string& json_text, const std::string& file_label);
 ProfileResult load_profile(const std::string& path);
 
 inline constexpr double kGravityMps2 = 9.80665;
+// cross_track_tolerance_m when a profile file does not give it: pass_radius_m plus this.
+inline constexpr double kCrossTrackAllowanceM = 2.0;
 
 }  // namespace fms::profile

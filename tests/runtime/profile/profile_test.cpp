@@ -78,6 +78,33 @@ TEST(Profile, MalformedFilesAreRejectedWithTheReason) {
   bad(R"({"cruise_speed_mps": 9, "max_speed_mps": 8})", "cruise_speed_mps exceeds max_speed_mps");
 }
 
+// The verdict's cross-track tolerance: 5 m by default, pass_radius_m + 2 m when a file sets
+// the pass radius alone (a wider planned turn strays farther from the polyline), as given
+// otherwise, even below the pass radius (a stop-over mission flies no turns); a positive
+// number of metres.
+TEST(Profile, CrossTrackToleranceDefaultsToThePassRadiusPlusTwoMetres) {
+  EXPECT_DOUBLE_EQ(fms::profile::VehicleProfile{}.cross_track_tolerance_m, 5.0);
+  EXPECT_DOUBLE_EQ(
+      fms::profile::VehicleProfile{}.pass_radius_m + fms::profile::kCrossTrackAllowanceM, 5.0);
+  auto r = parse_profile("{}", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_DOUBLE_EQ(r.profile.cross_track_tolerance_m, 5.0);
+  r = parse_profile(R"({"pass_radius_m": 8})", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_DOUBLE_EQ(r.profile.cross_track_tolerance_m, 10.0);
+  r = parse_profile(R"({"pass_radius_m": 8, "cross_track_tolerance_m": 0.25})", "p.json");
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_DOUBLE_EQ(r.profile.cross_track_tolerance_m, 0.25);
+  EXPECT_DOUBLE_EQ(r.profile.pass_radius_m, 8.0);
+  for (const char* bad :
+       {R"({"cross_track_tolerance_m": 0})", R"({"cross_track_tolerance_m": -1})",
+        R"({"cross_track_tolerance_m": "wide"})", R"({"cross_track_tolerance_m": 5000})"}) {
+    const auto b = parse_profile(bad, "p.json");
+    EXPECT_FALSE(b.ok) << bad;
+    EXPECT_NE(b.error.find("cross_track_tolerance_m"), std::string::npos) << b.error;
+  }
+}
+
 TEST(Profile, MissingFileIsAnIoError) {
   const auto r = fms::profile::load_profile("/nonexistent/profile.json");
   EXPECT_FALSE(r.ok);
@@ -104,6 +131,7 @@ TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
   EXPECT_DOUBLE_EQ(p.acceptance_radius_m, d.acceptance_radius_m);
   EXPECT_DOUBLE_EQ(p.stop_speed_mps, d.stop_speed_mps);
   EXPECT_DOUBLE_EQ(p.pass_radius_m, d.pass_radius_m);
+  EXPECT_DOUBLE_EQ(p.cross_track_tolerance_m, d.cross_track_tolerance_m);
   EXPECT_DOUBLE_EQ(p.default_turn_radius_m, d.default_turn_radius_m);
   EXPECT_DOUBLE_EQ(p.geofence.x_min_m, d.geofence.x_min_m);
   EXPECT_DOUBLE_EQ(p.geofence.x_max_m, d.geofence.x_max_m);
@@ -116,7 +144,7 @@ TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
 }
 
 // The documented example spells out every field: each key it lists is one the loader accepts,
-// and there are as many as VehicleProfile has fields (15, the fence's 4 sides and the home's 3
+// and there are as many as VehicleProfile has fields (16, the fence's 4 sides and the home's 3
 // coordinates).
 TEST(Profile, DocumentedExampleListsEveryKey) {
   const auto text = [] {
@@ -135,7 +163,7 @@ TEST(Profile, DocumentedExampleListsEveryKey) {
     EXPECT_TRUE(r.ok) << it.key() << ": " << r.error;
     keys += it->is_object() ? it->size() : 1;
   }
-  EXPECT_EQ(keys, 22u) << "a profile field was added or removed: update "
+  EXPECT_EQ(keys, 23u) << "a profile field was added or removed: update "
                           "docs/vehicle-profile.json and DocumentedExampleIsExactlyTheDefaults";
 }
 
