@@ -3,10 +3,11 @@ add_library(vcl_compiler STATIC
   frontend.cpp frontend/keywords.cpp frontend/prescan.cpp frontend/syntax_errors.cpp
   frontend/converter.cpp compiler.cpp lower.cpp envelope.cpp gate.cpp)
 fms_warnings(vcl_compiler)
-fms_headers(vcl_compiler PART compiler PUBLIC compiler.h SKIP exchange/)
+fms_headers(vcl_compiler PART compiler PUBLIC compiler.h SKIP exchange/ loader/)
 target_link_libraries(vcl_compiler PUBLIC fms_bytecode fms_profile PRIVATE fms_path vcl_grammar Threads::Threads)
 
 add_subdirectory(exchange)
+add_subdirectory(loader)
 
 add_executable(vclc vclc.cpp)
 fms_warnings(vclc)

@@ -2,5 +2,5 @@
 # the control loop's tick timing while `fms serve`'s service flies a mission.
 add_executable(link_bench link_bench.cpp)
 fms_warnings(link_bench)
-target_link_libraries(link_bench PRIVATE fms_link fms_console fms_host)
+target_link_libraries(link_bench PRIVATE fms_link fms_console fms_host vcl_loader)
 target_compile_definitions(link_bench PRIVATE FMS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

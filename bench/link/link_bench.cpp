@@ -26,6 +26,7 @@
 #include <thread>
 #include <vector>
 
+#include "compiler/loader/loader.h"
 #include "console/service.h"
 #include "host/host.h"
 #include "link/client.h"
@@ -157,7 +158,7 @@ class TickTimer : public fms::host::Observer {
 // One flight of the mission at real time behind a server, with `clients` telemetry consoles.
 json control_loop(const std::string& mission, double fly_s, int clients, const fl::Key& key) {
   const fms::profile::VehicleProfile profile;
-  fms::host::LoadedMission m = fms::host::load_mission(mission, profile);
+  fms::loader::LoadedMission m = fms::loader::load_mission(mission, profile);
   if (!m.ok) {
     std::fprintf(
         stderr, "link_bench: %s: %s\n", mission.c_str(),
@@ -167,7 +168,7 @@ json control_loop(const std::string& mission, double fly_s, int clients, const f
   fms::host::VehicleHost host;
   fms::host::VehicleSpec spec;
   spec.name = "bench";
-  spec.start = fms::host::default_start(m.program);
+  spec.start = fms::loader::default_start(m.program);
   spec.program = std::move(m.program);
   spec.profile = profile;
   host.add_vehicle(std::move(spec));

@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "compiler/loader/loader.h"
 #include "fms/commands.h"
 #include "host/host.h"
 #include "report/report.h"
@@ -288,7 +289,7 @@ int cmd_fly(const std::vector<std::string>& args) {
   for (std::size_t i = 0; i < opt.missions.size(); ++i) {
     std::optional<Eigen::Vector2d> start;
     if (!opt.starts.empty()) start = opt.starts[i];
-    host::LoadedMission m = host::load_mission(opt.missions[i], profile, start);
+    loader::LoadedMission m = loader::load_mission(opt.missions[i], profile, start);
     for (const compiler::Diagnostic& d : m.diagnostics) {
       std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, m.source).c_str());
     }
@@ -301,7 +302,7 @@ int cmd_fly(const std::vector<std::string>& args) {
       continue;
     }
     specs[i].name = opt.missions[i];
-    specs[i].start = start ? *start : host::default_start(m.program);
+    specs[i].start = start ? *start : loader::default_start(m.program);
     specs[i].profile = profile;
     specs[i].program = std::move(m.program);
   }

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "compiler/loader/loader.h"
 #include "console/console.h"
 #include "console/service.h"
 #include "fms/commands.h"
@@ -119,7 +120,7 @@ int cmd_serve(const std::vector<std::string>& args) {
   // Every mission is checked before anything flies.
   std::vector<host::VehicleSpec> specs;
   for (const std::string& path : missions) {
-    host::LoadedMission m = host::load_mission(path, profile);
+    loader::LoadedMission m = loader::load_mission(path, profile);
     if (!m.ok) {
       for (const auto& d : m.diagnostics)
         std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, m.source).c_str());
@@ -132,7 +133,7 @@ int cmd_serve(const std::vector<std::string>& args) {
                                 [&](const auto& s) { return s.name == spec.name; });
          ++n)
       spec.name = std::filesystem::path(path).stem().string() + "-" + std::to_string(n);
-    spec.start = host::default_start(m.program);
+    spec.start = loader::default_start(m.program);
     spec.program = std::move(m.program);
     spec.profile = profile;
     specs.push_back(std::move(spec));

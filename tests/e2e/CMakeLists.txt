@@ -2,7 +2,7 @@
 fms_add_test(e2e_fly_test SOURCES fly_test.cpp LIBS vcl_compiler fms_bytecode nlohmann_json::nlohmann_json)
 add_dependencies(e2e_fly_test fms)
 # The same flights driven in-process on the vehicle host.
-fms_add_test(e2e_host_test SOURCES host_fly_test.cpp LIBS fms_report)
+fms_add_test(e2e_host_test SOURCES host_fly_test.cpp LIBS fms_report vcl_loader)
 add_dependencies(e2e_host_test fms)
 # `fms peg fly`: the pursuit-evasion game flown with the NMPC, on a small grid.
 fms_add_test(e2e_peg_fly_test SOURCES peg_fly_test.cpp LIBS nlohmann_json::nlohmann_json)

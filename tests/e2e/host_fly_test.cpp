@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "compiler/loader/loader.h"
 #include "host/host.h"
 #include "report/report.h"
 
@@ -24,12 +25,12 @@ nlohmann::json flight_only(nlohmann::json j) {
 TEST(HostFly, DemoInProcessMatchesTheBinary) {
   const std::string mission = kSource + "/missions/demo.vcl";
   const fms::profile::VehicleProfile profile;
-  fms::host::LoadedMission m = fms::host::load_mission(mission, profile);
+  fms::loader::LoadedMission m = fms::loader::load_mission(mission, profile);
   ASSERT_TRUE(m.ok) << m.error;
   fms::host::VehicleHost host;
   fms::host::VehicleSpec spec;
   spec.name = mission;
-  spec.start = fms::host::default_start(m.program);
+  spec.start = fms::loader::default_start(m.program);
   spec.program = std::move(m.program);
   host.add_vehicle(std::move(spec));
   fms::report::FlightRecorder recorder;
