@@ -41,6 +41,9 @@ struct Server::Connection {
   bool closing = false;  // flush what is queued (a refusal), then close
   bool dead = false;     // closed; removed at the end of the loop iteration
   double opened_at, last_frame_at, closing_since = 0;
+  double partial_since = -1;    // when the frame the reader holds part of began; < 0: none
+  bool drained = true;          // the last read emptied the socket (no bytes waiting unread)
+  std::uint64_t frames_in = 0;  // frames cut from the stream, whether accepted or refused
   int refusals = 0;
 
   std::size_t queued() const { return out.size() - out_pos; }
@@ -84,7 +87,7 @@ Server::Server(Service& service, ServerOptions options)
   const int one = 1;
   ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 ||
-      ::listen(listen_fd_, 128) != 0) {
+      ::listen(listen_fd_, SOMAXCONN) != 0) {
     const std::string why = errno_text();
     ::close(listen_fd_);
     throw std::runtime_error("cannot listen on " + where + ": " + why);
@@ -203,13 +206,52 @@ void Server::reap_closed() {
   const auto gone = std::remove_if(connections_.begin(), connections_.end(),
                                    [](const auto& c) { return c->dead; });
   connections_.erase(gone, connections_.end());
+  publish_counts();
+}
+
+std::size_t Server::open_count(bool authenticated) const {
+  return static_cast<std::size_t>(std::count_if(
+      connections_.begin(), connections_.end(),
+      [authenticated](const auto& c) { return !c->dead && c->authenticated == authenticated; }));
+}
+
+void Server::publish_counts() {
+  const std::size_t pending = open_count(false);
+  const std::size_t links = open_count(true);
   std::lock_guard lock(stats_mutex_);
-  stats_.connections = connections_.size();
+  stats_.connections = pending + links;
+  stats_.pending = pending;
   stats_.has_commander = commander_ != nullptr;
 }
 
+// The pending pool is full: the oldest pending connection goes (one already being closed for
+// refused frames first), so that the newcomer gets its hello. Whoever holds sockets open
+// without the key thus only ever displaces itself, and a console that answers its hello before
+// max_pending newer connections arrive is never displaced.
+void Server::drop_oldest_pending(const std::string& newcomer, double t) {
+  Connection* victim = nullptr;
+  for (auto& c : connections_) {
+    if (c->dead || c->authenticated) continue;
+    if (!victim || (c->closing && !victim->closing) ||
+        (c->closing == victim->closing && c->opened_at < victim->opened_at))
+      victim = c.get();
+  }
+  if (!victim) return;
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.pending_dropped;
+  }
+  close(*victim, "dropped unauthenticated after " + seconds(t - victim->opened_at) + ": " +
+                     std::to_string(opt_.max_pending) +
+                     " connections pending, the oldest makes room for " + newcomer);
+}
+
+// Accepts what is waiting, at most half the pending pool per loop iteration: the connections
+// already open are read between two batches, so one accepted in this batch survives the next
+// and a flood of connections never keeps the server from its links.
 void Server::accept_all(double t) {
-  for (;;) {
+  const std::size_t max_pending = std::max<std::size_t>(1, opt_.max_pending);
+  for (std::size_t batch = std::max<std::size_t>(1, max_pending / 2); batch > 0; --batch) {
     sockaddr_in peer{};
     socklen_t len = sizeof peer;
     const int fd = ::accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len,
@@ -227,9 +269,9 @@ void Server::accept_all(double t) {
       std::lock_guard lock(stats_mutex_);
       ++stats_.accepted;
     }
-    if (connections_.size() >= opt_.max_connections) {
+    if (open_count(true) >= opt_.max_connections) {
       log("server: turned away " + who + ": " + std::to_string(opt_.max_connections) +
-          " connections open");
+          " authenticated links open");
       {
         std::lock_guard lock(stats_mutex_);
         ++stats_.turned_away;
@@ -237,6 +279,7 @@ void Server::accept_all(double t) {
       ::close(fd);
       continue;
     }
+    if (open_count(false) >= max_pending) drop_oldest_pending(who, t);
     set_nonblocking(fd);
     const int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
@@ -250,25 +293,39 @@ void Server::accept_all(double t) {
       }
     }
     connections_.push_back(std::make_unique<Connection>(fd, id, who, opt_.key, t));
-    {
-      // Counted at once, as turned_away is, so the two figures agree whenever they are read.
-      std::lock_guard lock(stats_mutex_);
-      stats_.connections = connections_.size();
-    }
+    // Counted at once, as turned_away is, so the figures agree whenever they are read.
+    publish_counts();
     Connection& c = *connections_.back();
     log("server: " + c.name() + " connected");
     send(c, FrameType::kHello,
          {{"kind", "hello"}, {"server", "fms serve"}, {"protocol", kVersion}, {"link", id}});
+    write_to(c);  // the hello goes out now, not after the rest of the batch
   }
 }
 
+// Reads what has arrived, then notes when the frame left incomplete began: now if a frame was
+// completed in this read (the rest is the start of the next one), else when first seen.
 void Server::read_from(Connection& c, double t) {
+  const std::uint64_t frames_before = c.frames_in;
+  c.drained = false;
+  read_stream(c, t);
+  if (c.dead || c.closing) return;
+  if (!c.reader.mid_frame())
+    c.partial_since = -1;
+  else if (c.partial_since < 0 || c.frames_in != frames_before)
+    c.partial_since = t;
+}
+
+void Server::read_stream(Connection& c, double t) {
   std::uint8_t buf[kReadChunk];
   std::size_t budget = kReadBudget;
   while (budget > 0 && !c.dead && !c.closing) {
     const ssize_t n = ::recv(c.fd, buf, sizeof buf, 0);
     if (n < 0) {
-      if (errno == EAGAIN || errno == EWOULDBLOCK) return;
+      if (errno == EAGAIN || errno == EWOULDBLOCK) {
+        c.drained = true;
+        return;
+      }
       if (errno == EINTR) continue;
       close(c, "read failed: " + errno_text());
       return;
@@ -294,6 +351,7 @@ void Server::read_from(Connection& c, double t) {
         c.closing_since = t;
         return;
       }
+      ++c.frames_in;
       if (r.status == ParseStatus::kBadTag) {
         refuse(c, 0, r.error);
         if (c.closing) return;
@@ -313,6 +371,19 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
   }
   c.last_frame_at = t;
   if (!c.authenticated) {
+    if (open_count(true) >= opt_.max_connections) {
+      const std::string why =
+          "server full: " + std::to_string(opt_.max_connections) + " authenticated links open";
+      log("server: turned away " + c.name() + ": " + why);
+      {
+        std::lock_guard lock(stats_mutex_);
+        ++stats_.turned_away;
+      }
+      send(c, FrameType::kReply, {{"re", frame.counter}, {"ok", false}, {"error", why}});
+      c.closing = true;
+      c.closing_since = t;
+      return;
+    }
     c.authenticated = true;
     log("server: " + c.name() + " authenticated");
     std::lock_guard lock(stats_mutex_);
@@ -524,15 +595,28 @@ void Server::lose_commander(const std::string& why, double t) {
              {"land_in_s", opt_.failsafe_land_after_s}});
 }
 
+// The reasons are counted before close() logs them and closes (see close()). A frame is only
+// judged incomplete once its connection's socket has been read dry, so a server that was busy
+// does not blame a peer for bytes it had not read yet.
 void Server::check_timers(double t) {
+  const auto count = [this](std::uint64_t ServerStats::*field) {
+    std::lock_guard lock(stats_mutex_);
+    ++(stats_.*field);
+  };
   for (auto& c : connections_) {
     if (c->dead || c->closing) continue;
-    if (!c->authenticated && t - c->opened_at > opt_.auth_timeout_s) {
-      {
-        std::lock_guard lock(stats_mutex_);
-        ++stats_.closed_idle;
-      }
+    if (c->partial_since >= 0 && c->drained &&
+        t - c->partial_since > opt_.partial_frame_timeout_s) {
+      count(&ServerStats::closed_partial_frame);
+      close(*c, "a frame begun " + seconds(t - c->partial_since) + " ago is not whole (" +
+                    std::to_string(c->reader.buffered()) + " bytes of it; the limit is " +
+                    seconds(opt_.partial_frame_timeout_s) + ")");
+    } else if (!c->authenticated && t - c->opened_at > opt_.auth_timeout_s) {
+      count(&ServerStats::closed_hello_timeout);
       close(*c, "did not authenticate within " + seconds(opt_.auth_timeout_s));
+    } else if (c->authenticated && t - c->last_frame_at > opt_.idle_timeout_s) {
+      count(&ServerStats::closed_idle);
+      close(*c, "idle: no frame for more than " + seconds(opt_.idle_timeout_s));
     }
   }
   if (commander_ && t - commander_->last_frame_at > opt_.command_silence_s) {

@@ -46,15 +46,27 @@ class Service {
   virtual void set_wake(std::function<void()> wake) { (void)wake; }
 };
 
+// Admission (docs/link.md, "Admission and timeouts"): a connection is pending from accept until
+// its first accepted frame, then an authenticated link. The two are counted apart, so
+// connections without the key can never take the slots of links with it.
 struct ServerOptions {
   std::string bind = "127.0.0.1";
   std::uint16_t port = 0;  // 0: any free port; port() tells which
   Key key{};
-  double telemetry_period_s = 0.1;          // status snapshots at 10 Hz
-  double auth_timeout_s = 10;               // a connection must authenticate within this
-  double command_silence_s = 3;             // the commander is lost after this long without a frame
-  double failsafe_land_after_s = 30;        // hover this long after a lost link, then land
-  std::size_t max_connections = 128;        // more are accepted and closed at once
+  double telemetry_period_s = 0.1;    // status snapshots at 10 Hz
+  double command_silence_s = 3;       // the commander is lost after this long without a frame
+  double failsafe_land_after_s = 30;  // hover this long after a lost link, then land
+  // Pending connections: at most max_pending at once (at least 1); one more drops the oldest,
+  // so a new connection always gets its hello. Each must authenticate within auth_timeout_s.
+  std::size_t max_pending = 32;
+  double auth_timeout_s = 5;
+  // Authenticated links: at most max_connections; while that many are open, new connections
+  // are closed at once. Each is closed after idle_timeout_s without an accepted frame (the
+  // console pings every second).
+  std::size_t max_connections = 128;
+  double idle_timeout_s = 30;
+  // Every connection: a frame whose first byte has arrived must be whole within this.
+  double partial_frame_timeout_s = 10;
   std::size_t max_queued_bytes = 4u << 20;  // per connection: telemetry is skipped beyond it
   int max_refusals = 8;                     // refused frames before a connection is closed
   // Where the server's log lines go (refusals, connections, authority, failsafes).
@@ -62,18 +74,22 @@ struct ServerOptions {
 };
 
 struct ServerStats {
-  std::uint64_t accepted = 0;           // connections accepted
-  std::uint64_t turned_away = 0;        // closed at once: max_connections reached
-  std::uint64_t authenticated = 0;      // connections that sent an accepted frame
-  std::uint64_t commands = 0;           // requests handed to the service
-  std::uint64_t refused = 0;            // frames refused (any reason)
-  std::uint64_t closed_malformed = 0;   // connections closed on an unreadable stream
-  std::uint64_t closed_idle = 0;        // closed for not authenticating in time
-  std::uint64_t telemetry_frames = 0;   // telemetry frames queued, all connections together
-  std::uint64_t telemetry_skipped = 0;  // not queued to a connection that was not reading
-  std::uint64_t links_lost = 0;         // lost-link failsafes triggered
-  std::uint64_t failsafe_lands = 0;     // of which ran out of time and landed
-  std::size_t connections = 0;          // open now
+  std::uint64_t accepted = 0;              // connections accepted
+  std::uint64_t turned_away = 0;           // closed: max_connections authenticated links open
+  std::uint64_t pending_dropped = 0;       // oldest pending closed to make room (max_pending)
+  std::uint64_t authenticated = 0;         // connections that sent an accepted frame
+  std::uint64_t commands = 0;              // requests handed to the service
+  std::uint64_t refused = 0;               // frames refused (any reason)
+  std::uint64_t closed_malformed = 0;      // connections closed on an unreadable stream
+  std::uint64_t closed_hello_timeout = 0;  // pending, not authenticated within auth_timeout_s
+  std::uint64_t closed_idle = 0;           // authenticated, no frame for idle_timeout_s
+  std::uint64_t closed_partial_frame = 0;  // a frame not whole within partial_frame_timeout_s
+  std::uint64_t telemetry_frames = 0;      // telemetry frames queued, all connections together
+  std::uint64_t telemetry_skipped = 0;     // not queued to a connection that was not reading
+  std::uint64_t links_lost = 0;            // lost-link failsafes triggered
+  std::uint64_t failsafe_lands = 0;        // of which ran out of time and landed
+  std::size_t connections = 0;             // open now, pending ones included
+  std::size_t pending = 0;                 // of which not authenticated yet
   bool has_commander = false;
 };
 
@@ -98,6 +114,10 @@ class Server {
   void run();
   void accept_all(double now);
   void read_from(Connection& c, double now);
+  void read_stream(Connection& c, double now);
+  void drop_oldest_pending(const std::string& newcomer, double now);
+  std::size_t open_count(bool authenticated) const;  // open connections of one kind
+  void publish_counts();                             // the open counts into stats
   void handle_frame(Connection& c, const Frame& frame, double now);
   void refuse(Connection& c, std::uint64_t re, const std::string& why);
   void send(Connection& c, FrameType type, const nlohmann::json& payload);
@@ -105,7 +125,7 @@ class Server {
   void broadcast(const nlohmann::json& telemetry);
   void write_to(Connection& c);
   void close(Connection& c, const std::string& why);
-  void reap_closed();  // drops closed connections and updates the open count in stats
+  void reap_closed();  // drops closed connections and publishes the open counts
   void check_timers(double now);
   void lose_commander(const std::string& why, double now);
   void log(const std::string& line);

@@ -1,7 +1,9 @@
 // The link server and client on loopback, with a fake service behind the server: round trips,
 // refusals (wrong key, replays, stale counters, truncated/oversize/garbage frames), idle and
-// vanishing clients, command authority, fan-out to 50 clients, and the lost-link failsafe.
-// Every wait is bounded; the server's timeouts are shortened so the suite runs in seconds.
+// vanishing clients, admission (the pending pool, the lock-out by idle sockets, the hello,
+// idle and partial-frame timeouts), command authority, fan-out to 50 clients, and the
+// lost-link failsafe. Every wait is bounded; the server's timeouts are shortened so the suite
+// runs in seconds.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -9,8 +11,11 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <fcntl.h>
+
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -396,28 +401,271 @@ TEST_F(LinkServer, GarbageOversizeAndTruncatedFramesCostOnlyTheirConnection) {
   EXPECT_GE(server->stats().closed_malformed, 2u);
 }
 
-TEST_F(LinkServer, AnIdleClientIsClosedAndBlocksNobody) {
+TEST_F(LinkServer, AnIdleClientIsClosedAtTheHelloDeadlineAndBlocksNobody) {
+  const auto start = std::chrono::steady_clock::now();
   RawPeer idle(port());
   ASSERT_TRUE(idle.hello());
   expect_alive();  // served while the idle one sits there
   EXPECT_TRUE(idle.closed_by_server(5));
+  // Not before the deadline (auth_timeout_s, 0.5 s in these tests).
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.5);
   EXPECT_TRUE(log.has("did not authenticate within 0.5 s"));
-  EXPECT_GE(server->stats().closed_idle, 1u);
+  const fl::ServerStats st = server->stats();
+  EXPECT_EQ(st.closed_hello_timeout, 1u);
+  EXPECT_EQ(st.closed_idle, 0u);  // that counts authenticated links only
+  EXPECT_EQ(st.pending_dropped, 0u);
 }
 
-TEST_F(LinkServer, MoreConnectionsThanServedAreTurnedAway) {
-  // Idle connections must stay open for this one, however slowly the machine connects them.
+TEST_F(LinkServer, MoreAuthenticatedLinksThanServedAreTurnedAway) {
+  fl::ServerOptions o = fast_options(log);
+  o.max_connections = 2;
+  o.auth_timeout_s = 60;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  fl::Client first(client_options(port(), false));
+  // Two connections arrive while there is room for one more link: both get their hello (they
+  // are pending, not links yet); the first to authenticate gets the room, the other is told.
+  RawPeer a(port()), b(port());
+  ASSERT_TRUE(a.hello());
+  ASSERT_TRUE(b.hello());
+  a.send_bytes(a.command_bytes(1, {{"op", "attach"}, {"role", "telemetry"}}));
+  ASSERT_EQ((*a.reply())["ok"], true);
+  b.send_bytes(b.command_bytes(1, {{"op", "attach"}, {"role", "telemetry"}}));
+  auto r = b.reply();
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["ok"], false);
+  EXPECT_EQ((*r)["error"], "server full: 2 authenticated links open");
+  EXPECT_TRUE(b.closed_by_server());
+  // With the links full, a new connection is closed at once, before any hello.
+  try {
+    fl::Client third(client_options(port(), false));
+    ADD_FAILURE() << "a third link was served";
+  } catch (const fl::LinkError& e) {
+    EXPECT_NE(std::string(e.what()).find("closed the connection before its hello"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(log.has("2 authenticated links open"));
+  EXPECT_EQ(server->stats().turned_away, 2u);
+  EXPECT_EQ(server->stats().authenticated, 2u);
+  first.close(false);
+  EXPECT_TRUE(eventually([&] { return server->stats().connections == 1; }));
+  expect_alive();  // the slot is free again
+}
+
+TEST_F(LinkServer, PendingConnectionsHaveAPoolOfTheirOwnAndTheOldestMakesRoom) {
+  fl::ServerOptions o = fast_options(log);
+  o.max_pending = 8;
+  o.max_connections = 4;
+  o.auth_timeout_s = 60;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  fl::Client link(client_options(port(), false));
+  std::vector<std::unique_ptr<RawPeer>> idle;
+  for (int i = 0; i < 20; ++i) {
+    idle.push_back(std::make_unique<RawPeer>(port()));
+    ASSERT_TRUE(idle.back()->hello()) << "connection " << i << " got no hello";
+  }
+  // Each got its hello, and the 12 oldest were dropped, oldest first, to make room.
+  for (int i = 0; i < 12; ++i) EXPECT_TRUE(idle[i]->closed_by_server()) << "connection " << i;
+  fl::ServerStats st = server->stats();
+  EXPECT_EQ(st.pending_dropped, 12u);
+  EXPECT_EQ(st.pending, 8u);
+  EXPECT_EQ(st.connections, 9u);
+  EXPECT_EQ(st.turned_away, 0u);
+  EXPECT_TRUE(log.has("8 connections pending, the oldest makes room for 127.0.0.1:"));
+  // The link was not touched, and a keyed console still gets in (displacing one more).
+  EXPECT_EQ(link.call({{"op", "get"}})["ok"], true);
+  expect_alive();
+  st = server->stats();
+  EXPECT_EQ(st.pending_dropped, 13u);
+  EXPECT_TRUE(link.connected());
+}
+
+TEST_F(LinkServer, IdleUnauthenticatedSocketsDoNotLockAKeyedConsoleOut) {
+  // The lock-out of issue 26: 130 sockets that connect and say nothing, more than the 128
+  // links served, and stay for the whole test (the hello deadline is put out of reach). The
+  // pools are the defaults.
   fl::ServerOptions o = fast_options(log);
   o.auth_timeout_s = 60;
   server.reset();
   server = std::make_unique<fl::Server>(service, o);
-  std::vector<std::unique_ptr<RawPeer>> peers;
-  for (int i = 0; i < 140; ++i) peers.push_back(std::make_unique<RawPeer>(port()));
-  EXPECT_TRUE(eventually([&] { return server->stats().turned_away >= 12; }))
-      << "accepted " << server->stats().accepted << ", open " << server->stats().connections;
-  peers.clear();
-  EXPECT_TRUE(eventually([&] { return server->stats().connections == 0; }));
-  expect_alive();
+  std::vector<std::unique_ptr<RawPeer>> idle;
+  for (int i = 0; i < 130; ++i) idle.push_back(std::make_unique<RawPeer>(port()));
+  ASSERT_TRUE(eventually([&] { return server->stats().accepted >= 130; }))
+      << "accepted " << server->stats().accepted;
+  const auto start = std::chrono::steady_clock::now();
+  std::unique_ptr<fl::Client> console;
+  try {
+    console = std::make_unique<fl::Client>(client_options(port()));
+  } catch (const fl::LinkError& e) {
+    FAIL() << "the keyed console was locked out: " << e.what();
+  }
+  const double took_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(took_s, 1.0) << "hello and attach took " << took_s << " s";
+  EXPECT_TRUE(console->commander());
+  EXPECT_EQ(console->call({{"op", "get"}})["ok"], true);
+  const fl::ServerStats st = server->stats();
+  EXPECT_EQ(st.pending_dropped, 131u - 32u);  // the console displaced one as well
+  EXPECT_EQ(st.pending, 31u);                 // 32 until the console authenticated
+  EXPECT_EQ(st.turned_away, 0u);
+  console->close(true);
+}
+
+// A socket connected without blocking, or -1; the connection completes in the kernel's queue
+// of the listening socket, whether or not the server has accepted it yet.
+int connect_nonblocking(std::uint16_t port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(port);
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 && errno != EINPROGRESS) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+TEST_F(LinkServer, AKeyedConsoleGetsInWhileSocketsKeepArriving) {
+  // An attacker keeps opening sockets as fast as it can, never sending a byte, holding the
+  // newest 512 (which keeps the pending pool full and the queue of the listening socket long);
+  // the console connects in the middle of it.
+  fl::ServerOptions o = fast_options(log);
+  o.auth_timeout_s = 60;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  std::atomic<bool> stop{false};
+  std::atomic<int> opened{0};
+  std::thread attacker([&] {
+    std::deque<int> held;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!stop && opened < 50000 && std::chrono::steady_clock::now() < end) {
+      const int fd = connect_nonblocking(port());
+      if (fd < 0) {  // out of descriptors, say: make room
+        if (!held.empty()) {
+          ::close(held.front());
+          held.pop_front();
+        }
+        continue;
+      }
+      ++opened;
+      held.push_back(fd);
+      if (held.size() > 512) {
+        ::close(held.front());
+        held.pop_front();
+      }
+    }
+    for (const int fd : held) ::close(fd);
+  });
+  // The flood is on: the server has been taking connections for a while.
+  const bool flooding = eventually([&] { return server->stats().accepted >= 1000; });
+  double took_s = -1;
+  std::string locked_out;
+  if (flooding) {
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      fl::Client console(client_options(port()));
+      took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      EXPECT_TRUE(console.commander());
+    } catch (const fl::LinkError& e) {
+      locked_out = e.what();
+    }
+  }
+  stop = true;
+  attacker.join();
+  ASSERT_TRUE(flooding) << "accepted " << server->stats().accepted;
+  EXPECT_EQ(locked_out, "");
+  EXPECT_GE(took_s, 0);
+  EXPECT_LT(took_s, 1.0);
+  EXPECT_EQ(server->stats().turned_away, 0u);
+  std::printf("console in after %.3f s; %d sockets opened, %llu pending dropped\n", took_s,
+              opened.load(), static_cast<unsigned long long>(server->stats().pending_dropped));
+}
+
+TEST_F(LinkServer, AnAuthenticatedLinkThatHalfSendsAFrameIsClosed) {
+  fl::ServerOptions o = fast_options(log);
+  o.partial_frame_timeout_s = 0.3;
+  o.idle_timeout_s = 60;     // so that only the half frame can close it
+  o.command_silence_s = 60;  // nor lose it as commander before
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  RawPeer peer(port());
+  ASSERT_TRUE(peer.hello());
+  peer.send_bytes(peer.command_bytes(1, {{"op", "attach"}, {"role", "command"}}));
+  ASSERT_EQ((*peer.reply())["commander"], true);
+  auto half = peer.command_bytes(2, {{"op", "set"}, {"value", 1}});
+  half.resize(half.size() / 2);
+  const auto start = std::chrono::steady_clock::now();
+  peer.send_bytes(half);
+  EXPECT_TRUE(peer.closed_by_server(5));
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.3);
+  EXPECT_TRUE(log.has("is not whole (" + std::to_string(half.size()) +
+                      " bytes of it; the limit is 0.3 s)"));
+  const fl::ServerStats st = server->stats();
+  EXPECT_EQ(st.closed_partial_frame, 1u);
+  EXPECT_EQ(st.closed_idle, 0u);
+  EXPECT_EQ(st.connections, 0u);
+  // The commander's link is lost: the failsafe follows, as for any lost link.
+  EXPECT_TRUE(eventually([&] { return service.count(service.lost) == 1; }));
+  std::lock_guard lock(service.mutex);
+  EXPECT_NE(service.lost_why.find("is not whole"), std::string::npos) << service.lost_why;
+  EXPECT_EQ(service.sets, 0);
+}
+
+TEST_F(LinkServer, AFrameSentInPiecesWithinThePartialFrameTimeoutIsServed) {
+  fl::ServerOptions o = fast_options(log);
+  o.partial_frame_timeout_s = 5;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  RawPeer peer(port());
+  ASSERT_TRUE(peer.hello());
+  peer.send_bytes(peer.command_bytes(1, {{"op", "attach"}, {"role", "telemetry"}}));
+  ASSERT_EQ((*peer.reply())["ok"], true);
+  // Frames back to back, cut across their boundaries, each piece on its own.
+  std::vector<std::uint8_t> stream;
+  for (std::uint64_t n = 2; n <= 4; ++n) {
+    const auto f = peer.command_bytes(n, {{"op", "get"}});
+    stream.insert(stream.end(), f.begin(), f.end());
+  }
+  const std::size_t piece = stream.size() / 5 + 1;
+  for (std::size_t at = 0; at < stream.size(); at += piece) {
+    peer.send_bytes(std::vector<std::uint8_t>(
+        stream.begin() + static_cast<std::ptrdiff_t>(at),
+        stream.begin() + static_cast<std::ptrdiff_t>(std::min(stream.size(), at + piece))));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  for (int i = 0; i < 3; ++i) {
+    auto r = peer.reply();
+    ASSERT_TRUE(r) << "reply " << i;
+    EXPECT_EQ((*r)["ok"], true);
+  }
+  EXPECT_EQ(server->stats().closed_partial_frame, 0u);
+}
+
+TEST_F(LinkServer, ASilentAuthenticatedLinkIsClosedAPingingOneStays) {
+  fl::ServerOptions o = fast_options(log);
+  o.idle_timeout_s = 0.5;
+  server.reset();
+  server = std::make_unique<fl::Server>(service, o);
+  fl::Client pinging(client_options(port(), false));  // pings every 0.1 s, asks nothing
+  RawPeer silent(port());
+  ASSERT_TRUE(silent.hello());
+  silent.send_bytes(silent.command_bytes(1, {{"op", "attach"}, {"role", "telemetry"}}));
+  ASSERT_EQ((*silent.reply())["ok"], true);
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_TRUE(silent.closed_by_server(5));
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 0.5);
+  EXPECT_TRUE(log.has("idle: no frame for more than 0.5 s"));
+  // The console has been there longer than the silent one, saying nothing but its pings.
+  EXPECT_TRUE(pinging.connected());
+  EXPECT_EQ(pinging.call({{"op", "get"}})["ok"], true);
+  const fl::ServerStats st = server->stats();
+  EXPECT_EQ(st.closed_idle, 1u);
+  EXPECT_EQ(st.closed_hello_timeout, 0u);
+  EXPECT_EQ(st.connections, 1u);
 }
 
 TEST_F(LinkServer, AClientArrivingAsAnotherLeavesIsServedIfThatMakesRoom) {
@@ -432,6 +680,8 @@ TEST_F(LinkServer, AClientArrivingAsAnotherLeavesIsServedIfThatMakesRoom) {
   ASSERT_EQ((*holder.reply())["commander"], true);
   auto leaving = std::make_unique<RawPeer>(port());
   ASSERT_TRUE(leaving->hello());
+  leaving->send_bytes(leaving->command_bytes(1, {{"op", "attach"}, {"role", "telemetry"}}));
+  ASSERT_EQ((*leaving->reply())["ok"], true);  // the two links served are taken
   holder.send_bytes(holder.command_bytes(2, {{"op", "hold"}}));
   ASSERT_TRUE(eventually([&] { return service.held.load(); }));
   leaving.reset();
