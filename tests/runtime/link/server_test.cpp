@@ -607,7 +607,8 @@ TEST_F(LinkServer, AnAuthenticatedLinkThatHalfSendsAFrameIsClosed) {
   const fl::ServerStats st = server->stats();
   EXPECT_EQ(st.closed_partial_frame, 1u);
   EXPECT_EQ(st.closed_idle, 0u);
-  EXPECT_EQ(st.connections, 0u);
+  // The open count is published at the end of the server's turn, after the close.
+  EXPECT_TRUE(eventually([&] { return server->stats().connections == 0; }));
   // The commander's link is lost: the failsafe follows, as for any lost link.
   EXPECT_TRUE(eventually([&] { return service.count(service.lost) == 1; }));
   std::lock_guard lock(service.mutex);
@@ -665,7 +666,7 @@ TEST_F(LinkServer, ASilentAuthenticatedLinkIsClosedAPingingOneStays) {
   const fl::ServerStats st = server->stats();
   EXPECT_EQ(st.closed_idle, 1u);
   EXPECT_EQ(st.closed_hello_timeout, 0u);
-  EXPECT_EQ(st.connections, 1u);
+  EXPECT_TRUE(eventually([&] { return server->stats().connections == 1; }));
 }
 
 TEST_F(LinkServer, AClientArrivingAsAnotherLeavesIsServedIfThatMakesRoom) {
