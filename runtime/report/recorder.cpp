@@ -67,6 +67,13 @@ VehicleRecord& FlightRecorder::record(std::size_t vehicle) {
   return vehicles_[vehicle];
 }
 
+void FlightRecorder::clear(std::size_t vehicle) {
+  if (vehicle >= vehicles_.size()) return;
+  VehicleRecord fresh;
+  fresh.name = vehicles_[vehicle].name;
+  vehicles_[vehicle] = std::move(fresh);
+}
+
 void FlightRecorder::on_event(const host::VehicleHost& host, std::size_t vehicle,
                               const vm::Event& e) {
   using vm::EventKind;

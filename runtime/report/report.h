@@ -78,6 +78,9 @@ class FlightRecorder : public host::Observer {
   void after_tick(const host::VehicleHost& host) override;
 
   const std::vector<VehicleRecord>& vehicles() const { return vehicles_; }
+  // Forgets what vehicle `vehicle` flew (its name stays): the console starts each mission's
+  // record afresh, so that its verdict judges that mission alone.
+  void clear(std::size_t vehicle);
   // Closest approach between two vehicles' true positions; infinite with fewer than two.
   double min_separation_m() const { return min_separation_m_; }
   const Quantiles& sequencer_us() const { return sequencer_us_; }
@@ -159,13 +162,34 @@ struct RunInfo {
 // completed. Height alone never counts: a vehicle hovering just above the ground is not landed.
 inline constexpr double kRestBelowMps = 0.1;
 
-// The JSON summary `fms fly --json` prints: {"completed", "vehicles": [...],
+// The JSON summary `fms fly --json` prints: {"completed", "outcome", "vehicles": [...],
 // "min_separation_m", "flight_time_s", "wall_time_s", "realtime_factor",
 // "vm_us_per_tick_median", "timed_out"}; docs/operator-guide.md lists the keys.
 nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& recorder,
                          const RunInfo& run);
-// The text summary printed after the per-mode lines.
+// The text summary printed after the per-mode lines: per vehicle its outcome, both figures of
+// the verdict and, when it deviated, why.
 void print_summary(std::FILE* out, const nlohmann::json& summary, double max_time_s);
+
+// The verdict on one vehicle's flight against its plan (docs/operator-guide.md, "The
+// verdict"): the closest approach to each waypoint (every mode's goal; a mode cut short is not
+// judged, and the path goes on from where it was cut) and the largest cross-track error,
+// against the profile's pass_radius_m and cross_track_tolerance_m (path::judge_track):
+// {"waypoints": [...], "max_cross_track_m", "worst_waypoint": {line, command, x, y, z, miss_m,
+// t, tolerance_m, within} or null, "cross_track": {max_m, t, x, y, line, command, tolerance_m,
+// within}, "deviated", "deviation": "waypoint (60, 10, -10) (line 7) missed by 7.4 m
+// (tolerance 3 m)" and/or "cross-track ... during line 7 (tolerance 5 m)", or null}.
+nlohmann::json judge_path(const VehicleRecord& record, const profile::VehicleProfile& profile);
+// Both figures of a judge_path result in one line, for every flight: "worst waypoint miss
+// 0.32 m at (0, 0, 0) (line 9), tolerance 3 m; worst cross-track 1.24 m at (38.1, 1.0) during
+// line 5, tolerance 5 m".
+std::string describe_path(const nlohmann::json& path);
+// The outcome of one vehicle's flight, best first: "completed" (within both tolerances),
+// "deviated" (its mission completed off its plan), "not finished" (still flying when the run
+// stopped), "aborted", "failsafe" (a failsafe or a crash ended it; worse than deviating).
+// The summary's own outcome is its vehicles' worst, or "rejected" (a scheduled command was
+// rejected) when that is worse; `fms fly` exits 0 only on "completed".
+const char* flight_outcome(bool completed, bool finished, bool failsafe, bool deviated);
 
 // Top view (north up) and altitude over time; reference dashed, flown path solid, mode goals
 // labelled with their mission lines. Throws std::runtime_error if the file cannot be written.

@@ -1,5 +1,8 @@
 #include <cmath>
+#include <cstdio>
+#include <iterator>
 #include <numbers>
+#include <string>
 
 #include "flight/mode.h"
 #include "flight/track_metrics.h"
@@ -9,15 +12,61 @@ namespace fms::report {
 
 namespace {
 
-// Per waypoint (each mode's goal) the closest approach, and the largest cross-track error.
-nlohmann::json path_report(const VehicleRecord& v) {
+// A coordinate as a mission writes it: at most one decimal, no trailing ".0" ("60", "-10",
+// "2.5").
+std::string coord(double v) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.1f", std::abs(v) < 0.05 ? 0.0 : v);
+  std::string s = buf;
+  if (s.size() > 2 && s.compare(s.size() - 2, 2, ".0") == 0) s.resize(s.size() - 2);
+  return s;
+}
+
+std::string metres(double v, int decimals = 1) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+// A tolerance as the profile gives it: "3", "0.25".
+std::string tolerance(double v) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+constexpr const char* kOutcomes[] = {"completed",    "deviated", "rejected",
+                                     "not finished", "aborted",  "failsafe"};
+
+int outcome_rank(const std::string& outcome) {
+  for (int r = 0; r < static_cast<int>(std::size(kOutcomes)); ++r) {
+    if (outcome == kOutcomes[r]) return r;
+  }
+  return static_cast<int>(std::size(kOutcomes)) - 1;
+}
+
+}  // namespace
+
+nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile& profile) {
   std::vector<path::TrackSample> track;
   track.reserve(v.track.size());
   for (const TrackPoint& p : v.track) track.push_back({p.t, p.flown});
   std::vector<path::TrackWaypoint> waypoints;
-  for (const ModeRecord& m : v.modes)
-    waypoints.push_back({m.goal, m.t_start, m.t_end, m.command != "BankToTurn"});
+  for (const ModeRecord& m : v.modes) {
+    path::TrackWaypoint w{m.goal, m.t_start, m.t_end, m.command != "BankToTurn"};
+    if (m.status == "preempted") {
+      // Cut short (a replace-the-rest command, an abort): its waypoint was dropped, not missed,
+      // and the path goes on from where the reference was when it was cut.
+      w.judged = false;
+      for (const TrackPoint& p : v.track) {
+        if (p.t > m.t_end) break;
+        if (p.t >= m.t_start) w.at = p.reference;
+      }
+    }
+    waypoints.push_back(w);
+  }
   const path::TrackMetrics metrics = path::track_metrics(track, waypoints);
+  const path::TrackVerdict verdict = path::judge_track(metrics, waypoints, profile);
   nlohmann::json wps = nlohmann::json::array();
   for (std::size_t k = 0; k < v.modes.size(); ++k) {
     const double d = metrics.waypoints[k].closest_m;
@@ -26,16 +75,88 @@ nlohmann::json path_report(const VehicleRecord& v) {
                    {"x", v.modes[k].goal.x()},
                    {"y", v.modes[k].goal.y()},
                    {"z", v.modes[k].goal.z()},
-                   {"closest_m", std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr)}});
+                   {"closest_m", std::isfinite(d) ? nlohmann::json(d) : nlohmann::json(nullptr)},
+                   {"judged", waypoints[k].judged}});
   }
-  return {{"waypoints", wps}, {"max_cross_track_m", metrics.max_cross_track_m}};
+  nlohmann::json worst = nullptr;
+  std::string reasons;
+  if (verdict.worst_waypoint) {
+    const ModeRecord& m = v.modes[*verdict.worst_waypoint];
+    worst = {{"line", m.line},
+             {"command", m.command},
+             {"x", m.goal.x()},
+             {"y", m.goal.y()},
+             {"z", m.goal.z()},
+             {"miss_m", verdict.worst_miss_m},
+             {"t", metrics.waypoints[*verdict.worst_waypoint].t},
+             {"tolerance_m", verdict.waypoint_tolerance_m},
+             {"within", !verdict.waypoint_missed}};
+    if (verdict.waypoint_missed) {
+      reasons = "waypoint (" + coord(m.goal.x()) + ", " + coord(m.goal.y()) + ", " +
+                coord(m.goal.z()) + ") (line " + std::to_string(m.line) + ") missed by " +
+                metres(verdict.worst_miss_m) + " m (tolerance " +
+                tolerance(verdict.waypoint_tolerance_m) + " m)";
+    }
+  }
+  // The mode running at the worst sample (none when no sample could be measured).
+  const bool measured = metrics.cross_track_measured;
+  const ModeRecord* during = measured ? &v.modes[metrics.max_cross_track_mode] : nullptr;
+  const nlohmann::json cross = {
+      {"max_m", metrics.max_cross_track_m},
+      {"t", metrics.max_cross_track_t},
+      {"x", metrics.max_cross_track_at.x()},
+      {"y", metrics.max_cross_track_at.y()},
+      {"line", during ? nlohmann::json(during->line) : nlohmann::json(nullptr)},
+      {"command", during ? nlohmann::json(during->command) : nlohmann::json(nullptr)},
+      {"tolerance_m", verdict.cross_track_tolerance_m},
+      {"within", !verdict.off_track}};
+  if (verdict.off_track) {
+    if (!reasons.empty()) reasons += "; ";
+    reasons += "cross-track " + metres(metrics.max_cross_track_m) + " m at (" +
+               metres(metrics.max_cross_track_at.x()) + ", " +
+               metres(metrics.max_cross_track_at.y()) + ") during line " +
+               std::to_string(during->line) + " (tolerance " +
+               tolerance(verdict.cross_track_tolerance_m) + " m)";
+  }
+  return {{"waypoints", wps},
+          {"max_cross_track_m", metrics.max_cross_track_m},
+          {"worst_waypoint", worst},
+          {"cross_track", cross},
+          {"deviated", verdict.deviated()},
+          {"deviation", reasons.empty() ? nlohmann::json(nullptr) : nlohmann::json(reasons)}};
 }
 
-}  // namespace
+std::string describe_path(const nlohmann::json& path) {
+  std::string text;
+  const nlohmann::json& w = path["worst_waypoint"];
+  if (w.is_null()) {
+    text = "no waypoint approached";
+  } else {
+    text = "worst waypoint miss " + metres(w["miss_m"].get<double>(), 2) + " m at (" +
+           coord(w["x"].get<double>()) + ", " + coord(w["y"].get<double>()) + ", " +
+           coord(w["z"].get<double>()) + ") (line " + std::to_string(w["line"].get<int>()) +
+           "), tolerance " + tolerance(w["tolerance_m"].get<double>()) + " m";
+  }
+  const nlohmann::json& c = path["cross_track"];
+  text += "; worst cross-track " + metres(c["max_m"].get<double>(), 2) + " m";
+  if (!c["line"].is_null()) {
+    text += " at (" + metres(c["x"].get<double>()) + ", " + metres(c["y"].get<double>()) +
+            ") during line " + std::to_string(c["line"].get<int>());
+  }
+  text += ", tolerance " + tolerance(c["tolerance_m"].get<double>()) + " m";
+  return text;
+}
+
+const char* flight_outcome(bool completed, bool finished, bool failsafe, bool deviated) {
+  if (completed) return deviated ? "deviated" : "completed";
+  if (failsafe) return "failsafe";
+  return finished ? "aborted" : "not finished";
+}
 
 nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& recorder,
                          const RunInfo& run) {
   bool all_completed = !run.timed_out && !run.commands_rejected;
+  std::string worst_outcome = run.commands_rejected ? "rejected" : "completed";
   nlohmann::json jv = nlohmann::json::array();
   const std::vector<VehicleRecord>& records = recorder.vehicles();
   for (std::size_t i = 0; i < host.vehicle_count(); ++i) {
@@ -45,6 +166,11 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
     const bool crashed = host.crashed(i);
     const bool completed = seq && seq->completed() && !crashed;
     all_completed = all_completed && completed;
+    const nlohmann::json path = judge_path(v, host.profile(i));
+    const bool finished = i < run.finished.size() ? run.finished[i] : seq && seq->finished();
+    const std::string outcome =
+        flight_outcome(completed, finished, !v.failsafe.empty(), path["deviated"].get<bool>());
+    if (outcome_rank(outcome) > outcome_rank(worst_outcome)) worst_outcome = outcome;
     nlohmann::json modes = nlohmann::json::array();
     for (const ModeRecord& m : v.modes) {
       modes.push_back({{"line", m.line},
@@ -63,9 +189,11 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
     jv.push_back(
         {{"mission", host.name(i)},
          {"completed", completed},
+         {"outcome", outcome},
          {"failsafe", v.failsafe.empty() ? nlohmann::json(nullptr) : nlohmann::json(v.failsafe)},
+         {"deviation", outcome == "deviated" ? path["deviation"] : nlohmann::json(nullptr)},
          {"modes", modes},
-         {"path", path_report(v)},
+         {"path", path},
          {"final",
           {{"x", x[model::kX]},
            {"y", x[model::kY]},
@@ -81,6 +209,7 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
   const double flight_time = host.time_s();
   const double min_sep = recorder.min_separation_m();
   return {{"completed", all_completed},
+          {"outcome", worst_outcome},
           {"vehicles", jv},
           {"min_separation_m",
            std::isfinite(min_sep) ? nlohmann::json(min_sep) : nlohmann::json(nullptr)},
@@ -93,17 +222,26 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
 
 void print_summary(std::FILE* out, const nlohmann::json& summary, double max_time_s) {
   std::fprintf(out, "\n");
+  const bool many = summary["vehicles"].size() > 1;
   for (const auto& v : summary["vehicles"]) {
     const auto& f = v["final"];
+    const std::string outcome = v["outcome"].get<std::string>();
+    const std::string said = outcome == "completed" || outcome == "deviated"
+                                 ? outcome
+                                 : "NOT completed (" + outcome + ")";
     std::fprintf(
         out,
         "%s: %s; final (%.2f, %.2f, %.2f) m, heading %.1f deg%s; NMPC solve %.1f ms "
         "median, %.1f ms p99, %d fallbacks\n",
-        v["mission"].get<std::string>().c_str(),
-        v["completed"].get<bool>() ? "completed" : "NOT completed", f["x"].get<double>(),
+        v["mission"].get<std::string>().c_str(), said.c_str(), f["x"].get<double>(),
         f["y"].get<double>(), f["z"].get<double>(), f["psi"].get<double>() * 180 / std::numbers::pi,
         f["landed"].get<bool>() ? ", landed" : "", v["tracker"]["solve_ms_median"].get<double>(),
         v["tracker"]["solve_ms_p99"].get<double>(), v["tracker"]["fallbacks"].get<int>());
+    std::fprintf(out, "  path: %s\n", describe_path(v["path"]).c_str());
+    // The reason, on a line of its own; named by its mission when several fly.
+    if (!v["deviation"].is_null())
+      std::fprintf(out, "%s%sdeviated: %s\n", many ? v["mission"].get<std::string>().c_str() : "",
+                   many ? ": " : "", v["deviation"].get<std::string>().c_str());
   }
   if (!summary["min_separation_m"].is_null()) {
     std::fprintf(out, "closest approach between vehicles: %.2f m\n",
