@@ -15,6 +15,10 @@ double horizontal_distance_to_segment(const Eigen::Vector3d& p, const Eigen::Vec
   return (ap - u * ab).norm();
 }
 
+// Distances within a nanometre of each other are a tie, which the earliest sample wins: the
+// worst point and its time do not depend on the last bits of a computation.
+constexpr double kTieM = 1e-9;
+
 }  // namespace
 
 TrackMetrics track_metrics(const std::vector<TrackSample>& track,
@@ -37,7 +41,7 @@ TrackMetrics track_metrics(const std::vector<TrackSample>& track,
     // Closest approach: to this mode's waypoint and, during it, to the previous one.
     for (std::size_t i : {mode, mode == 0 ? mode : mode - 1}) {
       const double d = (s.position - waypoints[i].at).norm();
-      if (d < m.waypoints[i].closest_m) m.waypoints[i] = {d, s.t};
+      if (d < m.waypoints[i].closest_m - kTieM) m.waypoints[i] = {d, s.t};
     }
     if (!waypoints[mode].straight || s.t > end_of(mode)) continue;
     // Segment k + 1 runs from vertex k to vertex k + 1 (waypoint k): the leg of mode k.
@@ -47,7 +51,8 @@ TrackMetrics track_metrics(const std::vector<TrackSample>& track,
         d = std::min(d, horizontal_distance_to_segment(s.position, vertex(k), vertex(k + 1)));
       }
     }
-    if (d < inf && d > m.max_cross_track_m) {
+    if (d < inf && (!m.cross_track_measured || d > m.max_cross_track_m + kTieM)) {
+      m.cross_track_measured = true;
       m.max_cross_track_m = d;
       m.max_cross_track_t = s.t;
       m.max_cross_track_at = s.position;

@@ -39,15 +39,19 @@ struct WaypointApproach {
 };
 
 struct TrackMetrics {
-  // Per waypoint, the closest approach while its mode or the next one ran.
+  // Per waypoint, the closest approach while its mode or the next one ran (the earliest of
+  // the samples within a nanometre of it).
   std::vector<WaypointApproach> waypoints;
   // The largest horizontal distance of a sample from the polyline (the track's first sample,
   // then the waypoints), each sample measured against the legs into, out of and before its
   // mode's waypoint; 0 when no sample could be measured.
   double max_cross_track_m = 0;
   double max_cross_track_t = 0;
-  Eigen::Vector3d max_cross_track_at = Eigen::Vector3d::Zero();  // the sample, NED m
-  std::size_t max_cross_track_mode = 0;  // the waypoint whose mode was running then
+  // The worst sample (the earliest of those within a nanometre of the largest): where it was
+  // and whose mode was running then; set when any sample was measured.
+  bool cross_track_measured = false;
+  Eigen::Vector3d max_cross_track_at = Eigen::Vector3d::Zero();  // NED m
+  std::size_t max_cross_track_mode = 0;                          // index into the waypoints
 };
 
 TrackMetrics track_metrics(const std::vector<TrackSample>& track,

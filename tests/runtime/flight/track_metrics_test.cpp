@@ -28,6 +28,19 @@ TEST(TrackMetrics, OvershootPastACornerIsTheCrossTrackError) {
   EXPECT_NEAR(m.max_cross_track_t, 6.9, 1e-9);     // first there at sample 69
 }
 
+// Samples that tie within a nanometre: the earliest is the worst (or closest), whatever the
+// last bits of the distances.
+TEST(TrackMetrics, TiesGoToTheEarliestSample) {
+  const std::vector<TrackSample> track = {
+      {0, {0, 0, 0}}, {1, {5, 1, 0}}, {2, {6, 1 + 1e-12, 0}}, {3, {10, 1e-12, 0}}, {4, {10, 0, 0}}};
+  const std::vector<TrackWaypoint> wps = {{{10, 0, 0}, 0, 4, true}};
+  const TrackMetrics m = track_metrics(track, wps);
+  EXPECT_TRUE(m.cross_track_measured);
+  EXPECT_NEAR(m.max_cross_track_m, 1, 1e-9);
+  EXPECT_EQ(m.max_cross_track_t, 1);
+  EXPECT_EQ(m.waypoints[0].t, 3);
+}
+
 TEST(TrackMetrics, CuttingACornerShowsInTheClosestApproach) {
   std::vector<TrackSample> track = {
       {0, {0, 0, 0}}, {1, {9, 0, 0}}, {2, {10, 1, 0}}, {3, {10, 10, 0}}};
@@ -41,7 +54,8 @@ TEST(TrackMetrics, ArcsAreLeftOutAndUnreachedWaypointsAreInfinite) {
   std::vector<TrackSample> track = {{0, {0, 0, 0}}, {1, {5, 5, 0}}, {2, {10, 0, 0}}};
   const std::vector<TrackWaypoint> wps = {{{10, 0, 0}, 0, 2, false}, {{50, 0, 0}, 5, -1, true}};
   const TrackMetrics m = track_metrics(track, wps);
-  EXPECT_EQ(m.max_cross_track_m, 0);  // the 5 m bulge is an arc, not a cross-track error
+  EXPECT_EQ(m.max_cross_track_m, 0);     // the 5 m bulge is an arc, not a cross-track error
+  EXPECT_FALSE(m.cross_track_measured);  // and nothing else was measured
   EXPECT_EQ(m.waypoints[1].closest_m, std::numeric_limits<double>::infinity());
   EXPECT_TRUE(track_metrics({}, wps).waypoints.size() == 2);
 }
@@ -60,6 +74,7 @@ TEST(TrackMetrics, TheWorstCrossTrackSampleIsLocatedAndAttributedToItsMode) {
   EXPECT_NEAR(m.max_cross_track_at.x(), 34, 1e-9);
   EXPECT_NEAR(m.max_cross_track_at.y(), 0, 1e-9);
   EXPECT_EQ(m.max_cross_track_mode, 0u);
+  EXPECT_TRUE(m.cross_track_measured);
   // Moved into the second mode's time, the same overshoot is attributed to it.
   const std::vector<TrackWaypoint> later = {{{30, 0, -10}, 0, 6.0, true},
                                             {{30, 8, -10}, 6.0, t, true}};
