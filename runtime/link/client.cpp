@@ -275,7 +275,9 @@ void Client::read_loop() {
       }
     }
     if (closing_) continue;
-    // A commander that has sent nothing for a ping period says it is still there.
+    // A console that has sent nothing for a ping period, commanding or not, says it is still
+    // there: the server closes a link silent for its idle timeout, and loses a silent
+    // commander much sooner.
     std::unique_lock send_lock(send_mutex_, std::try_to_lock);
     if (send_lock.owns_lock() && now_s() - last_send_s_ >= opt_.ping_period_s) {
       try {

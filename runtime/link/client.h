@@ -1,7 +1,7 @@
 // The console's side of the link: connects to `fms serve`, checks the server's hello against
 // the key, attaches as commander or telemetry-only, sends requests and waits for their
 // replies, and hands every telemetry message to a callback. A background thread reads the
-// socket and pings, so that the server knows the commanding console is still there.
+// socket and pings, so that the server knows the console is still there.
 #pragma once
 
 #include <atomic>
@@ -31,7 +31,7 @@ struct ClientOptions {
   Key key{};
   bool command = true;  // ask for command authority when attaching (granted if nobody has it)
   double connect_timeout_s = 5;
-  double ping_period_s = 1;  // well inside the server's command_silence_s
+  double ping_period_s = 1;  // well inside the server's command_silence_s and idle_timeout_s
   // Called on the reader thread for every telemetry message, in the order sent; keep it short.
   std::function<void(const nlohmann::json&)> on_telemetry;
 };
