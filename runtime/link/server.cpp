@@ -56,6 +56,7 @@ constexpr std::size_t kReadChunk = 64 * 1024;
 constexpr std::size_t kReadBudget = 4 * kReadChunk;  // per connection per loop iteration
 constexpr double kCloseFlushS = 1.0;
 constexpr int kPollMaxMs = 50;
+constexpr int kUnauthenticatedLogLinesPerS = 50;
 
 void set_nonblocking(int fd) {
   const int flags = ::fcntl(fd, F_GETFL, 0);
@@ -143,6 +144,36 @@ double Server::now() const {
 
 void Server::log(const std::string& line) {
   if (opt_.log) opt_.log(line);
+}
+
+void Server::log_about(const Connection& c, const std::string& line) {
+  if (c.authenticated)
+    log(line);
+  else
+    log_unauthenticated(line);
+}
+
+void Server::log_unauthenticated(const std::string& line) {
+  roll_unauthenticated_log(now());
+  if (unauth_log_lines_ < kUnauthenticatedLogLinesPerS) {
+    ++unauth_log_lines_;
+    log(line);
+  } else {
+    ++unauth_log_left_out_;
+  }
+}
+
+void Server::roll_unauthenticated_log(double t) {
+  if (t - unauth_log_since_ < 1.0) return;
+  if (unauth_log_left_out_ > 0)
+    log("server: " + std::to_string(unauth_log_left_out_) +
+        " more lines about unauthenticated connections left out in " +
+        seconds(t - unauth_log_since_) + " (more than " +
+        std::to_string(kUnauthenticatedLogLinesPerS) +
+        " a second); the server's counters have them all");
+  unauth_log_since_ = t;
+  unauth_log_lines_ = 0;
+  unauth_log_left_out_ = 0;
 }
 
 void Server::run() {
@@ -270,8 +301,8 @@ void Server::accept_all(double t) {
       ++stats_.accepted;
     }
     if (open_count(true) >= opt_.max_connections) {
-      log("server: turned away " + who + ": " + std::to_string(opt_.max_connections) +
-          " authenticated links open");
+      log_unauthenticated("server: turned away " + who + ": " +
+                          std::to_string(opt_.max_connections) + " authenticated links open");
       {
         std::lock_guard lock(stats_mutex_);
         ++stats_.turned_away;
@@ -296,7 +327,7 @@ void Server::accept_all(double t) {
     // Counted at once, as turned_away is, so the figures agree whenever they are read.
     publish_counts();
     Connection& c = *connections_.back();
-    log("server: " + c.name() + " connected");
+    log_unauthenticated("server: " + c.name() + " connected");
     send(c, FrameType::kHello,
          {{"kind", "hello"}, {"server", "fms serve"}, {"protocol", kVersion}, {"link", id}});
     write_to(c);  // the hello goes out now, not after the rest of the batch
@@ -344,7 +375,7 @@ void Server::read_stream(Connection& c, double t) {
       if (r.status == ParseStatus::kNeedMore) break;
       if (r.status == ParseStatus::kMalformed) {
         refuse(c, 0, r.error);
-        log("server: " + c.name() + ": closing: unreadable stream");
+        log_about(c, "server: " + c.name() + ": closing: unreadable stream");
         std::lock_guard lock(stats_mutex_);
         ++stats_.closed_malformed;
         c.closing = true;
@@ -374,7 +405,7 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
     if (open_count(true) >= opt_.max_connections) {
       const std::string why =
           "server full: " + std::to_string(opt_.max_connections) + " authenticated links open";
-      log("server: turned away " + c.name() + ": " + why);
+      log_unauthenticated("server: turned away " + c.name() + ": " + why);
       {
         std::lock_guard lock(stats_mutex_);
         ++stats_.turned_away;
@@ -490,15 +521,15 @@ void Server::send_replies() {
 }
 
 void Server::refuse(Connection& c, std::uint64_t re, const std::string& why) {
-  log("server: " + c.name() + ": refused frame: " + why);
+  log_about(c, "server: " + c.name() + ": refused frame: " + why);
   {
     std::lock_guard lock(stats_mutex_);
     ++stats_.refused;
   }
   send(c, FrameType::kReply, {{"re", re}, {"ok", false}, {"refused", why}, {"error", why}});
   if (++c.refusals >= opt_.max_refusals && !c.closing) {
-    log("server: " + c.name() + ": closing after " + std::to_string(c.refusals) +
-        " refused frames");
+    log_about(c, "server: " + c.name() + ": closing after " + std::to_string(c.refusals) +
+                     " refused frames");
     c.closing = true;
     c.closing_since = now();
   }
@@ -569,7 +600,7 @@ void Server::write_to(Connection& c) {
 void Server::close(Connection& c, const std::string& why) {
   if (c.dead) return;
   c.dead = true;
-  if (!why.empty()) log("server: " + c.name() + " closed: " + why);
+  if (!why.empty()) log_about(c, "server: " + c.name() + " closed: " + why);
   if (commander_ == &c) lose_commander(c.name() + ": " + (why.empty() ? "closed" : why), now());
   ::close(c.fd);
 }
@@ -599,6 +630,7 @@ void Server::lose_commander(const std::string& why, double t) {
 // judged incomplete once its connection's socket has been read dry, so a server that was busy
 // does not blame a peer for bytes it had not read yet.
 void Server::check_timers(double t) {
+  roll_unauthenticated_log(t);
   const auto count = [this](std::uint64_t ServerStats::*field) {
     std::lock_guard lock(stats_mutex_);
     ++(stats_.*field);

@@ -129,6 +129,11 @@ class Server {
   void check_timers(double now);
   void lose_commander(const std::string& why, double now);
   void log(const std::string& line);
+  // Lines about connections that have not authenticated go through a budget per second, so
+  // that a flood of connections cannot flood the log; what is left out is summed up.
+  void log_about(const Connection& c, const std::string& line);
+  void log_unauthenticated(const std::string& line);
+  void roll_unauthenticated_log(double now);  // the summary, once the second is over
   double now() const;
   void send_replies();
 
@@ -142,6 +147,9 @@ class Server {
   double lost_at_ = -1;  // when the failsafe began; < 0 when none is pending
   double next_telemetry_ = 0;
   std::uint64_t telemetry_seq_ = 0;
+  double unauth_log_since_ = 0;  // the second the budget counts
+  int unauth_log_lines_ = 0;     // lines logged in it
+  std::uint64_t unauth_log_left_out_ = 0;
   mutable std::mutex stats_mutex_;
   ServerStats stats_;
   struct Answer {

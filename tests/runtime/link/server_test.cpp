@@ -136,11 +136,16 @@ struct Logged {
       lines.push_back(l);
     };
   }
-  bool has(const std::string& needle) {
+  bool has(const std::string& needle, const std::string& and_needle = "") {
     std::lock_guard lock(mutex);
     for (const auto& l : lines)
-      if (l.find(needle) != std::string::npos) return true;
+      if (l.find(needle) != std::string::npos && l.find(and_needle) != std::string::npos)
+        return true;
     return false;
+  }
+  std::size_t count() {
+    std::lock_guard lock(mutex);
+    return lines.size();
   }
 };
 
@@ -539,6 +544,7 @@ TEST_F(LinkServer, AKeyedConsoleGetsInWhileSocketsKeepArriving) {
   server = std::make_unique<fl::Server>(service, o);
   std::atomic<bool> stop{false};
   std::atomic<int> opened{0};
+  const auto flood_start = std::chrono::steady_clock::now();
   std::thread attacker([&] {
     std::deque<int> held;
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -564,11 +570,13 @@ TEST_F(LinkServer, AKeyedConsoleGetsInWhileSocketsKeepArriving) {
   const bool flooding = eventually([&] { return server->stats().accepted >= 1000; });
   double took_s = -1;
   std::string locked_out;
+  std::uint32_t console_link = 0;
   if (flooding) {
     const auto start = std::chrono::steady_clock::now();
     try {
       fl::Client console(client_options(port()));
       took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      console_link = console.link_id();
       EXPECT_TRUE(console.commander());
     } catch (const fl::LinkError& e) {
       locked_out = e.what();
@@ -581,6 +589,14 @@ TEST_F(LinkServer, AKeyedConsoleGetsInWhileSocketsKeepArriving) {
   EXPECT_GE(took_s, 0);
   EXPECT_LT(took_s, 1.0);
   EXPECT_EQ(server->stats().turned_away, 0u);
+  // Nor is the log flooded: lines about connections without the key are capped at 50 a
+  // second and the rest summed up; the console's own lines are all there.
+  EXPECT_TRUE(eventually([&] { return log.has("more lines about unauthenticated connections"); }));
+  const double flood_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - flood_start).count();
+  EXPECT_LT(static_cast<double>(log.count()), (flood_s + 2) * 51 + 10)
+      << "in " << flood_s << " s, with " << server->stats().accepted << " accepted";
+  EXPECT_TRUE(log.has("link " + std::to_string(console_link) + " (", "authenticated"));
   std::printf("console in after %.3f s; %d sockets opened, %llu pending dropped\n", took_s,
               opened.load(), static_cast<unsigned long long>(server->stats().pending_dropped));
 }
