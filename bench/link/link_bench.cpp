@@ -158,7 +158,8 @@ class TickTimer : public fms::host::Observer {
 // One flight of the mission at real time behind a server, with `clients` telemetry consoles.
 json control_loop(const std::string& mission, double fly_s, int clients, const fl::Key& key) {
   const fms::profile::VehicleProfile profile;
-  fms::loader::LoadedMission m = fms::loader::load_mission(mission, profile);
+  fms::loader::LoadedMission m =
+      fms::loader::load_mission_file(mission, fms::loader::LoadOptions(profile));
   if (!m.ok) {
     std::fprintf(
         stderr, "link_bench: %s: %s\n", mission.c_str(),

@@ -1,84 +1,146 @@
 #include "compiler/loader/loader.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <iterator>
-#include <string_view>
-
-#include "compiler/exchange/exchange.h"
 
 namespace fms::loader {
 
-namespace {
-
-bool ends_with(const std::string& s, std::string_view suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+const char* kind_name(Kind kind) {
+  switch (kind) {
+    case Kind::kVcl:
+      return "VCL source";
+    case Kind::kBytecode:
+      return "bytecode";
+    case Kind::kPlan:
+      return ".plan";
+    case Kind::kWpl:
+      return "QGC WPL";
+  }
+  return "VCL source";
 }
 
-}  // namespace
+Kind detect_kind(std::string_view name, std::string_view contents) {
+  const auto* bytes = reinterpret_cast<const std::uint8_t*>(contents.data());
+  if (name.ends_with(".vclb") || bytecode::looks_like_bytecode({bytes, contents.size()}))
+    return Kind::kBytecode;
+  switch (exchange::detect_format(name, contents)) {
+    case exchange::Format::kPlan:
+      return Kind::kPlan;
+    case exchange::Format::kWpl:
+      return Kind::kWpl;
+    case exchange::Format::kVcl:
+      break;
+  }
+  return Kind::kVcl;
+}
 
-LoadedMission load_mission(const std::string& path, const profile::VehicleProfile& profile,
-                           const std::optional<Eigen::Vector2d>& start) {
+std::size_t LoadedMission::error_count() const {
+  std::size_t n = compiler::error_count(diagnostics) + (error.empty() ? 0 : 1);
+  for (const exchange::Diagnostic& d : import_diagnostics)
+    if (d.severity == compiler::Severity::kError) ++n;
+  return n;
+}
+
+std::size_t LoadedMission::warning_count() const {
+  std::size_t n = 0;
+  for (const compiler::Diagnostic& d : diagnostics)
+    if (d.severity == compiler::Severity::kWarning) ++n;
+  for (const exchange::Diagnostic& d : import_diagnostics)
+    if (d.severity == compiler::Severity::kWarning) ++n;
+  return n;
+}
+
+std::vector<std::string> LoadedMission::messages(bool with_source) const {
+  std::vector<std::string> out;
+  for (const compiler::Diagnostic& d : diagnostics) {
+    std::string m = compiler::format_diagnostic(d, with_source ? source : std::string_view());
+    while (!m.empty() && m.back() == '\n') m.pop_back();
+    out.push_back(std::move(m));
+  }
+  for (const exchange::Diagnostic& d : import_diagnostics)
+    out.push_back(exchange::format_diagnostic(d));
+  if (!error.empty()) out.push_back(error);
+  return out;
+}
+
+LoadedMission load_mission(const std::string& name, std::string_view contents,
+                           const LoadOptions& options) {
   LoadedMission m;
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    m.io_error = true;
-    m.error = "cannot read " + path;
-    return m;
-  }
-  m.source.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  compiler::CompileOptions options;
-  options.file_name = path;
-  options.profile = profile;
-  if (start) {
-    options.start.x = start->x();
-    options.start.y = start->y();
-    options.start.position_given = true;
-  }
-  const exchange::Format format = exchange::detect_format(path, m.source);
-  if (ends_with(path, ".vclb")) {
-    // The name says bytecode: never compiled as source, however damaged its magic.
-    const auto* bytes = reinterpret_cast<const std::uint8_t*>(m.source.data());
-    bytecode::LoadResult r = bytecode::load({bytes, m.source.size()}, path);
-    if (!r.ok) {
-      m.error = r.error;
-      return m;
+  m.kind = detect_kind(name, contents);
+  compiler::CompileOptions compile;
+  compile.file_name = name;
+  compile.profile = options.profile;
+  compile.start = options.start;
+  switch (m.kind) {
+    case Kind::kBytecode: {
+      // Never compiled as source, however damaged its magic.
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(contents.data());
+      bytecode::LoadResult r = bytecode::load({bytes, contents.size()}, name);
+      if (!r.ok) {
+        m.error = r.error;
+        return m;
+      }
+      m.program = std::move(r.program);
+      if (options.gate) {
+        // The gate: the envelope the compiler checks source against, on the bytecode, from
+        // where the vehicle will stand.
+        compiler::StartState s = options.start;
+        if (!s.position_given && !s.airborne) {
+          const Eigen::Vector2d below = default_start(m.program);
+          s.x = below.x();
+          s.y = below.y();
+          s.position_given = true;
+        }
+        m.diagnostics = compiler::check_program(m.program, options.profile, s, name);
+        if (compiler::error_count(m.diagnostics) > 0) return m;
+      }
+      break;
     }
-    m.program = std::move(r.program);
-    // The gate: the envelope the compiler checks source against, on the bytecode.
-    compiler::StartState s = options.start;
-    if (!start) {
-      const Eigen::Vector2d below = default_start(m.program);
-      s.x = below.x();
-      s.y = below.y();
-      s.position_given = true;
+    case Kind::kPlan:
+    case Kind::kWpl: {
+      exchange::ImportOptions io;
+      io.compile = compile;
+      io.home = options.home;
+      exchange::ImportResult r = exchange::import_mission(contents, io);
+      m.import_diagnostics = std::move(r.diagnostics);
+      m.vcl = std::move(r.vcl);
+      m.origin = r.origin;
+      if (!r.ok) return m;
+      m.program = std::move(r.program);
+      break;
     }
-    m.diagnostics = compiler::check_program(m.program, profile, s, path);
-    m.source.clear();  // gate diagnostics point at instructions, not at source text
-    if (compiler::error_count(m.diagnostics) > 0) return m;
-  } else if (format == exchange::Format::kPlan || format == exchange::Format::kWpl) {
-    exchange::ImportOptions io;
-    io.compile = options;
-    exchange::ImportResult r = exchange::import_mission(m.source, io);
-    for (const exchange::Diagnostic& d : r.diagnostics) {
-      m.formatted.push_back(exchange::format_diagnostic(d));
+    case Kind::kVcl: {
+      m.source.assign(contents);
+      compiler::CompileResult r = compiler::compile(contents, compile);
+      m.diagnostics = std::move(r.diagnostics);
+      if (!r.ok) return m;
+      m.program = std::move(r.program);
+      break;
     }
-    if (!r.ok) return m;
-    m.program = std::move(r.program);
-  } else {
-    compiler::CompileResult r = compiler::compile(m.source, options);
-    m.diagnostics = std::move(r.diagnostics);
-    if (!r.ok) return m;
-    m.program = std::move(r.program);
   }
   if (!has_flight(m.program)) {
-    m.error = path + ": no flight command: nothing to fly";
+    m.error = name + ": no flight command: nothing to fly";
     return m;
   }
   m.ok = true;
   return m;
+}
+
+LoadedMission load_mission_file(const std::string& path, const LoadOptions& options) {
+  std::ifstream in(path, std::ios::binary);
+  std::string contents;
+  if (in) contents.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  if (!in || in.bad()) {
+    LoadedMission m;
+    m.io_error = true;
+    m.error = "cannot read " + path + ": " + std::strerror(errno);
+    return m;
+  }
+  return load_mission(path, contents, options);
 }
 
 Eigen::Vector2d default_start(const bytecode::Program& program) {

@@ -289,15 +289,17 @@ int cmd_fly(const std::vector<std::string>& args) {
   for (std::size_t i = 0; i < opt.missions.size(); ++i) {
     std::optional<Eigen::Vector2d> start;
     if (!opt.starts.empty()) start = opt.starts[i];
-    loader::LoadedMission m = loader::load_mission(opt.missions[i], profile, start);
-    for (const compiler::Diagnostic& d : m.diagnostics) {
-      std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, m.source).c_str());
+    loader::LoadOptions lo;
+    lo.profile = profile;
+    if (start) {
+      lo.start.x = start->x();
+      lo.start.y = start->y();
+      lo.start.position_given = true;
     }
-    for (const std::string& line : m.formatted) std::fprintf(stderr, "%s\n", line.c_str());
+    loader::LoadedMission m = loader::load_mission_file(opt.missions[i], lo);
+    for (const std::string& line : m.messages())
+      std::fprintf(stderr, m.io_error ? "fms fly: error: %s\n" : "%s\n", line.c_str());
     if (!m.ok) {
-      if (!m.error.empty()) {
-        std::fprintf(stderr, m.io_error ? "fms fly: error: %s\n" : "%s\n", m.error.c_str());
-      }
       worst = std::max(worst, m.io_error ? kExitUsage : kExitRejected);
       continue;
     }

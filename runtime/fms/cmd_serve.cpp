@@ -120,11 +120,9 @@ int cmd_serve(const std::vector<std::string>& args) {
   // Every mission is checked before anything flies.
   std::vector<host::VehicleSpec> specs;
   for (const std::string& path : missions) {
-    loader::LoadedMission m = loader::load_mission(path, profile);
+    loader::LoadedMission m = loader::load_mission_file(path, loader::LoadOptions(profile));
     if (!m.ok) {
-      for (const auto& d : m.diagnostics)
-        std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, m.source).c_str());
-      if (m.diagnostics.empty()) std::fprintf(stderr, "%s\n", m.error.c_str());
+      for (const std::string& line : m.messages()) std::fprintf(stderr, "%s\n", line.c_str());
       return m.io_error ? kExitUsage : kExitRejected;
     }
     host::VehicleSpec spec;

@@ -25,7 +25,8 @@ nlohmann::json flight_only(nlohmann::json j) {
 TEST(HostFly, DemoInProcessMatchesTheBinary) {
   const std::string mission = kSource + "/missions/demo.vcl";
   const fms::profile::VehicleProfile profile;
-  fms::loader::LoadedMission m = fms::loader::load_mission(mission, profile);
+  fms::loader::LoadedMission m =
+      fms::loader::load_mission_file(mission, fms::loader::LoadOptions(profile));
   ASSERT_TRUE(m.ok) << m.error;
   fms::host::VehicleHost host;
   fms::host::VehicleSpec spec;
