@@ -7,7 +7,6 @@
 #include <iostream>
 #include <iterator>
 #include <optional>
-#include <span>
 #include <string>
 #include <vector>
 
@@ -16,6 +15,7 @@
 #include "bytecode/disasm.h"
 #include "compiler/compiler.h"
 #include "compiler/exchange/exchange.h"
+#include "compiler/loader/loader.h"
 
 namespace {
 
@@ -107,23 +107,6 @@ nlohmann::json diagnostics_json(const std::vector<fms::compiler::Diagnostic>& ds
                    {"message", d.message}});
   }
   return arr;
-}
-
-void print_diagnostics(const fms::compiler::CompileResult& r, const std::string& source) {
-  std::size_t printed = 0;
-  for (const auto& d : r.diagnostics) {
-    if (printed++ == kMaxPrintedDiagnostics) {
-      std::fprintf(stderr, "... %zu more diagnostics not shown\n",
-                   r.diagnostics.size() - kMaxPrintedDiagnostics);
-      break;
-    }
-    std::fputs(fms::compiler::format_diagnostic(d, source).c_str(), stderr);
-  }
-  const std::size_t errors = r.error_count(), warnings = r.warning_count();
-  if (errors + warnings > 0) {
-    std::fprintf(stderr, "%zu error%s, %zu warning%s\n", errors, errors == 1 ? "" : "s", warnings,
-                 warnings == 1 ? "" : "s");
-  }
 }
 
 int parse_args(int argc, char** argv, Args& a) {
@@ -231,21 +214,16 @@ int emit_exchange(const Args& a, const fms::bytecode::Program& program,
   return kExitOk;
 }
 
-// A .plan or QGC WPL file: translated to VCL and compiled (fms::exchange::import_mission).
-int run_import(const Args& a, const std::string& source, fms::exchange::Format format,
-               const fms::compiler::CompileOptions& options) {
-  if (format == fms::exchange::Format::kVcl) {
-    std::fprintf(stderr, "vclc: --emit vcl converts a .plan or QGC WPL file; %s is VCL already\n",
-                 a.input.c_str());
-    return kExitUsage;
-  }
-  fms::exchange::ImportOptions io;
-  io.compile = options;
-  io.home = a.home;
-  const fms::exchange::ImportResult r = fms::exchange::import_mission(source, io);
+// The loader's findings (fms::loader: the one loader of every door). With --json, one object on
+// stdout: {"ok", "errors", "warnings", "diagnostics"} (an import's with its item and command),
+// plus "error" for a refusal that is no diagnostic (bad bytecode, nothing to fly). Otherwise on
+// stderr: each diagnostic as the compiler prints it (source line and caret), the refusal, and
+// the counts.
+void report(const Args& a, const fms::loader::LoadedMission& m,
+            const fms::bytecode::Program* disassembled) {
   if (a.json) {
-    nlohmann::json diags = nlohmann::json::array();
-    for (const auto& d : r.diagnostics) {
+    nlohmann::json diags = diagnostics_json(m.diagnostics);
+    for (const auto& d : m.import_diagnostics) {
       diags.push_back({{"file", d.file},
                        {"line", d.line},
                        {"item", d.item},
@@ -253,40 +231,89 @@ int run_import(const Args& a, const std::string& source, fms::exchange::Format f
                        {"severity", fms::compiler::severity_name(d.severity)},
                        {"message", d.message}});
     }
-    nlohmann::json out = {{"ok", r.ok},
-                          {"errors", r.error_count()},
-                          {"warnings", r.warning_count()},
+    nlohmann::json out = {{"ok", m.ok},
+                          {"errors", m.error_count()},
+                          {"warnings", m.warning_count()},
                           {"diagnostics", diags}};
-    if (a.mode == Args::Mode::kDisasm && r.ok) {
-      const nlohmann::json prog = fms::bytecode::program_json(r.program);
-      out["source"] = prog["source"];
-      out["instructions"] = prog["instructions"];
-    }
+    if (!m.error.empty()) out["error"] = m.error;
+    if (disassembled) out.update(fms::bytecode::program_json(*disassembled));
     std::cout << out.dump(2) << "\n";
-  } else {
-    std::size_t printed = 0;
-    for (const auto& d : r.diagnostics) {
-      if (printed++ == kMaxPrintedDiagnostics) {
-        std::fprintf(stderr, "... %zu more diagnostics not shown\n",
-                     r.diagnostics.size() - kMaxPrintedDiagnostics);
-        break;
-      }
-      std::fprintf(stderr, "%s\n", fms::exchange::format_diagnostic(d).c_str());
+    return;
+  }
+  const std::vector<std::string> lines = m.messages();
+  const std::size_t diagnostics = lines.size() - (m.error.empty() ? 0 : 1);
+  for (std::size_t i = 0; i < diagnostics; ++i) {
+    if (i == kMaxPrintedDiagnostics) {
+      std::fprintf(stderr, "... %zu more diagnostics not shown\n",
+                   diagnostics - kMaxPrintedDiagnostics);
+      break;
     }
+    std::fprintf(stderr, "%s\n", lines[i].c_str());
   }
-  if (!r.ok) return kExitRejected;
-  if (a.mode == Args::Mode::kCheck) {
-    if (!a.json) std::printf("%s: ok, %zu instructions\n", a.input.c_str(), r.program.code.size());
-    return kExitOk;
+  if (!m.error.empty()) std::fprintf(stderr, "vclc: %s\n", m.error.c_str());
+  if (diagnostics > 0) {
+    const std::size_t errors = m.error_count(), warnings = m.warning_count();
+    std::fprintf(stderr, "%zu error%s, %zu warning%s\n", errors, errors == 1 ? "" : "s", warnings,
+                 warnings == 1 ? "" : "s");
   }
-  if (a.mode == Args::Mode::kDisasm) {
-    if (!a.json) std::fputs(fms::bytecode::disassemble(r.program).c_str(), stdout);
-    return kExitOk;
+}
+
+int run(int argc, char** argv) {
+  Args a;
+  if (int rc = parse_args(argc, argv, a); rc != kExitOk) return rc < 0 ? kExitOk : rc;
+
+  std::string contents;
+  if (!read_file(a.input, contents)) {
+    std::fprintf(stderr, "vclc: %s: cannot read file: %s\n", a.input.c_str(), std::strerror(errno));
+    return kExitUsage;
+  }
+  fms::loader::LoadOptions lo;
+  lo.start.airborne = a.airborne;
+  lo.home = a.home;
+  if (!a.vehicle.empty()) {
+    const fms::profile::ProfileResult p = fms::profile::load_profile(a.vehicle);
+    if (!p.ok) {
+      std::fprintf(stderr, "vclc: %s\n", p.error.c_str());
+      return p.io_error ? kExitUsage : kExitRejected;
+    }
+    lo.profile = p.profile;
+  }
+  if (a.home) lo.profile.home = *a.home;
+  const fms::loader::Kind kind = fms::loader::detect_kind(a.input, contents);
+  const bool imported = kind == fms::loader::Kind::kPlan || kind == fms::loader::Kind::kWpl;
+  if (a.emit == "vcl" && !imported) {
+    std::fprintf(stderr, "vclc: --emit vcl converts a .plan or QGC WPL file; %s is %s already\n",
+                 a.input.c_str(), fms::loader::kind_name(kind));
+    return kExitUsage;
+  }
+  if (a.mode == Args::Mode::kCompile && a.emit.empty() && kind == fms::loader::Kind::kBytecode) {
+    std::fprintf(stderr,
+                 "vclc: %s is bytecode already (--check, --disasm and --emit plan|wpl read it)\n",
+                 a.input.c_str());
+    return kExitUsage;
+  }
+  // --disasm shows what a bytecode file holds even when the gate would refuse it; everything
+  // else is checked as it would fly.
+  lo.gate = a.mode != Args::Mode::kDisasm;
+  const fms::loader::LoadedMission m = fms::loader::load_mission(a.input, contents, lo);
+  report(a, m, m.ok && a.mode == Args::Mode::kDisasm ? &m.program : nullptr);
+  if (!m.ok) return kExitRejected;
+
+  switch (a.mode) {
+    case Args::Mode::kCheck:
+      if (!a.json)
+        std::printf("%s: ok, %zu instructions\n", a.input.c_str(), m.program.code.size());
+      return kExitOk;
+    case Args::Mode::kDisasm:
+      if (!a.json) std::fputs(fms::bytecode::disassemble(m.program).c_str(), stdout);
+      return kExitOk;
+    case Args::Mode::kCompile:
+      break;
   }
   if (a.emit == "vcl") {
     if (a.output.empty()) {
-      std::fputs(r.vcl.c_str(), stdout);
-    } else if (!write_text(a.output, r.vcl)) {
+      std::fputs(m.vcl.c_str(), stdout);
+    } else if (!write_text(a.output, m.vcl)) {
       std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", a.output.c_str(),
                    std::strerror(errno));
       return kExitUsage;
@@ -294,132 +321,21 @@ int run_import(const Args& a, const std::string& source, fms::exchange::Format f
     return kExitOk;
   }
   if (!a.emit.empty()) {
-    // Written around the origin it was read with, so that no coordinate moves.
-    fms::compiler::CompileOptions anchored = options;
-    anchored.profile.home = r.origin;
-    return emit_exchange(a, r.program, anchored);
+    fms::compiler::CompileOptions options;
+    options.profile = lo.profile;
+    options.start = lo.start;
+    // An import is written around the origin it was read with, so that no coordinate moves.
+    if (imported) options.profile.home = m.origin;
+    return emit_exchange(a, m.program, options);
   }
   const std::string out_path = a.output.empty() ? default_output(a.input, ".vclb") : a.output;
-  const std::vector<std::uint8_t> encoded = fms::bytecode::encode(r.program);
+  const std::vector<std::uint8_t> encoded = fms::bytecode::encode(m.program);
   if (!write_file_atomically(out_path, encoded)) {
     std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", out_path.c_str(),
                  std::strerror(errno));
     return kExitUsage;
   }
-  std::printf("%s: %zu instructions, %zu bytes -> %s\n", a.input.c_str(), r.program.code.size(),
-              encoded.size(), out_path.c_str());
-  return kExitOk;
-}
-
-// Reads and verifies a bytecode file (--disasm, --check, --emit): on failure the verifier's
-// message goes to stderr (and, with --json, as {"error": ...} to stdout).
-std::optional<fms::bytecode::Program> load_bytecode(const Args& a,
-                                                    std::span<const std::uint8_t> bytes) {
-  fms::bytecode::LoadResult loaded = fms::bytecode::load(bytes, a.input);
-  if (loaded.ok) return std::move(loaded.program);
-  if (a.json) std::cout << nlohmann::json{{"error", loaded.error}}.dump(2) << "\n";
-  std::fprintf(stderr, "vclc: %s\n", loaded.error.c_str());
-  return std::nullopt;
-}
-
-int run(int argc, char** argv) {
-  Args a;
-  if (int rc = parse_args(argc, argv, a); rc != kExitOk) return rc < 0 ? kExitOk : rc;
-
-  std::string source;
-  if (!read_file(a.input, source)) {
-    std::fprintf(stderr, "vclc: %s: cannot read file: %s\n", a.input.c_str(), std::strerror(errno));
-    return kExitUsage;
-  }
-  const auto* bytes = reinterpret_cast<const std::uint8_t*>(source.data());
-  const std::span<const std::uint8_t> byte_span(bytes, source.size());
-
-  if (a.mode == Args::Mode::kDisasm && fms::bytecode::looks_like_bytecode(byte_span)) {
-    const std::optional<fms::bytecode::Program> loaded = load_bytecode(a, byte_span);
-    if (!loaded) return kExitRejected;
-    if (a.json) {
-      std::cout << fms::bytecode::program_json(*loaded).dump(2) << "\n";
-    } else {
-      std::fputs(fms::bytecode::disassemble(*loaded).c_str(), stdout);
-    }
-    return kExitOk;
-  }
-
-  fms::compiler::CompileOptions options;
-  options.file_name = a.input;
-  options.start.airborne = a.airborne;
-  const bool bytecode_input = fms::bytecode::looks_like_bytecode(byte_span);
-  if (!a.vehicle.empty()) {
-    const fms::profile::ProfileResult p = fms::profile::load_profile(a.vehicle);
-    if (!p.ok) {
-      std::fprintf(stderr, "vclc: %s\n", p.error.c_str());
-      return p.io_error ? kExitUsage : kExitRejected;
-    }
-    options.profile = p.profile;
-  }
-  if (a.home) options.profile.home = *a.home;
-  if (bytecode_input && (a.emit == "plan" || a.emit == "wpl")) {
-    const std::optional<fms::bytecode::Program> loaded = load_bytecode(a, byte_span);
-    if (!loaded) return kExitRejected;
-    return emit_exchange(a, *loaded, options);
-  }
-  const fms::exchange::Format format = fms::exchange::detect_format(a.input, source);
-  if (format != fms::exchange::Format::kVcl || a.emit == "vcl")
-    return run_import(a, source, format, options);
-  fms::compiler::CompileResult r;
-  if (a.mode == Args::Mode::kCheck && fms::bytecode::looks_like_bytecode(byte_span)) {
-    // Bytecode is checked by the gate before flight: the same envelope, placed at instructions.
-    std::optional<fms::bytecode::Program> loaded = load_bytecode(a, byte_span);
-    if (!loaded) return kExitRejected;
-    r.diagnostics = fms::compiler::check_program(*loaded, options.profile, options.start, a.input);
-    r.ok = r.error_count() == 0;
-    r.program = std::move(*loaded);
-  } else {
-    r = fms::compiler::compile(source, options);
-  }
-
-  if (a.json) {
-    nlohmann::json out = {{"ok", r.ok},
-                          {"errors", r.error_count()},
-                          {"warnings", r.warning_count()},
-                          {"diagnostics", diagnostics_json(r.diagnostics)}};
-    if (a.mode == Args::Mode::kDisasm && r.ok) {
-      const nlohmann::json prog = fms::bytecode::program_json(r.program);
-      out["source"] = prog["source"];
-      out["instructions"] = prog["instructions"];
-    }
-    std::cout << out.dump(2) << "\n";
-  } else {
-    print_diagnostics(r, source);
-  }
-  if (!r.ok) return kExitRejected;
-
-  switch (a.mode) {
-    case Args::Mode::kCheck:
-      if (!a.json)
-        std::printf("%s: ok, %zu instructions\n", a.input.c_str(), r.program.code.size());
-      return kExitOk;
-    case Args::Mode::kDisasm:
-      if (!a.json) std::fputs(fms::bytecode::disassemble(r.program).c_str(), stdout);
-      return kExitOk;
-    case Args::Mode::kCompile:
-      break;
-  }
-  if (!a.emit.empty()) return emit_exchange(a, r.program, options);
-  std::string out_path = a.output;
-  if (out_path.empty()) {
-    std::filesystem::path p(a.input);
-    p.replace_extension(".vclb");
-    out_path = p.string();
-    if (out_path == a.input) out_path += ".vclb";
-  }
-  const std::vector<std::uint8_t> encoded = fms::bytecode::encode(r.program);
-  if (!write_file_atomically(out_path, encoded)) {
-    std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", out_path.c_str(),
-                 std::strerror(errno));
-    return kExitUsage;
-  }
-  std::printf("%s: %zu instructions, %zu bytes -> %s\n", a.input.c_str(), r.program.code.size(),
+  std::printf("%s: %zu instructions, %zu bytes -> %s\n", a.input.c_str(), m.program.code.size(),
               encoded.size(), out_path.c_str());
   return kExitOk;
 }
