@@ -55,8 +55,15 @@ Key load_key(const std::string& path) {
     if (got == 0) break;
     n += static_cast<std::size_t>(got);
   }
+  // At most one line end after the digits: LF or CRLF.
   std::size_t len = n;
-  while (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r')) --len;
+  if (len > 0 && text[len - 1] == '\n') --len;
+  if (len > 0 && text[len - 1] == '\r' && len < n) --len;
+  if (len > 0 && (text[len - 1] == '\n' || text[len - 1] == '\r')) {
+    OPENSSL_cleanse(text, sizeof text);
+    throw KeyError(path + ": key file must end with at most one newline (LF or CRLF) after its " +
+                   std::to_string(2 * kKeyBytes) + " hex digits, not more line ends or a lone CR");
+  }
   Key key{};
   const std::string bad = path + ": key file must hold exactly " + std::to_string(2 * kKeyBytes) +
                           " hex digits (32 bytes)";

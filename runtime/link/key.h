@@ -1,5 +1,5 @@
-// The link's shared key: 32 random bytes, kept in a file as 64 hex digits (a final newline is
-// allowed), e.g. made by `openssl rand -hex 32 > fms.key && chmod 600 fms.key` or by
+// The link's shared key: 32 random bytes, kept in a file as 64 hex digits (then at most one
+// newline, LF or CRLF), e.g. made by `(umask 077 && openssl rand -hex 32 > fms.key)` or by
 // write_new_key(). The key never crosses the link; both sides load it from their own file.
 #pragma once
 
@@ -17,7 +17,7 @@ class KeyError : public std::runtime_error {
 
 // Reads a key file. Refuses, with KeyError naming the file and the reason, a file that is not
 // a regular file, that group or others may read or write (as ssh refuses such private keys),
-// or whose content is not exactly 64 hex digits.
+// or whose content is not exactly 64 hex digits and at most one line end (LF or CRLF).
 Key load_key(const std::string& path);
 
 // Makes a new random key (OpenSSL RAND_bytes) and writes it to a new file of mode 0600;
