@@ -25,8 +25,9 @@ const std::vector<CommandInfo> kCommands = {
     {"spawn", "spawn NAME [at N,E]", "add a vehicle standing on the ground at N,E (m)"},
     {"use", "use NAME", "select the vehicle the commands below act on"},
     {"load", "load FILE",
-     "compile and check a .vcl (or verify a .vclb) for the selected vehicle; it flies on "
-     "'run'. If it fails, the mission loaded before stays"},
+     "load a mission (.vcl, .vclb, .plan, .waypoints) for the selected vehicle, checked as "
+     "'fms fly' checks it, against the vehicle's state now; it flies on 'run'. If it fails, the "
+     "mission loaded before stays"},
     {"run", "run", "fly the loaded mission (replaces whatever the vehicle was flying)"},
     {"pause", "pause", "hold in place; 'resume' continues the mode in progress"},
     {"resume", "resume", "continue after 'pause'"},
@@ -94,6 +95,30 @@ std::optional<std::string> read_file(const std::string& path, std::string& error
     return std::nullopt;
   }
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Whether `s` is UTF-8, which a JSON string carries as it is (shortest forms, no surrogates).
+bool valid_utf8(const std::string& s) {
+  for (std::size_t i = 0; i < s.size();) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    const std::size_t n = c < 0x80           ? 1
+                          : (c >> 5) == 0x6  ? 2
+                          : (c >> 4) == 0xE  ? 3
+                          : (c >> 3) == 0x1E ? 4
+                                             : 0;
+    if (n == 0 || i + n > s.size() || (n == 2 && c < 0xC2)) return false;
+    std::uint32_t cp = n == 1 ? c : c & (0x7F >> n);
+    for (std::size_t k = 1; k < n; ++k) {
+      const auto t = static_cast<unsigned char>(s[i + k]);
+      if ((t >> 6) != 0x2) return false;
+      cp = cp << 6 | (t & 0x3F);
+    }
+    if ((n == 3 && (cp < 0x800 || (cp >= 0xD800 && cp <= 0xDFFF))) ||
+        (n == 4 && (cp < 0x10000 || cp > 0x10FFFF)))
+      return false;
+    i += n;
+  }
+  return true;
 }
 
 std::string to_hex(const std::string& bytes) {
@@ -312,9 +337,12 @@ bool Console::execute(const std::string& raw) {
       print(fail(error));
       return false;
     }
+    // The contents, read here, where the operator is; the vehicle host's loader (the one every
+    // door uses) tells from the name and the bytes what they are. Text goes as it is, anything
+    // else (bytecode, bytes that are not UTF-8) in hex.
     request = for_vehicle({{"op", "load"}, {"file", words[1]}});
     const bool binary = bytes->size() >= 4 && bytes->compare(0, 4, "\x1bVCL") == 0;
-    if (binary || words[1].ends_with(".vclb"))
+    if (binary || words[1].ends_with(".vclb") || !valid_utf8(*bytes))
       request["vclb_hex"] = to_hex(*bytes);
     else
       request["vcl"] = *bytes;

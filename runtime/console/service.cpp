@@ -12,6 +12,7 @@
 
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
+#include "compiler/loader/loader.h"
 #include "peg/flight.h"
 #include "script/script_host.h"
 
@@ -114,6 +115,26 @@ json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
   json r = fail(line);
   r["diagnostics"] = list;
   if (!full.empty()) r["diagnostics_text"] = full;
+  return r;
+}
+
+// A mission the loader refused: the first error as one line (what the console prints), all of
+// them in full (source line and caret) for an interactive console.
+json load_refusal(const loader::LoadedMission& m, const std::string& file) {
+  if (compiler::error_count(m.diagnostics) > 0)
+    return diagnostics_reply(m.diagnostics, m.source,
+                             m.error.empty() ? file + ": rejected" : m.error);
+  std::string line, full;
+  std::size_t errors = 0;
+  for (const exchange::Diagnostic& d : m.import_diagnostics) {
+    if (d.severity != compiler::Severity::kError) continue;
+    if (errors++ == 0) line = exchange::format_diagnostic(d);
+    full += exchange::format_diagnostic(d) + "\n";
+  }
+  if (errors == 0) return fail(m.error.empty() ? file + ": rejected" : m.error);
+  if (errors > 1) line += " (and " + std::to_string(errors - 1) + " more)";
+  json r = fail(line);
+  r["diagnostics_text"] = full;
   return r;
 }
 
@@ -423,11 +444,19 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
   if (op == "status") return status_json(i);
   if (op == "load") {
     const std::string file = request.value("file", std::string("<console>"));
-    bytecode::Program program;
-    // Source and bytecode alike are checked against the vehicle's profile and its state now.
-    compiler::CompileOptions options;
-    options.file_name = file;
-    options.profile = host_.profile(i);
+    // The file's contents, read by the console where the operator is: the server opens no path.
+    // Either field carries any kind of file; the loader tells what it is.
+    std::string contents;
+    if (request.contains("vclb_hex")) {
+      bool ok = false;
+      contents = from_hex(request.value("vclb_hex", std::string()), ok);
+      if (!ok) return fail(file + ": vclb_hex is not hex");
+    } else {
+      contents = request.value("vcl", std::string());
+    }
+    // The loader of every door (compiler/loader): the file's kind from its name and its bytes,
+    // its checks against the vehicle's profile and its state now, the same refusals.
+    loader::LoadOptions options(host_.profile(i));
     const vm::Status s = host_.status(i);
     options.start.x = s.position.x();
     options.start.y = s.position.y();
@@ -435,26 +464,9 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     options.start.heading = s.heading;
     options.start.airborne = -s.position.z() > 0.3;
     options.start.position_given = true;
-    if (request.contains("vclb_hex")) {
-      bool ok = false;
-      const std::string bytes = from_hex(request.value("vclb_hex", std::string()), ok);
-      if (!ok) return fail(file + ": vclb_hex is not hex");
-      const bytecode::LoadResult lr =
-          bytecode::load({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, file);
-      if (!lr.ok) return fail(lr.error);
-      // The gate: the envelope the compiler checks source against, on the bytecode.
-      const std::vector<compiler::Diagnostic> gate =
-          compiler::check_program(lr.program, options.profile, options.start, file);
-      if (compiler::error_count(gate) > 0) return diagnostics_reply(gate, {}, file + ": rejected");
-      program = lr.program;
-    } else {
-      const std::string text = request.value("vcl", std::string());
-      const compiler::CompileResult cr = compiler::compile(text, options);
-      if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, file + ": rejected");
-      program = cr.program;
-    }
-    if (const std::string bad = bytecode::verify(program); !bad.empty())
-      return fail(file + ": bad bytecode (" + bad + ")");
+    loader::LoadedMission loaded = loader::load_mission(file, contents, options);
+    if (!loaded.ok) return load_refusal(loaded, file);
+    bytecode::Program program = std::move(loaded.program);
     Slot& sl = slot(i);
     const std::size_t n = program.code.size();
     sl.loaded = std::move(program);

@@ -7,3 +7,7 @@ add_dependencies(e2e_host_test fms)
 # `fms peg fly`: the pursuit-evasion game flown with the NMPC, on a small grid.
 fms_add_test(e2e_peg_fly_test SOURCES peg_fly_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(e2e_peg_fly_test fms)
+# One loader for every door: the table of files through vclc, fms fly and the console's load.
+fms_add_test(e2e_loader_test SOURCES one_loader_test.cpp LIBS fms_console fms_link fms_host)
+add_dependencies(e2e_loader_test fms vclc)
+target_compile_definitions(e2e_loader_test PRIVATE VCLC_PATH="$<TARGET_FILE:vclc>" FMS_PATH="$<TARGET_FILE:fms>")
