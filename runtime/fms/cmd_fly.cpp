@@ -47,7 +47,12 @@ constexpr const char* kFlyUsage =
     "  --seed N           simulator seed (default 1)\n"
     "  --start X,Y        where the vehicle starts on the ground, one per mission in order\n"
     "                     (default: below the first abs TakeoffTo target, else the origin)\n"
-    "  --svg OUT.svg      top view and altitude profile: reference, flown path, waypoints\n"
+    "  --svg OUT.svg      top view and altitude profile: reference, flown path, waypoints,\n"
+    "                     time and heading ticks, geofence, failsafes\n"
+    "  --geojson OUT      the flown tracks, waypoints, failsafe and end points in WGS84\n"
+    "                     latitude/longitude through the profile's home (an imported\n"
+    "                     mission's own), as a GeoJSON FeatureCollection (QGIS, geojson.io)\n"
+    "  --kml OUT          the same as KML (Google Earth; altitudes absolute, AMSL)\n"
     "  --log OUT.csv      per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)\n"
     "  --realtime         fly at wall-clock speed (default: as fast as it computes)\n"
     "  --estimator on|off the state and wind estimator in front of the NMPC (offset-free\n"
@@ -72,6 +77,7 @@ struct Scheduled {
 struct Options {
   std::vector<std::string> missions;
   std::string vehicle_file, svg, log;
+  std::string geojson, kml;  // --geojson, --kml
   sim::WindConfig wind;
   std::uint64_t seed = 1;
   std::vector<Eigen::Vector2d> starts;
@@ -132,6 +138,10 @@ Options parse_options(const std::vector<std::string>& args) {
       o.starts.emplace_back(v[0], v[1]);
     } else if (a == "--svg") {
       o.svg = value();
+    } else if (a == "--geojson") {
+      o.geojson = value();
+    } else if (a == "--kml") {
+      o.kml = value();
     } else if (a == "--log") {
       o.log = value();
     } else if (a == "--max-time") {
@@ -373,19 +383,22 @@ int cmd_fly(const std::vector<std::string>& args) {
     run.finished.push_back(host.sequencer(i)->finished() && !scheduler.pending_for(i));
   }
   const nlohmann::json summary = report::summarise(host, recorder, run);
-  if (!opt.svg.empty()) {
-    try {
-      report::write_svg(opt.svg, recorder, summary, run);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "fms fly: error: %s\n", e.what());
-      return kExitUsage;
-    }
+  // The pictures and exports: the profile's fence and home, and each mission's items.
+  const report::FlightContext context = report::flight_context(opt.missions, profile);
+  try {
+    if (!opt.svg.empty()) report::write_svg(opt.svg, recorder, summary, run, context);
+    if (!opt.geojson.empty()) report::write_geojson(opt.geojson, recorder, summary, context);
+    if (!opt.kml.empty()) report::write_kml(opt.kml, recorder, summary, context);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fms fly: error: %s\n", e.what());
+    return kExitUsage;
   }
   if (opt.json) {
     std::printf("%s\n", summary.dump(2).c_str());
   } else {
     report::print_summary(stdout, summary, opt.max_time_s);
-    if (!opt.svg.empty()) std::printf("wrote %s\n", opt.svg.c_str());
+    for (const std::string* f : {&opt.svg, &opt.geojson, &opt.kml})
+      if (!f->empty()) std::printf("wrote %s\n", f->c_str());
   }
   return summary["completed"].get<bool>() ? kExitOk : kExitRejected;
 }

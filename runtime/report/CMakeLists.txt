@@ -1,5 +1,7 @@
-# fms_report: flight recorder, printer, SVG, summary and telemetry, as observers of the host.
-add_library(fms_report STATIC recorder.cpp summary.cpp svg.cpp telemetry.cpp)
+# fms_report: flight recorder, printer, SVG, GeoJSON/KML, summary and telemetry, as observers of
+# the host. vcl_exchange: where an imported mission's items and origin are.
+add_library(fms_report STATIC geojson.cpp mission_source.cpp recorder.cpp summary.cpp svg.cpp svg_draw.cpp
+                              telemetry.cpp)
 fms_warnings(fms_report)
-fms_headers(fms_report PART report PUBLIC report.h)
-target_link_libraries(fms_report PUBLIC fms_host nlohmann_json::nlohmann_json PRIVATE fms_path)
+fms_headers(fms_report PART report PUBLIC report.h svg_draw.h)
+target_link_libraries(fms_report PUBLIC fms_host nlohmann_json::nlohmann_json PRIVATE fms_path vcl_exchange)

@@ -85,7 +85,7 @@ void FlightRecorder::on_event(const host::VehicleHost& host, std::size_t vehicle
         v.modes.pop_front();
         ++v.modes_dropped;
       }
-      v.modes.push_back({e.line, e.command, e.t, -1, "running", 0, e.goal});
+      v.modes.push_back({e.line, e.command, e.source, e.t, -1, "running", 0, e.goal});
       break;
     case EventKind::kModeFinished:
     case EventKind::kModeFailed:
@@ -100,6 +100,9 @@ void FlightRecorder::on_event(const host::VehicleHost& host, std::size_t vehicle
       break;
     case EventKind::kFailsafe:
       v.failsafe = e.message;
+      v.failsafe_t_s = e.t;
+      v.failsafe_at = model::position_ned(host.true_state(vehicle));
+      v.failsafe_line = e.line;
       break;
     default:
       break;
@@ -116,7 +119,8 @@ void FlightRecorder::on_tick(const host::TickSample& s) {
       v.track_stride *= 2;
     }
     v.track.push_back({s.t_s, model::position_ned(*s.truth),
-                       Eigen::Vector3d(s.reference->x, s.reference->y, s.reference->z)});
+                       Eigen::Vector3d(s.reference->x, s.reference->y, s.reference->z),
+                       (*s.truth)[model::kPsi]});
   }
   const tracker::TrackerStats& st = s.output->stats;
   v.solve_ms.add(st.solve_ms);

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <deque>
 #include <limits>
+#include <map>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "host/host.h"
+#include "profile/vehicle_profile.h"
 
 namespace fms::report {
 
@@ -43,6 +45,7 @@ class Quantiles {
 struct ModeRecord {
   std::uint32_t line = 0;
   std::string command;
+  std::string source;  // the program it belongs to: the mission file, or a fragment's name
   double t_start = 0, t_end = -1;  // t_end < 0 while running
   std::string status = "running";
   double max_err_m = 0;
@@ -52,6 +55,7 @@ struct ModeRecord {
 struct TrackPoint {
   double t = 0;
   Eigen::Vector3d flown = Eigen::Vector3d::Zero(), reference = Eigen::Vector3d::Zero();
+  double psi = 0;  // the flown heading, rad (0 north, pi/2 east)
 };
 
 // What one vehicle's flight left behind.
@@ -63,6 +67,10 @@ struct VehicleRecord {
   std::size_t track_stride = 1;
   std::size_t ticks = 0;
   std::string failsafe;  // the last failsafe's reason, if any
+  // Where and when the last failsafe happened (true position), and its mission line.
+  double failsafe_t_s = -1;
+  Eigen::Vector3d failsafe_at = Eigen::Vector3d::Zero();
+  std::uint32_t failsafe_line = 0;
   Quantiles solve_ms;
   int fallbacks = 0, deadline_misses = 0;
 };
@@ -191,9 +199,65 @@ std::string describe_path(const nlohmann::json& path);
 // rejected) when that is worse; `fms fly` exits 0 only on "completed".
 const char* flight_outcome(bool completed, bool finished, bool failsafe, bool deviated);
 
-// Top view (north up) and altitude over time; reference dashed, flown path solid, mode goals
-// labelled with their mission lines. Throws std::runtime_error if the file cannot be written.
+// Where a vehicle's mission came from, for the pictures and the exports.
+struct MissionSource {
+  std::string file;       // the mission file as flown (the program's source name)
+  bool imported = false;  // a QGroundControl .plan or QGC WPL file, translated into VCL
+  profile::Home origin;   // where the mission's local frame lies on the Earth
+  // Imports: the generated VCL's line -> the file's mission item (QGroundControl's numbering,
+  // home 0), from the "# item N" comment the importer writes on each item's line.
+  std::map<std::uint32_t, int> item_of_line;
+  // How a picture names a mode's line: "item N" for a line of an imported mission, else
+  // "L<line>"; a mode from another program than the file (`source` not empty and not the file)
+  // is named by it, "--at 30 L1", or "failsafe" for the host's failsafe landing.
+  std::string line_label(std::uint32_t line, const std::string& source = {}) const;
+};
+// Reads the file again: a .plan or .waypoints file is imported as `fms fly` loads it (the
+// origin and the item of each generated line); anything else is the profile's home, no items.
+MissionSource describe_mission(const std::string& path, const profile::VehicleProfile& profile);
+
+// What the pictures and exports know besides the recorder: the profile (geofence, floor and
+// ceiling, home) and, per vehicle in order, where its mission came from.
+struct FlightContext {
+  bool has_profile = false;  // false: no geofence is drawn
+  profile::VehicleProfile profile;
+  std::vector<MissionSource> missions;
+  // The mission source of vehicle i (a default one, at the profile's home, past the end).
+  MissionSource mission(std::size_t i) const;
+};
+FlightContext flight_context(const std::vector<std::string>& mission_files,
+                             const profile::VehicleProfile& profile);
+
+// Top view (north up) and altitude over time: reference dashed, flown path solid, time ticks
+// and heading ticks along the track, mode goals labelled with their mission lines (item
+// numbers for imported missions), the geofence, floor and ceiling, failsafe points with their
+// reasons, and a legend (docs/operator-guide.md, "Read the SVG"). Labels are placed so that
+// they neither overlap nor leave the picture. Throws std::runtime_error if the file cannot be
+// written.
 void write_svg(const std::string& path, const FlightRecorder& recorder,
-               const nlohmann::json& summary, const RunInfo& run);
+               const nlohmann::json& summary, const RunInfo& run,
+               const FlightContext& context = {});
+
+// The flown tracks in WGS84 latitude/longitude, through each mission's origin (the profile's
+// home, or an imported file's own; the local frame as mission exchange defines it,
+// compiler/exchange/geodetic.h). Altitudes are metres: the origin's altitude (AMSL) plus the
+// height above it.
+//
+// GeoJSON (RFC 7946): a FeatureCollection; per vehicle one LineString [lon, lat, alt] of the
+// flown track (at most kGeoTrackHz points a second) with its times, a Point per mode goal, the
+// failsafe point if there was one, and the end point ("landed" or "end"). docs/operator-guide.md
+// lists the properties.
+inline constexpr double kGeoTrackHz = 10.0;
+nlohmann::json flight_geojson(const FlightRecorder& recorder, const nlohmann::json& summary,
+                              const FlightContext& context);
+// KML 2.2: a Document with a Folder per vehicle: a Placemark LineString of the track
+// (altitudeMode absolute: metres above mean sea level) and the same points as the GeoJSON.
+std::string flight_kml(const FlightRecorder& recorder, const nlohmann::json& summary,
+                       const FlightContext& context);
+// Both throw std::runtime_error if the file cannot be written.
+void write_geojson(const std::string& path, const FlightRecorder& recorder,
+                   const nlohmann::json& summary, const FlightContext& context);
+void write_kml(const std::string& path, const FlightRecorder& recorder,
+               const nlohmann::json& summary, const FlightContext& context);
 
 }  // namespace fms::report
