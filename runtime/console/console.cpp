@@ -1,14 +1,20 @@
 #include "console/console.h"
 
+#include <fcntl.h>
 #include <poll.h>
+#include <pthread.h>
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstring>
 #include <fstream>
+#include <future>
 #include <iterator>
 #include <sstream>
 #include <thread>
@@ -33,6 +39,12 @@ const std::vector<CommandInfo> kCommands = {
     {"resume", "resume", "continue after 'pause'"},
     {"abort", "abort", "drop the rest of the mission and hover in place"},
     {"land", "land", "drop the rest of the mission and land where the vehicle is"},
+    {"rtl", "rtl",
+     "return to launch: replace the rest of the mission with a stop-over FlyTo home at cruise "
+     "speed and the present altitude, then Land"},
+    {"home", "home",
+     "where the selected vehicle's rtl flies: where it last took off (or was "
+     "spawned)"},
     {"vcl", "vcl TEXT",
      "append dynamic VCL (';' separates commands), compiled against the "
      "vehicle's state now"},
@@ -41,7 +53,7 @@ const std::vector<CommandInfo> kCommands = {
     {"status", "status", "the selected vehicle: state, mode, mission line, position"},
     {"wait", "wait done|SECONDS",
      "wait until the selected vehicle has finished its mission (or for SECONDS of simulated "
-     "time)"},
+     "time, at most 86400); Ctrl-C stops waiting"},
     {"watch", "watch [SECONDS]", "live telemetry until Enter or Ctrl-C (or for SECONDS)"},
     {"policy", "policy load FILE | swap FILE | rollback | show",
      "the selected vehicle's strategy policy (Lua, docs/lua-api.md): a swap is validated "
@@ -57,8 +69,13 @@ const std::vector<CommandInfo> kCommands = {
     {"log", "log FILE | log off", "append every event to FILE as JSON lines"},
     {"take", "take", "take command authority (over the link)"},
     {"release", "release", "give command authority up (over the link)"},
-    {"quit", "quit", "leave the console (a commanding console releases command first)"},
+    {"quit", "quit [--force]",
+     "leave the console (a commanding console releases command first); with vehicles in the "
+     "air it asks first, and a script needs --force"},
 };
+
+// The game flags that name a file (peg::file_flags()): `peg start` sends those files' contents.
+const std::vector<std::string> kPegFileFlags = {"--policy", "--params", "--reward", "--prior"};
 
 const std::vector<std::string> kVclKeywords = {
     "TakeoffTo", "Hover",    "FlyTo",       "MoveTo", "BankToTurn", "Land",   "abs",
@@ -132,10 +149,62 @@ std::string to_hex(const std::string& bytes) {
   return out;
 }
 
+// Ctrl-C: a flag and a byte down a self-pipe, nothing else (async-signal-safe).
 volatile std::sig_atomic_t g_interrupted = 0;
+int g_interrupt_pipe[2] = {-1, -1};
 void on_interrupt(int) {
+  const int saved = errno;
   g_interrupted = 1;
+  if (g_interrupt_pipe[1] >= 0) {
+    const char byte = 1;
+    [[maybe_unused]] const ssize_t n = ::write(g_interrupt_pipe[1], &byte, 1);
+  }
+  errno = saved;
 }
+struct sigaction g_previous_interrupt {};
+sigset_t g_previous_mask;
+
+// The number of edits (insert, delete, substitute, swap two neighbours) from a to b.
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i)
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      d[i][j] = std::min(
+          {d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+    }
+  return d[a.size()][b.size()];
+}
+
+// " (did you mean 'status'?)" for a near miss of a command's name (one edit for short names,
+// two from five letters), else empty.
+std::string did_you_mean(const std::string& word) {
+  std::string best;
+  std::size_t best_d = 0;
+  for (const CommandInfo& c : kCommands) {
+    const std::size_t d = edit_distance(word, c.name);
+    if (best.empty() || d < best_d) {
+      best = c.name;
+      best_d = d;
+    }
+  }
+  const std::size_t limit = std::min(word.size(), best.size()) >= 5 ? 2 : 1;
+  if (best_d > 0 && best_d <= limit) return " (did you mean '" + best + "'?)";
+  // Else the one command the word begins (`stat`, `pol`).
+  std::string only;
+  for (const CommandInfo& c : kCommands)
+    if (word.size() >= 2 && std::string_view(c.name).starts_with(word)) {
+      if (!only.empty()) return {};
+      only = c.name;
+    }
+  return only.empty() || only == word ? std::string() : " (did you mean '" + only + "'?)";
+}
+
+// The longest `wait` or `watch` at once: a day of simulated time.
+constexpr double kMaxWaitS = 24 * 3600.0;
 
 // "N,E" in metres. An empty result is success; otherwise what is wrong, naming the coordinate.
 std::string parse_point(const std::string& s, double& n, double& e) {
@@ -152,6 +221,50 @@ std::string parse_point(const std::string& s, double& n, double& e) {
 }
 
 }  // namespace
+
+InterruptGuard::InterruptGuard() {
+  if (g_interrupt_pipe[0] < 0 && ::pipe2(g_interrupt_pipe, O_CLOEXEC | O_NONBLOCK) != 0)
+    g_interrupt_pipe[0] = g_interrupt_pipe[1] = -1;
+  struct sigaction interrupt {};
+  interrupt.sa_handler = on_interrupt;
+  sigemptyset(&interrupt.sa_mask);
+  interrupt.sa_flags = SA_RESTART;
+  ::sigaction(SIGINT, &interrupt, &g_previous_interrupt);
+  clear_interrupt();
+  sigset_t only;
+  sigemptyset(&only);
+  sigaddset(&only, SIGINT);
+  ::pthread_sigmask(SIG_UNBLOCK, &only, &g_previous_mask);
+}
+
+InterruptGuard::~InterruptGuard() {
+  ::pthread_sigmask(SIG_SETMASK, &g_previous_mask, nullptr);
+  ::sigaction(SIGINT, &g_previous_interrupt, nullptr);
+}
+
+bool interrupted() {
+  return g_interrupted != 0;
+}
+
+void clear_interrupt() {
+  g_interrupted = 0;
+  char buf[64];
+  if (g_interrupt_pipe[0] >= 0)
+    while (::read(g_interrupt_pipe[0], buf, sizeof buf) > 0) {
+    }
+}
+
+int interrupt_fd() {
+  return g_interrupt_pipe[0];
+}
+
+json Backend::call_cancellable(const json& request, const std::function<bool()>&) {
+  return call(request);
+}
+
+std::string Backend::quit_effect() const {
+  return "stops the simulated world in this process: they are gone with it";
+}
 
 const std::vector<CommandInfo>& command_table() {
   return kCommands;
@@ -196,16 +309,23 @@ void Console::on_telemetry(const json& j) {
 void Console::print(const json& reply) {
   json r = reply;
   r.erase("re");
+  // An error's one line, as the console prints it, is its text too (--json).
+  if (!r.value("ok", false) && !r.contains("text"))
+    r["text"] = "error: " + r.value("error", std::string("failed"));
   std::lock_guard lock(telemetry_mutex_);
   if (opt_.json) {
     std::fprintf(opt_.out, "%s\n", r.dump(-1, ' ', false, json::error_handler_t::replace).c_str());
   } else if (r.value("ok", false)) {
     std::fprintf(opt_.out, "%s\n", r.value("text", std::string("ok")).c_str());
+  } else if (interactive_ && r.contains("diagnostics_text") && r["diagnostics_text"].is_string()) {
+    // Interactively, VCL diagnostics are shown in full, with the source line and a caret,
+    // instead of the one line (which repeats the first of them).
+    const std::string full = r["diagnostics_text"].get<std::string>();
+    if (full.substr(0, full.find('\n')).find(": error: ") == std::string::npos)
+      std::fputs("error: ", opt_.out);
+    std::fputs(full.c_str(), opt_.out);
   } else {
-    std::fprintf(opt_.out, "error: %s\n", r.value("error", std::string("failed")).c_str());
-    // Interactively, VCL diagnostics are shown in full, with the source line and a caret.
-    if (interactive_ && r.contains("diagnostics_text"))
-      std::fprintf(opt_.out, "%s", r["diagnostics_text"].get<std::string>().c_str());
+    std::fprintf(opt_.out, "%s\n", r.value("text", std::string("error: failed")).c_str());
   }
   std::fflush(opt_.out);
 }
@@ -216,7 +336,9 @@ json Console::local(const std::string& command, const std::vector<std::string>& 
     if (words.size() > 2) return fail("usage: help [COMMAND]");
     if (words.size() == 2) {
       const CommandInfo* c = find_command(words[1]);
-      if (!c) return fail("no command '" + words[1] + "' (help lists them)");
+      if (!c)
+        return fail("no command '" + words[1] + "'" + did_you_mean(words[1]) +
+                    " (help lists them)");
       return {{"ok", true}, {"command", c->name}, {"text", std::string(c->usage) + ": " + c->help}};
     }
     std::string names;
@@ -225,6 +347,13 @@ json Console::local(const std::string& command, const std::vector<std::string>& 
     return {{"ok", true}, {"text", "commands: " + names + " ('help COMMAND' for one)"}};
   }
   if (command == "quit" || command == "exit") {
+    if (words.size() > 2 || (words.size() == 2 && words[1] != "--force"))
+      return fail("usage: quit [--force]");
+    std::string refusal;
+    if (!may_quit(words.size() == 2, refusal)) {
+      if (interactive_) return {{"ok", true}, {"text", "not quitting"}};
+      return fail(refusal + " ('quit --force' quits anyway)");
+    }
     quit_ = true;
     return {{"ok", true}, {"text", "bye"}};
   }
@@ -256,7 +385,45 @@ json Console::local(const std::string& command, const std::vector<std::string>& 
     return {{"ok", true}, {"file", log_name_}, {"text", "logging events to " + log_name_}};
   }
   (void)rest;
-  return fail("unknown command '" + command + "' (help lists the commands)");
+  return fail("unknown command '" + command + "'" + did_you_mean(command) +
+              " (help lists the commands)");
+}
+
+std::vector<std::string> Console::airborne() {
+  std::vector<std::string> names;
+  const json v = backend_.call({{"op", "vehicles"}});
+  if (!v.value("ok", false) || !v.contains("vehicles") || !v["vehicles"].is_array()) return names;
+  for (const json& x : v["vehicles"]) {
+    const std::string name = x.value("name", std::string());
+    const json s = backend_.call({{"op", "status"}, {"vehicle", name}});
+    // As the service counts it (land, the lost-link failsafe): more than 0.3 m up.
+    if (s.value("ok", false) && s.value("altitude_m", 0.0) > 0.3) names.push_back(name);
+  }
+  return names;
+}
+
+bool Console::may_quit(bool force, std::string& why) {
+  if (force) return true;
+  const std::string effect = backend_.quit_effect();
+  if (effect.empty()) return true;
+  const std::vector<std::string> names = airborne();
+  if (names.empty()) return true;
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+  why = std::to_string(names.size()) + (names.size() == 1 ? " vehicle is" : " vehicles are") +
+        " airborne (" + list + "); quitting " + effect;
+  if (!interactive_) return false;
+  std::fprintf(opt_.out, "%s.\n", why.c_str());
+  std::fflush(opt_.out);
+  std::string answer;
+  if (read_line("Quit anyway? [y/N] ", answer) != ReadEnd::kLine) {
+    std::fputs("\n", opt_.out);
+    return false;
+  }
+  answer = trim(answer);
+  std::transform(answer.begin(), answer.end(), answer.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return answer == "y" || answer == "yes";
 }
 
 bool Console::run_watch(double seconds, bool interactive) {
@@ -264,32 +431,20 @@ bool Console::run_watch(double seconds, bool interactive) {
     std::lock_guard lock(telemetry_mutex_);
     watching_ = true;
   }
-  // Ctrl-C ends the watch, not the console.
-  struct sigaction interrupt {
-  }, previous{};
-  interrupt.sa_handler = on_interrupt;
-  sigemptyset(&interrupt.sa_mask);
-  g_interrupted = 0;
-  ::sigaction(SIGINT, &interrupt, &previous);
+  // Ctrl-C ends the watch, not the console (InterruptGuard); so does Enter, interactively.
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (!g_interrupted) {
+  while (!interrupted()) {
     const double left =
         std::chrono::duration<double>(end - std::chrono::steady_clock::now()).count();
     if (seconds > 0 && left <= 0) break;
-    if (interactive) {
-      // Enter ends it; Ctrl-C too (the terminal turns it into a line end, see repl.cpp).
-      pollfd p{STDIN_FILENO, POLLIN, 0};
-      const int wait_ms = seconds > 0 ? static_cast<int>(std::min(left, 0.1) * 1000) + 1 : 100;
-      if (::poll(&p, 1, wait_ms) > 0) {
-        char buf[256];
-        (void)::read(STDIN_FILENO, buf, sizeof buf);
-        break;
-      }
-    } else {
-      std::this_thread::sleep_for(std::chrono::duration<double>(std::min(left, 0.1)));
+    pollfd p[2] = {{interrupt_fd(), POLLIN, 0}, {STDIN_FILENO, POLLIN, 0}};
+    const int wait_ms = seconds > 0 ? static_cast<int>(std::min(left, 0.1) * 1000) + 1 : 100;
+    if (::poll(p, interactive ? 2 : 1, wait_ms) > 0 && interactive && (p[1].revents & POLLIN)) {
+      char buf[256];
+      [[maybe_unused]] const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
+      break;
     }
   }
-  ::sigaction(SIGINT, &previous, nullptr);
   std::lock_guard lock(telemetry_mutex_);
   watching_ = false;
   return true;
@@ -347,7 +502,7 @@ bool Console::execute(const std::string& raw) {
     else
       request["vcl"] = *bytes;
   } else if (command == "run" || command == "pause" || command == "resume" || command == "abort" ||
-             command == "land" || command == "status") {
+             command == "land" || command == "status" || command == "rtl" || command == "home") {
     if (!needs_args(0, command.c_str())) return false;
     request = for_vehicle({{"op", command}});
   } else if (command == "vcl" || command == "insert" || command == "replace") {
@@ -375,6 +530,11 @@ bool Console::execute(const std::string& raw) {
     }
     if (!interactive_ && s <= 0) {
       print(fail("watch in a script needs SECONDS (there is no Enter to end it)"));
+      return false;
+    }
+    if (s > kMaxWaitS) {
+      print(fail("watch: at most " + std::to_string(static_cast<int>(kMaxWaitS)) +
+                 " s (24 h) at once"));
       return false;
     }
     run_watch(s, interactive_);
@@ -409,8 +569,25 @@ bool Console::execute(const std::string& raw) {
   } else if (command == "peg") {
     const std::string sub = words.size() > 1 ? words[1] : "";
     if (sub == "start") {
-      request = {{"op", "peg_start"},
-                 {"args", std::vector<std::string>(words.begin() + 2, words.end())}};
+      const std::vector<std::string> args(words.begin() + 2, words.end());
+      request = {{"op", "peg_start"}, {"args", args}};
+      // The files the flags name are read here, where the operator is, and sent with the flags:
+      // the server opens no path (the flags as runtime/peg/game_flags.h lists them, file_flags).
+      json files = json::object();
+      for (std::size_t k = 0; k + 1 < args.size(); ++k) {
+        const std::string& flag = args[k];
+        if (std::find(kPegFileFlags.begin(), kPegFileFlags.end(), flag) == kPegFileFlags.end())
+          continue;
+        const std::string& path = args[++k];
+        std::string error;
+        const std::optional<std::string> text = read_file(path, error);
+        if (!text || !valid_utf8(*text)) {
+          print(fail("peg start: " + (text ? path + " is not UTF-8 text" : error)));
+          return false;
+        }
+        files[flag.substr(2)] = {{"file", path}, {"text", *text}};
+      }
+      if (!files.empty()) request["files"] = files;
     } else if ((sub == "status" || sub == "wait" || sub == "stop") && words.size() == 2) {
       request = {{"op", "peg_" + sub}};
     } else {
@@ -429,7 +606,14 @@ bool Console::execute(const std::string& raw) {
     print(fail("no vehicle selected ('spawn NAME' adds one)"));
     return false;
   }
-  json reply = backend_.call(request);
+  const std::string op = request.value("op", std::string());
+  // A wait is the one request that lasts: Ctrl-C gives it up (the console stops waiting).
+  json reply = op == "wait" || op == "peg_wait"
+                   ? backend_.call_cancellable(request, [] { return interrupted(); })
+                   : backend_.call(request);
+  if (reply.value("cancelled", false))
+    reply["error"] = op == "wait" ? selected_ + ": wait cancelled (Ctrl-C)"
+                                  : std::string("peg wait cancelled (Ctrl-C)");
   if (command == "take" || command == "release") {
     if (reply.value("ok", false) && !reply.contains("text"))
       reply["text"] = reply.value("commander", false) ? "this console commands"
@@ -449,12 +633,20 @@ std::string Console::prompt() {
 }
 
 int Console::run_script(std::istream& in) {
+  InterruptGuard guard;
   int status = 0;
   std::string line;
   while (!quit_ && std::getline(in, line)) {
     if (!execute(line)) {
       status = 1;
       if (!opt_.keep_going) break;
+    }
+    // Ctrl-C ends a script (even with --keep-going) after cancelling a wait or watch; the
+    // console then leaves as at the end of the script.
+    if (interrupted()) {
+      std::fprintf(stderr, "fms repl: interrupted (Ctrl-C): the script stops here\n");
+      status = 1;
+      break;
     }
   }
   return status;

@@ -29,7 +29,29 @@ class Backend {
   virtual std::string where() const = 0;  // "in-process" or "HOST:PORT"
   // Ends the session; a commanding console over the link releases command first.
   virtual void close() = 0;
+  // As call(), but gives up as soon as cancelled() is true (polled every 50 ms), answering
+  // {"ok": false, "cancelled": true, ...}; the request itself is not called off (a `wait` the
+  // host still runs answers into the void). The default cannot give up.
+  virtual nlohmann::json call_cancellable(const nlohmann::json& request,
+                                          const std::function<bool()>& cancelled);
+  // What leaving the console does to the vehicles in the air, as the end of "quitting ...";
+  // empty when it does nothing to them (a telemetry-only console over the link).
+  virtual std::string quit_effect() const;
 };
+
+// Ctrl-C. While an InterruptGuard lives, SIGINT only sets a flag and writes a byte to
+// interrupt_fd() (a self-pipe), both async-signal-safe, so it never ends the process: the
+// console clears the line at the prompt, cancels a `wait` or `watch`, and ends a script.
+class InterruptGuard {
+ public:
+  InterruptGuard();   // installs the handler, then unblocks SIGINT in this thread
+  ~InterruptGuard();  // the previous handler again
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+};
+bool interrupted();      // a Ctrl-C came since clear_interrupt()
+void clear_interrupt();  // forgets it and drains the pipe
+int interrupt_fd();      // readable after a Ctrl-C; -1 when no guard was ever made
 
 // The link's command-line options, shared by `fms repl` (--connect HOST:PORT, --key FILE)
 // and `fms serve` (--port P, --key FILE).
@@ -87,6 +109,14 @@ class Console {
   const std::string& selected() const { return selected_; }
 
  private:
+  enum class ReadEnd { kLine, kEnd, kInterrupted };
+  // Interactive: one line from readline (its alternate interface, polled with interrupt_fd()).
+  ReadEnd read_line(const std::string& prompt, std::string& line);
+  // `quit` and Ctrl-D: with vehicles in the air, asks (interactive) or refuses (a script)
+  // unless forced; true when the console may leave.
+  // `why` says what quitting would do to them.
+  bool may_quit(bool force, std::string& why);
+  std::vector<std::string> airborne();
   bool run_watch(double seconds, bool interactive);
   void print(const nlohmann::json& reply);
   void on_telemetry(const nlohmann::json& j);

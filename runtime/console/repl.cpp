@@ -1,9 +1,16 @@
 // The interactive console: GNU readline for line editing, a history file, and completion of
 // commands (first word), file names (after load, policy load/swap, reward, prior, log) and VCL
-// keywords (after vcl, insert, replace).
+// keywords (after vcl, insert, replace). Ctrl-C clears the line, as in bash: readline's
+// alternate (callback) interface reads the terminal, polled together with the self-pipe that
+// the SIGINT handler writes to (InterruptGuard), so the handler itself does nothing unsafe.
+#include <poll.h>
 #include <readline/history.h>
 #include <readline/readline.h>
+#include <signal.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -62,24 +69,74 @@ char** complete(const char* text, int start, int /*end*/) {
   return nullptr;
 }
 
+// The line readline's callback handed over, once it has (g_line_end: Ctrl-D on an empty line).
+bool g_line_done = false;
+bool g_line_end = false;
+std::string g_line;
+
+void on_line(char* raw) {
+  g_line_done = true;
+  g_line_end = raw == nullptr;
+  g_line.clear();
+  if (raw) {
+    g_line.assign(raw);
+    std::free(raw);
+  }
+  // Back to the terminal's own mode while the command runs: Ctrl-C is then a signal again.
+  rl_callback_handler_remove();
+}
+
 }  // namespace
+
+Console::ReadEnd Console::read_line(const std::string& prompt, std::string& line) {
+  clear_interrupt();  // a Ctrl-C during the last command was for that command
+  g_line_done = false;
+  rl_callback_handler_install(prompt.c_str(), on_line);
+  while (!g_line_done) {
+    pollfd p[2] = {{STDIN_FILENO, POLLIN, 0}, {interrupt_fd(), POLLIN, 0}};
+    if (::poll(p, 2, -1) < 0) {
+      if (errno == EINTR) continue;
+      rl_callback_handler_remove();
+      return ReadEnd::kEnd;
+    }
+    if (interrupted()) {
+      // As bash: show ^C, forget the line, a fresh prompt.
+      clear_interrupt();
+      rl_echo_signal_char(SIGINT);
+      rl_free_line_state();
+      rl_callback_sigcleanup();
+      rl_replace_line("", 0);
+      rl_crlf();
+      rl_callback_handler_remove();
+      return ReadEnd::kInterrupted;
+    }
+    if (p[0].revents & (POLLIN | POLLHUP | POLLERR)) rl_callback_read_char();
+  }
+  if (g_line_end) return ReadEnd::kEnd;
+  line = g_line;
+  return ReadEnd::kLine;
+}
 
 int Console::run_interactive() {
   interactive_ = true;
+  InterruptGuard guard;
   rl_readline_name = "fms";
   rl_attempted_completion_function = complete;
+  rl_catch_signals = 0;  // SIGINT is the console's (InterruptGuard), not readline's
   using_history();
   if (!opt_.history_file.empty()) read_history(opt_.history_file.c_str());
   int status = 0;
   std::string last;
   while (!quit_) {
-    char* raw = readline(prompt().c_str());
-    if (!raw) {  // Ctrl-D
+    std::string line;
+    const ReadEnd end = read_line(prompt(), line);
+    if (end == ReadEnd::kInterrupted) continue;
+    if (end == ReadEnd::kEnd) {  // Ctrl-D: as quit, asking first with vehicles in the air
       std::fputs("\n", opt_.out);
-      break;
+      std::string why;
+      if (may_quit(false, why)) break;
+      continue;
     }
-    const std::string line = raw;
-    std::free(raw);
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
     if (line != last) {
       add_history(line.c_str());

@@ -32,6 +32,8 @@ struct HostService::Slot {
   std::unique_ptr<fs::PolicySlot> policy;
   std::unique_ptr<fs::RewardScript> reward;
   std::unique_ptr<fs::PriorScript> prior;
+  // Where `rtl` flies: where the vehicle last took off from the ground, or was spawned.
+  std::optional<Eigen::Vector2d> home;
 };
 
 namespace {
@@ -40,11 +42,59 @@ json fail(const std::string& why) {
   return {{"ok", false}, {"error", why}};
 }
 
+// The longest `wait SECONDS`: a day of simulated time.
+constexpr double kMaxWaitS = 24 * 3600.0;
+// A vehicle is spawned no closer than this to another (the NMPC's collision radius, 3 m).
+constexpr double kSpawnClearanceM = 3.0;
+
 std::string fixed(double v, int decimals = 1) {
   char buf[48];
   std::snprintf(buf, sizeof buf, "%.*f", decimals,
                 std::abs(v) < 0.5 * std::pow(10, -decimals) ? 0.0 : v);
   return buf;
+}
+
+// A number an operator typed, in a message: fixed() when it is of a sane size, else %g.
+std::string number(double v) {
+  if (std::abs(v) < 1e6) return fixed(v);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
+}
+
+// The fields of a request and the JSON type each must have (docs/link.md). A request with a
+// field of the wrong type is refused naming the field, before anything reads it.
+std::string bad_field(const json& request) {
+  if (!request.is_object()) return "a request must be a JSON object";
+  static const std::vector<std::pair<const char*, json::value_t>> kFields = {
+      {"op", json::value_t::string},     {"vehicle", json::value_t::string},
+      {"name", json::value_t::string},   {"file", json::value_t::string},
+      {"vcl", json::value_t::string},    {"vclb_hex", json::value_t::string},
+      {"text", json::value_t::string},   {"until", json::value_t::string},
+      {"action", json::value_t::string}, {"seconds", json::value_t::number_float},
+      {"at", json::value_t::array},      {"args", json::value_t::array}};
+  for (const auto& [field, type] : kFields) {
+    const auto it = request.find(field);
+    if (it == request.end()) continue;
+    const bool ok = type == json::value_t::number_float ? it->is_number() : it->type() == type;
+    if (ok) continue;
+    const char* want = type == json::value_t::string         ? "a string"
+                       : type == json::value_t::number_float ? "a number"
+                                                             : "an array";
+    return "'" + std::string(field) + "' must be " + want + ", not " +
+           (it->is_null() ? std::string("null") : std::string("a ") + it->type_name());
+  }
+  return {};
+}
+
+// The compiler's hint for vclc names an option of vclc's; at the console what applies is
+// that the vehicle stands on the ground.
+std::string console_hint(std::string message) {
+  static const std::string kVclcHint =
+      " (compile with --airborne for a vehicle already in the air)";
+  if (const auto at = message.find(kVclcHint); at != std::string::npos)
+    message.replace(at, kVclcHint.size(), " (the vehicle is on the ground: begin with TakeoffTo)");
+  return message;
 }
 
 // Heading in whole degrees, 0..359 (359.7 is shown as 0, not 360).
@@ -97,8 +147,9 @@ json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
   std::string line, full;
   json list = json::array();
   std::size_t errors = 0;
-  for (const compiler::Diagnostic& d : diagnostics) {
+  for (compiler::Diagnostic d : diagnostics) {
     if (d.severity != compiler::Severity::kError) continue;
+    d.message = console_hint(std::move(d.message));
     ++errors;
     if (line.empty())
       line =
@@ -167,8 +218,17 @@ HostService::HostService(host::VehicleHost& host, ServiceOptions options)
   });
   // The vehicles given have joined the world once two ticks are done: from then on every
   // status is a flying vehicle's, not a placeholder.
-  std::unique_lock lock(mutex_);
-  changed_.wait_for(lock, std::chrono::seconds(30), [this] { return ticks_.load() >= 2; });
+  {
+    std::unique_lock lock(mutex_);
+    changed_.wait_for(lock, std::chrono::seconds(30), [this] { return ticks_.load() >= 2; });
+  }
+  // Their home is where they stand (one that has begun its take-off has set it already).
+  for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
+    const vm::Status st = host_.status(i);
+    Slot& sl = slot(i);
+    std::lock_guard lock(mutex_);
+    if (!sl.home && -st.position.z() < 0.3) sl.home = st.position.head<2>();
+  }
 }
 
 HostService::~HostService() {
@@ -183,7 +243,15 @@ HostService::~HostService() {
   host_.remove_observer(this);
 }
 
-void HostService::on_event(const host::VehicleHost&, std::size_t vehicle, const vm::Event& e) {
+void HostService::on_event(const host::VehicleHost& host, std::size_t vehicle, const vm::Event& e) {
+  // A take-off from the ground makes that spot the vehicle's home (rtl flies there).
+  if (e.kind == vm::EventKind::kModeStarted && e.command == "TakeoffTo" &&
+      host.on_ground(vehicle)) {
+    const Eigen::Vector2d at = host.status(vehicle).position.head<2>();
+    Slot& sl = slot(vehicle);
+    std::lock_guard lock(mutex_);
+    sl.home = at;
+  }
   json j = event_json(vehicle, e);
   std::function<void()> wake;
   {
@@ -265,8 +333,8 @@ json HostService::status_json(std::size_t i) const {
 }
 
 bool HostService::needs_authority(const std::string& op) const {
-  return !(op == "vehicles" || op == "status" || op == "wait" || op == "peg_status" ||
-           op == "peg_wait");
+  return !(op == "vehicles" || op == "status" || op == "wait" || op == "home" ||
+           op == "peg_status" || op == "peg_wait");
 }
 
 json HostService::snapshot() {
@@ -367,6 +435,14 @@ void HostService::work() {
 void HostService::handle(const json& request, link::Respond respond) {
   json r;
   try {
+    if (const std::string bad = bad_field(request); !bad.empty()) {
+      const std::string op =
+          request.is_object() && request.contains("op") && request["op"].is_string()
+              ? request["op"].get<std::string>() + ": "
+              : std::string();
+      respond(fail(op + bad));
+      return;
+    }
     r = dispatch(request, respond);
   } catch (const std::exception& e) {
     r = fail(std::string("internal error: ") + e.what());
@@ -409,12 +485,35 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     if (!at.is_array() || at.size() != 2 || !at[0].is_number() || !at[1].is_number())
       return fail("spawn: 'at' must be [north, east]");
     spec.start = {at[0].get<double>(), at[1].get<double>()};
+    const std::string where = number(spec.start.x()) + "," + number(spec.start.y());
+    // On the ground inside the fence, and clear of every other vehicle.
+    const profile::Geofence& fence = spec.profile.geofence;
+    if (!spec.start.allFinite() || spec.start.x() < fence.x_min_m ||
+        spec.start.x() > fence.x_max_m || spec.start.y() < fence.y_min_m ||
+        spec.start.y() > fence.y_max_m)
+      return fail("spawn: " + where + " is outside the geofence (north " + number(fence.x_min_m) +
+                  " to " + number(fence.x_max_m) + " m, east " + number(fence.y_min_m) + " to " +
+                  number(fence.y_max_m) + " m)");
+    for (std::size_t j = 0; j < host_.vehicle_count(); ++j) {
+      const Eigen::Vector3d other = host_.status(j).position;
+      const double d = (other - Eigen::Vector3d(spec.start.x(), spec.start.y(), 0.0)).norm();
+      if (d < kSpawnClearanceM)
+        return fail("spawn: " + where + " is " + fixed(d) + " m from " + host_.name(j) +
+                    "; a vehicle is spawned at least " + fixed(kSpawnClearanceM) +
+                    " m from the others");
+    }
+    const Eigen::Vector2d home = spec.start;
+    std::size_t index = 0;
     try {
-      host_.add_vehicle(std::move(spec));
+      index = host_.add_vehicle(std::move(spec));
     } catch (const std::invalid_argument& e) {
       return fail(std::string("spawn: ") + e.what());
     }
-    const std::string where = fixed(at[0].get<double>()) + "," + fixed(at[1].get<double>());
+    {
+      Slot& sl = slot(index);
+      std::lock_guard lock(mutex_);
+      sl.home = home;
+    }
     answer_when_applied(
         [name, where] {
           return json{{"ok", true},
@@ -442,8 +541,45 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
   };
 
   if (op == "status") return status_json(i);
+  if (op == "home" || op == "rtl") {
+    std::optional<Eigen::Vector2d> home;
+    {
+      std::lock_guard lock(mutex_);
+      const auto it = slots_.find(i);
+      if (it != slots_.end() && it->second) home = it->second->home;
+    }
+    if (!home) return fail(name + ": no home yet (it is set where the vehicle takes off)");
+    const std::string where = "N " + fixed(home->x()) + " E " + fixed(home->y());
+    if (op == "home")
+      return {{"ok", true},
+              {"vehicle", name},
+              {"home", {home->x(), home->y()}},
+              {"text", name + ": home " + where}};
+    // Return to launch: a stop-over FlyTo home at the cruise speed and the altitude flown now
+    // (at least the floor), then Land; it replaces the rest of the mission, through the gate.
+    const vm::Status st = host_.status(i);
+    if (-st.position.z() < 0.3)
+      return fail(name + ": on the ground ('rtl' brings a vehicle in the air home)");
+    const double z = std::min(st.position.z(), -host_.profile(i).floor_m);
+    char text[160];
+    if ((st.position.head<2>() - *home).norm() < 1.0)
+      std::snprintf(text, sizeof text, "Land");
+    else
+      std::snprintf(text, sizeof text, "FlyTo (%.3f, %.3f, %.3f) abs stopover; Land", home->x(),
+                    home->y(), z);
+    const host::CommandResult cr = host_.submit_vcl(i, text, vm::Placement::kReplaceRest, "<rtl>");
+    if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, name + ": " + cr.error);
+    if (st.state == vm::RunState::kPaused) host_.resume(i);
+    answer_when_applied(status_reply(name + ": returning home to " + where + ", then landing"),
+                        std::move(respond));
+    return nullptr;
+  }
   if (op == "load") {
     const std::string file = request.value("file", std::string("<console>"));
+    if (!request.contains("vcl") && !request.contains("vclb_hex"))
+      return fail(
+          "load: the request carries no mission: give 'vcl' (the file's text) or "
+          "'vclb_hex' (its bytes in hex)");
     // The file's contents, read by the console where the operator is: the server opens no path.
     // Either field carries any kind of file; the loader tells what it is.
     std::string contents;
@@ -512,6 +648,18 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
   }
   if (op == "vcl" || op == "insert" || op == "replace") {
     const std::string text = request.value("text", std::string());
+    {
+      // A fragment with no command (`vcl ;`, a comment) would queue nothing: said so, not
+      // answered as queued.
+      compiler::CompileOptions probe;
+      probe.file_name = "<" + op + ">";
+      probe.fragment = true;
+      probe.start.airborne = true;
+      probe.threads = 1;
+      const compiler::CompileResult pr = compiler::compile(text, probe);
+      if (pr.ok && pr.program.code.empty())
+        return fail(name + ": nothing to queue: '" + text + "' holds no flight command");
+    }
     const vm::Placement placement = op == "vcl"      ? vm::Placement::kAppend
                                     : op == "insert" ? vm::Placement::kInsertNext
                                                      : vm::Placement::kReplaceRest;
@@ -527,6 +675,10 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     if (request.contains("seconds")) {
       const double s = request.value("seconds", 0.0);
       if (!(s > 0)) return fail("wait: SECONDS must be positive");
+      if (s > kMaxWaitS)
+        return fail("wait: at most " + fixed(kMaxWaitS, 0) +
+                    " s (24 h) of simulated time at once, not " + number(s) +
+                    " s ('wait done' waits until the mission is over)");
       const double until = time_s_.load() + s;
       wait_for([this, until] { return time_s_.load() >= until; },
                status_reply(name + ": waited " + fixed(s) + " s"), s + 1, "wait: the host stopped",
@@ -800,6 +952,18 @@ class LocalBackend : public Backend {
           {"ok", true}, {"commander", true}, {"text", "in-process: this console always commands"}};
     json r = service_.call(request);
     // Events the command caused reach the telemetry handler before the next prompt.
+    deliver_events();
+    return r;
+  }
+  nlohmann::json call_cancellable(const nlohmann::json& request,
+                                  const std::function<bool()>& cancelled) override {
+    // The reply goes to a promise both sides own: one given up is answered into the void.
+    auto promise = std::make_shared<std::promise<json>>();
+    std::future<json> reply = promise->get_future();
+    service_.handle(request, [promise](json j) { promise->set_value(std::move(j)); });
+    while (reply.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready)
+      if (cancelled()) return {{"ok", false}, {"cancelled", true}, {"error", "cancelled"}};
+    json r = reply.get();
     deliver_events();
     return r;
   }

@@ -2,6 +2,7 @@
 // of its own, or `--connect HOST:PORT --key FILE` to a world `fms serve` hosts: the same
 // commands and the same output. Interactive at a terminal (readline), else one result per line
 // from standard input or --script.
+#include <signal.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -92,6 +93,13 @@ int cmd_repl(const std::vector<std::string>& args) {
     if (!script_in) return usage_error("cannot read " + script);
   }
   const bool interactive = script.empty() && ::isatty(STDIN_FILENO);
+  // Ctrl-C is the console's (it clears the line, cancels a wait, never ends the process): it
+  // is blocked in every thread started from here on, and the console's thread takes it
+  // (console::InterruptGuard).
+  sigset_t interrupt;
+  sigemptyset(&interrupt);
+  sigaddset(&interrupt, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &interrupt, nullptr);
 
   std::unique_ptr<host::VehicleHost> host;
   std::unique_ptr<console::HostService> service;

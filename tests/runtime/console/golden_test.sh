@@ -65,6 +65,29 @@ for s in fly errors policy two peg; do
     server=
   done
 done
+# A scripted quit with a vehicle in the air is refused (exit status 1) saying what quitting
+# would do to it, in-process and over the link; 'quit --force' quits.
+airborne='vcl TakeoffTo (0, 0, -5) rel; Hover (0, 0, 0) rel 100 sec\nwait 6\n'
+printf "${airborne}quit\nstatus\n" | "$fms" repl --speed 20 > "$tmp/quit.out"
+[ $? -eq 1 ] || fail "a scripted quit with a vehicle in the air was not refused: $(cat "$tmp/quit.out")"
+grep -q "^error: 1 vehicle is airborne (uav1); quitting stops the simulated world in this process" \
+  "$tmp/quit.out" || fail "the refused quit did not say why: $(cat "$tmp/quit.out")"
+[ "$(wc -l < "$tmp/quit.out")" -eq 3 ] || fail "the script went on after the refused quit"
+printf "${airborne}quit --force\nstatus\n" | "$fms" repl --speed 20 > "$tmp/quit.out"
+[ $? -eq 0 ] || fail "quit --force did not quit: $(cat "$tmp/quit.out")"
+tail -n 1 "$tmp/quit.out" | grep -qx bye || fail "quit --force did not end the script"
+"$fms" serve --key "$tmp/key" --speed 20 > "$tmp/serve.out" 2>> "$tmp/serve.log" &
+server=$!
+for i in $(seq 1 100); do grep -q listening "$tmp/serve.out" 2>/dev/null && break; sleep 0.1; done
+addr=$(sed -n 's/^fms serve: listening on //p' "$tmp/serve.out")
+printf "${airborne}quit\n" | "$fms" repl --connect "$addr" --key "$tmp/key" > "$tmp/quit.out"
+[ $? -eq 1 ] || fail "a scripted quit over the link with a vehicle in the air was not refused"
+grep -q "^error: 1 vehicle is airborne (uav1); quitting releases command: they fly on" \
+  "$tmp/quit.out" || fail "the refused quit over the link did not say why: $(cat "$tmp/quit.out")"
+kill $server
+wait $server 2>/dev/null
+server=
+
 grep -q "authenticated" "$tmp/serve.log" || fail "the server logged no authenticated console"
 [ -z "$rewritten" ] || fail "golden files rewritten:$rewritten; review them, then run without FMS_UPDATE_GOLDEN"
 echo "ok"
