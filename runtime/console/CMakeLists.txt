@@ -9,6 +9,6 @@ target_link_libraries(fms_console PUBLIC fms_link nlohmann_json::nlohmann_json T
                                   PRIVATE PkgConfig::READLINE)
 if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
   target_sources(fms_console PRIVATE service.cpp)
-  target_link_libraries(fms_console PUBLIC fms_host PRIVATE fms_peg_flight fms_script vcl_compiler vcl_loader)
+  target_link_libraries(fms_console PUBLIC fms_host PRIVATE fms_peg_flight fms_report fms_script vcl_compiler vcl_loader)
   target_compile_definitions(fms_console PRIVATE FMS_LUA_DIR="${PROJECT_SOURCE_DIR}/lua")
 endif()

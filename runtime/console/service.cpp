@@ -14,6 +14,7 @@
 #include "compiler/compiler.h"
 #include "compiler/loader/loader.h"
 #include "peg/flight.h"
+#include "report/report.h"
 #include "script/script_host.h"
 
 #ifndef FMS_LUA_DIR
@@ -206,7 +207,7 @@ std::string from_hex(const std::string& hex, bool& ok) {
 }  // namespace
 
 HostService::HostService(host::VehicleHost& host, ServiceOptions options)
-    : host_(host), opt_(options) {
+    : host_(host), opt_(options), recorder_(std::make_unique<report::FlightRecorder>()) {
   host_.add_observer(this);
   worker_ = std::thread([this] { work(); });
   runner_ = std::jthread([this](std::stop_token stop) {
@@ -244,6 +245,13 @@ HostService::~HostService() {
 }
 
 void HostService::on_event(const host::VehicleHost& host, std::size_t vehicle, const vm::Event& e) {
+  {
+    std::lock_guard lock(record_mutex_);
+    recorder_->on_event(host, vehicle, e);
+    Flight& f = flights_[vehicle];
+    ++f.events;
+    if (e.kind == vm::EventKind::kAborted) f.aborted = true;
+  }
   // A take-off from the ground makes that spot the vehicle's home (rtl flies there).
   if (e.kind == vm::EventKind::kModeStarted && e.command == "TakeoffTo" &&
       host.on_ground(vehicle)) {
@@ -273,6 +281,10 @@ void HostService::before_tick(host::VehicleHost& host, double t_s) {
 }
 
 void HostService::on_tick(const host::TickSample& sample) {
+  {
+    std::lock_guard lock(record_mutex_);
+    recorder_->on_tick(sample);
+  }
   std::lock_guard lock(peg_mutex_);
   if (peg_) peg_->on_tick(sample);
 }
@@ -328,8 +340,41 @@ json HostService::status_json(std::size_t i) const {
   if (s.last_failsafe != vm::Failsafe::kNone)
     text += ", last failsafe " + std::string(vm::to_string(s.last_failsafe));
   text += ", t " + fixed(s.t) + " s";
+  if (json verdict = verdict_json(i, s); !verdict.is_null()) {
+    text += "; verdict: " + verdict["text"].get<std::string>();
+    j["verdict"] = std::move(verdict);
+  }
   j["text"] = text;
   return j;
+}
+
+// Once the vehicle is done (idle, or holding after an abort or a failsafe, nothing queued), the
+// verdict on what it flew since its last `run`: {"outcome", "deviation", "worst_waypoint",
+// "cross_track", "text"}; null while it flies or before it has flown a mode.
+json HostService::verdict_json(std::size_t i, const vm::Status& s) const {
+  if (!done_state(s.state) || s.queued_instructions != 0) return nullptr;
+  std::lock_guard lock(record_mutex_);
+  const std::vector<report::VehicleRecord>& records = recorder_->vehicles();
+  if (i >= records.size() || records[i].modes.empty()) return nullptr;
+  Flight& f = flights_[i];
+  if (f.judged != f.events || f.verdict.is_null()) {
+    const report::VehicleRecord& v = records[i];
+    json path = report::judge_path(v, host_.profile(i));
+    const bool failsafe = !v.failsafe.empty();
+    const bool completed = s.state == vm::RunState::kIdle && !failsafe && !f.aborted;
+    const std::string outcome =
+        report::flight_outcome(completed, true, failsafe, path["deviated"].get<bool>());
+    const bool deviated = outcome == "deviated";
+    f.verdict = {{"outcome", outcome},
+                 {"deviation", deviated ? path["deviation"] : json(nullptr)},
+                 {"worst_waypoint", path["worst_waypoint"]},
+                 {"cross_track", path["cross_track"]},
+                 {"text", outcome + ": " +
+                              (deviated ? path["deviation"].get<std::string>()
+                                        : report::describe_path(path))}};
+    f.judged = f.events;
+  }
+  return f.verdict;
 }
 
 bool HostService::needs_authority(const std::string& op) const {
@@ -618,6 +663,12 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
   if (op == "run") {
     Slot& sl = slot(i);
     if (!sl.loaded) return fail(name + ": nothing loaded ('load FILE' first)");
+    {
+      // The verdict judges this mission alone: its record starts now.
+      std::lock_guard lock(record_mutex_);
+      recorder_->clear(i);
+      flights_[i] = Flight{};
+    }
     const host::CommandResult cr = host_.load(i, *sl.loaded);
     if (!cr.ok) return fail(name + ": " + cr.error);
     answer_when_applied(status_reply(name + ": running " + sl.loaded_file), std::move(respond));

@@ -28,6 +28,10 @@ namespace fms::peg {
 class FlightGame;
 }  // namespace fms::peg
 
+namespace fms::report {
+class FlightRecorder;
+}  // namespace fms::report
+
 namespace fms::script {
 class PolicySlot;
 class RewardScript;
@@ -109,6 +113,20 @@ class HostService : public link::Service, private host::Observer {
   std::vector<Waiter> waiters_;
   std::map<std::size_t, std::unique_ptr<Slot>> slots_;
   bool stopping_ = false;
+
+  // The verdict on each vehicle's mission (docs/operator-guide.md, "The verdict"): what it
+  // flew since its last `run` (or since it joined), recorded on the control thread and judged
+  // when a status is asked for once it is done, again only after new events.
+  struct Flight {
+    bool aborted = false;      // an abort since the record began
+    std::uint64_t events = 0;  // since the record began
+    std::uint64_t judged = 0;  // `events` when `verdict` was judged (0: never)
+    nlohmann::json verdict;
+  };
+  nlohmann::json verdict_json(std::size_t vehicle, const vm::Status& status) const;
+  mutable std::mutex record_mutex_;  // guards recorder_ and flights_
+  std::unique_ptr<report::FlightRecorder> recorder_;
+  mutable std::map<std::size_t, Flight> flights_;
 
   std::mutex peg_mutex_;  // guards peg_; held by the control thread while the game ticks
   std::unique_ptr<peg::FlightGame> peg_;
