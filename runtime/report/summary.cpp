@@ -130,7 +130,7 @@ std::string describe_path(const nlohmann::json& path) {
   std::string text;
   const nlohmann::json& w = path["worst_waypoint"];
   if (w.is_null()) {
-    text = "no waypoint approached";
+    text = "no waypoint judged";
   } else {
     text = "worst waypoint miss " + metres(w["miss_m"].get<double>(), 2) + " m at (" +
            coord(w["x"].get<double>()) + ", " + coord(w["y"].get<double>()) + ", " +

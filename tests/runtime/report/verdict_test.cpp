@@ -135,7 +135,7 @@ TEST(Verdict, NothingFlownIsNotAMiss) {
   EXPECT_FALSE(p["deviated"].get<bool>());
   EXPECT_TRUE(p["worst_waypoint"].is_null());
   EXPECT_TRUE(p["cross_track"]["line"].is_null());
-  EXPECT_EQ(describe_path(p), "no waypoint approached; worst cross-track 0.00 m, tolerance 5 m");
+  EXPECT_EQ(describe_path(p), "no waypoint judged; worst cross-track 0.00 m, tolerance 5 m");
 }
 
 TEST(Verdict, AFailsafeStaysAFailsafeAndDeviatedNeedsACompletedMission) {
