@@ -36,9 +36,12 @@ constexpr const char* kFlyUsage =
     "with the NMPC tracker (collision avoidance between vehicles on). Warns on stderr before\n"
     "take-off when the wind (steady plus gust level) exceeds the profile's max_wind_mps; in the\n"
     "air a wind above it, or a tracker that keeps failing, lands the vehicle (a failsafe).\n"
-    "Prints one line per mode as it starts and ends, then a summary. Exit status: 0 every mission "
-    "completed, 1 a mission\n"
-    "was rejected or a failsafe ended it, 2 usage or I/O error.\n"
+    "Prints one line per mode as it starts and ends, then a summary that judges each flight\n"
+    "against its plan: the worst waypoint miss (tolerance: the profile's pass_radius_m) and the\n"
+    "worst cross-track distance (cross_track_tolerance_m); beyond either the outcome is\n"
+    "'deviated', with a line naming the worst point and its mission line. Exit status: 0 every\n"
+    "mission completed within both tolerances, 1 a mission was rejected, deviated, or a failsafe\n"
+    "ended it, 2 usage or I/O error.\n"
     "\n"
     "options:\n"
     "  --vehicle FILE     vehicle profile (JSON; default: the built-in small helicopter)\n"
@@ -400,7 +403,8 @@ int cmd_fly(const std::vector<std::string>& args) {
     for (const std::string* f : {&opt.svg, &opt.geojson, &opt.kml})
       if (!f->empty()) std::printf("wrote %s\n", f->c_str());
   }
-  return summary["completed"].get<bool>() ? kExitOk : kExitRejected;
+  // "completed" within both tolerances; deviated, rejected, aborted, a failsafe: 1.
+  return summary["outcome"] == "completed" ? kExitOk : kExitRejected;
 }
 
 }  // namespace fms

@@ -93,6 +93,10 @@ TEST_P(Missions, FliesToCompletionAndLandsWhereItShould) {
     EXPECT_LE(w["closest_m"].get<double>(), pass_radius) << w.dump();
   }
   EXPECT_LE(v["path"]["max_cross_track_m"].get<double>(), pass_radius + 0.5);
+  // So the verdict: completed, within both tolerances.
+  EXPECT_EQ(j["outcome"], "completed");
+  EXPECT_EQ(v["outcome"], "completed");
+  EXPECT_TRUE(v["deviation"].is_null());
 
   const std::string picture = slurp(svg);
   EXPECT_NE(picture.find("<svg"), std::string::npos);
@@ -428,6 +432,100 @@ TEST(Geofence, CompilerCheckOfAPassByCornerIsExact) {
                                                               : accepted.diagnostics[0].message);
     fs::remove(path);
     fs::remove(log);
+  }
+}
+
+// The verdict through the binary (issue 25). The demo flown as planned is completed, exit 0,
+// and the text report prints both figures; the same flight judged with a cross-track
+// tolerance of 0.1 m (the demo's pass-by turn alone cuts its corner by about 0.8 m, and the
+// tracker's own error is of that order) has deviated: exit 1, a line naming the worst point
+// and its mission line, and the JSON's outcome and figures.
+TEST(Verdict, TheDemoIsCompletedAndPrintsBothFigures) {
+  const std::string demo = kSource + "/missions/demo.vcl";
+  const ToolRun r = fms("fly " + demo + " --quiet");
+  ASSERT_EQ(r.status, 0) << r.err << r.out;
+  EXPECT_NE(r.out.find(demo + ": completed; final"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n  path: worst waypoint miss "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(", tolerance 3 m; worst cross-track "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(", tolerance 5 m\n"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("deviated"), std::string::npos) << r.out;
+}
+
+TEST(Verdict, ATightCrossTrackToleranceMakesTheDemoDeviateWithExitOne) {
+  const std::string demo = kSource + "/missions/demo.vcl";
+  const std::string profile = temp_path("tight.json");
+  std::ofstream(profile) << R"({"cross_track_tolerance_m": 0.1})";
+  const ToolRun r = fms("fly " + demo + " --json --vehicle " + profile);
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["completed"].get<bool>());  // the mission ran to its end ...
+  EXPECT_EQ(j["outcome"], "deviated");      // ... off its plan
+  const auto& v = j["vehicles"][0];
+  EXPECT_EQ(v["outcome"], "deviated");
+  EXPECT_TRUE(v["failsafe"].is_null());
+  const auto& c = v["path"]["cross_track"];
+  EXPECT_GT(c["max_m"].get<double>(), 0.1);
+  EXPECT_DOUBLE_EQ(c["tolerance_m"].get<double>(), 0.1);
+  EXPECT_FALSE(c["within"].get<bool>());
+  ASSERT_TRUE(c["line"].is_number()) << c.dump();
+  const int line = c["line"].get<int>();
+  EXPECT_GE(line, 7);  // a flight command of demo.vcl (lines 7-13)
+  EXPECT_LE(line, 13);
+  // The waypoints are still within the pass radius: only the cross-track deviated.
+  EXPECT_TRUE(v["path"]["worst_waypoint"]["within"].get<bool>());
+  EXPECT_LE(v["path"]["worst_waypoint"]["miss_m"].get<double>(), 3.0);
+  ASSERT_TRUE(v["deviation"].is_string()) << v.dump();
+  const std::string why = v["deviation"];
+  EXPECT_EQ(why.rfind("cross-track ", 0), 0u) << why;
+  EXPECT_NE(why.find(" during line " + std::to_string(line) + " (tolerance 0.1 m)"),
+            std::string::npos)
+      << why;
+
+  const ToolRun text = fms("fly " + demo + " --quiet --vehicle " + profile);
+  EXPECT_EQ(text.status, 1) << text.err;
+  EXPECT_NE(text.out.find(demo + ": deviated; final"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("\ndeviated: " + why + "\n"), std::string::npos) << text.out;
+  fs::remove(profile);
+}
+
+// The lawn-mower survey of issue 25 (pass-by corners at 6 m/s on 10 m side legs). Whether it
+// deviates depends on the corner planner; whatever it flies, the verdict must agree with its
+// own figures, name the worst of them, and set the exit status.
+TEST(Verdict, TheLawnMowerSurveyIsJudgedByItsOwnFigures) {
+  const ToolRun r = fms("fly " + kSource + "/tests/e2e/lawnmower.vcl --json");
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& v = j["vehicles"][0];
+  ASSERT_TRUE(v["completed"].get<bool>()) << r.err;
+  const auto& path = v["path"];
+  double worst = 0;
+  int worst_line = 0;
+  for (const auto& w : path["waypoints"]) {
+    if (w["closest_m"].is_number() && w["closest_m"].get<double>() > worst) {
+      worst = w["closest_m"].get<double>();
+      worst_line = w["line"].get<int>();
+    }
+  }
+  EXPECT_DOUBLE_EQ(path["worst_waypoint"]["miss_m"].get<double>(), worst);
+  EXPECT_EQ(path["worst_waypoint"]["line"], worst_line);
+  const double cross = path["max_cross_track_m"].get<double>();
+  EXPECT_DOUBLE_EQ(path["cross_track"]["max_m"].get<double>(), cross);
+  const bool missed = worst > 3.0, strayed = cross > 5.0;
+  ::testing::Test::RecordProperty("worst_waypoint_miss_m", std::to_string(worst));
+  ::testing::Test::RecordProperty("max_cross_track_m", std::to_string(cross));
+  if (missed || strayed) {
+    EXPECT_EQ(r.status, 1);
+    EXPECT_EQ(v["outcome"], "deviated");
+    const std::string why = v["deviation"];
+    if (missed) {
+      EXPECT_NE(why.find("(line " + std::to_string(worst_line) + ") missed by "), std::string::npos)
+          << why;
+    }
+    if (strayed) {
+      EXPECT_NE(why.find("cross-track "), std::string::npos) << why;
+    }
+  } else {
+    EXPECT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(v["outcome"], "completed");
   }
 }
 
