@@ -71,8 +71,10 @@ bool parse_game_flag(const std::vector<std::string>& args, std::size_t& i, GameF
 
 script::Params parameter_overrides(const std::string& params_file,
                                    const std::vector<std::string>& sets) {
-  script::Params p;
-  if (!params_file.empty()) p = read_param_file(params_file);
+  return with_sets(params_file.empty() ? script::Params{} : read_param_file(params_file), sets);
+}
+
+script::Params with_sets(script::Params p, const std::vector<std::string>& sets) {
   for (const std::string& set : sets) {
     const auto eq = set.find('=');
     if (eq == std::string::npos || eq == 0)

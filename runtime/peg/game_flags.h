@@ -39,5 +39,7 @@ bool parse_game_flag(const std::vector<std::string>& args, std::size_t& i, GameF
 // The parameter file (none if empty), then each NAME=VALUE over it (true, false or a number).
 script::Params parameter_overrides(const std::string& params_file,
                                    const std::vector<std::string>& sets);
+// Each NAME=VALUE over `params` (parameters read already).
+script::Params with_sets(script::Params params, const std::vector<std::string>& sets);
 
 }  // namespace fms::peg

@@ -17,17 +17,25 @@ namespace {
 
 namespace fs = fms::script;
 
-nlohmann::json read_json_file(const std::string& path, std::string& text) {
+std::string read_text_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error("cannot open " + path);
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  text = buffer.str();
+  return buffer.str();
+}
+
+nlohmann::json parse_json_text(const std::string& name, const std::string& text) {
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    throw std::invalid_argument(path + ": " + e.what());
+    throw std::invalid_argument(name + ": " + e.what());
   }
+}
+
+// A script from its text when the caller has it, else from its file.
+fs::Source script_source(const std::string& file, const std::optional<std::string>& text) {
+  return text ? fs::Source{file, *text} : fs::read_source(file);
 }
 
 std::string shortest(double v) {
@@ -71,11 +79,13 @@ class ScriptDecider : public Decider {
 }  // namespace
 
 DeciderFactory script_factory(const ScriptSetup& setup) {
-  auto policy = std::make_shared<const fs::Source>(fs::read_source(setup.policy_file));
+  auto policy =
+      std::make_shared<const fs::Source>(script_source(setup.policy_file, setup.policy_text));
   fs::check_policy(*policy, setup.overrides);
   std::shared_ptr<const fs::Source> reward;
   if (!setup.reward_file.empty()) {
-    reward = std::make_shared<const fs::Source>(fs::read_source(setup.reward_file));
+    reward =
+        std::make_shared<const fs::Source>(script_source(setup.reward_file, setup.reward_text));
     fs::RewardScript::load(*reward)->weights(2, 2, 0);
   }
   return [policy, reward, overrides = setup.overrides] {
@@ -85,26 +95,33 @@ DeciderFactory script_factory(const ScriptSetup& setup) {
 
 std::vector<double> script_prior(const ScriptSetup& setup, int n) {
   if (setup.prior_file.empty()) return {};
-  const auto prior = fs::PriorScript::load(fs::read_source(setup.prior_file));
+  const auto prior = fs::PriorScript::load(script_source(setup.prior_file, setup.prior_text));
   const auto cells = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
   const std::vector<double> uniform(cells, 1.0 / static_cast<double>(cells));
   return prior->apply(uniform, n, n);
 }
 
 fs::Params read_param_file(const std::string& path) {
-  std::string text;
-  const nlohmann::json j = read_json_file(path, text);
+  return read_param_text(path, read_text_file(path));
+}
+
+fs::Params read_param_text(const std::string& name, const std::string& text) {
+  const nlohmann::json j = parse_json_text(name, text);
   try {
     if (j.is_object() && j.contains("params")) return fs::parse_params_json(j["params"].dump());
     return fs::parse_params_json(text);
   } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(path + ": " + e.what());
+    throw std::invalid_argument(name + ": " + e.what());
   }
 }
 
 std::string param_file_game_differences(const std::string& path, const GameConfig& game) {
-  std::string text;
-  const nlohmann::json j = read_json_file(path, text);
+  return param_text_game_differences(path, read_text_file(path), game);
+}
+
+std::string param_text_game_differences(const std::string& name, const std::string& text,
+                                        const GameConfig& game) {
+  const nlohmann::json j = parse_json_text(name, text);
   if (!j.is_object() || !j.contains("game") || !j["game"].is_object()) return "";
   const nlohmann::json& g = j["game"];
   const auto recorded = [&](const char* key, double& value) {
