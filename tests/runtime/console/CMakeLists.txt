@@ -7,4 +7,6 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
   fms_add_test(console_test SOURCES serve_test.cpp pty_test.cpp ops_test.cpp LIBS fms_console fms_link util)
   add_dependencies(console_test fms)
   target_compile_definitions(console_test PRIVATE FMS_EXE="$<TARGET_FILE:fms>")
+  # The verdict in the console's status, on missions flown on the real vehicle host.
+  fms_add_test(console_verdict_test SOURCES verdict_test.cpp LIBS fms_console)
 endif()
