@@ -895,6 +895,18 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
     if (!a.is_string()) return fail("peg start: the arguments must be strings");
     args.push_back(a.get<std::string>());
   }
+  // The files the flags name (--policy, --params, --reward, --prior), read by the console where
+  // the operator is: {"policy": {"file": NAME, "text": TEXT}, ...}. The server opens no path a
+  // request names; a flag whose file was not sent is refused.
+  peg::FlagFiles files;
+  const json sent = request.value("files", json::object());
+  if (!sent.is_object()) return fail("peg start: 'files' must be an object");
+  for (const auto& [kind, f] : sent.items()) {
+    if (!f.is_object() || !f.contains("file") || !f["file"].is_string() || !f.contains("text") ||
+        !f["text"].is_string())
+      return fail("peg start: files." + kind + " must be {\"file\": NAME, \"text\": TEXT}");
+    files[kind] = {f["file"].get<std::string>(), f["text"].get<std::string>()};
+  }
   peg::FlightArgs fa;
   std::unique_ptr<peg::FlightGame> game;
   std::string spawned;
@@ -902,9 +914,11 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
   std::string own_policies;
   std::string other_game;
   try {
-    fa = peg::parse_flight_args(args, opt_.lua_dir.empty() ? FMS_LUA_DIR : opt_.lua_dir, false);
+    fa = peg::parse_flight_args(args, opt_.lua_dir.empty() ? FMS_LUA_DIR : opt_.lua_dir, false,
+                                &files);
     const peg::GameConfig& g = fa.settings.game;
-    if (!fa.params_file.empty()) other_game = peg::param_file_game_differences(fa.params_file, g);
+    if (fa.params_text)
+      other_game = peg::param_text_game_differences(fa.params_file, *fa.params_text, g);
     const std::vector<double> prior = peg::script_prior(fa.scripts, g.grid);
     const peg::DeciderFactory factory = peg::script_factory(fa.scripts);
     const auto k = static_cast<std::size_t>(g.pursuers);

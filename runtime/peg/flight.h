@@ -51,14 +51,18 @@ struct FlightArgs {
   FlightSettings settings;
   ScriptSetup scripts;      // policy (default lua_dir/greedy.lua), params, reward, prior
   std::string params_file;  // --params FILE, already read into scripts.overrides
+  std::optional<std::string> params_text;  // its text, when it was given (FlagFiles)
   bool capture_given = false;
   std::string svg;  // --svg OUT (the CLI only)
   bool json = false;
 };
 // Throws FlightUsageError naming the flag; a bad parameter file throws std::invalid_argument
 // (std::runtime_error if it cannot be read). `allow_output`: --svg and --json accepted.
+// With `files` (the console's peg start: the files read where the operator is), the files the
+// flags name are taken from there and none is opened; a flag whose file is not among them (or
+// under another name) is a FlightUsageError. The default policy, in lua_dir, is the caller's.
 FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
-                             bool allow_output);
+                             bool allow_output, const FlagFiles* files = nullptr);
 // The flags, for --help and the console's help.
 extern const char* const kFlightFlagsHelp;
 

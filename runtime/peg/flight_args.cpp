@@ -18,7 +18,7 @@ const char* const kFlightFlagsHelp =
     "  --p-miss Q (0.2)  --p-false P (0.1)\n";
 
 FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
-                             bool allow_output) {
+                             bool allow_output, const FlagFiles* files) {
   FlightArgs o;
   FlightSettings& s = o.settings;
   GameFlags flags;
@@ -71,9 +71,32 @@ FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::st
   if (!(s.max_leg_s > 0.0)) throw FlightUsageError("--max-leg must be > 0");
   if (s.max_steps < 1 || s.max_steps > 100000)
     throw FlightUsageError("--max-steps must be in 1..100000");
-  if (o.scripts.policy_file.empty()) o.scripts.policy_file = lua_dir + "/greedy.lua";
-  o.scripts.overrides = parameter_overrides(flags.params_file, flags.sets);
   o.params_file = flags.params_file;
+  if (files) {
+    // Every file a flag names was read by the caller: take its text, open nothing.
+    const auto sent = [&](const std::string& kind, const std::string& path) {
+      const auto it = files->find(kind);
+      if (it == files->end() || it->second.file != path)
+        throw FlightUsageError("--" + kind + " " + path +
+                               ": the file's contents were not sent (the console reads the files "
+                               "the flags name and sends them; the server opens no path)");
+      return it->second.text;
+    };
+    if (!o.scripts.policy_file.empty())
+      o.scripts.policy_text = sent("policy", o.scripts.policy_file);
+    if (!o.scripts.reward_file.empty())
+      o.scripts.reward_text = sent("reward", o.scripts.reward_file);
+    if (!o.scripts.prior_file.empty()) o.scripts.prior_text = sent("prior", o.scripts.prior_file);
+    script::Params params;
+    if (!o.params_file.empty()) {
+      o.params_text = sent("params", o.params_file);
+      params = read_param_text(o.params_file, *o.params_text);
+    }
+    o.scripts.overrides = with_sets(std::move(params), flags.sets);
+  } else {
+    o.scripts.overrides = parameter_overrides(flags.params_file, flags.sets);
+  }
+  if (o.scripts.policy_file.empty()) o.scripts.policy_file = lua_dir + "/greedy.lua";
   return o;
 }
 

@@ -69,6 +69,11 @@ bool parse_game_flag(const std::vector<std::string>& args, std::size_t& i, GameF
   return true;
 }
 
+const std::vector<std::string>& file_flags() {
+  static const std::vector<std::string> kFlags = {"--policy", "--params", "--reward", "--prior"};
+  return kFlags;
+}
+
 script::Params parameter_overrides(const std::string& params_file,
                                    const std::vector<std::string>& sets) {
   return with_sets(params_file.empty() ? script::Params{} : read_param_file(params_file), sets);

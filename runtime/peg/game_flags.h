@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -41,5 +42,12 @@ script::Params parameter_overrides(const std::string& params_file,
                                    const std::vector<std::string>& sets);
 // Each NAME=VALUE over `params` (parameters read already).
 script::Params with_sets(script::Params params, const std::vector<std::string>& sets);
+
+// The flags that name a file: --policy, --params, --reward, --prior.
+const std::vector<std::string>& file_flags();
+// The files those flags name, read by the caller where the operator is (the console sends them
+// over the link), by flag without its dashes ("policy", "params", "reward", "prior"): the name
+// the flag gave and the text. A parser given them opens no file a flag names.
+using FlagFiles = std::map<std::string, script::Source>;
 
 }  // namespace fms::peg

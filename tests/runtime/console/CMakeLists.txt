@@ -9,4 +9,6 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
   target_compile_definitions(console_test PRIVATE FMS_EXE="$<TARGET_FILE:fms>")
   # The verdict in the console's status, on missions flown on the real vehicle host.
   fms_add_test(console_verdict_test SOURCES verdict_test.cpp LIBS fms_console)
+  # peg start's files: read by the console, sent as contents; a server path is refused unopened.
+  fms_add_test(console_files_test SOURCES peg_files_test.cpp LIBS fms_console fms_peg_script)
 endif()
