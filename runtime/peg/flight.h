@@ -176,8 +176,11 @@ nlohmann::json flight_json(const FlightGame& game);
 // One line: the phase, the step, time flown, where everyone is, separation, distances.
 std::string flight_text(const FlightGame& game);
 
-// The SVG of a flown game: the grid shaded by the final map, both tracks, the evader's path.
-// Throws std::ios_base::failure if the file cannot be written.
+// The SVG of a flown game: a title (how it ended, at which step, by whom), the cell grid
+// numbered along its edges and shaded by the final map, each pursuer's track with its start
+// (hollow square) and end (dot), the evader's cells with its start (hollow diamond) and end
+// (square), the capture (a star on the evader's cell), and a legend for each pursuer and the
+// evader. Throws std::ios_base::failure if the file cannot be written.
 void write_flight_svg(const std::string& path, const FlightTrace& trace,
                       const FlightResult& result);
 

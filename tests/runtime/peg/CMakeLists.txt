@@ -12,4 +12,6 @@ add_test(NAME peg_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGE
 # The game flown on the vehicle host, with the hover LQR as the tracker double.
 if(TARGET fms_peg_flight)
   fms_add_test(peg_flight_test SOURCES flight_test.cpp LIBS fms_peg_flight fms_nmpc)
+  # The flown game's picture, on a hand-made trace.
+  fms_add_test(peg_flight_svg_test SOURCES flight_svg_test.cpp LIBS fms_peg_flight)
 endif()
