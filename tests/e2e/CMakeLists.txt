@@ -11,3 +11,6 @@ add_dependencies(e2e_peg_fly_test fms)
 fms_add_test(e2e_loader_test SOURCES one_loader_test.cpp LIBS fms_console fms_link fms_host)
 add_dependencies(e2e_loader_test fms vclc)
 target_compile_definitions(e2e_loader_test PRIVATE VCLC_PATH="$<TARGET_FILE:vclc>" FMS_PATH="$<TARGET_FILE:fms>")
+# `fms fly --svg --geojson --kml` on an imported plan with a home of its own.
+fms_add_test(e2e_export_test SOURCES export_test.cpp LIBS nlohmann_json::nlohmann_json)
+add_dependencies(e2e_export_test fms)
