@@ -31,9 +31,12 @@ Corner plan_corner(const CornerLegs& legs, const CornerLimits& limits) {
   c.d_out = out / l_out;
   c.d_in = l_in >= kMinLegM ? Eigen::Vector3d(in / l_in) : c.d_out;
   const double v0 = std::min(legs.v_in, legs.v_out);
+  // The room on the leg out to brake in after the turn: to `to` for a stop; to rest on the leg's
+  // first half when it ends in another corner, which may reverse there.
+  const double brake_l = legs.stop_at_end ? l_out : legs.corner_at_end ? 0.5 * l_out : -1;
   const auto brake_room = [&](double tangent_m) {
-    return legs.stop_at_end ? std::sqrt(2 * limits.accel_mps2 * std::max(0.0, l_out - tangent_m))
-                            : std::numeric_limits<double>::infinity();
+    return brake_l >= 0 ? std::sqrt(2 * limits.accel_mps2 * std::max(0.0, brake_l - tangent_m))
+                        : std::numeric_limits<double>::infinity();
   };
   c.angle = std::acos(std::clamp(c.d_in.dot(c.d_out), -1.0, 1.0));
   if (c.angle < legs.straight_rad) {
@@ -46,9 +49,18 @@ Corner plan_corner(const CornerLegs& legs, const CornerLimits& limits) {
   // The tangent length, the tightest of: half of each leg, the pass distance, the radius the
   // speed asks for. R = t cos(h)/sin(h); the arc's middle is t (1 - cos h)/sin h from the
   // waypoint.
-  double t = 0.5 * std::min(l_in, l_out);
+  double t = std::min(0.5 * std::min(l_in, l_out), std::max(0.0, legs.max_tangent_m));
   t = std::min(t, limits.pass_m * sin_h / (1 - cos_h));
-  if (cos_h > 1e-12) t = std::min(t, v0 * v0 / a_lat * sin_h / cos_h);
+  if (cos_h > 1e-12) {
+    const double cot_h = cos_h / sin_h;
+    t = std::min(t, v0 * v0 / a_lat / cot_h);
+    // Past t_brake the lateral limit sqrt(a_lat t cot h) allows more than braking
+    // sqrt(2 a (brake_l - t)) does: a wider turn would only be slower.
+    if (brake_l >= 0) {
+      const double two_a = 2 * limits.accel_mps2;
+      t = std::min(t, two_a * brake_l / (a_lat * cot_h + two_a));
+    }
+  }
   c.tangent_m = t;
   c.radius = t * cos_h / sin_h;
   c.entry = legs.waypoint - t * c.d_in;

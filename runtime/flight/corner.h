@@ -6,6 +6,8 @@
 // (docs/flight-modes.md, "Pass-by corners").
 #pragma once
 
+#include <limits>
+
 #include <Eigen/Core>
 
 #include "profile/vehicle_profile.h"
@@ -25,6 +27,13 @@ struct CornerLegs {
   Eigen::Vector3d to = Eigen::Vector3d::Zero();        // end of the leg out of it
   double v_in = 0, v_out = 0;  // the legs' cruise speeds, already within the climb/descent rates
   bool stop_at_end = false;    // the leg out comes to rest at `to` (stop-over, MoveTo, Hover)
+  // The leg out ends in another pass-by corner. What that one turns into is not known yet, and
+  // it may reverse (a U-turn, speed 0) as early as the leg's middle, so this corner leaves at a
+  // speed the vehicle can brake from to rest on the first half of the leg out.
+  bool corner_at_end = false;
+  // The turn starts at most this far before the waypoint: where the vehicle is when the turn is
+  // planned (a hand-over a tick past the previous corner, a resume), so it never lies behind.
+  double max_tangent_m = std::numeric_limits<double>::infinity();
   // Turn angle below which the legs count as one straight line (no arc, no slowing).
   double straight_rad = 1e-6;
 };
@@ -67,10 +76,12 @@ struct CornerLimits {
 CornerLimits corner_limits(const profile::VehicleProfile& profile);
 
 // The fillet: it starts at most half of each leg from the waypoint (the other half belongs to
-// the corner at the leg's other end), passes at most limits.pass_m from it, is flown at
-// min(v_in, v_out, sqrt(a_lat R)) and slower where the vertical rate along the arc or braking
-// to a stop on the leg out demands. A U-turn reverses at pass_m short of the waypoint; a
-// zero-length leg out stops at the waypoint.
+// the corner at the leg's other end) and at most legs.max_tangent_m, passes at most
+// limits.pass_m from it, is flown at min(v_in, v_out, sqrt(a_lat R)) and slower where the
+// vertical rate along the arc, braking to a stop on the leg out, or braking to rest on the first
+// half of a leg out that ends in another corner demands; where the lateral limit and a braking
+// limit meet, the fillet is made as tight as gives the most speed. A U-turn reverses at pass_m
+// short of the waypoint; a zero-length leg out stops at the waypoint.
 Corner plan_corner(const CornerLegs& legs, const CornerLimits& limits);
 
 }  // namespace fms::path

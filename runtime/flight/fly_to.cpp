@@ -135,8 +135,9 @@ class FlyTo final : public Mode {
         const Eigen::Vector3d out = legs.to - goal_;
         const double v = n.op == bytecode::Opcode::kHover ? p_.cruise_speed_mps : n.vel;
         legs.v_out = out.norm() > 1e-9 ? p_.leg_speed_mps(out.normalized().z(), v) : v;
-        legs.stop_at_end =
-            !(n.op == bytecode::Opcode::kFlyTo && n.transit == bytecode::Transit::kPassby);
+        legs.corner_at_end =
+            n.op == bytecode::Opcode::kFlyTo && n.transit == bytecode::Transit::kPassby;
+        legs.stop_at_end = !legs.corner_at_end;
         break;
       }
       case bytecode::Opcode::kBankToTurn:
@@ -147,11 +148,11 @@ class FlyTo final : public Mode {
       default:
         return std::nullopt;  // Land brakes from the pass-by speed; TakeoffTo climbs first
     }
-    path::Corner c = path::plan_corner(legs, path::corner_limits(p_));
-    // The entry must still lie ahead (a next leg learnt late, or a resume past it).
-    const Eigen::Vector3d ahead = c.entry - now.position;
-    if (ahead.dot(c.d_in) <= 1e-6 && ahead.norm() > 1e-6) return std::nullopt;
-    return c;
+    // The turn starts where the vehicle is at the earliest (a hand-over a tick past the previous
+    // corner, a next leg learnt late, a resume); with the waypoint itself behind it, none.
+    legs.max_tangent_m = (goal_ - now.position).dot(in.normalized());
+    if (legs.max_tangent_m <= 0) return std::nullopt;
+    return path::plan_corner(legs, path::corner_limits(p_));
   }
 
   void plan(const Kinematics& now, double t) {

@@ -134,6 +134,54 @@ TEST(Lookahead, ACommandAppendedWhilePausedIsTurnedIntoAfterTheResume) {
   EXPECT_LT(tr.off_line, 1e-6);
 }
 
+// Paused after its turn's entry (braking to rest carries it past), a pass-by resumed turns from
+// where it stopped, on a tighter arc, instead of running on through its waypoint and blending
+// the next leg out of the velocity (which swung past the corner).
+TEST(Lookahead, APassByResumedPastItsTurnsEntryTurnsFromWhereItStopped) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(ProgramBuilder("m")
+                         .takeoff(-10)
+                         .fly_to(40, 0, -10, 2, kPassby)  // the turn begins 0.71 m short
+                         .fly_to(40, 40, -10)
+                         .land()
+                         .build()),
+            "");
+  PerfectTracking sim{seq};
+  while (sim.vehicle.position.x() < 38) sim.tick();
+  seq.pause();  // braking from 2 m/s takes 1.33 m: it stops 0.67 m short, past the entry
+  sim.run_for(5);
+  ASSERT_GT(sim.vehicle.position.x(), 39.29);
+  ASSERT_LT(sim.vehicle.position.x(), 40);
+  seq.resume();
+  double furthest_x = 0;
+  do {
+    sim.tick();
+    furthest_x = std::max(furthest_x, sim.vehicle.position.x());
+  } while (!seq.finished() && sim.t < 200);
+  EXPECT_TRUE(seq.completed());
+  EXPECT_LE(furthest_x, 40 + 1e-6);  // never past the corner
+}
+
+// Learnt after the point where its turn would have begun, the next leg is still turned into,
+// on a tighter arc from where the vehicle is (braking harder than the profile's rate if it must),
+// never by running on at speed and blending the next leg out of a 5 m/s sideways velocity, which
+// swung 12 m past the corner.
+TEST(Lookahead, ACommandAppendedPastWhereItsTurnWouldBeginIsStillTurnedInto) {
+  Sequencer seq;
+  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build()), "");
+  PerfectTracking sim{seq};
+  while (sim.vehicle.position.x() < 36.8) sim.tick();  // the turn at 5 m/s begins at x = 35.6
+  ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(), Placement::kAppend),
+            "");
+  double furthest_x = 0;
+  do {
+    sim.tick();
+    furthest_x = std::max(furthest_x, sim.vehicle.position.x());
+  } while (!seq.finished() && sim.t < 200);
+  EXPECT_TRUE(seq.completed());
+  EXPECT_LE(furthest_x, 40 + 1e-6);
+}
+
 TEST(Lookahead, ACommandInsertedDuringTheTurnLetsTheTurnFinishSmoothly) {
   Sequencer seq;
   ASSERT_EQ(seq.load(ProgramBuilder("m")
