@@ -109,7 +109,11 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
   if (state_ == RunState::kRunning || state_ == RunState::kPaused) {
     std::string why;
     if (const Failsafe breach = envelope_breach(now, t, why); breach != Failsafe::kNone) {
-      enter_failsafe(breach, why);
+      if (options_.observe_envelope) {
+        options_.observe_envelope(breach, why);
+      } else {
+        enter_failsafe(breach, why);
+      }
     } else if (pending_failsafe_ == Failsafe::kTrackerFallback) {
       enter_failsafe(Failsafe::kTrackerFallback,
                      "tracker fell back for " + std::to_string(options_.fallback_persist_s) +

@@ -57,6 +57,10 @@ struct SequencerOptions {
   // (a crafted nest of empty loops must not stall the control loop).
   std::uint32_t max_control_steps_per_tick = 4096;
   ModeFactory make_mode = flight::make_mode;  // tests inject failing modes here
+  // When set, an envelope breach (fence, ceiling, floor, speed) is told here and the mission
+  // flies on instead of entering the failsafe: the reference check (vm/reference_flight.h)
+  // finds every breach of a program, not only the first.
+  std::function<void(Failsafe, const std::string&)> observe_envelope;
 };
 
 class Sequencer {
