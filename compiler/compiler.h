@@ -65,9 +65,10 @@ const char* severity_name(Severity s);
 // Checks a program against the vehicle that will fly it, whatever made the program (this
 // compiler, a .vclb file, an upload, the planner): the bytecode verifier first, then the same
 // envelope and structure rules that compile() applies to source (envelope.cpp, the one
-// definition): speed, altitude band (floor and ceiling), geofence on every leg, arc, entry swing
-// and braking distance, turn radius, TakeoffTo first, only TakeoffTo after Land, every lap of
-// every loop. start is where the vehicle is now (airborne or on the ground, its velocity for a
+// definition): speed, altitude band (floor and ceiling), turn radius, TakeoffTo first, only
+// TakeoffTo after Land, the start and abs targets inside the geofence, then the path (every leg,
+// turn, arc, swing and braking, every lap of every loop) on the reference the flight modes fly
+// (reference_check.cpp). start is where the vehicle is now (airborne or on the ground, its velocity for a
 // fragment that replaces the rest of a mission). A fragment skips the end-of-mission warnings.
 // Each diagnostic has file = file_name, line = the instruction's source line from the line
 // table (0 if none), col = 0, and a message "instruction 3 (line 7, FlyTo): ..." (index as in

@@ -110,7 +110,11 @@ bool Envelope::check_altitude(const Vec3& p, std::vector<std::string>& errors) c
 }
 
 std::string Envelope::fence_violation(double x, double y) const {
-  const auto& g = profile_.geofence;
+  return compiler::fence_violation(profile_, x, y);
+}
+
+std::string fence_violation(const profile::VehicleProfile& profile, double x, double y) {
+  const auto& g = profile.geofence;
   if (x < g.x_min_m - 1e-9 || x > g.x_max_m + 1e-9) {
     return "x = " + num(x) + " m is outside [" + num(g.x_min_m) + ", " + num(g.x_max_m) + "]";
   }
@@ -120,54 +124,31 @@ std::string Envelope::fence_violation(double x, double y) const {
   return {};
 }
 
-// The fence is a box, so a straight leg stays inside iff both ends do.
-bool Envelope::check_leg(const Vec3& from, const Vec3& to, std::vector<std::string>& errors) const {
-  std::string why = fence_violation(to.x, to.y);
-  if (why.empty()) why = fence_violation(from.x, from.y);
-  if (why.empty()) return true;
-  errors.push_back("the leg from " + point(from) + " to " + point(to) +
-                   " leaves the geofence: " + why + note_);
-  return false;
+// The point rules of the fence: where the vehicle starts, and every abs target it stops at.
+// Paths (legs, pass-by turns, swings, arcs, braking) and rel targets are checked on the flight
+// modes' own reference (reference_check.cpp), so no second model of them lives here.
+void Envelope::check_start(std::vector<std::string>& errors) {
+  if (start_checked_ || !state_.position_known) return;
+  start_checked_ = true;
+  if (std::string why = fence_violation(state_.pos.x, state_.pos.y); !why.empty()) {
+    errors.push_back("the vehicle starts at " + point(state_.pos) +
+                     ", outside the geofence: " + why);
+    start_outside_ = true;
+  }
+}
+
+void Envelope::check_target(const bytecode::Instruction& ins, const Vec3& to,
+                            std::vector<std::string>& errors) const {
+  if (ins.frame != Frame::kAbs || start_outside_) return;
+  if (std::string why = fence_violation(to.x, to.y); !why.empty()) {
+    errors.push_back("the target " + point(to) + " is outside the geofence: " + why + note_);
+  }
 }
 
 // The speed a leg along `dir` is flown at, within the climb and descent rates (as the flight
 // modes do, runtime/flight/leg.cpp).
 double Envelope::rate_limited(const Vec3& dir, double v) const {
   return profile_.leg_speed_mps(dir.z, v);
-}
-
-// A straight-leg mode that starts while the vehicle still moves (after a pass-by or a turn)
-// keeps the velocity's part along the new leg and blends the rest, e0, out over
-// T = profile.entry_blend_s(|e0|) (runtime/flight/leg.cpp): its reference swings out from the
-// leg by e0 t (1 - t/T)^2, at most e0 4T/27, while covering at most the leg's first
-// v T metres. That swing lies in the parallelogram those two span from the leg's start; the
-// fence is a box, so the reference stays inside iff the parallelogram's far corners do.
-// The start is taken at the waypoint itself (the mode actually starts up to the pass radius
-// short of it), which also covers the tracking lag.
-void Envelope::check_entry_swing(const Vec3& from, const Vec3& to, double v_cruise,
-                                 std::vector<std::string>& errors) const {
-  const Vec3& v = state_.velocity;
-  const double length = (to - from).norm();
-  if (length < 1e-9) return;
-  const Vec3 dir = (to - from) * (1 / length);
-  const double v_entry = std::max(0.0, v.dot(dir));
-  const Vec3 e0 = v - dir * v_entry;
-  if (e0.norm() < 1e-9) return;
-  const double blend_s = profile_.entry_blend_s(e0.norm());
-  const Vec3 swing = e0 * (4 * blend_s / 27);
-  const double along = std::min(length, std::max(v_entry, rate_limited(dir, v_cruise)) * blend_s);
-  for (const double s : {0.0, along}) {
-    const Vec3 corner = from + dir * s + swing;
-    if (std::string why = fence_violation(corner.x, corner.y); !why.empty()) {
-      errors.push_back("turning onto the leg to " + point(to) + " from " + num(v.norm()) +
-                       " m/s, the vehicle swings out to about (" + num(corner.x) + ", " +
-                       num(corner.y) + "), outside the geofence: " + why +
-                       " (fly the previous leg slower, stop over instead of passing by, or move "
-                       "the waypoint inward)" +
-                       note_);
-      return;
-    }
-  }
 }
 
 namespace {
@@ -179,60 +160,36 @@ Vec3 vec3(const Eigen::Vector3d& v) {
 }
 }  // namespace
 
-// A pass-by into FlyTo, MoveTo or Hover is flown as the planned turn of path/corner.h, the same
-// geometry the flight modes fly (runtime/flight/fly_to.cpp), so the check is exact: the arc's
-// bounding box (its ends included) must lie inside the fence; the waypoint itself is cut. Into
-// anything else the reference runs on through the waypoint: the leg's end is checked.
-Vec3 Envelope::pass_corner(const Instruction& next, std::vector<std::string>& errors) {
+// How fast the leg after a pass-by starts: a pass-by into FlyTo, MoveTo or Hover is
+// flown as the planned turn of flight/corner.h (as runtime/flight/fly_to.cpp plans it), so the
+// next leg starts on the turn's exit; into a BankToTurn it runs straight through the waypoint at
+// the turn's speed; into anything else the reference runs on through the waypoint. The turn's
+// path is checked on the reference.
+void Envelope::pass_corner(const Instruction& next) {
   state_.corner_pending = false;
   const Vec3 w = state_.pos;
-  const Vec3 from = state_.corner_from;
-  auto check_waypoint = [&] {
-    if (std::string why = fence_violation(w.x, w.y); !why.empty()) {
-      errors.push_back("the leg from " + point(from) + " to " + point(w) +
-                       " leaves the geofence: " + why + note_);
-    }
-  };
   if (next.op == Opcode::kBankToTurn) {
-    // It flies straight through the waypoint at the turn's speed, the arc starts there.
     state_.velocity = state_.velocity * (std::min(state_.velocity.norm(), next.vel) /
                                          std::max(state_.velocity.norm(), 1e-9));
-    check_waypoint();
-    return w;
+    return;
   }
-  if (next.op != Opcode::kFlyTo && next.op != Opcode::kMoveTo && next.op != Opcode::kHover) {
-    check_waypoint();
-    return w;
-  }
+  if (next.op != Opcode::kFlyTo && next.op != Opcode::kMoveTo && next.op != Opcode::kHover) return;
   path::CornerLegs legs;
-  legs.from = eigen(from);
+  legs.from = eigen(state_.corner_from);
   legs.waypoint = eigen(w);
   legs.to = eigen(target_of(next));
   legs.v_in = state_.velocity.norm();
   const double v = next.op == Opcode::kHover ? profile_.cruise_speed_mps : next.vel;
   const Eigen::Vector3d out = legs.to - legs.waypoint;
   legs.v_out = out.norm() > 1e-9 ? profile_.leg_speed_mps(out.normalized().z(), v) : v;
-  legs.stop_at_end = !(next.op == Opcode::kFlyTo && next.transit == Transit::kPassby);
+  legs.corner_at_end = next.op == Opcode::kFlyTo && next.transit == Transit::kPassby;
+  legs.stop_at_end = !legs.corner_at_end;
   const path::Corner c = path::plan_corner(legs, path::corner_limits(profile_));
-  for (const auto& [x, y] : {std::pair{c.min_x(), c.min_y()}, std::pair{c.max_x(), c.max_y()}}) {
-    if (std::string why = fence_violation(x, y); !why.empty()) {
-      errors.push_back("the turn at the pass-by waypoint " + point(w) + " onto the leg to " +
-                       point(target_of(next)) + " leaves the geofence: " + why +
-                       " (move the waypoint inward)" + note_);
-      state_.velocity = vec3(c.d_out * c.speed);
-      return target_of(next);  // reported once: the leg is checked at its end only
-    }
-  }
-  // The next leg starts on its own line, moving along it: no swing to check.
   state_.velocity = vec3(c.d_out * c.speed);
-  return vec3(c.exit);
 }
 
-void Envelope::finish(std::vector<std::string>& errors) {
-  if (!state_.corner_pending || state_.uncertain) return;
-  Instruction none;  // Land: nothing is turned into
-  none.op = Opcode::kLand;
-  pass_corner(none, errors);
+void Envelope::finish() {
+  state_.corner_pending = false;
 }
 
 // Land brakes to a stop first, at the profile's acceleration (runtime/flight/land.cpp).
@@ -281,21 +238,19 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
     state_.uncertain = true;
     return;
   }
-  // Where this instruction's leg starts: after a planned pass-by turn, on the turn's exit.
-  const Vec3 leg_start = state_.corner_pending ? pass_corner(ins, errors) : state_.pos;
+  // The velocity this instruction's leg starts with, after a planned pass-by turn.
+  if (state_.corner_pending) pass_corner(ins);
+  check_start(errors);
   switch (ins.op) {
     case Opcode::kTakeoffTo: {
       if (!state_.airborne && !state_.position_known) {
         // The vehicle stands below its first takeoff target (origin for a rel one).
         if (ins.frame == Frame::kAbs) state_.pos = {ins.x, ins.y, 0};
         state_.position_known = true;
+        start_checked_ = true;  // below its own target: the target's check says it
       }
       const Vec3 to = target_of(ins);
-      if (check_altitude(to, errors) && check_leg(state_.pos, to, errors) && state_.airborne) {
-        // In the air it climbs straight up first (runtime/flight/takeoff_to.cpp).
-        check_entry_swing(state_.pos, {state_.pos.x, state_.pos.y, to.z},
-                          profile_.max_climb_rate_mps, errors);
-      }
+      if (check_altitude(to, errors)) check_target(ins, to, errors);
       state_.pos = to;
       state_.velocity = {};
       state_.airborne = true;
@@ -305,14 +260,10 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
     case Opcode::kFlyTo:
     case Opcode::kMoveTo: {
       const Vec3 to = target_of(ins);
-      // Hover flies to its point at the cruise speed (runtime/flight/hover.cpp).
-      const double v_cruise = ins.op == Opcode::kHover ? profile_.cruise_speed_mps : ins.vel;
       const bool pass_by = ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby &&
                            (to - state_.pos).norm() > 1e-9;
-      // A pass-by's own waypoint is checked with its turn, once the next instruction is known;
-      // its leg's start was checked already.
-      if (check_altitude(to, errors) && (pass_by || check_leg(leg_start, to, errors)))
-        check_entry_swing(state_.pos, to, v_cruise, errors);
+      // A pass-by's waypoint may lie outside the fence if its turn cuts it: the reference says.
+      if (check_altitude(to, errors) && !pass_by) check_target(ins, to, errors);
       const double dx = to.x - state_.pos.x, dy = to.y - state_.pos.y;
       if (ins.heading_mode == HeadingMode::kFixed) {
         state_.heading = ins.heading;
@@ -331,17 +282,10 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
       break;
     }
     case Opcode::kBankToTurn:
-      bank_to_turn(ins, errors);
+      bank_to_turn(ins);
       break;
     case Opcode::kLand: {
-      Vec3 stop = stopping_point();
-      if (std::string why = fence_violation(stop.x, stop.y);
-          !why.empty() && fence_violation(state_.pos.x, state_.pos.y).empty()) {
-        errors.push_back("braking from " + num(state_.velocity.horizontal_norm()) +
-                         " m/s to land, the vehicle stops at (" + num(stop.x) + ", " + num(stop.y) +
-                         "), outside the geofence: " + why + note_);
-        stop = state_.pos;  // reported once; later legs are checked from inside
-      }
+      const Vec3 stop = stopping_point();
       state_.pos = {stop.x, stop.y, 0};
       state_.velocity = {};
       state_.airborne = false;
@@ -355,7 +299,7 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
 }
 
 // An arc of the given radius, turning right for a positive turn (NED: heading increases).
-void Envelope::bank_to_turn(const Instruction& ins, std::vector<std::string>& errors) {
+void Envelope::bank_to_turn(const Instruction& ins) {
   const double side = ins.turn > 0 ? 1.0 : -1.0;
   // The arc is tangent to the vehicle's course when it moves, else to its heading
   // (runtime/flight/bank_to_turn.cpp).
@@ -370,21 +314,6 @@ void Envelope::bank_to_turn(const Instruction& ins, std::vector<std::string>& er
     return std::pair{cx + ins.radius * std::cos(phi), cy + ins.radius * std::sin(phi)};
   };
   const double sweep = std::fabs(ins.turn);
-  // The arc's extremes in x and y are its ends and the axis crossings it sweeps through.
-  std::vector<double> probes = {0.0, sweep};
-  for (int k = -8; k <= 8; ++k) {
-    const double axis = k * kPi / 2;
-    const double s = side * (axis - phi0);
-    if (s > 0 && s < sweep) probes.push_back(s);
-  }
-  for (double s : probes) {
-    const auto [x, y] = on_arc(s);
-    if (std::string why = fence_violation(x, y); !why.empty()) {
-      errors.push_back("the turn's arc (radius " + num(ins.radius) + " m around (" + num(cx) +
-                       ", " + num(cy) + ")) leaves the geofence: " + why + note_);
-      break;
-    }
-  }
   const auto [ex, ey] = on_arc(sweep);
   state_.pos.x = ex;
   state_.pos.y = ey;

@@ -1,6 +1,8 @@
-// The vehicle's envelope, defined once: every rule that a program must meet to fly on a given
-// vehicle (speed, altitude band, geofence on legs, arcs, entry swings and braking, turn radius,
-// TakeoffTo first and only TakeoffTo after Land), checked by flying the instructions on paper.
+// The vehicle's envelope, defined once: the point rules a program must meet to fly on a given
+// vehicle (speed, altitude band of every target, the start and every abs target inside the
+// geofence, turn radius, TakeoffTo first and only TakeoffTo after Land), checked by following
+// the instructions on paper. The path between targets (legs, turns, arcs, swings, braking) is
+// checked on the flight modes' own reference (reference_check.h), once these rules hold.
 // Lowering (lower.cpp) runs it on each instruction as it is emitted and places the messages at
 // the source; the gate before flight (check_program, gate.cpp) runs it on any bytecode and places
 // them at the instruction. Internal to the compiler library; the gate is its public face.
@@ -30,6 +32,9 @@ struct Vec3 {
 // "12.5", as messages write numbers (6 significant digits, no "-0").
 std::string num(double v);
 std::string point(const Vec3& p);
+// Empty if (x, y) is inside the profile's geofence box, else which bound it breaks
+// ("x = 65 m is outside [-50, 60]").
+std::string fence_violation(const profile::VehicleProfile& profile, double x, double y);
 
 // Where the vehicle is, on paper, between two instructions.
 struct FlightState {
@@ -76,8 +81,9 @@ class Envelope {
     state_.airborne = true;
     state_.uncertain = true;
   }
-  // The end of the program: a pass-by left pending is checked as flown on through its waypoint.
-  void finish(std::vector<std::string>& errors);
+  // The end of the program (a pass-by left pending runs on through its waypoint: its path is
+  // the reference's to check).
+  void finish();
   const FlightState& state() const { return state_; }
   // Appended to messages while later laps of a loop are flown (" (on lap 2 of ...)").
   void set_note(std::string note) { note_ = std::move(note); }
@@ -85,18 +91,19 @@ class Envelope {
  private:
   bool check_altitude(const Vec3& p, std::vector<std::string>& errors) const;
   std::string fence_violation(double x, double y) const;
-  bool check_leg(const Vec3& from, const Vec3& to, std::vector<std::string>& errors) const;
+  void check_start(std::vector<std::string>& errors);
+  void check_target(const bytecode::Instruction& ins, const Vec3& to,
+                    std::vector<std::string>& errors) const;
   double rate_limited(const Vec3& dir, double v) const;
-  void check_entry_swing(const Vec3& from, const Vec3& to, double v_cruise,
-                         std::vector<std::string>& errors) const;
-  // Checks the pending pass-by's corner into `next` and returns where next's leg starts.
-  Vec3 pass_corner(const bytecode::Instruction& next, std::vector<std::string>& errors);
+  // The velocity the leg after the pending pass-by starts with.
+  void pass_corner(const bytecode::Instruction& next);
   Vec3 stopping_point() const;
   Vec3 target_of(const bytecode::Instruction& ins) const;
-  void bank_to_turn(const bytecode::Instruction& ins, std::vector<std::string>& errors);
+  void bank_to_turn(const bytecode::Instruction& ins);
 
   const profile::VehicleProfile& profile_;
   FlightState state_;
+  bool start_checked_ = false, start_outside_ = false;
   std::string note_;
 };
 

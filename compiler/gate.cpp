@@ -6,6 +6,7 @@
 
 #include "compiler/compiler.h"
 #include "compiler/envelope.h"
+#include "compiler/reference_check.h"
 
 namespace fms::compiler {
 namespace {
@@ -115,8 +116,15 @@ std::vector<Diagnostic> check_program(const bytecode::Program& program,
     ++pc;
   }
 
-  envelope.finish(found);  // a trailing pass-by's waypoint
-  for (std::string& m : found) report(last_flight, Severity::kError, std::move(m));
+  envelope.finish();
+  // The path, on the flight modes' own reference, once every point rule holds.
+  if (errors == 0 && flights > 0) {
+    const ReferenceCheck check = check_reference(program, profile, start);
+    for (const ReferenceFinding& f : check.errors) report(f.pc, Severity::kError, f.message);
+    if (check.errors.empty() && check.cut_short) {
+      out.push_back({file_name, 0, 0, Severity::kWarning, reference_cut_short_message()});
+    }
+  }
   if (!fragment && errors == 0) {
     if (flights == 0) {
       out.push_back({file_name, 0, 0, Severity::kWarning, "the program has no flight commands"});

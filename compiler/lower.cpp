@@ -13,6 +13,7 @@
 #include "compiler/ast.h"
 #include "compiler/envelope.h"
 #include "compiler/frontend.h"
+#include "compiler/reference_check.h"
 
 namespace fms::compiler {
 namespace {
@@ -107,9 +108,18 @@ class Lowering {
   }
 
   void finish() {
-    envelope_.finish(scratch_);  // a trailing pass-by's waypoint
-    for (std::string& m : scratch_) error(last_flight_span_, std::move(m));
-    scratch_.clear();
+    envelope_.finish();
+    // The path, on the flight modes' own reference, once every point rule holds.
+    if (errors_ == 0 && !result_.program.code.empty() &&
+        bytecode::verify(result_.program).empty()) {
+      const ReferenceCheck check = check_reference(result_.program, profile_, opt_.start);
+      for (const ReferenceFinding& f : check.errors) {
+        error({result_.program.code[f.pc].line, f.pc < cols_.size() ? cols_[f.pc] : 1}, f.message);
+      }
+      if (check.errors.empty() && check.cut_short) {
+        warning({1, 1}, reference_cut_short_message());
+      }
+    }
     if (!opt_.fragment) {
       if (flight_count_ == 0 && errors_ == 0) {
         warning({1, 1}, "the mission has no flight commands");

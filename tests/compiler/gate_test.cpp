@@ -91,7 +91,8 @@ TEST(Gate, RefusesALegOutOfTheGeofence) {
   Writer w;
   w.takeoff_to(0, 0, -10, 1).fly_to(5000, 0, -10, 5, 2).land(3);
   expect_refused(gate(w), "crafted.vclb: instruction 1 (line 2, FlyTo): ",
-                 "leaves the geofence: x = 5000 m is outside [-500, 500]");
+                 "the target (5000, 0, -10) is outside the geofence: x = 5000 m is outside "
+                 "[-500, 500]");
 }
 
 // ---- the other rules, one file each -----------------------------------------------------
@@ -128,18 +129,18 @@ TEST(Gate, RefusesAnArcOutOfTheGeofence) {
   Writer w;  // heading north at x = 480, a right half-turn of radius 30 reaches x = 510
   w.takeoff_to(480, 0, -10, 1).bank_to_turn(kPi, 30, 5, 2).land(3);
   expect_refused(gate(w), "crafted.vclb: instruction 1 (line 2, BankToTurn): ",
-                 "the turn's arc (radius 30 m around (480, 30)) leaves the geofence: x = 510");
+                 "leaves the geofence at (510, 30.0428, -10) during this BankToTurn: x = 510 m");
 }
 
 TEST(Gate, RefusesAPassByTurnOutOfTheGeofence) {
-  Writer w;  // passing (501, 0) northward at 10 m/s, then turning east: the turn reaches x = 501
+  Writer w;  // passing (501, 0) northward at 10 m/s, then turning east: the turn reaches x = 501,
+             // and the pass-by flying it is refused (not the leg after it)
   w.takeoff_to(0, 0, -10, 1)
       .fly_to(501, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)
       .fly_to(499, 300, -10, 10, 3)
       .land(4);
-  expect_refused(gate(w), "crafted.vclb: instruction 2 (line 3, FlyTo): ",
-                 "the turn at the pass-by waypoint (501, 0, -10) onto the leg to (499, 300, -10) "
-                 "leaves the geofence: x = 50");
+  expect_refused(gate(w), "crafted.vclb: instruction 1 (line 2, FlyTo): ",
+                 "leaves the geofence at (500.958, 5.79465, -10) during this FlyTo: x = 500.958 m");
   Writer u;  // a U-turn there reverses 2.5 m short of the waypoint, inside the fence
   u.takeoff_to(0, 0, -10, 1)
       .fly_to(501, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)
@@ -149,13 +150,14 @@ TEST(Gate, RefusesAPassByTurnOutOfTheGeofence) {
 }
 
 TEST(Gate, RefusesBrakingToLandOutOfTheGeofence) {
-  Writer w;  // 10 m/s at the profile's 1.5 m/s^2 takes 33 m to stop
+  Writer w;  // 10 m/s at the profile's 1.5 m/s^2 takes 33 m to stop: Land, from 3 m short of
+             // the waypoint where the pass-by hands over, stops at x = 520.5
   w.takeoff_to(0, 0, -10, 1)
       .fly_to(490, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)
       .land(3);
   const auto ds = gate(w);
   expect_refused(ds, "crafted.vclb: instruction 2 (line 3, Land): ",
-                 "braking from 10 m/s to land, the vehicle stops at (523.333, 0)");
+                 "leaves the geofence at (520.5, 0, -9.99917) during this Land: x = 520.5 m");
   // and the pass-by into Land warns, as the compiler does
   bool warned = false;
   for (const Diagnostic& d : ds)
@@ -165,15 +167,16 @@ TEST(Gate, RefusesBrakingToLandOutOfTheGeofence) {
 }
 
 TEST(Gate, FliesEveryLapOfALoopAndNamesTheLap) {
-  Writer w;  // 100 m east per lap: lap 6 leaves the fence at y = 500
+  Writer w;  // 100 m east per lap: lap 6 leaves the fence at y = 500 and stops at y = 600 (a
+             // hair short: the next lap starts within the acceptance radius)
   w.takeoff_to(0, 0, -10, 1)
       .repeat(10, 2)
       .fly_to(0, 100, 0, 5, 3, vclb_writer::kRel | vclb_writer::kHeadingAuto)
       .next(2)
       .land(5);
   expect_refused(gate(w), "crafted.vclb: instruction 2 (line 3, FlyTo): ",
-                 "leaves the geofence: y = 600 m is outside [-500, 500] (on lap 6 of the repeat "
-                 "at line 2)");
+                 "during this FlyTo (on lap 6 of the repeat at line 2): y = 599.999 m is outside "
+                 "[-500, 500]");
   Writer fits;
   fits.takeoff_to(0, 0, -10, 1)
       .repeat(4, 2)

@@ -169,7 +169,10 @@ TEST(DynamicFragment, StartVelocitySwingsTheFirstLegOut) {
   o.start.vx = 5;  // heading for the fence at x = 500 at 5 m/s
   const auto r = fms::compiler::compile(turn_north, o);
   ASSERT_FALSE(r.ok);
-  EXPECT_NE(r.diagnostics[0].message.find("swings out"), std::string::npos)
+  // The first leg swings out, blending out the velocity it starts with: the reference says where.
+  EXPECT_NE(r.diagnostics[0].message.find("leaves the geofence at (502.346, 13.8611, -10) during "
+                                          "this FlyTo"),
+            std::string::npos)
       << r.diagnostics[0].message;
 }
 

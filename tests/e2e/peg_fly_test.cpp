@@ -80,7 +80,7 @@ TEST(PegFly, AGridBeyondTheGeofenceIsRefusedByTheGate) {
   EXPECT_EQ(r.status, 1) << r.out << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["result"], "refused");
-  EXPECT_NE(j["message"].get<std::string>().find("leaves the geofence"), std::string::npos)
+  EXPECT_NE(j["message"].get<std::string>().find("outside the geofence"), std::string::npos)
       << j["message"];
   EXPECT_EQ(j["step"], 0);
 }

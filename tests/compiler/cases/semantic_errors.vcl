@@ -21,6 +21,6 @@ repeat 1.5 { Hover (0, 0, ALT) abs 1 sec } # error@8: a repeat count must be a p
 repeat 2 { const K = 1 }               # error@12: const declarations belong at the top level # warning@1: the repeat block has no flight commands
 FlyTo (0, 0, 5) abs                    # error@1: altitude -5 m (z = 5) is below the floor of 2 m; z points down (NED): 5 m above the ground is z = -5
 FlyTo (0, 0, -200) abs                 # error@1: altitude 200 m (z = -200) is above the ceiling of 120 m
-FlyTo (600, 0, ALT) abs                # error@1: leaves the geofence: x = 600 m is outside [-500, 500]
+FlyTo (600, 0, ALT) abs                # error@1: the target (600, 0, -10) is outside the geofence: x = 600 m is outside [-500, 500]
 Land
 FlyTo (0, 0, ALT) abs                  # error@1: FlyTo after Land: the vehicle is on the ground; only TakeoffTo may follow Land

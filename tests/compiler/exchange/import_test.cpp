@@ -192,8 +192,9 @@ TEST(Import, BrokenFilesNameTheFileAndTheItem) {
   // The item-level contract of the issue: FILE: item N (command C): ...
   rejected(plan_with(wp("3", "[0, 0, 0, null, 47.397742, 8.545594, 1]")), "m.plan",
            "m.plan: item 2 (command 16): error: altitude 1 m (z = -1) is below the floor of 2 m");
-  rejected(plan_with(wp("3", "[0, 0, 0, null, 47.5, 8.545594, 10]")), "m.plan",
-           "m.plan: item 2 (command 16): error: the leg from");
+  rejected(
+      plan_with(wp("3", "[0, 0, 0, null, 47.5, 8.545594, 10]")), "m.plan",
+      "m.plan: item 2 (command 16): error: the target (11369.9, 0, -10) is outside the geofence");
   rejected(plan_with(wp("10", "[0, 0, 0, null, 47.397742, 8.545594, 10]")), "m.plan",
            "m.plan: item 2 (command 16): error: frame 10 (altitude above terrain)");
   rejected(plan_with(wp("1", "[0, 0, 0, null, 1, 2, 10]")), "m.plan",

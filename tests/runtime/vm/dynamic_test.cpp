@@ -107,7 +107,8 @@ TEST(Dynamic, FragmentIsCheckedAgainstTheProfile) {
 
 // A replacing fragment starts at once, from the vehicle's velocity: turning away from a
 // fast course swings the vehicle out along it, and the compiler checks that swing against the
-// fence. The same turn from a standstill, or a fragment that keeps the course, is fine.
+// fence on the reference the modes fly from that velocity. The same turn from a standstill, or a
+// fragment that keeps the course, is fine.
 TEST(Dynamic, ReplaceIsCheckedFromTheVehiclesVelocity) {
   SequencerOptions o;
   o.profile.geofence.y_max_m = 100;
@@ -121,9 +122,9 @@ TEST(Dynamic, ReplaceIsCheckedFromTheVehiclesVelocity) {
   const DynamicResult turned = submit_vcl(seq, turn_west, Placement::kReplaceRest, o.profile, "r");
   EXPECT_FALSE(turned.ok);
   ASSERT_FALSE(turned.diagnostics.empty());
-  EXPECT_NE(turned.diagnostics[0].message.find("swings out"), std::string::npos)
+  EXPECT_NE(turned.diagnostics[0].message.find("leaves the geofence at"), std::string::npos)
       << turned.diagnostics[0].message;
-  EXPECT_NE(turned.diagnostics[0].message.find("from 8 m/s"), std::string::npos)
+  EXPECT_NE(turned.diagnostics[0].message.find("during this FlyTo: y = 10"), std::string::npos)
       << turned.diagnostics[0].message;
   // Keeping the course (and stopping short of the fence) is accepted at the same speed.
   const DynamicResult straight =
