@@ -206,9 +206,15 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
   std::ostringstream out;  // the body; the header, which needs the height, goes first at the end
   std::string names;
   for (const VehicleRecord& v : vehicles) names += (names.empty() ? "" : ", ") + v.name;
-  if (names.size() > 60) names = std::to_string(vehicles.size()) + " missions";
+  // The title fits the picture: long paths give way to the files' names, those to a count.
+  if (names.size() > 24) {
+    names.clear();
+    for (const VehicleRecord& v : vehicles)
+      names += (names.empty() ? "" : ", ") + v.name.substr(v.name.find_last_of('/') + 1);
+  }
+  if (names.size() > 24) names = std::to_string(vehicles.size()) + " missions";
   out << "<text x=\"" << pad << "\" y=\"22\" font-size=\"15\" font-weight=\"bold\">"
-      << xml_escape("fms fly " + names + " \xE2\x80\x94 " +
+      << xml_escape(context.title + " " + names + " \xE2\x80\x94 " +
                     (completed ? "completed" : "NOT completed") + ", " +
                     fmt("%.1f", flight_time_s) + " s")
       << "</text>\n";
@@ -255,7 +261,8 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
     const std::string t = axis_label(n, 1);
     out << "<line x1=\"" << pad << "\" y1=\"" << num(sy(n)) << "\" x2=\"" << pad + map << "\" y2=\""
         << num(sy(n)) << "\" stroke=\"#ddd\" stroke-width=\"0.7\"/>";
-    if (sy(n) - 12 > pad) {
+    // Clear of the top edge and of the east numbers along the bottom.
+    if (sy(n) - 12 > pad && sy(n) - 2 < pad + map - 16) {
       out << "<text x=\"" << pad + 2 << "\" y=\"" << num(sy(n) - 2)
           << "\" fill=\"#888\" font-size=\"10\">" << t << "</text>";
       map_labels.reserve(text_box(pad + 2, sy(n) - 2, t, 10));

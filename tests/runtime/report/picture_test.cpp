@@ -408,6 +408,34 @@ TEST(FlightSvg, CrowdedLabelsStayApartAndOnThePicture) {
       std::regex_search(svg, std::regex("[0-9]+ labels? left out where there was no room")));
 }
 
+// The title fits the picture, whatever the missions are called: long paths give way to the
+// files' names, and many names to a count. (Bold text: about 0.68 em a character.)
+TEST(FlightSvg, TheTitleFitsThePicture) {
+  for (const std::vector<std::string>& names :
+       {std::vector<std::string>{"/a/very/long/directory/of/missions/for/the/field/survey.vcl"},
+        std::vector<std::string>{"/tmp/north_field_survey_morning.vcl",
+                                 "/tmp/south_field_survey_afternoon.vcl", "/tmp/c.vcl"}}) {
+    Flight f;
+    for (const std::string& n : names) f.add(n, {0, 0, -10});
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      f.tick(i, 0, {0, 0, -10}, 0);
+      f.mode(i, 1, "Hover", 0, 1, {0, 0, -10});  // the recorder takes the name from the host
+    }
+    f.summary = {{"completed", false}, {"flight_time_s", 1234.5}};
+    const std::string path = ::testing::TempDir() + "picture_title.svg";
+    write_svg(path, f.recorder, f.summary, f.run, fenced_context());
+    const std::string svg = read(path);
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(svg, m, std::regex("font-weight=\"bold\">([^<]*)</text>")));
+    const std::string title = unescape(m[1]);
+    EXPECT_LE(50 + text_box(0, 0, title, 15).width() * 0.68 / 0.62, 660.0) << title;
+    EXPECT_NE(title.find("NOT completed, 1234.5 s"), std::string::npos) << title;
+    if (names.size() == 1) {
+      EXPECT_NE(title.find("survey.vcl"), std::string::npos) << title;
+    }
+  }
+}
+
 const char* const kDelftPlan = R"({
   "fileType": "Plan", "groundStation": "QGroundControl", "version": 1,
   "mission": {
