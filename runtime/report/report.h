@@ -222,6 +222,8 @@ struct FlightContext {
   bool has_profile = false;  // false: no geofence is drawn
   profile::VehicleProfile profile;
   std::vector<MissionSource> missions;
+  // The picture's title begins with the command that made it ("fms plan" for a plan).
+  std::string title = "fms fly";
   // The mission source of vehicle i (a default one, at the profile's home, past the end).
   MissionSource mission(std::size_t i) const;
 };
