@@ -76,9 +76,16 @@ void FlightRecorder::clear(std::size_t vehicle) {
 
 void FlightRecorder::on_event(const host::VehicleHost& host, std::size_t vehicle,
                               const vm::Event& e) {
+  record_event(vehicle, host.name(vehicle), e,
+               e.kind == vm::EventKind::kFailsafe ? model::position_ned(host.true_state(vehicle))
+                                                  : Eigen::Vector3d::Zero());
+}
+
+void FlightRecorder::record_event(std::size_t vehicle, const std::string& name, const vm::Event& e,
+                                  const Eigen::Vector3d& at) {
   using vm::EventKind;
   VehicleRecord& v = record(vehicle);
-  if (v.name.empty()) v.name = host.name(vehicle);
+  if (v.name.empty()) v.name = name;
   switch (e.kind) {
     case EventKind::kModeStarted:
       if (v.modes.size() == kMaxModes) {
@@ -101,7 +108,7 @@ void FlightRecorder::on_event(const host::VehicleHost& host, std::size_t vehicle
     case EventKind::kFailsafe:
       v.failsafe = e.message;
       v.failsafe_t_s = e.t;
-      v.failsafe_at = model::position_ned(host.true_state(vehicle));
+      v.failsafe_at = at;
       v.failsafe_line = e.line;
       break;
     default:
@@ -111,23 +118,28 @@ void FlightRecorder::on_event(const host::VehicleHost& host, std::size_t vehicle
 
 void FlightRecorder::on_tick(const host::TickSample& s) {
   VehicleRecord& v = record(s.vehicle);
-  if (v.ticks++ % v.track_stride == 0) {
-    // Full: keep every other point and record half as often from now on.
-    if (v.track.size() == kMaxTrack) {
-      for (std::size_t k = 0; k < kMaxTrack / 2; ++k) v.track[k] = v.track[2 * k];
-      v.track.resize(kMaxTrack / 2);
-      v.track_stride *= 2;
-    }
-    v.track.push_back({s.t_s, model::position_ned(*s.truth),
-                       Eigen::Vector3d(s.reference->x, s.reference->y, s.reference->z),
-                       (*s.truth)[model::kPsi]});
-  }
+  record_track(s.vehicle, s.t_s, model::position_ned(*s.truth),
+               Eigen::Vector3d(s.reference->x, s.reference->y, s.reference->z),
+               (*s.truth)[model::kPsi]);
   const tracker::TrackerStats& st = s.output->stats;
   v.solve_ms.add(st.solve_ms);
   v.fallbacks += st.status != tracker::SolveStatus::kSolved;
   v.deadline_misses += st.deadline_missed;
   // Reference vehicles have no sequencer and report no time for it.
   if (s.sequencer_us > 0) sequencer_us_.add(s.sequencer_us);
+}
+
+void FlightRecorder::record_track(std::size_t vehicle, double t, const Eigen::Vector3d& flown,
+                                  const Eigen::Vector3d& reference, double psi) {
+  VehicleRecord& v = record(vehicle);
+  if (v.ticks++ % v.track_stride != 0) return;
+  // Full: keep every other point and record half as often from now on.
+  if (v.track.size() == kMaxTrack) {
+    for (std::size_t k = 0; k < kMaxTrack / 2; ++k) v.track[k] = v.track[2 * k];
+    v.track.resize(kMaxTrack / 2);
+    v.track_stride *= 2;
+  }
+  v.track.push_back({t, flown, reference, psi});
 }
 
 void FlightRecorder::after_tick(const host::VehicleHost& host) {

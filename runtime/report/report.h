@@ -86,6 +86,13 @@ class FlightRecorder : public host::Observer {
   void after_tick(const host::VehicleHost& host) override;
 
   const std::vector<VehicleRecord>& vehicles() const { return vehicles_; }
+  // What the observer calls do, for a flight that no host flew: `fms plan` records the
+  // reference flight (vm/reference_flight.h) so, its vehicle exactly on its reference, and
+  // draws it with the same picture as a flight. `at` is where a failsafe struck.
+  void record_event(std::size_t vehicle, const std::string& name, const vm::Event& event,
+                    const Eigen::Vector3d& at);
+  void record_track(std::size_t vehicle, double t, const Eigen::Vector3d& flown,
+                    const Eigen::Vector3d& reference, double psi);
   // Forgets what vehicle `vehicle` flew (its name stays): the console starts each mission's
   // record afresh, so that its verdict judges that mission alone.
   void clear(std::size_t vehicle);

@@ -14,3 +14,7 @@ target_compile_definitions(e2e_loader_test PRIVATE VCLC_PATH="$<TARGET_FILE:vclc
 # `fms fly --svg --geojson --kml` on an imported plan with a home of its own.
 fms_add_test(e2e_export_test SOURCES export_test.cpp LIBS nlohmann_json::nlohmann_json)
 add_dependencies(e2e_export_test fms)
+# Corners that fit: the lawn-mower survey and generated missions flown with the NMPC, and
+# `fms plan`.
+fms_add_test(e2e_corners_test SOURCES corners_test.cpp LIBS fms_bytecode fms_profile Eigen3::Eigen nlohmann_json::nlohmann_json)
+add_dependencies(e2e_corners_test fms vclc)

@@ -1,5 +1,6 @@
-# A lawn-mower survey of a 60 x 40 m field, rows 10 m apart, every corner pass-by at 6 m/s
-# (issue 25): the short 10 m side legs are where a planned turn that does not fit shows.
+# The survey that flew loops off its field (issue 25): a 60 x 40 m field, rows 10 m apart,
+# every corner passed by at 6 m/s. With lawnmower_fence.json (a fence 10 m outside the field)
+# vclc --check accepts it and the flight stays on its rows.
 const ALT = -10
 TakeoffTo (0, 0, ALT) abs
 FlyTo (60, 0, ALT) abs vel 6 mps passby
@@ -11,5 +12,4 @@ FlyTo (60, 30, ALT) abs vel 6 mps passby
 FlyTo (0, 30, ALT) abs vel 6 mps passby
 FlyTo (0, 40, ALT) abs vel 6 mps passby
 FlyTo (60, 40, ALT) abs vel 6 mps stopover
-FlyTo (0, 0, ALT) abs
 Land
