@@ -377,6 +377,14 @@ json HostService::verdict_json(std::size_t i, const vm::Status& s) const {
   return f.verdict;
 }
 
+const std::vector<std::string>& HostService::ops() {
+  static const std::vector<std::string> kOps = {
+      "vehicles", "spawn", "status",    "home",       "rtl",      "load",    "run",  "pause",
+      "resume",   "abort", "land",      "vcl",        "insert",   "replace", "wait", "policy",
+      "reward",   "prior", "peg_start", "peg_status", "peg_wait", "peg_stop"};
+  return kOps;
+}
+
 bool HostService::needs_authority(const std::string& op) const {
   return !(op == "vehicles" || op == "status" || op == "wait" || op == "home" ||
            op == "peg_status" || op == "peg_wait");
@@ -505,6 +513,9 @@ json HostService::call(const json& request) {
 // Returns the reply, or null when `respond` was handed on to answer later.
 json HostService::dispatch(const json& request, link::Respond& respond) {
   const std::string op = request.value("op", std::string());
+  // An op answered below is listed in ops() (and documented in docs/link.md).
+  if (std::find(ops().begin(), ops().end(), op) == ops().end())
+    return fail("unknown command '" + op + "'");
   if (op == "vehicles") {
     json list = json::array();
     std::string text;

@@ -67,6 +67,9 @@ class HostService : public link::Service, private host::Observer {
 
   // The same, waiting for the reply (the in-process console).
   nlohmann::json call(const nlohmann::json& request);
+  // Every "op" the service answers, in the order docs/link.md documents them (its test holds
+  // the doc to this list); any other op is answered "unknown command 'OP'".
+  static const std::vector<std::string>& ops();
   std::uint64_t ticks() const { return ticks_.load(); }
 
  private:
