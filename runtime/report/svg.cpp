@@ -112,6 +112,8 @@ struct GoalMark {
   Eigen::Vector2d at;
   std::string label;
   bool bad = false;
+  int count = 1;                     // modes sharing the spot
+  std::vector<std::string> shorter;  // the label cut down, for a crowded picture
 };
 
 std::vector<GoalMark> goal_marks(const VehicleRecord& v, const MissionSource& source) {
@@ -122,10 +124,19 @@ std::vector<GoalMark> goal_marks(const VehicleRecord& v, const MissionSource& so
     auto same = std::find_if(marks.begin(), marks.end(),
                              [&](const GoalMark& g) { return (g.at - at).norm() < 1.0; });
     if (same == marks.end()) {
-      marks.push_back({at, name, m.status != "done"});
+      marks.push_back({at, name, m.status != "done", 1, {}});
     } else {
-      if (same->label.find(name) == std::string::npos) same->label += ", " + name;
+      if (same->label.find(name) == std::string::npos) {
+        same->label += ", " + name;
+        ++same->count;
+      }
       same->bad = same->bad || m.status != "done";
+    }
+  }
+  for (GoalMark& g : marks) {
+    if (g.count > 1) {
+      g.shorter.push_back(g.label.substr(0, g.label.find(", ")) + " +" +
+                          std::to_string(g.count - 1));
     }
   }
   return marks;
@@ -277,6 +288,9 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
     double font;
     std::string colour;
     int priority;  // lower first
+    // Shorter texts to try, in order, where the full one finds no room (a spot many modes
+    // share: "L2 TakeoffTo, L3 FlyTo, ..." -> "L2 TakeoffTo +4").
+    std::vector<std::string> shorter = {};
   };
   std::vector<PendingLabel> pending;
   for (std::size_t i = 0; i < vehicles.size(); ++i) {
@@ -377,7 +391,7 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
           << "\" r=\"4\" fill=\"" << (g.bad ? kFailColour : "white") << "\" stroke=\"" << c
           << "\" stroke-width=\"1.5\"/>\n";
       map_labels.reserve(around(x, y, 5));
-      pending.push_back({x, y, g.label, 10, c, 2});
+      pending.push_back({x, y, g.label, 10, c, 2, g.shorter});
     }
     out << arrows.str();  // over the goals' circles: a turn on the spot shows around them
     if (v.failsafe_t_s >= 0) {
@@ -398,8 +412,14 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
       pending.begin(), pending.end(),
       [](const PendingLabel& a, const PendingLabel& b) { return a.priority < b.priority; });
   for (const PendingLabel& l : pending) {
-    if (const auto b = map_labels.place(l.x, l.y, l.text, l.font))
-      draw_label(out, *b, l.x, l.y, l.text, l.font, l.colour);
+    std::vector<std::string> texts = {l.text};
+    texts.insert(texts.end(), l.shorter.begin(), l.shorter.end());
+    for (const std::string& text : texts) {
+      if (const auto b = map_labels.place(l.x, l.y, text, l.font)) {
+        draw_label(out, *b, l.x, l.y, text, l.font, l.colour);
+        break;
+      }
+    }
   }
 
   // ---- the altitude panel ----
