@@ -47,8 +47,8 @@ struct FlightState {
   // The velocity the next mode starts from: zero after a command that stops at its target,
   // the leg's or the arc's velocity after a pass-by or a turn (m/s, NED).
   Vec3 velocity;
-  // After a pass-by (pos is its waypoint): its turn depends on what follows, so its fence check
-  // waits for the next instruction (path/corner.h). corner_from is where its leg started.
+  // After a pass-by (pos is its waypoint): its turn, and so the velocity the next leg starts
+  // with, depend on what follows (flight/corner.h). corner_from is where its leg started.
   bool corner_pending = false;
   Vec3 corner_from;
   bool operator==(const FlightState& o) const {

@@ -2,7 +2,7 @@
 // stopover: the speed profile brakes to rest at the waypoint; done inside the acceptance radius
 //   below the stop speed, once the reference has arrived.
 // passby into a known next leg (set_next: FlyTo, MoveTo, Hover): the corner is a planned turn
-//   (path/corner.h): the leg slows to the turn's speed by its entry point, the arc is flown
+//   (flight/corner.h): the leg slows to the turn's speed by its entry point, the arc is flown
 //   tangent to both legs, and the reference runs on along the next leg. Done once the reference
 //   has finished the turn and the vehicle is within the pass radius of its end or past the plane
 //   through it; the next mode starts from the reference there (handover), on its own line.

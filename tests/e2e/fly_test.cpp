@@ -386,12 +386,12 @@ TEST(Realtime, TheFlightKeepsToTheWallClock) {
   EXPECT_LE(j["realtime_factor"].get<double>(), 1.0);
 }
 
-// A pass-by corner is flown as the planned turn of path/corner.h, which the compiler checks
-// against the geofence with the same geometry: exact to the tracking error, so a fence 0.5 m
-// beyond the flown path is accepted and one 0.5 m inside it rejected. The U-turn reverses
-// 2.5 m short of its waypoint, so a fence between the two is accepted too. Land after a
-// pass-by brakes from the pass-by's speed; the compiler bounds that from the waypoint, which
-// the vehicle hands over at up to the pass radius (3 m) short of: 3 m plus the tracking slack.
+// A pass-by corner is flown as the planned turn of flight/corner.h, and the compiler checks the
+// very reference the modes fly against the geofence (compiler/reference_check.cpp): exact to
+// the tracking error, so a fence 0.5 m beyond the flown path is accepted and one 0.5 m inside it
+// rejected. The U-turn reverses 2.5 m short of its waypoint, so a fence between the two is
+// accepted too. Land after a pass-by brakes from the pass-by's speed, from where the pass-by
+// hands over (up to the pass radius, 3 m, short of the waypoint).
 TEST(Geofence, CompilerCheckOfAPassByCornerIsExact) {
   struct Corner {
     const char* after;  // what follows FlyTo (40, 0, -10) abs vel 5 mps passby

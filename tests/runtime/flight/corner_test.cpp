@@ -1,4 +1,4 @@
-// The pass-by corner geometry (path/corner.h): a fillet tangent to both legs, radius from the
+// The pass-by corner geometry (flight/corner.h): a fillet tangent to both legs, radius from the
 // speed and g tan(bank), tightened and slowed to pass within the pass distance, fitted on the
 // legs; the degenerate corners (straight on, a stop, a U-turn); its extent for the geofence.
 #include <cmath>
