@@ -32,6 +32,20 @@ std::size_t CompileResult::warning_count() const {
                     [](const Diagnostic& d) { return d.severity == Severity::kWarning; }));
 }
 
+StartState default_start(const bytecode::Program& program) {
+  StartState s;
+  s.position_given = true;
+  for (const bytecode::Instruction& ins : program.code) {
+    if (!bytecode::is_flight(ins.op)) continue;
+    if (ins.op == bytecode::Opcode::kTakeoffTo && ins.frame == bytecode::Frame::kAbs) {
+      s.x = ins.x;
+      s.y = ins.y;
+    }
+    break;
+  }
+  return s;
+}
+
 CompileResult compile(std::string_view source, const CompileOptions& options) {
   CompileResult result;
   result.program.source_name = options.file_name;

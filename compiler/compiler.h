@@ -35,6 +35,12 @@ struct StartState {
   double vx = 0, vy = 0, vz = 0;
 };
 
+// Where a program's vehicle stands when nothing says otherwise (not airborne, no position
+// given): on the ground below its first flight command when that is an abs TakeoffTo, else at
+// the origin. The compiler's path check, the gate and every door that flies (the loader's
+// default_start) take this one rule.
+StartState default_start(const fms::bytecode::Program& program);
+
 struct CompileOptions {
   std::string file_name = "<input>";
   fms::profile::VehicleProfile profile;
@@ -68,10 +74,10 @@ const char* severity_name(Severity s);
 // definition): speed, altitude band (floor and ceiling), turn radius, TakeoffTo first, only
 // TakeoffTo after Land, the start and abs targets inside the geofence, then the path (every leg,
 // turn, arc, swing and braking, every lap of every loop) on the reference the flight modes fly
-// (reference_check.cpp). start is where the vehicle is now (airborne or on the ground, its velocity for a
-// fragment that replaces the rest of a mission). A fragment skips the end-of-mission warnings.
-// Each diagnostic has file = file_name, line = the instruction's source line from the line
-// table (0 if none), col = 0, and a message "instruction 3 (line 7, FlyTo): ..." (index as in
+// (reference_check.cpp). start is where the vehicle is now (airborne or on the ground, its velocity
+// for a fragment that replaces the rest of a mission). A fragment skips the end-of-mission
+// warnings. Each diagnostic has file = file_name, line = the instruction's source line from the
+// line table (0 if none), col = 0, and a message "instruction 3 (line 7, FlyTo): ..." (index as in
 // the disassembly). Any error means: do not fly it.
 std::vector<Diagnostic> check_program(const fms::bytecode::Program& program,
                                       const fms::profile::VehicleProfile& profile,

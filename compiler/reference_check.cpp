@@ -11,12 +11,9 @@
 namespace fms::compiler {
 namespace {
 
-using bytecode::Frame;
 using bytecode::Opcode;
 
-// Where the vehicle stands or flies when the program starts, as the envelope assumes it
-// (envelope.cpp): given, or on the ground below the first abs TakeoffTo target (the origin if
-// that one is rel).
+// Where the vehicle stands or flies when the program starts: given, or default_start's rule.
 std::optional<flight::Kinematics> start_kinematics(const bytecode::Program& program,
                                                    const StartState& start) {
   flight::Kinematics k;
@@ -27,15 +24,8 @@ std::optional<flight::Kinematics> start_kinematics(const bytecode::Program& prog
     k.velocity = {start.vx, start.vy, start.vz};
     return k;
   }
-  if (start.position_given) {
-    k.position = {start.x, start.y, 0};
-  } else {
-    for (const bytecode::Instruction& ins : program.code) {
-      if (ins.op != Opcode::kTakeoffTo) continue;
-      if (ins.frame == Frame::kAbs) k.position = {ins.x, ins.y, 0};
-      break;
-    }
-  }
+  const StartState s = start.position_given ? start : default_start(program);
+  k.position = {s.x, s.y, 0};
   k.on_ground = true;
   return k;
 }

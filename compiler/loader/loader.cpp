@@ -144,14 +144,8 @@ LoadedMission load_mission_file(const std::string& path, const LoadOptions& opti
 }
 
 Eigen::Vector2d default_start(const bytecode::Program& program) {
-  for (const bytecode::Instruction& ins : program.code) {
-    if (!bytecode::is_flight(ins.op)) continue;
-    if (ins.op == bytecode::Opcode::kTakeoffTo && ins.frame == bytecode::Frame::kAbs) {
-      return {ins.x, ins.y};
-    }
-    break;
-  }
-  return Eigen::Vector2d::Zero();
+  const compiler::StartState s = compiler::default_start(program);
+  return {s.x, s.y};
 }
 
 bool has_flight(const bytecode::Program& program) {
