@@ -61,8 +61,8 @@ class EchoService : public fl::Service {
     std::lock_guard lock(mutex_);
     return std::exchange(events_, {});
   }
-  void on_command_link_lost(const std::string&) override {}
-  void on_failsafe_timeout() override {}
+  fl::FailsafeReport on_command_link_lost(const std::string&, double) override { return {}; }
+  fl::FailsafeReport on_failsafe_timeout() override { return {}; }
   void set_wake(std::function<void()> wake) override {
     std::lock_guard lock(mutex_);
     wake_ = std::move(wake);

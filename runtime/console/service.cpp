@@ -13,6 +13,7 @@
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
 #include "compiler/loader/loader.h"
+#include "console/failsafes.h"
 #include "peg/flight.h"
 #include "report/report.h"
 #include "script/script_host.h"
@@ -260,7 +261,31 @@ void HostService::on_event(const host::VehicleHost& host, std::size_t vehicle, c
     std::lock_guard lock(mutex_);
     sl.home = at;
   }
+  if (e.kind == vm::EventKind::kFailsafe) {
+    // The vehicle is in a failsafe from now on (status says which, and what it does).
+    const FailsafeInfo* f = failsafe_of_message(e.message);
+    std::lock_guard lock(alert_mutex_);
+    alerts_[vehicle] = {f ? f->name : "failsafe", e.t, e.message, f ? f->doing : "holding", {}, {}};
+    if (e.message.find("the landing was refused") != std::string::npos) {
+      alerts_[vehicle].failed = e.message;
+      alerts_[vehicle].doing = "hovering (the landing was refused)";
+    }
+  }
   json j = event_json(vehicle, e);
+  if (e.kind == vm::EventKind::kMissionComplete) {
+    // A failsafe's landing has ended the mission: said so, not "mission complete".
+    std::lock_guard lock(alert_mutex_);
+    const auto it = alerts_.find(vehicle);
+    const FailsafeInfo* f = it != alerts_.end() ? failsafe_named(it->second.name) : nullptr;
+    if (f && f->lands && it->second.failed.empty()) {
+      it->second.doing = "landed at " + fixed(e.t) + " s";
+      it->second.land_at.reset();
+      j["event"] = "failsafe landed";
+      j["failsafe"] = f->name;
+      j["text"] = "[" + host.name(vehicle) + "] " + fixed(e.t, 2) + " s  failsafe landed (" +
+                  f->name + "): the mission did not complete";
+    }
+  }
   std::function<void()> wake;
   {
     std::lock_guard lock(mutex_);
@@ -304,11 +329,77 @@ json HostService::event_json(std::size_t vehicle, const vm::Event& e) const {
   text += "  " + what;
   if (e.kind == vm::EventKind::kModeFinished) text += ", max error " + fixed(e.max_err_m, 2) + " m";
   if (!e.message.empty()) text += ": " + e.message;
-  return {{"kind", "event"},      {"vehicle", name},
-          {"event", what},        {"t", e.t},
-          {"line", e.line},       {"command", e.command},
-          {"message", e.message}, {"max_err_m", e.max_err_m},
-          {"source", e.source},   {"text", text}};
+  json j = {{"kind", "event"},      {"vehicle", name},
+            {"event", what},        {"t", e.t},
+            {"line", e.line},       {"command", e.command},
+            {"message", e.message}, {"max_err_m", e.max_err_m},
+            {"source", e.source},   {"text", text}};
+  if (e.kind == vm::EventKind::kFailsafe) {
+    const FailsafeInfo* f = failsafe_of_message(e.message);
+    j["failsafe"] = f ? json(f->name) : json(nullptr);
+  }
+  return j;
+}
+
+// {"name", "owner", "since_t", "why", "doing", "failed", "land_in_s"} of the failsafe vehicle i
+// is in, or null; `text` gets what status says of it.
+json HostService::alert_json(std::size_t i, std::string& text) const {
+  std::lock_guard lock(alert_mutex_);
+  const auto it = alerts_.find(i);
+  if (it == alerts_.end()) return nullptr;
+  const Alert& a = it->second;
+  const FailsafeInfo* f = failsafe_named(a.name);
+  json j = {{"name", a.name},       {"owner", f ? json(f->owner) : json(nullptr)},
+            {"since_t", a.since_t}, {"why", a.why},
+            {"doing", a.doing},     {"failed", a.failed.empty() ? json(nullptr) : json(a.failed)},
+            {"land_in_s", nullptr}};
+  text = "; failsafe: " + a.name + " at " + fixed(a.since_t) + " s: " + a.doing;
+  if (a.land_at) {
+    const double left = std::max(
+        0.0, std::chrono::duration<double>(*a.land_at - std::chrono::steady_clock::now()).count());
+    j["land_in_s"] = left;
+    text += ", landing in " + fixed(left, 0) + " s unless a console takes command";
+  }
+  if (!a.failed.empty()) text += " (" + a.failed + ")";
+  return j;
+}
+
+void HostService::clear_alert(std::size_t vehicle) {
+  std::lock_guard lock(alert_mutex_);
+  alerts_.erase(vehicle);
+}
+
+void HostService::failsafe_event(std::size_t i, const std::string& event,
+                                 const std::string& message) {
+  const vm::Status st = host_.status(i);
+  vm::Event e;
+  e.kind = vm::EventKind::kFailsafe;
+  e.t = time_s_.load();
+  e.source = "<failsafe>";
+  e.line = st.line;
+  e.command = st.command;
+  e.message = message;
+  if (event == "failsafe") {
+    // The flight's record has it as the host's own failsafes: its verdict is "failsafe".
+    std::lock_guard lock(record_mutex_);
+    recorder_->record_event(i, host_.name(i), e, st.position);
+    ++flights_[i].events;
+  }
+  json j = event_json(i, e);
+  j["event"] = event;
+  j["text"] = "[" + host_.name(i) + "] " + fixed(e.t, 2) + " s  " + event + ": " + message;
+  std::function<void()> wake;
+  {
+    std::lock_guard lock(mutex_);
+    events_.push_back(std::move(j));
+    while (events_.size() > opt_.max_events) {
+      events_.pop_front();
+      ++events_dropped_;
+    }
+    wake = wake_;
+  }
+  if (wake) wake();
+  changed_.notify_all();
 }
 
 json HostService::status_json(std::size_t i) const {
@@ -327,8 +418,11 @@ json HostService::status_json(std::size_t i) const {
             {"velocity", {s.velocity.x(), s.velocity.y(), s.velocity.z()}},
             {"altitude_m", -s.position.z()},
             {"heading_deg", degrees(s.heading)},
-            {"queued", s.queued_instructions},
-            {"failsafe", vm::to_string(s.last_failsafe)}};
+            {"queued", s.queued_instructions}};
+  std::string failsafe_text;
+  json alert = alert_json(i, failsafe_text);
+  j["failsafe"] = alert.is_null() ? json("none") : alert["name"];
+  j["failsafe_state"] = std::move(alert);
   std::string text = name + ": " + state;
   if (*s.mode) text += " " + std::string(s.mode);
   if (*s.command && s.line > 0)
@@ -337,9 +431,7 @@ json HostService::status_json(std::size_t i) const {
   text += ", N " + fixed(s.position.x()) + " E " + fixed(s.position.y()) + " alt " +
           fixed(-s.position.z()) + " m, heading " + fixed(degrees(s.heading), 0) + " deg, " +
           std::to_string(s.queued_instructions) + " queued";
-  if (s.last_failsafe != vm::Failsafe::kNone)
-    text += ", last failsafe " + std::string(vm::to_string(s.last_failsafe));
-  text += ", t " + fixed(s.t) + " s";
+  text += ", t " + fixed(s.t) + " s" + failsafe_text;
   if (json verdict = verdict_json(i, s); !verdict.is_null()) {
     text += "; verdict: " + verdict["text"].get<std::string>();
     j["verdict"] = std::move(verdict);
@@ -410,21 +502,83 @@ void HostService::set_wake(std::function<void()> wake) {
   wake_ = std::move(wake);
 }
 
-void HostService::on_command_link_lost(const std::string& why) {
-  (void)why;
-  for (std::size_t i = 0; i < host_.vehicle_count(); ++i)
-    if (flying_state(host_.status(i).state)) host_.pause(i);
+// The lost-link failsafe (docs/link.md, "Lost command link: the failsafe"), lost_link in
+// console/failsafes.h: every vehicle flying a mission pauses; every one in the air is in the
+// failsafe, which lands it unless a console takes command first.
+link::FailsafeReport HostService::on_command_link_lost(const std::string& why,
+                                                       double land_after_s) {
+  const auto land_at =
+      std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                             std::chrono::duration<double>(land_after_s));
+  for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
+    const vm::Status s = host_.status(i);
+    const bool flying = flying_state(s.state);
+    if (!flying && -s.position.z() < 0.3) continue;  // on the ground, nothing to fly
+    if (flying) host_.pause(i);
+    {
+      std::lock_guard lock(alert_mutex_);
+      alerts_[i] = {"lost_link", time_s_.load(), "command link lost: " + why, "hovering",
+                    {},          land_at};
+    }
+    failsafe_event(i, "failsafe",
+                   "lost_link: command link lost (" + why + "): hovering; landing in " +
+                       fixed(land_after_s, 0) + " s unless a console takes command");
+  }
+  return {};
 }
 
-void HostService::on_failsafe_timeout() {
+link::FailsafeReport HostService::on_failsafe_timeout() {
+  link::FailsafeReport report;
   for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
     const vm::Status s = host_.status(i);
     if (-s.position.z() < 0.3) continue;  // on the ground already
     // The rest of the mission (suspended by the pause) gives way to a Land, flown at once.
-    if (host_.submit_vcl(i, "Land", vm::Placement::kReplaceRest, "<failsafe>").ok &&
-        s.state == vm::RunState::kPaused)
-      host_.resume(i);
+    const host::CommandResult cr =
+        opt_.failsafe_land ? opt_.failsafe_land(i)
+                           : host_.submit_vcl(i, "Land", vm::Placement::kReplaceRest, "<failsafe>");
+    const std::string error = cr.ok ? std::string() : cr.error.empty() ? "refused" : cr.error;
+    {
+      std::lock_guard lock(alert_mutex_);
+      Alert& a = alerts_[i];
+      if (a.name.empty()) a = {"lost_link", time_s_.load(), "command link lost", "", {}, {}};
+      a.land_at.reset();
+      a.doing = cr.ok ? "landing" : "hovering";
+      if (!cr.ok) a.failed = "the landing failed: " + error;
+    }
+    if (!cr.ok) {
+      // The failsafe cannot act: said so, in the status, the events and the server's report.
+      report.ok = false;
+      report.text += (report.text.empty() ? "" : "; ") + host_.name(i) + ": " + error;
+      failsafe_event(
+          i, "failsafe failed",
+          "lost_link: no console took command, and the landing failed: " + error + "; hovering");
+      continue;
+    }
+    if (s.state == vm::RunState::kPaused) host_.resume(i);
+    failsafe_event(i, "failsafe landing", "lost_link: no console took command: landing");
   }
+  return report;
+}
+
+void HostService::on_failsafe_called_off(const std::string& who) {
+  std::vector<std::size_t> called_off;
+  {
+    std::lock_guard lock(alert_mutex_);
+    for (auto it = alerts_.begin(); it != alerts_.end();) {
+      if (it->second.name == "lost_link" && it->second.land_at) {
+        called_off.push_back(it->first);
+        it = alerts_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
+  for (const std::size_t i : called_off)
+    failsafe_event(i, "failsafe called off",
+                   "lost_link: " + who + "; holding" +
+                       (host_.status(i).state == vm::RunState::kPaused
+                            ? std::string(" (paused: 'resume' continues)")
+                            : std::string()));
 }
 
 std::size_t HostService::vehicle_index(const json& request, std::string& error) const {
@@ -625,6 +779,7 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
                     home->y(), z);
     const host::CommandResult cr = host_.submit_vcl(i, text, vm::Placement::kReplaceRest, "<rtl>");
     if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, name + ": " + cr.error);
+    clear_alert(i);  // the operator has the vehicle again: out of its failsafe
     if (st.state == vm::RunState::kPaused) host_.resume(i);
     answer_when_applied(status_reply(name + ": returning home to " + where + ", then landing"),
                         std::move(respond));
@@ -682,6 +837,7 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     }
     const host::CommandResult cr = host_.load(i, *sl.loaded);
     if (!cr.ok) return fail(name + ": " + cr.error);
+    clear_alert(i);
     answer_when_applied(status_reply(name + ": running " + sl.loaded_file), std::move(respond));
     return nullptr;
   }
@@ -694,6 +850,7 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     if (op == "pause") host_.pause(i);
     if (op == "resume") host_.resume(i);
     if (op == "abort") host_.abort(i);
+    clear_alert(i);
     answer_when_applied(status_reply(name + ": " + op + (op == "abort" ? "ed" : "d")),
                         std::move(respond));
     return nullptr;
@@ -704,6 +861,7 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
     const host::CommandResult cr =
         host_.submit_vcl(i, "Land", vm::Placement::kReplaceRest, "<land>");
     if (!cr.ok) return diagnostics_reply(cr.diagnostics, "Land", name + ": " + cr.error);
+    clear_alert(i);
     if (s.state == vm::RunState::kPaused) host_.resume(i);
     answer_when_applied(status_reply(name + ": landing"), std::move(respond));
     return nullptr;
@@ -727,6 +885,7 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
                                                      : vm::Placement::kReplaceRest;
     const host::CommandResult cr = host_.submit_vcl(i, text, placement, "<" + op + ">");
     if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, name + ": " + cr.error);
+    clear_alert(i);
     const char* how = op == "vcl"      ? "appended"
                       : op == "insert" ? "inserted next"
                                        : "replaced the rest";

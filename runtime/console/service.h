@@ -9,6 +9,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <functional>
@@ -16,6 +17,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -46,6 +48,9 @@ struct ServiceOptions {
   double max_wait_s = 3600;
   std::size_t max_events = 10000;  // queued for take_events(); older ones are dropped
   std::string lua_dir;             // `peg start`'s default policy is here; empty: the build's lua/
+  // How the lost-link failsafe lands vehicle i: empty, a Land replacing the rest of its
+  // mission (host::VehicleHost::submit_vcl). A test puts one that fails here.
+  std::function<host::CommandResult(std::size_t vehicle)> failsafe_land;
 };
 
 class HostService : public link::Service, private host::Observer {
@@ -61,8 +66,11 @@ class HostService : public link::Service, private host::Observer {
   bool needs_authority(const std::string& op) const override;
   nlohmann::json snapshot() override;
   std::vector<nlohmann::json> take_events() override;
-  void on_command_link_lost(const std::string& why) override;  // pause what flies
-  void on_failsafe_timeout() override;                         // land what is airborne
+  // The lost-link failsafe (docs/link.md): pause what flies, then land what is airborne, or
+  // call it off; each vehicle's failsafe is in its status and its events.
+  link::FailsafeReport on_command_link_lost(const std::string& why, double land_after_s) override;
+  link::FailsafeReport on_failsafe_timeout() override;
+  void on_failsafe_called_off(const std::string& who) override;
   void set_wake(std::function<void()> wake) override;
 
   // The same, waiting for the reply (the in-process console).
@@ -102,6 +110,22 @@ class HostService : public link::Service, private host::Observer {
   Slot& slot(std::size_t vehicle);
   nlohmann::json status_json(std::size_t vehicle) const;
   nlohmann::json event_json(std::size_t vehicle, const vm::Event& e) const;
+  // The failsafe a vehicle is in (console/failsafes.h names them), from the moment it trips
+  // until the operator commands that vehicle again (run, resume, land, ...) or, for the
+  // lost-link failsafe, a console takes command.
+  struct Alert {
+    std::string name;    // a console/failsafes.h name
+    double since_t = 0;  // simulated s
+    std::string why;
+    std::string doing;   // what the vehicle does: "hovering", "landing", "landed at 40.1 s", ...
+    std::string failed;  // the failsafe could not act: why (empty: it did)
+    std::optional<std::chrono::steady_clock::time_point> land_at;  // lost link: the landing
+  };
+  // An event of the service's own about vehicle i's failsafe (the lost-link failsafe): to the
+  // events, the flight's record (its verdict) and the log, as the host's are.
+  void failsafe_event(std::size_t vehicle, const std::string& event, const std::string& message);
+  void clear_alert(std::size_t vehicle);
+  nlohmann::json alert_json(std::size_t vehicle, std::string& text) const;
 
   host::VehicleHost& host_;
   ServiceOptions opt_;
@@ -130,6 +154,9 @@ class HostService : public link::Service, private host::Observer {
   mutable std::mutex record_mutex_;  // guards recorder_ and flights_
   std::unique_ptr<report::FlightRecorder> recorder_;
   mutable std::map<std::size_t, Flight> flights_;
+
+  mutable std::mutex alert_mutex_;  // guards alerts_
+  std::map<std::size_t, Alert> alerts_;
 
   std::mutex peg_mutex_;  // guards peg_; held by the control thread while the game ticks
   std::unique_ptr<peg::FlightGame> peg_;

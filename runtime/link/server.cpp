@@ -57,6 +57,8 @@ constexpr std::size_t kReadBudget = 4 * kReadChunk;  // per connection per loop 
 constexpr double kCloseFlushS = 1.0;
 constexpr int kPollMaxMs = 50;
 constexpr int kUnauthenticatedLogLinesPerS = 50;
+// The lost-link failsafe's name, as console/failsafes.h lists it.
+constexpr const char* kLostLink = "lost_link";
 
 void set_nonblocking(int fd) {
   const int flags = ::fcntl(fd, F_GETFL, 0);
@@ -442,14 +444,37 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
   const auto become_commander = [&](const char* how) {
     Connection* previous = commander_;
     commander_ = &c;
+    std::string text = "link " + std::to_string(c.link_id) + " " + how + " command authority";
+    if (previous && previous != &c) text += " from link " + std::to_string(previous->link_id);
     std::string line = "server: " + c.name() + " " + how + " command authority";
     if (previous && previous != &c) line += " from " + previous->name();
-    if (lost_at_ >= 0) line += "; the failsafe landing is called off, vehicles hold";
+    const bool called_off = lost_at_ >= 0;
+    if (called_off) {
+      line += "; the failsafe landing is called off, vehicles hold";
+      text += "; the failsafe landing is called off, the vehicles hold";
+    }
     lost_at_ = -1;
     log(line);
     broadcast({{"kind", "authority"},
                {"commander", c.link_id},
-               {"previous", previous ? nlohmann::json(previous->link_id) : nlohmann::json()}});
+               {"previous", previous ? nlohmann::json(previous->link_id) : nlohmann::json()},
+               {"why", how},
+               {"text", "authority: " + text}});
+    if (called_off) {
+      const std::string who = "link " + std::to_string(c.link_id) + " took command";
+      try {
+        service_.on_failsafe_called_off(who);
+      } catch (const std::exception& e) {
+        log(std::string("server: calling the failsafe off failed inside the service: ") + e.what());
+      }
+      broadcast({{"kind", "failsafe"},
+                 {"failsafe", kLostLink},
+                 {"action", "called off"},
+                 {"why", who},
+                 {"ok", true},
+                 {"text", std::string("failsafe: ") + kLostLink + ": called off: " + who +
+                              "; the vehicles hold until 'resume'"}});
+    }
   };
   if (op == "ping") {
     reply({{"ok", true}});
@@ -468,7 +493,12 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
     if (commander_ == &c) {
       commander_ = nullptr;
       log("server: " + c.name() + " released command authority");
-      broadcast({{"kind", "authority"}, {"commander", nullptr}, {"previous", c.link_id}});
+      broadcast({{"kind", "authority"},
+                 {"commander", nullptr},
+                 {"previous", c.link_id},
+                 {"why", "released"},
+                 {"text", "authority: link " + std::to_string(c.link_id) +
+                              " released command authority; no console commands"}});
     }
     reply(authority(false));
   } else if (service_.needs_authority(op) && commander_ != &c) {
@@ -605,9 +635,13 @@ void Server::close(Connection& c, const std::string& why) {
   ::close(c.fd);
 }
 
+// The commander is gone: every link is told (authority), the failsafe begins (the service
+// pauses what flies), and what the service could or could not do goes out with it.
 void Server::lose_commander(const std::string& why, double t) {
+  const std::uint32_t previous = commander_ ? commander_->link_id : 0;
   commander_ = nullptr;
   lost_at_ = t;
+  const std::string land_in = seconds(opt_.failsafe_land_after_s);
   log("server: command link lost (" + why + "): failsafe: vehicles hover; they land in " +
       std::to_string(static_cast<int>(opt_.failsafe_land_after_s)) +
       " s unless a console takes command");
@@ -615,15 +649,34 @@ void Server::lose_commander(const std::string& why, double t) {
     std::lock_guard lock(stats_mutex_);
     ++stats_.links_lost;
   }
+  broadcast({{"kind", "authority"},
+             {"commander", nullptr},
+             {"previous", previous},
+             {"why", "lost"},
+             {"text", "authority: the command link of link " + std::to_string(previous) +
+                          " was lost (" + why + "); no console commands"}});
+  FailsafeReport report;
   try {
-    service_.on_command_link_lost(why);
+    report = service_.on_command_link_lost(why, opt_.failsafe_land_after_s);
   } catch (const std::exception& e) {
-    log(std::string("server: the lost-link failsafe failed inside the service: ") + e.what());
+    report = {false, std::string("the service failed: ") + e.what()};
   }
-  broadcast({{"kind", "failsafe"},
-             {"action", "hover"},
-             {"why", "command link lost: " + why},
-             {"land_in_s", opt_.failsafe_land_after_s}});
+  if (!report.ok) log("server: failsafe: the vehicles could not all be held: " + report.text);
+  nlohmann::json j = {{"kind", "failsafe"},
+                      {"failsafe", kLostLink},
+                      {"action", "hover"},
+                      {"why", "command link lost: " + why},
+                      {"land_in_s", opt_.failsafe_land_after_s},
+                      {"ok", report.ok}};
+  std::string text = std::string("failsafe: ") + kLostLink + ": command link lost (" + why +
+                     "): the vehicles hover; they land in " + land_in +
+                     " unless a console takes command";
+  if (!report.ok) {
+    j["error"] = report.text;
+    text += "; FAILED: " + report.text;
+  }
+  j["text"] = text;
+  broadcast(j);
 }
 
 // The reasons are counted before close() logs them and closes (see close()). A frame is only
@@ -662,12 +715,28 @@ void Server::check_timers(double t) {
       std::lock_guard lock(stats_mutex_);
       ++stats_.failsafe_lands;
     }
+    FailsafeReport report;
     try {
-      service_.on_failsafe_timeout();
+      report = service_.on_failsafe_timeout();
     } catch (const std::exception& e) {
-      log(std::string("server: the failsafe landing failed inside the service: ") + e.what());
+      report = {false, std::string("the service failed: ") + e.what()};
     }
-    broadcast({{"kind", "failsafe"}, {"action", "land"}, {"why", "no console took command"}});
+    // A landing that did not happen is said so, to the log and to every link.
+    if (!report.ok) log("server: failsafe: the landing failed: " + report.text);
+    nlohmann::json j = {{"kind", "failsafe"},
+                        {"failsafe", kLostLink},
+                        {"action", "land"},
+                        {"why", "no console took command"},
+                        {"ok", report.ok}};
+    std::string text =
+        std::string("failsafe: ") + kLostLink + ": no console took command: the vehicles land";
+    if (!report.ok) {
+      j["error"] = report.text;
+      text = std::string("failsafe: ") + kLostLink +
+             ": no console took command: the landing FAILED: " + report.text;
+    }
+    j["text"] = text;
+    broadcast(j);
   }
 }
 

@@ -25,6 +25,14 @@ namespace fms::link {
 // that waits for the vehicles must not hold up the server's thread).
 using Respond = std::function<void(nlohmann::json reply)>;
 
+// What the service did about a failsafe: ok when every vehicle it applies to did what the
+// failsafe does; else `text` says which could not and why. The server logs it and sends it in
+// the failsafe telemetry (docs/link.md), so a failsafe that cannot act is never silent.
+struct FailsafeReport {
+  bool ok = true;
+  std::string text;
+};
+
 // What the server serves. handle/snapshot/take_events/failsafe run on the server's thread.
 class Service {
  public:
@@ -37,10 +45,13 @@ class Service {
   virtual nlohmann::json snapshot() = 0;
   // Events since the last call, oldest first, sent as telemetry at once.
   virtual std::vector<nlohmann::json> take_events() = 0;
-  // The commanding console's link was lost (closed without a release, or silent too long).
-  virtual void on_command_link_lost(const std::string& why) = 0;
+  // The commanding console's link was lost (closed without a release, or silent too long);
+  // unless a console takes command within land_after_s, on_failsafe_timeout follows.
+  virtual FailsafeReport on_command_link_lost(const std::string& why, double land_after_s) = 0;
   // No console took command in the failsafe's time after a lost link.
-  virtual void on_failsafe_timeout() = 0;
+  virtual FailsafeReport on_failsafe_timeout() = 0;
+  // A console took command before the failsafe's time was up: the landing is called off.
+  virtual void on_failsafe_called_off(const std::string& who) { (void)who; }
   // The server hands over a function the service may call from any thread when it has events,
   // so that they go out at once rather than at the next telemetry period.
   virtual void set_wake(std::function<void()> wake) { (void)wake; }

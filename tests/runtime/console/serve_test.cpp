@@ -2,12 +2,15 @@
 // while a mission flies, and the lost-link failsafe on a flying vehicle. Bounded in time.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "console/console.h"
 #include "console/service.h"
@@ -36,12 +39,14 @@ bool eventually(const std::function<bool()>& pred, double limit_s) {
 }
 
 struct Served {
-  explicit Served(double land_after_s) {
+  explicit Served(double land_after_s,
+                  std::function<fms::host::CommandResult(std::size_t)> failsafe_land = {}) {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
     host.add_vehicle(std::move(spec));
     fms::console::ServiceOptions so;
     so.speed = 10;
+    so.failsafe_land = std::move(failsafe_land);
     service = std::make_unique<fms::console::HostService>(host, so);
     fl::ServerOptions o;
     o.key = key();
@@ -160,4 +165,162 @@ TEST(ConsoleServe, LostCommandLinkHoversThenLandsTheVehicle) {
       << last.dump();
   EXPECT_EQ(w.server->stats().links_lost, 1u);
   EXPECT_EQ(w.server->stats().failsafe_lands, 1u);
+}
+
+namespace {
+
+// A console that only watches: every telemetry message it got, kept.
+struct Watcher {
+  explicit Watcher(const Served& w) {
+    fl::ClientOptions o = w.client(false);
+    o.on_telemetry = [this](const json& j) {
+      if (j["kind"] == "status") return;
+      std::lock_guard lock(mutex);
+      seen.push_back(j);
+    };
+    client = std::make_unique<fl::Client>(o);
+  }
+  bool has(const std::function<bool(const json&)>& pred) {
+    std::lock_guard lock(mutex);
+    return std::any_of(seen.begin(), seen.end(), pred);
+  }
+  std::string all() {
+    std::lock_guard lock(mutex);
+    std::string out;
+    for (const json& j : seen) out += j.dump() + "\n";
+    return out;
+  }
+  json status() { return client->call({{"op", "status"}, {"vehicle", "uav1"}}); }
+  std::mutex mutex;
+  std::vector<json> seen;
+  std::unique_ptr<fl::Client> client;
+};
+
+// Takes off and hovers for long, then loses the commanding link (no release).
+void fly_then_lose_the_link(Served& w) {
+  auto commander = std::make_unique<fl::Client>(w.client(true));
+  ASSERT_EQ(
+      commander->call(load("TakeoffTo (0, 0, -3) rel\nHover (0, 0, 0) rel 300 sec\nLand\n"))["ok"],
+      true);
+  ASSERT_EQ(commander->call({{"op", "run"}, {"vehicle", "uav1"}})["ok"], true);
+  json r = commander->call({{"op", "wait"}, {"vehicle", "uav1"}, {"seconds", 6}}, 120);
+  ASSERT_EQ(r["ok"], true) << r.dump();
+  ASSERT_GT(r["altitude_m"].get<double>(), 2.0) << r.dump();
+}
+
+}  // namespace
+
+// The lost-link failsafe is a state status shows (its name, what the vehicle does, when it
+// will land) and events say, and the mission it lands ends as the failsafe's landing, not as
+// "mission complete". It used to show `failsafe: none` and end "mission complete".
+TEST(ConsoleServe, TheLostLinkFailsafeIsAStateStatusShowsAndEndsAsItsLanding) {
+  Served w(4.0);
+  Watcher watcher(w);
+  fly_then_lose_the_link(w);
+  json s;
+  ASSERT_TRUE(eventually(
+      [&] {
+        s = watcher.status();
+        return s["failsafe"] == "lost_link" && s["state"] == "paused";  // paused at a tick
+      },
+      30))
+      << s.dump();
+  ASSERT_TRUE(s["failsafe_state"].is_object()) << s.dump();
+  EXPECT_EQ(s["failsafe_state"]["doing"], "hovering");
+  EXPECT_EQ(s["failsafe_state"]["owner"], "link");
+  ASSERT_TRUE(s["failsafe_state"]["land_in_s"].is_number()) << s.dump();
+  EXPECT_GT(s["failsafe_state"]["land_in_s"].get<double>(), 0.0);
+  EXPECT_LE(s["failsafe_state"]["land_in_s"].get<double>(), 4.0);
+  const std::string text = s["text"];
+  EXPECT_NE(text.find("; failsafe: lost_link at "), std::string::npos) << text;
+  EXPECT_NE(text.find(": hovering, landing in "), std::string::npos) << text;
+  EXPECT_NE(text.find(" s unless a console takes command"), std::string::npos) << text;
+  EXPECT_TRUE(watcher.has([](const json& j) {
+    return j["kind"] == "event" && j["event"] == "failsafe" && j["failsafe"] == "lost_link";
+  })) << watcher.all();
+  // Then the landing: status says so while it flies it, and after it the mission ended as the
+  // failsafe's landing.
+  ASSERT_TRUE(eventually(
+      [&] {
+        s = watcher.status();
+        return s["failsafe_state"].is_object() && s["failsafe_state"]["doing"] == "landing";
+      },
+      30))
+      << s.dump();
+  EXPECT_TRUE(s["failsafe_state"]["land_in_s"].is_null());
+  ASSERT_TRUE(eventually(
+      [&] {
+        s = watcher.status();
+        return s["state"] == "idle" && s["altitude_m"].get<double>() < 0.3;
+      },
+      120))
+      << s.dump();
+  EXPECT_EQ(s["failsafe"], "lost_link") << s.dump();
+  EXPECT_EQ(s["failsafe_state"]["doing"].get<std::string>().rfind("landed at ", 0), 0u) << s.dump();
+  EXPECT_EQ(s["verdict"]["outcome"], "failsafe") << s.dump();
+  EXPECT_TRUE(eventually(
+      [&] {
+        return watcher.has([](const json& j) {
+          return j["kind"] == "event" && j["event"] == "failsafe landed" &&
+                 j["text"].get<std::string>().find("failsafe landed (lost_link)") !=
+                     std::string::npos;
+        });
+      },
+      10))
+      << watcher.all();
+  EXPECT_FALSE(watcher.has([](const json& j) {
+    return j["kind"] == "event" && j["event"] == "mission complete";
+  })) << watcher.all();
+  // The commander's loss was announced to the other link.
+  EXPECT_TRUE(watcher.has([](const json& j) {
+    return j["kind"] == "authority" && j["commander"].is_null() && j["why"] == "lost";
+  })) << watcher.all();
+  // A console taking command and running a mission takes the vehicle out of the failsafe.
+  fl::Client next(w.client(true));
+  ASSERT_TRUE(next.commander());
+  ASSERT_EQ(next.call(load("TakeoffTo (0, 0, -3) rel\nLand\n"))["ok"], true);
+  ASSERT_EQ(next.call({{"op", "run"}, {"vehicle", "uav1"}})["ok"], true);
+  s = next.call({{"op", "status"}, {"vehicle", "uav1"}});
+  EXPECT_EQ(s["failsafe"], "none") << s.dump();
+  EXPECT_TRUE(s["failsafe_state"].is_null());
+  next.close(true);
+}
+
+// A failsafe landing that cannot be flown (the Land refused: a seam puts a failing one in) is
+// reported: status, an event and the server's failsafe message say it failed, and the vehicle
+// is said to hover. It used to be ignored, and "action land" sent all the same.
+TEST(ConsoleServe, AFailsafeLandingThatCannotBeFlownIsReported) {
+  Served w(1.0, [](std::size_t) {
+    fms::host::CommandResult r;
+    r.error = "injected: the gate refused the Land";
+    return r;
+  });
+  Watcher watcher(w);
+  fly_then_lose_the_link(w);
+  json s;
+  ASSERT_TRUE(eventually(
+      [&] {
+        s = watcher.status();
+        return s["failsafe_state"].is_object() && !s["failsafe_state"]["failed"].is_null();
+      },
+      30))
+      << s.dump();
+  EXPECT_EQ(s["failsafe"], "lost_link");
+  EXPECT_EQ(s["failsafe_state"]["failed"],
+            "the landing failed: injected: the gate refused the Land");
+  EXPECT_EQ(s["failsafe_state"]["doing"], "hovering");
+  EXPECT_NE(s["text"].get<std::string>().find("(the landing failed: injected"), std::string::npos)
+      << s.dump();
+  EXPECT_GT(s["altitude_m"].get<double>(), 2.0);
+  EXPECT_TRUE(eventually(
+      [&] {
+        return watcher.has([](const json& j) {
+          return j["kind"] == "event" && j["event"] == "failsafe failed";
+        }) && watcher.has([](const json& j) {
+          return j["kind"] == "failsafe" && j["action"] == "land" && j["ok"] == false &&
+                 j["error"].get<std::string>().find("uav1: injected") != std::string::npos;
+        });
+      },
+      10))
+      << watcher.all();
 }

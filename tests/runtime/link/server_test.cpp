@@ -96,14 +96,21 @@ class FakeService : public fl::Service {
     std::lock_guard lock(mutex);
     return std::exchange(events, {});
   }
-  void on_command_link_lost(const std::string& why) override {
+  fl::FailsafeReport on_command_link_lost(const std::string& why, double land_after_s) override {
     std::lock_guard lock(mutex);
     ++lost;
     lost_why = why;
+    lost_land_after_s = land_after_s;
+    return {};
   }
-  void on_failsafe_timeout() override {
+  fl::FailsafeReport on_failsafe_timeout() override {
     std::lock_guard lock(mutex);
     ++landed;
+    return landing;
+  }
+  void on_failsafe_called_off(const std::string& who) override {
+    std::lock_guard lock(mutex);
+    called_off_by = who;
   }
   void set_wake(std::function<void()> w) override {
     std::lock_guard lock(mutex);
@@ -122,7 +129,9 @@ class FakeService : public fl::Service {
   std::atomic<bool> held{false}, released{false};
   std::mutex mutex;
   int value = 0, sets = 0, lost = 0, landed = 0;
-  std::string lost_why;
+  std::string lost_why, called_off_by;
+  double lost_land_after_s = -1;
+  fl::FailsafeReport landing;  // what on_failsafe_timeout answers
   std::vector<json> events;
   std::function<void()> wake;
 };
@@ -804,4 +813,90 @@ TEST_F(LinkServer, ASilentCommanderIsLostAndATakeCallsTheLandingOff) {
   std::this_thread::sleep_for(std::chrono::milliseconds(800));  // past the landing's time
   EXPECT_EQ(service.count(service.landed), 0);
   rescuer.close(true);
+}
+
+// Authority moving is announced to every other link: a take names the new commander and the
+// old, a lost command link says nobody commands (it used to say nothing), and the failsafe
+// that follows says what it does.
+TEST_F(LinkServer, LosingOrTakingCommandIsAnnouncedToEveryLink) {
+  struct Seen {
+    std::mutex mutex;
+    std::vector<json> authority, failsafe;
+  };
+  Seen a_seen, b_seen;
+  const auto watch = [](Seen& seen) {
+    fl::ClientOptions o = client_options(0, false);
+    o.on_telemetry = [&seen](const json& j) {
+      std::lock_guard lock(seen.mutex);
+      if (j["kind"] == "authority") seen.authority.push_back(j);
+      if (j["kind"] == "failsafe") seen.failsafe.push_back(j);
+    };
+    return o;
+  };
+  auto commander = std::make_unique<fl::Client>(client_options(port()));
+  ASSERT_TRUE(commander->commander());
+  fl::ClientOptions ao = watch(a_seen), bo = watch(b_seen);
+  ao.port = bo.port = port();
+  fl::Client a(ao), b(bo);
+  const std::uint32_t lost_id = commander->link_id();
+  commander.reset();  // gone without a release
+  const auto has = [](Seen& seen, const std::function<bool(const json&)>& pred) {
+    std::lock_guard lock(seen.mutex);
+    return std::any_of(seen.authority.begin(), seen.authority.end(), pred) ||
+           std::any_of(seen.failsafe.begin(), seen.failsafe.end(), pred);
+  };
+  const auto lost = [&](const json& j) {
+    return j["kind"] == "authority" && j["commander"].is_null() && j["previous"] == lost_id &&
+           j["why"] == "lost" && j["text"].get<std::string>().find("was lost") != std::string::npos;
+  };
+  EXPECT_TRUE(eventually([&] { return has(a_seen, lost) && has(b_seen, lost); }));
+  const auto hover = [&](const json& j) {
+    return j["kind"] == "failsafe" && j["failsafe"] == "lost_link" && j["action"] == "hover" &&
+           j["ok"] == true && j["land_in_s"] == 0.5;
+  };
+  EXPECT_TRUE(eventually([&] { return has(a_seen, hover) && has(b_seen, hover); }));
+  EXPECT_EQ(service.lost_land_after_s, 0.5);
+  // b takes command before the landing: a is told who, and that the landing is off.
+  ASSERT_EQ(b.call({{"op", "take"}})["commander"], true);
+  const auto took = [&](const json& j) {
+    return j["kind"] == "authority" && j["commander"] == b.link_id() && j["why"] == "took";
+  };
+  const auto called_off = [&](const json& j) {
+    return j["kind"] == "failsafe" && j["action"] == "called off";
+  };
+  EXPECT_TRUE(eventually([&] { return has(a_seen, took) && has(a_seen, called_off); }));
+  EXPECT_NE(service.called_off_by.find("took command"), std::string::npos);
+  b.close(true);
+  a.close(true);
+}
+
+// A failsafe landing the service could not carry out is reported as such, to the log and to
+// every link; it used to be broadcast as "action land" whatever happened.
+TEST_F(LinkServer, AFailedFailsafeLandingIsReported) {
+  {
+    std::lock_guard lock(service.mutex);
+    service.landing = {false, "uav1: the Land was refused"};
+  }
+  std::mutex mutex;
+  std::vector<json> seen;
+  fl::ClientOptions o = client_options(port(), false);
+  o.on_telemetry = [&](const json& j) {
+    std::lock_guard lock(mutex);
+    if (j["kind"] == "failsafe") seen.push_back(j);
+  };
+  fl::Client watcher(o);
+  auto c = std::make_unique<fl::Client>(client_options(port()));
+  ASSERT_TRUE(c->commander());
+  c.reset();
+  const auto failed_landing = [&] {
+    std::lock_guard lock(mutex);
+    for (const json& j : seen)
+      if (j["action"] == "land" && j["ok"] == false && j["error"] == "uav1: the Land was refused" &&
+          j["text"].get<std::string>().find("the landing FAILED") != std::string::npos)
+        return true;
+    return false;
+  };
+  EXPECT_TRUE(eventually(failed_landing));
+  EXPECT_TRUE(log.has("the landing failed: uav1: the Land was refused"));
+  watcher.close(true);
 }
