@@ -284,7 +284,19 @@ Console::Console(Backend& backend, ConsoleOptions options)
 Console::~Console() {
   backend_.set_telemetry({});
   if (log_) std::fclose(log_);
+  for (int fd : alert_pipe_)
+    if (fd >= 0) ::close(fd);
 }
+
+namespace {
+
+// The line an alert prints: the message's own text, else one made from its fields.
+std::string alert_text(const json& j) {
+  if (j.contains("text") && j["text"].is_string()) return j["text"].get<std::string>();
+  return j.value("kind", std::string("telemetry")) + ": " + j.dump();
+}
+
+}  // namespace
 
 void Console::on_telemetry(const json& j) {
   std::lock_guard lock(telemetry_mutex_);
@@ -293,7 +305,16 @@ void Console::on_telemetry(const json& j) {
     std::fprintf(log_, "%s\n", j.dump(-1, ' ', false, json::error_handler_t::replace).c_str());
     std::fflush(log_);
   }
-  if (!watching_) return;
+  if (!watching_) {
+    // Interactively, what happens is printed as it happens (above the prompt), not only
+    // during a watch: events, authority moving, failsafes. The status snapshots are not.
+    if (interactive_ && alert_pipe_[1] >= 0 && kind != "status") {
+      alerts_.push_back(alert_text(j));
+      const char byte = 1;
+      [[maybe_unused]] const ssize_t n = ::write(alert_pipe_[1], &byte, 1);
+    }
+    return;
+  }
   if (opt_.json) {
     std::fprintf(opt_.out, "%s\n", j.dump(-1, ' ', false, json::error_handler_t::replace).c_str());
   } else if (kind == "status") {
@@ -608,8 +629,13 @@ bool Console::execute(const std::string& raw) {
   }
   const std::string op = request.value("op", std::string());
   // A wait is the one request that lasts: Ctrl-C gives it up (the console stops waiting).
+  // Alerts that arrive meanwhile are printed as they come (no prompt is shown during a wait).
   json reply = op == "wait" || op == "peg_wait"
-                   ? backend_.call_cancellable(request, [] { return interrupted(); })
+                   ? backend_.call_cancellable(request,
+                                               [this] {
+                                                 show_alerts(false, false);
+                                                 return interrupted();
+                                               })
                    : backend_.call(request);
   if (reply.value("cancelled", false))
     reply["error"] = op == "wait" ? selected_ + ": wait cancelled (Ctrl-C)"

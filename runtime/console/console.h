@@ -110,8 +110,14 @@ class Console {
 
  private:
   enum class ReadEnd { kLine, kEnd, kInterrupted };
-  // Interactive: one line from readline (its alternate interface, polled with interrupt_fd()).
-  ReadEnd read_line(const std::string& prompt, std::string& line);
+  // Interactive: one line from readline (its alternate interface, polled with interrupt_fd()
+  // and the alerts' pipe). With live_prompt the prompt is the console's, redrawn with the
+  // vehicle's state now whenever alerts are printed above it.
+  ReadEnd read_line(const std::string& prompt, std::string& line, bool live_prompt = false);
+  // Interactive: prints the alerts (events, authority, failsafes) that telemetry brought since
+  // the last call, on the console's thread; at the prompt above it, readline's way (the line
+  // cleared, the alerts printed, the prompt and what was typed drawn again).
+  void show_alerts(bool at_prompt, bool live_prompt);
   // `quit` and Ctrl-D: with vehicles in the air, asks (interactive) or refuses (a script)
   // unless forced; true when the console may leave.
   // `why` says what quitting would do to them.
@@ -133,6 +139,10 @@ class Console {
   std::string log_name_;
   bool watching_ = false;
   std::uint64_t watch_lines_ = 0;
+  // Interactive: alert lines waiting for the console's thread, which a byte down the pipe
+  // wakes (telemetry arrives on a thread of the backend's; readline is not thread-safe).
+  std::vector<std::string> alerts_;
+  int alert_pipe_[2] = {-1, -1};
 };
 
 }  // namespace fms::console

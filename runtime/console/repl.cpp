@@ -3,6 +3,7 @@
 // keywords (after vcl, insert, replace). Ctrl-C clears the line, as in bash: readline's
 // alternate (callback) interface reads the terminal, polled together with the self-pipe that
 // the SIGINT handler writes to (InterruptGuard), so the handler itself does nothing unsafe.
+#include <fcntl.h>
 #include <poll.h>
 #include <readline/history.h>
 #include <readline/readline.h>
@@ -88,13 +89,38 @@ void on_line(char* raw) {
 
 }  // namespace
 
-Console::ReadEnd Console::read_line(const std::string& prompt, std::string& line) {
-  clear_interrupt();  // a Ctrl-C during the last command was for that command
+void Console::show_alerts(bool at_prompt, bool live_prompt) {
+  std::vector<std::string> lines;
+  {
+    std::lock_guard lock(telemetry_mutex_);
+    lines.swap(alerts_);
+    char buf[256];
+    if (alert_pipe_[0] >= 0)
+      while (::read(alert_pipe_[0], buf, sizeof buf) > 0) {
+      }
+  }
+  if (lines.empty()) return;
+  // The prompt with the vehicle's state now (a request to the backend: asked before drawing).
+  const std::string now = at_prompt && live_prompt ? prompt() : std::string();
+  if (at_prompt) rl_clear_visible_line();  // the prompt and the line typed so far, kept
+  for (const std::string& l : lines) std::fprintf(opt_.out, "%s\n", l.c_str());
+  std::fflush(opt_.out);
+  if (!at_prompt) return;
+  if (live_prompt) rl_set_prompt(now.c_str());
+  rl_on_new_line();
+  rl_redisplay();
+}
+
+Console::ReadEnd Console::read_line(const std::string& prompt, std::string& line,
+                                    bool live_prompt) {
+  clear_interrupt();          // a Ctrl-C during the last command was for that command
+  show_alerts(false, false);  // those that came during the last command, before the prompt
   g_line_done = false;
   rl_callback_handler_install(prompt.c_str(), on_line);
   while (!g_line_done) {
-    pollfd p[2] = {{STDIN_FILENO, POLLIN, 0}, {interrupt_fd(), POLLIN, 0}};
-    if (::poll(p, 2, -1) < 0) {
+    pollfd p[3] = {
+        {STDIN_FILENO, POLLIN, 0}, {interrupt_fd(), POLLIN, 0}, {alert_pipe_[0], POLLIN, 0}};
+    if (::poll(p, 3, -1) < 0) {
       if (errno == EINTR) continue;
       rl_callback_handler_remove();
       return ReadEnd::kEnd;
@@ -110,6 +136,7 @@ Console::ReadEnd Console::read_line(const std::string& prompt, std::string& line
       rl_callback_handler_remove();
       return ReadEnd::kInterrupted;
     }
+    if (p[2].revents & POLLIN) show_alerts(true, live_prompt);
     if (p[0].revents & (POLLIN | POLLHUP | POLLERR)) rl_callback_read_char();
   }
   if (g_line_end) return ReadEnd::kEnd;
@@ -118,7 +145,12 @@ Console::ReadEnd Console::read_line(const std::string& prompt, std::string& line
 }
 
 int Console::run_interactive() {
-  interactive_ = true;
+  {
+    std::lock_guard lock(telemetry_mutex_);
+    if (alert_pipe_[0] < 0 && ::pipe2(alert_pipe_, O_CLOEXEC | O_NONBLOCK) != 0)
+      alert_pipe_[0] = alert_pipe_[1] = -1;
+    interactive_ = true;
+  }
   InterruptGuard guard;
   rl_readline_name = "fms";
   rl_attempted_completion_function = complete;
@@ -129,7 +161,7 @@ int Console::run_interactive() {
   std::string last;
   while (!quit_) {
     std::string line;
-    const ReadEnd end = read_line(prompt(), line);
+    const ReadEnd end = read_line(prompt(), line, /*live_prompt=*/true);
     if (end == ReadEnd::kInterrupted) continue;
     if (end == ReadEnd::kEnd) {  // Ctrl-D: as quit, asking first with vehicles in the air
       std::fputs("\n", opt_.out);

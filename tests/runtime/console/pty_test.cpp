@@ -18,6 +18,9 @@
 #include <thread>
 #include <vector>
 
+#include "link/client.h"
+#include "link/key.h"
+
 namespace {
 
 class Terminal {
@@ -308,5 +311,58 @@ TEST(ConsolePty, CompletesCommandsFilesAndVclAndKeepsHistory) {
     t.type("quit\n");
     EXPECT_EQ(t.wait_exit(), 0);
   }
+  std::filesystem::remove(history);
+}
+
+// What happens while the console sits at the prompt is printed as it happens, above the prompt,
+// and the prompt follows the vehicle's state; the line typed so far stays. It used to print
+// nothing unless 'watch' ran, and the prompt's "[running TakeoffTo]" went stale.
+TEST(ConsolePty, EventsArrivingAtThePromptArePrintedAboveItAndThePromptFollows) {
+  const std::string history = temp_path("fms_history_events");
+  Terminal t({"repl", "--speed", "2", "--history", history});
+  ASSERT_TRUE(t.expect("fms uav1 [empty Hold]> "));
+  t.type("vcl TakeoffTo (0, 0, -3) rel\n");
+  ASSERT_TRUE(t.expect("appended"));
+  ASSERT_TRUE(t.expect("fms uav1 [running TakeoffTo]> "));
+  t.type("sta");  // typed, not entered, while the vehicle climbs
+  ASSERT_TRUE(t.expect("TakeoffTo  done"));
+  ASSERT_TRUE(t.expect("mission complete"));
+  ASSERT_TRUE(t.expect("fms uav1 [idle Hold]> sta"));  // the prompt now, and the line kept
+  t.type("tus\n");
+  ASSERT_TRUE(t.expect("uav1: idle Hold"));
+  t.type("quit\n");
+  ASSERT_TRUE(t.expect("Quit anyway? [y/N]"));  // it hovers at 3 m
+  t.type("y\n");
+  EXPECT_EQ(t.wait_exit(), 0);
+  std::filesystem::remove(history);
+}
+
+// Over the link, another console taking command, and then its link being lost, are printed at
+// the prompt of a console that sits there (both used to print nothing).
+TEST(ConsolePty, AuthorityMovingAndTheLostLinkFailsafeArePrintedAtThePrompt) {
+  Server server;
+  ASSERT_FALSE(server.address().empty());
+  const std::string history = temp_path("fms_history_authority");
+  Terminal t({"repl", "--connect", server.address(), "--key", server.key(), "--history", history});
+  ASSERT_TRUE(t.expect("fms uav1 [empty Hold]> "));
+  fms::link::ClientOptions o;
+  o.host = "127.0.0.1";
+  o.port = static_cast<std::uint16_t>(
+      std::stoi(server.address().substr(server.address().rfind(':') + 1)));
+  o.key = fms::link::load_key(server.key());
+  o.command = false;
+  auto other = std::make_unique<fms::link::Client>(o);
+  ASSERT_EQ(other->call({{"op", "take"}})["commander"], true);
+  const std::string id = std::to_string(other->link_id());
+  ASSERT_TRUE(t.expect("authority: link " + id + " took command authority from link "));
+  ASSERT_TRUE(t.expect("fms uav1 [empty Hold]> "));  // the prompt again, below it
+  other.reset();                                     // lost: closed without a release
+  ASSERT_TRUE(t.expect("authority: the command link of link " + id + " was lost"));
+  ASSERT_TRUE(t.expect("failsafe: lost_link: command link lost"));
+  ASSERT_TRUE(t.alive());
+  t.type("take\n");
+  ASSERT_TRUE(t.expect("this console commands"));
+  t.type("quit\n");
+  EXPECT_EQ(t.wait_exit(), 0);
   std::filesystem::remove(history);
 }
