@@ -35,6 +35,14 @@ struct NoiseConfig {
 // landing_speed_mps is a landing: the skids stop the vehicle's motion into and along the
 // ground and it rests there until its thrust lifts it off. Faster is a crash: the vehicle
 // stops where it hit, stays there (it no longer responds to inputs) and the world records it.
+//
+// Resting on the skids (at the ground and at rest, the forces pressing it down: normal force
+// N > 0) the vehicle is integrated with the ground's reaction inside the step: its position,
+// velocity, roll and pitch are held (no sliding, no tipping model), and its heading is held by
+// the skids' static friction up to a yaw torque of skid_friction * N * skid_half_length_m;
+// a larger yaw torque (a vehicle light on its skids) turns it against that friction torque
+// until the torque falls below the limit and the turn stops. The rotor, flapping and gyro
+// states evolve as in the air. Thrust above the weight (N <= 0) releases the contact.
 struct GroundConfig {
   bool solid = true;
   double ground_z_m = 0.0;  // m, NED
@@ -42,6 +50,12 @@ struct GroundConfig {
   // chosen: skid gear of this class absorbs a firm touchdown; the profile's default descent
   // rate (1 m/s) stays below it, so a Land at full descent rate is not a crash.
   double landing_speed_mps = 1.5;
+  // Friction coefficient of the skids on the ground (static = sliding), chosen: 0.5, between
+  // metal or plastic on concrete and on grass.
+  double skid_friction = 0.5;
+  // Lever arm of the skids' friction about the vehicle's vertical axis, m: half the skids'
+  // length, chosen: 0.2 m (skids of an X-Cell .60 class helicopter are about 0.4 m long).
+  double skid_half_length_m = 0.2;
 };
 
 struct WorldConfig {
@@ -97,6 +111,9 @@ class World {
     bool crashed = false;
   };
   void observe(Vehicle* v);
+  // One integration step of a vehicle resting on its skids (see GroundConfig); false if it is
+  // not resting (in the air, moving up, or its thrust lifts it), and then nothing changed.
+  bool step_resting(Vehicle* v, const Eigen::Vector3d& wind);
   void contact(int id, Vehicle* v);
 
   WorldConfig config_;

@@ -164,6 +164,98 @@ TEST(Ground, GentleTouchdownRestsOnTheGroundAndCanLiftOff) {
   EXPECT_FALSE(w.on_ground(id));
 }
 
+// Standing on the ground with the collective down and the tail rotor at its pedal of hover
+// (what a landed vehicle's tracker commands), the skids hold the airframe: heading, roll,
+// pitch and position do not move in a minute (before the contact held them inside the
+// integration step, the tail rotor's torque turned it 12 degrees in that minute, it rolled
+// 8 degrees and slid 1.7 cm). Then more collective than hover still lifts it off.
+TEST(Ground, RestingOnItsSkidsItKeepsItsHeadingAttitudeAndPlace) {
+  WorldConfig cfg;
+  World w(cfg);
+  const model::Trim t = model::trim_hover(cfg.params, 0.3);
+  State x0 = t.x;
+  x0[model::kX] = 2.0;
+  x0[model::kZ] = 0.0;  // standing on the ground
+  Input parked = t.u;
+  parked[model::kUthetaM] = 0.012;  // collective down, the weight on the skids
+  parked[model::kUrref] = 0.195;    // pedal of hover: the tail rotor's torque yaws the nose
+  const int id = w.add_vehicle(x0, parked);
+  ASSERT_TRUE(w.on_ground(id));
+  for (int i = 0; i < 1200; ++i) {
+    w.step(0.05);
+    ASSERT_TRUE(w.on_ground(id)) << i;
+  }
+  const State& x = w.true_state(id);
+  EXPECT_FALSE(w.crashed(id));
+  EXPECT_EQ(x[model::kPsi], x0[model::kPsi]);
+  EXPECT_EQ(x[model::kPhi], x0[model::kPhi]);
+  EXPECT_EQ(x[model::kTheta], x0[model::kTheta]);
+  EXPECT_EQ(model::position_ned(x), model::position_ned(x0));
+  EXPECT_EQ(model::velocity_ned(x).norm(), 0.0);
+  EXPECT_EQ(x[model::kR], 0.0);
+  // The gyro and the rotor run on: the gyro state has followed the pedal.
+  EXPECT_NEAR(x[model::kRfb], 0.195, 1e-6);
+  Input climb = t.u;
+  climb[model::kUthetaM] += 0.05;
+  w.set_input(id, climb);
+  w.step(1.0);
+  EXPECT_LT(w.true_state(id)[model::kZ], -0.3);
+  EXPECT_FALSE(w.on_ground(id));
+  EXPECT_TRUE(w.crashes().empty());
+}
+
+// The skids' friction holds a yaw torque up to skid_friction * N * skid_half_length_m: a full
+// pedal turns a vehicle that is light on its skids (thrust near its weight) and not one that
+// stands on them with the collective down; without friction even that one turns. Once the
+// torque falls under the limit again, friction stops the turn.
+TEST(Ground, SkidFrictionHoldsTheYawTorqueUpToItsLimit) {
+  struct Turn {
+    double turned_rad = 0.0;     // heading change in 2 s of full pedal
+    double rate_radps = 0.0;     // yaw rate at the end of them
+    double stopped_radps = 1.0;  // yaw rate 2 s after the pedal and collective are back
+  };
+  auto turn = [](double collective, double friction) {
+    WorldConfig cfg;
+    cfg.ground.skid_friction = friction;
+    World w(cfg);
+    const model::Trim t = model::trim_hover(cfg.params);
+    State x0 = t.x;
+    x0[model::kZ] = 0.0;
+    Input u = t.u;
+    u[model::kUthetaM] = collective;
+    u[model::kUrref] = cfg.params.input_max[model::kUrref];  // full right pedal
+    const int id = w.add_vehicle(x0, u);
+    Turn r;
+    for (int i = 0; i < 40; ++i) {
+      const double psi = w.true_state(id)[model::kPsi];
+      w.step(0.05);
+      r.turned_rad += model::wrap_angle(w.true_state(id)[model::kPsi] - psi);
+    }
+    r.rate_radps = w.true_state(id)[model::kR];
+    EXPECT_TRUE(w.on_ground(id));
+    EXPECT_FALSE(w.crashed(id));
+    EXPECT_EQ(model::position_ned(w.true_state(id)), model::position_ned(x0));
+    // Collective down and the pedal of hover: the torque is inside the limit, the turn stops.
+    u[model::kUthetaM] = 0.0;
+    u[model::kUrref] = t.u[model::kUrref];
+    w.set_input(id, u);
+    w.step(2.0);
+    r.stopped_radps = w.true_state(id)[model::kR];
+    return r;
+  };
+  const double light = 0.95 * model::trim_hover({}).u[model::kUthetaM];  // 95 % of the weight
+  const Turn light_turn = turn(light, 0.5);  // light on its skids: the pedal turns it right
+  EXPECT_GT(light_turn.turned_rad, 0.05);
+  EXPECT_GT(light_turn.rate_radps, 0.05);
+  EXPECT_EQ(light_turn.stopped_radps, 0.0);
+  const Turn standing = turn(0.0, 0.5);  // the weight on the skids holds it
+  EXPECT_EQ(standing.turned_rad, 0.0);
+  EXPECT_EQ(standing.rate_radps, 0.0);
+  const Turn ice = turn(0.0, 0.0);  // without friction the same pedal turns it
+  EXPECT_GT(ice.turned_rad, 0.5);
+  EXPECT_GT(ice.rate_radps, 0.5);
+}
+
 TEST(Ground, ConfiguredGroundHeightAndStartsBelowItAreRefused) {
   WorldConfig cfg;
   cfg.ground.ground_z_m = -5.0;  // ground 5 m above the NED origin
