@@ -3,3 +3,5 @@ fms_add_test(host_test SOURCES host_test.cpp LIBS fms_host)
 fms_add_test(host_wind_test SOURCES wind_test.cpp LIBS fms_host fms_estimate fms_nmpc)
 # Avoidance between vehicles that join at different times, flown with the default tracker.
 fms_add_test(host_avoidance_test SOURCES avoidance_test.cpp LIBS fms_host)
+# A vehicle standing on the ground keeps its heading and place, flown with the default tracker.
+fms_add_test(host_parked_test SOURCES parked_test.cpp LIBS fms_host)
