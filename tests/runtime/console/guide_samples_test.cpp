@@ -19,9 +19,12 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "console/console.h"
 #include "console/service.h"
 #include "host/host.h"
+#include "link/key.h"
 
 namespace {
 
@@ -257,4 +260,66 @@ TEST(GuideSamples, TheConsoleSessionsAreTheConsolesOwn) {
            << " sample(s) of docs/operator-guide.md rewritten from the console; review them, then "
               "run without FMS_UPDATE_DOCS";
   }
+}
+
+// The excerpt of a session over the link (marked ```console fms-link-excerpt): `fms serve`'s
+// listening line, then the console's output, which golden_test.sh holds line for line to the
+// in-process transcript tests/runtime/console/fly.golden over a real `fms serve`, so each shown
+// line up to the "..." must be that golden file's, in order; and the loose key's refusal must be
+// what link::load_key says of a key file readable by others.
+TEST(GuideSamples, TheSessionOverTheLinkIsTheGoldenTranscriptsOwn) {
+  const std::string doc = read_file(kGuide);
+  const std::string fence = "```console fms-link-excerpt\n";
+  const std::size_t at = doc.find(fence);
+  ASSERT_NE(at, std::string::npos) << "no " << fence << "block in " << kGuide;
+  const std::size_t begin = at + fence.size();
+  const std::vector<std::string> shown =
+      lines_of(doc.substr(begin, doc.find("\n```", begin) - begin));
+  const std::vector<std::string> golden =
+      lines_of(read_file(FMS_SOURCE_DIR "/tests/runtime/console/fly.golden"));
+  std::size_t next = 0;  // the golden line the next shown output line must be
+  bool excerpt = true, listened = false, refused = false;
+  for (const std::string& line : shown) {
+    if (line.rfind("$ ", 0) == 0) continue;  // a command typed
+    if (line == "...") {
+      excerpt = false;
+      continue;
+    }
+    if (line.rfind("fms serve: listening on ", 0) == 0) {
+      EXPECT_TRUE(
+          std::regex_match(line, std::regex(R"(fms serve: listening on 127\.0\.0\.1:[0-9]+)")))
+          << line;
+      listened = true;
+      continue;
+    }
+    if (line.find("loose.key") != std::string::npos) {
+      const std::string key = (std::filesystem::temp_directory_path() /
+                               ("guide_loose_" + std::to_string(::getpid()) + ".key"))
+                                  .string();
+      std::ofstream(key) << std::string(64, 'a') << "\n";
+      std::filesystem::permissions(
+          key, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write |
+                   std::filesystem::perms::group_read | std::filesystem::perms::others_read);
+      std::string said;
+      try {
+        fms::link::load_key(key);
+      } catch (const fms::link::KeyError& e) {
+        said = std::string("fms repl: ") + e.what();
+      }
+      std::filesystem::remove(key);
+      std::string expected = line;
+      for (std::size_t p; (p = expected.find("loose.key")) != std::string::npos;)
+        expected.replace(p, 9, key);
+      EXPECT_EQ(said, expected);
+      refused = true;
+      continue;
+    }
+    if (!excerpt) continue;
+    ASSERT_LT(next, golden.size()) << "the doc shows more than fly.golden has: " << line;
+    EXPECT_EQ(mask(line), golden[next]) << kGuide << ": line " << next + 1 << " of fly.golden";
+    ++next;
+  }
+  EXPECT_TRUE(listened);
+  EXPECT_TRUE(refused);
+  EXPECT_GT(next, 0u);
 }
