@@ -272,11 +272,9 @@ class Scheduler : public host::Observer {
 }  // namespace
 
 int cmd_fly(const std::vector<std::string>& args) {
-  for (const std::string& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::fputs(kFlyUsage, stdout);
-      return kExitOk;
-    }
+  if (asks_for_help(args)) {
+    std::fputs(kFlyUsage, stdout);
+    return kExitOk;
   }
   Options opt;
   try {
@@ -286,15 +284,10 @@ int cmd_fly(const std::vector<std::string>& args) {
     return kExitUsage;
   }
 
-  profile::VehicleProfile profile;
-  if (!opt.vehicle_file.empty()) {
-    profile::ProfileResult p = profile::load_profile(opt.vehicle_file);
-    if (!p.ok) {
-      std::fprintf(stderr, "%s\n", p.error.c_str());
-      return p.io_error ? kExitUsage : kExitRejected;
-    }
-    profile = p.profile;
-  }
+  int status = kExitOk;
+  const std::optional<profile::VehicleProfile> vehicle = vehicle_profile(opt.vehicle_file, &status);
+  if (!vehicle) return status;
+  const profile::VehicleProfile& profile = *vehicle;
 
   // Every mission is compiled or verified before anything flies.
   std::vector<host::VehicleSpec> specs(opt.missions.size());

@@ -114,11 +114,9 @@ struct PlannedMode {
 }  // namespace
 
 int cmd_plan(const std::vector<std::string>& args) {
-  for (const std::string& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::fputs(kPlanUsage, stdout);
-      return kExitOk;
-    }
+  if (asks_for_help(args)) {
+    std::fputs(kPlanUsage, stdout);
+    return kExitOk;
   }
   Options opt;
   try {
@@ -129,15 +127,10 @@ int cmd_plan(const std::vector<std::string>& args) {
   }
   const auto wall0 = std::chrono::steady_clock::now();
 
-  profile::VehicleProfile profile;
-  if (!opt.vehicle_file.empty()) {
-    profile::ProfileResult p = profile::load_profile(opt.vehicle_file);
-    if (!p.ok) {
-      std::fprintf(stderr, "%s\n", p.error.c_str());
-      return p.io_error ? kExitUsage : kExitRejected;
-    }
-    profile = p.profile;
-  }
+  int status = kExitOk;
+  const std::optional<profile::VehicleProfile> vehicle = vehicle_profile(opt.vehicle_file, &status);
+  if (!vehicle) return status;
+  const profile::VehicleProfile& profile = *vehicle;
   loader::LoadOptions lo(profile);
   if (opt.start) {
     lo.start.x = opt.start->x();
