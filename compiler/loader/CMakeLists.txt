@@ -4,4 +4,5 @@
 add_library(vcl_loader STATIC loader.cpp)
 fms_warnings(vcl_loader)
 fms_headers(vcl_loader PART compiler/loader PUBLIC loader.h)
-target_link_libraries(vcl_loader PUBLIC vcl_compiler vcl_exchange fms_bytecode fms_profile Eigen3::Eigen)
+target_link_libraries(vcl_loader PUBLIC vcl_compiler vcl_exchange fms_bytecode fms_profile Eigen3::Eigen
+                                 PRIVATE fms_io)

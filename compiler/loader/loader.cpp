@@ -1,11 +1,9 @@
 #include "compiler/loader/loader.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cstdint>
-#include <cstring>
-#include <fstream>
-#include <iterator>
+
+#include "io/read_file.h"
 
 namespace fms::loader {
 
@@ -131,16 +129,14 @@ LoadedMission load_mission(const std::string& name, std::string_view contents,
 }
 
 LoadedMission load_mission_file(const std::string& path, const LoadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  std::string contents;
-  if (in) contents.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  if (!in || in.bad()) {
+  io::FileText file = io::read_file(path);
+  if (!file.ok) {
     LoadedMission m;
     m.io_error = true;
-    m.error = "cannot read " + path + ": " + std::strerror(errno);
+    m.error = std::move(file.error);  // "cannot read PATH: Is a directory", ...
     return m;
   }
-  return load_mission(path, contents, options);
+  return load_mission(path, file.bytes, options);
 }
 
 Eigen::Vector2d default_start(const bytecode::Program& program) {

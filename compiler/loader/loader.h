@@ -75,7 +75,9 @@ struct LoadedMission {
 // its bytes.
 LoadedMission load_mission(const std::string& name, std::string_view contents,
                            const LoadOptions& options);
-// Reads the file at `path` (io_error if it cannot), then load_mission.
+// Reads the file at `path` (io::read_file; io_error and the reason in `error` if it cannot: "cannot
+// read PATH: No such file or directory", "... Permission denied", "... Is a directory"), then
+// load_mission.
 LoadedMission load_mission_file(const std::string& path, const LoadOptions& options);
 
 // Where a mission's vehicle starts by default: on the ground below its first flight command

@@ -32,6 +32,20 @@ TEST(LoadMission, CompilesSourceAndReportsDiagnostics) {
   EXPECT_TRUE(missing.io_error);
 }
 
+// `vclc DIR` printed "internal error: basic_filebuf::underflow" and `fms fly DIR` "basic_filebuf::
+// underflow error reading the file": the reason is the operating system's, in the loader's error.
+TEST(LoadMission, AFileThatCannotBeReadSaysWhy) {
+  const std::string missing = ::testing::TempDir() + "no-such.vcl";
+  const LoadedMission m = load_mission_file(missing, {});
+  EXPECT_TRUE(m.io_error);
+  EXPECT_EQ(m.error, "cannot read " + missing + ": No such file or directory");
+  const std::string dir = FMS_SOURCE_DIR "/missions";
+  const LoadedMission d = load_mission_file(dir, {});
+  EXPECT_FALSE(d.ok);
+  EXPECT_TRUE(d.io_error);
+  EXPECT_EQ(d.error, "cannot read " + dir + ": Is a directory");
+}
+
 TEST(LoadMission, DefaultStartIsBelowTheFirstAbsTakeoff) {
   const LoadedMission m =
       load_mission_file(write_file("start.vcl", "TakeoffTo (12, -3, -5) abs\nLand\n"), {});
