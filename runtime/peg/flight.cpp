@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 
@@ -15,15 +16,6 @@ namespace {
 
 void require(bool ok, const std::string& message) {
   if (!ok) throw std::invalid_argument(message);
-}
-
-int pick(double u, int count) {
-  return std::min(count - 1, static_cast<int>(u * count));
-}
-
-std::size_t idx(int n, Cell c) {
-  return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(n) +
-         static_cast<std::size_t>(c.x - 1);
 }
 
 std::string metres(double v) {
@@ -57,13 +49,9 @@ const char* to_string(FlightPhase p) {
 std::vector<Cell> FlightGame::start_cells(const GameConfig& config, std::uint64_t seed,
                                           std::span<const double>) {
   const ScenarioStream stream(seed, 0);
-  const int n = config.grid;
   std::vector<Cell> cells;
-  for (int k = 0; k < config.pursuers; ++k) {
-    const int i =
-        pick(stream.uniform(Draw::kStart, 0, static_cast<std::uint64_t>(k) + 1, 0), n * n);
-    cells.push_back({i % n + 1, i / n + 1});
-  }
+  for (int k = 0; k < config.pursuers; ++k)
+    cells.push_back(draw_pursuer_start(stream, config.grid, static_cast<std::size_t>(k)));
   return cells;
 }
 
@@ -92,8 +80,7 @@ FlightGame::FlightGame(const FlightSettings& settings, std::unique_ptr<Decider> 
           "peg fly: one start cell per pursuer");
   if (settings_.arrive_radius_m < 0.0) settings_.arrive_radius_m = 0.35 * g.cell;
   for (const Cell c : start_)
-    require(c.x >= 1 && c.y >= 1 && c.x <= g.grid && c.y <= g.grid,
-            "peg fly: a start cell is off the grid");
+    require(inside(g.grid, g.grid, c), "peg fly: a start cell is off the grid");
   const auto cells = static_cast<std::size_t>(g.grid) * static_cast<std::size_t>(g.grid);
   map_.reset(prior_);  // validates the prior
   weights_.assign(cells, 1.0);
@@ -112,16 +99,7 @@ FlightGame::FlightGame(const FlightSettings& settings, std::unique_ptr<Decider> 
   trace_.centre = settings_.centre;
   trace_.tracks.assign(vehicles_.size(), {});
   // The evader's start, drawn from the initial map as Game::run draws it.
-  const double u = stream_.uniform(Draw::kStart, 0, 0, 0);
-  const std::span<const double> p = map_.posterior();
-  double c = 0.0;
-  std::size_t i = 0;
-  for (; i + 1 < cells; ++i) {
-    c += p[i];
-    if (u < c) break;
-  }
-  result_.evader = {static_cast<int>(i % static_cast<std::size_t>(g.grid)) + 1,
-                    static_cast<int>(i / static_cast<std::size_t>(g.grid)) + 1};
+  result_.evader = draw_evader_start(stream_, g.grid, map_.posterior());
   trace_.evader.push_back(result_.evader);
   decider_->start();
 }
@@ -309,30 +287,16 @@ void FlightGame::record() {
 
 void FlightGame::decide_and_fly(host::VehicleHost& host) {
   const GameConfig& g = settings_.game;
-  const int n = g.grid;
   const int t = result_.step + 1;
-  has_weights_ = decider_->reward(n, t, weights_);
-  forecast_.reset(n, g.evader_stay, map_.predicted());
-  PlannerView view;
-  view.width = n;
-  view.height = n;
-  view.belief = map_.predicted();
-  view.pursuers = cells_;
-  view.reward_weights =
-      has_weights_ ? std::span<const double>(weights_) : std::span<const double>();
-  view.time_step = t;
-  view.visibility_radius = g.view;
-  view.visibility_shape = VisibilityShape::kSquare;
-  view.evader_stay = g.evader_stay;
-  view.forecast = &forecast_;
-  std::uint64_t draw_k = 0, draw_j = 0;
-  const Uniform01 uniform = [&] {
-    return stream_.uniform(Draw::kDecision, static_cast<std::uint64_t>(t), draw_k, draw_j++);
-  };
+  has_weights_ = decider_->reward(g.grid, t, weights_);
+  PlannerView view = decision_view(
+      g, t, cells_, map_.predicted(),
+      has_weights_ ? std::span<const double>(weights_) : std::span<const double>(), forecast_);
+  DecisionDraws draws{&stream_};
+  const Uniform01 uniform = std::ref(draws);
   for (std::size_t k = 0; k < vehicles_.size(); ++k) {
     view.acting_pursuer = static_cast<int>(k);
-    draw_k = k;
-    draw_j = 0;
+    draws.start(t, k);
     Action a = Action::kStay;
     try {
       a = decider_->decide(view, uniform);
@@ -340,14 +304,12 @@ void FlightGame::decide_and_fly(host::VehicleHost& host) {
       fail(FlightPhase::kFailed, std::string("the policy failed: ") + e.what());
       return;
     }
-    const Cell to = step(cells_[k], a);
-    if (to.x < 1 || to.y < 1 || to.x > n || to.y > n) {
-      fail(FlightPhase::kFailed, "policy chose " + std::string(action_name(a)) + " at (" +
-                                     std::to_string(cells_[k].x) + ", " +
-                                     std::to_string(cells_[k].y) + "), which leaves the grid");
+    try {
+      targets_[k] = policy_move(g, cells_[k], a);
+    } catch (const std::runtime_error& e) {
+      fail(FlightPhase::kFailed, e.what());
       return;
     }
-    targets_[k] = to;
   }
   result_.step = t;
   trace_.decisions.push_back(targets_);
@@ -356,34 +318,20 @@ void FlightGame::decide_and_fly(host::VehicleHost& host) {
 
 void FlightGame::judge(host::VehicleHost&) {
   const GameConfig& g = settings_.game;
-  const int n = g.grid;
   const int t = result_.step;
   // The evader moves, as in Game::run.
   Cell& e = result_.evader;
-  const double u = stream_.uniform(Draw::kEvader, static_cast<std::uint64_t>(t), 0, 0);
-  if (u >= g.evader_stay) {
-    Cell options[8];
-    int count = 0;
-    for (int a = 1; a < kActionCount; ++a) {
-      const Cell c = step(e, static_cast<Action>(a));
-      if (c.x >= 1 && c.y >= 1 && c.x <= n && c.y <= n) options[count++] = c;
-    }
-    if (count > 0) {
-      const double s = g.evader_stay;
-      e = options[pick(s < 1.0 ? (u - s) / (1.0 - s) : 0.0, count)];
-    }
-  }
+  e = move_evader(g, stream_, t, e);
   trace_.evader.push_back(e);
   // Capture from the flown positions: the horizontal distance from where the pursuer IS to the
   // evader's cell centre, the evader inside the view region of the cell below the pursuer.
-  const auto captures = [&](std::size_t k, Cell c) {
-    const Eigen::Vector2d off = position_[k].head<2>() - centre_of(c);
-    return in_view(g, cells_[k], c) && off.norm() <= g.capture;
+  const auto captured = [&](std::size_t k, Cell c) {
+    return captures(g, cells_[k], c, (position_[k].head<2>() - centre_of(c)).squaredNorm());
   };
   for (std::size_t k = 0; k < vehicles_.size(); ++k) cells_[k] = cell_at(position_[k].head<2>());
   result_.pursuer_cells = cells_;
   for (std::size_t k = 0; k < vehicles_.size(); ++k)
-    if (captures(k, e)) {
+    if (captured(k, e)) {
       result_.captured_by = static_cast<int>(k);
       result_.phase = FlightPhase::kCaptured;
       result_.time_flown_s = now_s_ - result_.t_start_s;
@@ -393,24 +341,13 @@ void FlightGame::judge(host::VehicleHost&) {
     }
   // The readings, from the cells below the pursuers, and what the flown positions cleared.
   const std::size_t cells = cleared_.size();
-  const int r = g.view;
   std::fill(cleared_.begin(), cleared_.end(), 0);
   for (std::size_t k = 0; k < vehicles_.size(); ++k) {
-    const Cell at = cells_[k];
-    std::uint8_t* z = detected_.data() + k * cells;
-    for (int y = std::max(1, at.y - r); y <= std::min(n, at.y + r); ++y)
-      for (int x = std::max(1, at.x - r); x <= std::min(n, at.x + r); ++x) {
-        const Cell c{x, y};
-        const bool here = c == e;
-        bool z_c = here;
-        if ((here && g.p_miss > 0.0) || (!here && g.p_false > 0.0)) {
-          const double v =
-              stream_.uniform(Draw::kSensor, static_cast<std::uint64_t>(t), k, idx(n, c));
-          z_c = here ? v >= g.p_miss : v < g.p_false;
-        }
-        z[idx(n, c)] = z_c ? 1 : 0;
-        if (captures(k, c)) cleared_[idx(n, c)] = 1;
-      }
+    read_sensor(g, stream_, t, k, cells_[k], e,
+                std::span<std::uint8_t>(detected_).subspan(k * cells, cells));
+    for_each_in_view(g, cells_[k], [&](Cell c) {
+      if (captured(k, c)) cleared_[index_of(g.grid, c)] = 1;
+    });
   }
   try {
     map_.update(cells_, detected_, cleared_);

@@ -2,6 +2,7 @@
 // reuse their buffers: nothing is allocated per step once the first step has run.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -12,35 +13,32 @@ namespace fms::peg {
 
 namespace {
 
-constexpr int kDx[kActionCount] = {0, 0, 1, 1, 1, 0, -1, -1, -1};
-constexpr int kDy[kActionCount] = {0, -1, -1, 0, 1, 1, 1, 0, -1};
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
 
-std::uint64_t mix(std::uint64_t z) {
+}  // namespace
+
+std::uint64_t mix64(std::uint64_t z) {
   z += 0x9e3779b97f4a7c15ULL;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
 }
 
-bool on_grid(int n, Cell c) {
-  return c.x >= 1 && c.y >= 1 && c.x <= n && c.y <= n;
+std::uint64_t splitmix64(std::uint64_t& state) {
+  const std::uint64_t z = mix64(state);
+  state += 0x9e3779b97f4a7c15ULL;
+  return z;
 }
 
-std::size_t idx(int n, Cell c) {
-  return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(n) +
-         static_cast<std::size_t>(c.x - 1);
+double unit_uniform(std::uint64_t bits) {
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;
 }
 
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
-
-// A draw in [0, 1) turned into one of `count` choices.
 int pick(double u, int count) {
   return std::min(count - 1, static_cast<int>(u * count));
 }
-
-}  // namespace
 
 void validate(const GameConfig& c) {
   require(c.grid >= 2 && c.grid <= 1000, "--grid must be in 2..1000");
@@ -55,12 +53,12 @@ void validate(const GameConfig& c) {
 }
 
 ScenarioStream::ScenarioStream(std::uint64_t seed, std::uint64_t scenario)
-    : key_(mix(mix(seed) ^ mix(scenario + 0x632be59bd9b4e019ULL))) {}
+    : key_(mix64(mix64(seed) ^ mix64(scenario + 0x632be59bd9b4e019ULL))) {}
 
 double ScenarioStream::uniform(Draw kind, std::uint64_t t, std::uint64_t i, std::uint64_t j) const {
-  std::uint64_t h = mix(key_ ^ (static_cast<std::uint64_t>(kind) << 56) ^ t);
-  h = mix(h ^ (i << 40) ^ j);
-  return static_cast<double>(h >> 11) * 0x1.0p-53;
+  std::uint64_t h = mix64(key_ ^ (static_cast<std::uint64_t>(kind) << 56) ^ t);
+  h = mix64(h ^ (i << 40) ^ j);
+  return unit_uniform(h);
 }
 
 void predict(int n, double stay, std::span<const double> in, std::span<double> out) {
@@ -121,9 +119,70 @@ bool in_view(const GameConfig& c, Cell p, Cell e) {
   return chebyshev(p, e) <= c.view;
 }
 
+bool captures(const GameConfig& c, Cell p, Cell e, double distance_sq_m2) {
+  return in_view(c, p, e) && distance_sq_m2 <= c.capture * c.capture;
+}
+
 bool in_capture(const GameConfig& c, Cell p, Cell e) {
   const double dx = (p.x - e.x) * c.cell, dy = (p.y - e.y) * c.cell;
-  return in_view(c, p, e) && dx * dx + dy * dy <= c.capture * c.capture;
+  return captures(c, p, e, dx * dx + dy * dy);
+}
+
+Cell draw_evader_start(const ScenarioStream& stream, int n, std::span<const double> start_map) {
+  const double u = stream.uniform(Draw::kStart, 0, 0, 0);
+  const std::size_t cells = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
+  require(start_map.size() == cells, "the start map does not match the grid");
+  double c = 0.0;
+  std::size_t i = 0;
+  for (; i + 1 < cells; ++i) {
+    c += start_map[i];
+    if (u < c) break;
+  }
+  return cell_of_index(n, i);
+}
+
+Cell draw_pursuer_start(const ScenarioStream& stream, int n, std::size_t k) {
+  const int i = pick(stream.uniform(Draw::kStart, 0, k + 1, 0), n * n);
+  return {i % n + 1, i / n + 1};
+}
+
+Cell move_evader(const GameConfig& g, const ScenarioStream& stream, int t, Cell e) {
+  const double u = stream.uniform(Draw::kEvader, static_cast<std::uint64_t>(t), 0, 0);
+  if (u < g.evader_stay) return e;
+  Cell options[8];
+  int count = 0;
+  for (int a = 1; a < kActionCount; ++a) {
+    const Cell c = step(e, static_cast<Action>(a));
+    if (inside(g.grid, g.grid, c)) options[count++] = c;
+  }
+  if (count == 0) return e;
+  const double s = g.evader_stay;
+  return options[pick(s < 1.0 ? (u - s) / (1.0 - s) : 0.0, count)];
+}
+
+void read_sensor(const GameConfig& g, const ScenarioStream& stream, int t, std::size_t k, Cell at,
+                 Cell evader, std::span<std::uint8_t> z) {
+  const int n = g.grid;
+  const double q = g.p_miss, p = g.p_false;
+  for_each_in_view(g, at, [&](Cell c) {
+    const bool here = c == evader;
+    bool z_c = here;
+    if ((here && q > 0.0) || (!here && p > 0.0)) {
+      const double v =
+          stream.uniform(Draw::kSensor, static_cast<std::uint64_t>(t), k, index_of(n, c));
+      z_c = here ? v >= q : v < p;
+    }
+    z[index_of(n, c)] = z_c ? 1 : 0;
+  });
+}
+
+Cell policy_move(const GameConfig& g, Cell from, Action a) {
+  const Cell to = step(from, a);
+  if (!inside(g.grid, g.grid, to))
+    throw std::runtime_error("policy chose " + std::string(action_name(a)) + " at (" +
+                             std::to_string(from.x) + ", " + std::to_string(from.y) +
+                             "), which leaves the grid");
+  return to;
 }
 
 EvaderMap::EvaderMap(const GameConfig& config) : config_(config) {
@@ -170,21 +229,21 @@ void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint
     if (p == 0.0)
       for (int y = y0; y <= y1; ++y)
         for (int x = x0; x <= x1; ++x)
-          if (z[idx(n, {x, y})]) {
+          if (z[index_of(n, {x, y})]) {
             ++hits;
             hit = {x, y};
           }
     require(hits <= 1, "evader map: two detections by one pursuer with --p-false 0");
     if (hits == 1) {
-      const double keep = posterior_[idx(n, hit)] * (1.0 - q);
+      const double keep = posterior_[index_of(n, hit)] * (1.0 - q);
       std::fill(posterior_.begin(), posterior_.end(), 0.0);
-      posterior_[idx(n, hit)] = keep;
+      posterior_[index_of(n, hit)] = keep;
       continue;
     }
     const double seen = p > 0.0 ? (1.0 - q) / p : 0.0, unseen = q / (1.0 - p);
     for (int y = y0; y <= y1; ++y)
       for (int x = x0; x <= x1; ++x) {
-        const std::size_t i = idx(n, {x, y});
+        const std::size_t i = index_of(n, {x, y});
         posterior_[i] *= z[i] ? seen : unseen;
       }
   }
@@ -198,7 +257,7 @@ void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint
     const int c = static_cast<int>(std::ceil(config_.capture / config_.cell)) + 1;
     for (int y = std::max(1, at.y - c); y <= std::min(n, at.y + c); ++y)
       for (int x = std::max(1, at.x - c); x <= std::min(n, at.x + c); ++x)
-        if (in_capture(config_, at, {x, y})) posterior_[idx(n, {x, y})] = 0.0;
+        if (in_capture(config_, at, {x, y})) posterior_[index_of(n, {x, y})] = 0.0;
   }
   double sum = 0.0;
   for (double v : posterior_) sum += v;
@@ -303,7 +362,7 @@ double frontier_value(const PlannerView& v, const FeatureSettings& s, Forecast& 
     Cell best = at;
     double best_mass = 0.0;
     for (int a = 1; a < kActionCount; ++a) {
-      const Cell c{at.x + kDx[a], at.y + kDy[a]};
+      const Cell c = step(at, static_cast<Action>(a));
       if (!inside(v, c)) continue;
       const double m = fresh_mass(v, s, ahead, c, epoch, false, &at);
       if (m > best_mass) {
@@ -335,7 +394,8 @@ void clip(int a, int b, int& lo, int& hi) {
 }
 
 double quadrant_value(const PlannerView& v, const FeatureSettings& s, Cell from, int a, Cell next) {
-  const int hx = kDx[a], hy = kDy[a];
+  const Cell h = offset(static_cast<Action>(a));
+  const int hx = h.x, hy = h.y;
   const std::size_t bins = static_cast<std::size_t>(std::max(v.width, v.height)) + 2;
   if (scratch.mass.size() < bins) {
     scratch.mass.assign(bins, 0.0);
@@ -385,7 +445,7 @@ std::array<Features, kActionCount> features(const PlannerView& v, const FeatureS
   std::array<Features, kActionCount> out{};
   const Cell me = v.pursuers[static_cast<std::size_t>(v.acting_pursuer)];
   for (int a = 0; a < kActionCount; ++a) {
-    const Cell next{me.x + kDx[a], me.y + kDy[a]};
+    const Cell next = step(me, static_cast<Action>(a));
     if (!inside(v, next)) continue;
     Features& f = out[static_cast<std::size_t>(a)];
     f.offered = true;
@@ -419,84 +479,55 @@ Game::Game(const GameConfig& config, std::vector<double> prior)
   detected_.assign(pursuers_.size() * cells, 0);
 }
 
+PlannerView decision_view(const GameConfig& g, int t, std::span<const Cell> pursuers,
+                          std::span<const double> predicted, std::span<const double> weights,
+                          Forecast& forecast) {
+  forecast.reset(g.grid, g.evader_stay, predicted);
+  PlannerView view;
+  view.width = g.grid;
+  view.height = g.grid;
+  view.belief = predicted;
+  view.pursuers = pursuers;
+  view.reward_weights = weights;
+  view.time_step = t;
+  view.visibility_radius = g.view;
+  view.visibility_shape = VisibilityShape::kSquare;
+  view.evader_stay = g.evader_stay;
+  view.forecast = &forecast;
+  return view;
+}
+
 Outcome Game::run(Decider& decider, const ScenarioStream& stream, int cap, Trace* trace) {
   const int n = config_.grid;
   const std::size_t cells = detected_.size() / pursuers_.size();
   map_.reset(prior_);
   decider.start();
   // Initial state: the evader from the initial map (uniform, or the prior), pursuers uniform.
-  Cell evader{1, 1};
-  {
-    const double u = stream.uniform(Draw::kStart, 0, 0, 0);
-    const std::span<const double> start = map_.posterior();
-    double c = 0.0;
-    std::size_t i = 0;
-    for (; i + 1 < cells; ++i) {
-      c += start[i];
-      if (u < c) break;
-    }
-    evader = {static_cast<int>(i % n) + 1, static_cast<int>(i / n) + 1};
-  }
-  for (std::size_t k = 0; k < pursuers_.size(); ++k) {
-    const int i = pick(stream.uniform(Draw::kStart, 0, k + 1, 0), n * n);
-    pursuers_[k] = {i % n + 1, i / n + 1};
-  }
+  Cell evader = draw_evader_start(stream, n, map_.posterior());
+  for (std::size_t k = 0; k < pursuers_.size(); ++k)
+    pursuers_[k] = draw_pursuer_start(stream, n, k);
   if (trace) {
     trace->pursuers.assign(1, pursuers_);
     trace->evader.assign(1, evader);
   }
 
-  std::uint64_t draw_t = 0, draw_k = 0, draw_j = 0;
-  const Uniform01 uniform = [&] {
-    return stream.uniform(Draw::kDecision, draw_t, draw_k, draw_j++);
-  };
-  PlannerView view;
-  view.width = n;
-  view.height = n;
-  view.pursuers = pursuers_;
-  view.visibility_radius = config_.view;
-  view.visibility_shape = VisibilityShape::kSquare;
-  view.evader_stay = config_.evader_stay;
-  view.forecast = &forecast_;
-  bool has_weights = false;
+  DecisionDraws draws{&stream};
+  const Uniform01 uniform = std::ref(draws);
 
   Outcome out;
   for (int t = 1; t <= cap; ++t) {
     // Decide from p_e(x_e(t) | Z^{t-1}) and the positions at t-1, all pursuers at once.
-    has_weights = decider.reward(n, t, weights_);
-    view.belief = map_.predicted();
-    view.reward_weights =
-        has_weights ? std::span<const double>(weights_) : std::span<const double>();
-    view.time_step = t;
-    forecast_.reset(n, config_.evader_stay, map_.predicted());
+    const bool has_weights = decider.reward(n, t, weights_);
+    PlannerView view = decision_view(
+        config_, t, pursuers_, map_.predicted(),
+        has_weights ? std::span<const double>(weights_) : std::span<const double>(), forecast_);
     for (std::size_t k = 0; k < pursuers_.size(); ++k) {
       view.acting_pursuer = static_cast<int>(k);
-      draw_t = static_cast<std::uint64_t>(t);
-      draw_k = k;
-      draw_j = 0;
-      const Action a = decider.decide(view, uniform);
-      const Cell to = step(pursuers_[k], a);
-      if (!on_grid(n, to))
-        throw std::runtime_error("policy chose " + std::string(action_name(a)) + " at (" +
-                                 std::to_string(pursuers_[k].x) + ", " +
-                                 std::to_string(pursuers_[k].y) + "), which leaves the grid");
-      next_[k] = to;
+      draws.start(t, k);
+      next_[k] = policy_move(config_, pursuers_[k], decider.decide(view, uniform));
     }
     std::copy(next_.begin(), next_.end(), pursuers_.begin());
-    // The evader moves.
-    const double u = stream.uniform(Draw::kEvader, static_cast<std::uint64_t>(t), 0, 0);
-    if (u >= config_.evader_stay) {
-      Cell options[8];
-      int count = 0;
-      for (int a = 1; a < kActionCount; ++a) {
-        const Cell c{evader.x + kDx[a], evader.y + kDy[a]};
-        if (on_grid(n, c)) options[count++] = c;
-      }
-      if (count > 0) {
-        const double s = config_.evader_stay;
-        evader = options[pick(s < 1.0 ? (u - s) / (1.0 - s) : 0.0, count)];
-      }
-    }
+    evader = move_evader(config_, stream, t, evader);
     if (trace) {
       trace->pursuers.push_back(pursuers_);
       trace->evader.push_back(evader);
@@ -510,24 +541,9 @@ Outcome Game::run(Decider& decider, const ScenarioStream& stream, int cap, Trace
       break;
     }
     // Readings: each pursuer reads every cell of its visibility region.
-    const int r = config_.view;
-    for (std::size_t k = 0; k < pursuers_.size(); ++k) {
-      const Cell at = pursuers_[k];
-      std::uint8_t* z = detected_.data() + k * cells;
-      for (int y = std::max(1, at.y - r); y <= std::min(n, at.y + r); ++y)
-        for (int x = std::max(1, at.x - r); x <= std::min(n, at.x + r); ++x) {
-          const Cell c{x, y};
-          const bool here = c == evader;
-          const double q = config_.p_miss, p = config_.p_false;
-          bool z_c = here;
-          if ((here && q > 0.0) || (!here && p > 0.0)) {
-            const double v =
-                stream.uniform(Draw::kSensor, static_cast<std::uint64_t>(t), k, idx(n, c));
-            z_c = here ? v >= q : v < p;
-          }
-          z[idx(n, c)] = z_c ? 1 : 0;
-        }
-    }
+    for (std::size_t k = 0; k < pursuers_.size(); ++k)
+      read_sensor(config_, stream, t, k, pursuers_[k], evader,
+                  std::span<std::uint8_t>(detected_).subspan(k * cells, cells));
     map_.update(pursuers_, detected_);
     out.steps = t;
   }

@@ -19,13 +19,26 @@ constexpr int kDy[kActionCount] = {0, -1, -1, 0, 1, 1, 1, 0, -1};
 
 }  // namespace
 
+bool inside(int width, int height, Cell c) {
+  return c.x >= 1 && c.y >= 1 && c.x <= width && c.y <= height;
+}
+
+std::size_t index_of(int width, Cell c) {
+  return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(width) +
+         static_cast<std::size_t>(c.x - 1);
+}
+
+Cell cell_of_index(int width, std::size_t index) {
+  const auto w = static_cast<std::size_t>(width);
+  return {static_cast<int>(index % w) + 1, static_cast<int>(index / w) + 1};
+}
+
 bool inside(const PlannerView& v, Cell c) {
-  return c.x >= 1 && c.y >= 1 && c.x <= v.width && c.y <= v.height;
+  return inside(v.width, v.height, c);
 }
 
 std::size_t index_of(const PlannerView& v, Cell c) {
-  return static_cast<std::size_t>(c.y - 1) * static_cast<std::size_t>(v.width) +
-         static_cast<std::size_t>(c.x - 1);
+  return index_of(v.width, c);
 }
 
 std::string_view action_name(Action a) {
@@ -39,9 +52,14 @@ std::optional<Action> action_from_name(std::string_view name) {
   return std::nullopt;
 }
 
-Cell step(Cell from, Action a) {
+Cell offset(Action a) {
   const int i = static_cast<int>(a);
-  return Cell{from.x + kDx[i], from.y + kDy[i]};
+  return Cell{kDx[i], kDy[i]};
+}
+
+Cell step(Cell from, Action a) {
+  const Cell d = offset(a);
+  return Cell{from.x + d.x, from.y + d.y};
 }
 
 void validate(const PlannerView& v) {
@@ -130,8 +148,8 @@ double frontier_mass(const PlannerView& v, Cell from, Cell to) {
 
 double heading_mass(const PlannerView& v, Cell from, Action a, double gamma) {
   if (a == Action::kStay) return 0.0;
-  const int i = static_cast<int>(a);
-  const double ux = kDx[i], uy = kDy[i];
+  const Cell u = offset(a);
+  const double ux = u.x, uy = u.y;
   const double ulen = std::sqrt(ux * ux + uy * uy);
   const Cell next = move_clamped(v, from, a);
   const std::size_t max_d = static_cast<std::size_t>(std::max(v.width, v.height)) + 1;

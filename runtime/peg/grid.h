@@ -10,7 +10,7 @@
 
 namespace fms::peg {
 
-class Forecast;  // features.h: the predicted maps p_e(. , t+1+tau | Z^t)
+class Forecast;  // game.h: the predicted maps p_e(. , t+1+tau | Z^t)
 
 // A grid cell, 1-based as Lua counts: x is the column (growing east), y the row (growing
 // south; row 1 is the north edge). The belief map is row-major: index (y-1)*width + (x-1).
@@ -25,10 +25,19 @@ struct Cell {
 enum class Action : int { kStay = 0, kN, kNE, kE, kSE, kS, kSW, kW, kNW };
 inline constexpr int kActionCount = 9;
 
-std::string_view action_name(Action a);
+// The one table of the actions' names ("STAY", "N", ... "NW") and king moves: the game, the
+// features and the Lua bindings all read it.
+std::string_view action_name(Action a);  // "?" for a value outside 0..8
 std::optional<Action> action_from_name(std::string_view name);
+// The king move of a as an offset (dx, dy): (0, 0) for STAY, (0, -1) for N (rows grow south).
+Cell offset(Action a);
 // The cell one king move away in direction a (not clamped to any grid).
 Cell step(Cell from, Action a);
+
+// A grid `width` cells wide and `height` high: c on it, its row-major index and back.
+bool inside(int width, int height, Cell c);
+std::size_t index_of(int width, Cell c);
+Cell cell_of_index(int width, std::size_t index);
 
 // Visibility region of a pursuer at p: the cells c with dist(p, c) <= radius, where dist is
 // Euclidean (a disc) or Chebyshev (a square of king moves).

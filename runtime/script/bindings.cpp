@@ -1,10 +1,13 @@
 // Bindings: the `fms` table and the read-only ctx object a script sees. The numeric work is
-// in planner_view.cpp; these functions only check arguments and convert. None of them holds
+// runtime/peg's (the planner view's geometry, the action table, the features); these functions
+// only check arguments and convert. None of them holds
 // an object with a destructor (sandbox.h explains why).
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <exception>
+#include <optional>
+#include <string_view>
 
 #include "peg/game.h"
 #include "script/sandbox.h"
@@ -173,8 +176,7 @@ int ctx_visible_cells(lua_State* L) {
   for (int y = from.y - r; y <= from.y + r; ++y) {
     for (int x = from.x - r; x <= from.x + r; ++x) {
       const Cell c{x, y};
-      if (x < 1 || y < 1 || x > view.width || y > view.height || !visible_from(view, from, c))
-        continue;
+      if (!inside(view, c) || !visible_from(view, from, c)) continue;
       lua_createtable(L, 2, 0);
       lua_pushinteger(L, x);
       lua_rawseti(L, -2, 1);
@@ -219,8 +221,7 @@ int ctx_move(lua_State* L) {
 
 int ctx_inside(lua_State* L) {
   const PlannerView& view = view_of(L);
-  const Cell c = check_cell(L, 1);
-  lua_pushboolean(L, c.x >= 1 && c.y >= 1 && c.x <= view.width && c.y <= view.height);
+  lua_pushboolean(L, inside(view, check_cell(L, 1)));
   return 1;
 }
 
@@ -229,9 +230,9 @@ int ctx_best_cell(lua_State* L) {
   std::size_t best = 0;
   for (std::size_t i = 1; i < view.belief.size(); ++i)
     if (view.belief[i] > view.belief[best]) best = i;
-  const int w = view.width;
-  lua_pushinteger(L, static_cast<lua_Integer>(best % static_cast<std::size_t>(w)) + 1);
-  lua_pushinteger(L, static_cast<lua_Integer>(best / static_cast<std::size_t>(w)) + 1);
+  const Cell c = peg::cell_of_index(view.width, best);
+  lua_pushinteger(L, c.x);
+  lua_pushinteger(L, c.y);
   lua_pushnumber(L, view.belief.empty() ? 0.0 : view.belief[best]);
   return 3;
 }
@@ -301,8 +302,6 @@ int fms_log(lua_State* L) {
   return 0;
 }
 
-const char* const kActionNames[kActionCount] = {"STAY", "N", "NE", "E", "SE", "S", "SW", "W", "NW"};
-
 void set_closure(lua_State* L, Sandbox* box, const char* name, lua_CFunction fn) {
   lua_pushlightuserdata(L, box);
   lua_pushcclosure(L, fn, 1);
@@ -318,9 +317,10 @@ int to_action(lua_State* L, int index) {
     return is_int && a >= 0 && a < kActionCount ? static_cast<int>(a) : -1;
   }
   if (lua_type(L, index) == LUA_TSTRING) {
-    const char* s = lua_tostring(L, index);
-    for (int a = 0; a < kActionCount; ++a)
-      if (std::strcmp(s, kActionNames[a]) == 0) return a;
+    std::size_t len = 0;
+    const char* s = lua_tolstring(L, index, &len);
+    if (const std::optional<Action> a = action_from_name(std::string_view(s, len)))
+      return static_cast<int>(*a);
   }
   return -1;
 }
@@ -329,10 +329,12 @@ void open_fms_library(lua_State* L, Sandbox* box) {
   lua_createtable(L, 0, 16);
   lua_createtable(L, kActionCount, 0);
   for (int a = 0; a < kActionCount; ++a) {
+    const std::string_view name = action_name(static_cast<Action>(a));
+    lua_pushlstring(L, name.data(), name.size());
     lua_pushinteger(L, a);
-    lua_setfield(L, -3, kActionNames[a]);
-    lua_pushstring(L, kActionNames[a]);
-    lua_rawseti(L, -2, a + 1);
+    lua_rawset(L, -4);  // fms[name] = a
+    lua_pushlstring(L, name.data(), name.size());
+    lua_rawseti(L, -2, a + 1);  // fms.ACTIONS[a + 1] = name
   }
   lua_setfield(L, -2, "ACTIONS");
   set_closure(L, box, "vcl", fms_vcl);

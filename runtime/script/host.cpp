@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "peg/game.h"
 #include "script/sandbox.h"
 
 namespace fms::script {
@@ -379,13 +380,6 @@ struct CallScope {
   CallScope& operator=(const CallScope&) = delete;
 };
 
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -483,8 +477,7 @@ const PlannerView& probe_view() {
 }
 
 Uniform01 probe_uniform(std::uint64_t seed) {
-  return
-      [state = seed]() mutable { return static_cast<double>(splitmix64(state) >> 11) * 0x1.0p-53; };
+  return [state = seed]() mutable { return peg::unit_uniform(peg::splitmix64(state)); };
 }
 
 CheckResult check_policy(const Source& source, const Params& overrides, Limits limits,

@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "peg/script_policy.h"
 
@@ -154,6 +155,72 @@ TEST(Game, ScenarioStreamsAreFixedBySeedAndScenario) {
   g.run(stay, a, 5, &t1);
   g.run(south, a, 5, &t2);
   EXPECT_EQ(t1.evader, t2.evader);
+}
+
+// The rules the grid game and the flown game share (rules of docs/peg.md, "The game").
+TEST(Rules, TheMixerIsSplitmix64) {
+  // splitmix64's published sequence from state 0.
+  std::uint64_t state = 0;
+  EXPECT_EQ(splitmix64(state), 0xe220a8397b1dcdafULL);
+  EXPECT_EQ(splitmix64(state), 0x6e789e6aa1b965f4ULL);
+  EXPECT_EQ(splitmix64(state), 0x06c45d188009454fULL);
+  EXPECT_EQ(mix64(0), 0xe220a8397b1dcdafULL);
+  EXPECT_EQ(unit_uniform(~std::uint64_t{0}), 1.0 - 0x1.0p-53);
+  EXPECT_EQ(unit_uniform(0), 0.0);
+  EXPECT_EQ(pick(0.0, 8), 0);
+  EXPECT_EQ(pick(0.999, 8), 7);
+  EXPECT_EQ(pick(1.0, 8), 7);  // never past the last choice
+}
+
+TEST(Rules, TheEvaderStaysOrMovesToAnInGridNeighbour) {
+  GameConfig c;
+  c.grid = 4;
+  c.evader_stay = 0.2;
+  int stayed = 0;
+  for (int t = 1; t <= 400; ++t) {
+    const ScenarioStream s(3, static_cast<std::uint64_t>(t));
+    const Cell from{1, 1};
+    const Cell to = move_evader(c, s, t, from);
+    const bool stays = s.uniform(Draw::kEvader, static_cast<std::uint64_t>(t), 0, 0) < 0.2;
+    EXPECT_EQ(to == from, stays);
+    stayed += stays ? 1 : 0;
+    EXPECT_TRUE(inside(4, 4, to));
+    EXPECT_LE(chebyshev(from, to), 1);
+  }
+  EXPECT_GT(stayed, 40);
+  EXPECT_LT(stayed, 120);
+  c.evader_stay = 1.0;
+  EXPECT_EQ(move_evader(c, ScenarioStream(1, 1), 1, {2, 3}), (Cell{2, 3}));
+}
+
+TEST(Rules, StartsAndReadings) {
+  GameConfig c;
+  c.grid = 5;
+  c.view = 1;
+  c.p_miss = 0.0;
+  c.p_false = 0.0;
+  const ScenarioStream s(9, 0);
+  // All the start map's mass on one cell: the evader starts there, whatever the draw.
+  std::vector<double> start(25, 0.0);
+  start[index_of(5, {4, 2})] = 1.0;
+  EXPECT_EQ(draw_evader_start(s, 5, start), (Cell{4, 2}));
+  EXPECT_THROW(draw_evader_start(s, 5, std::vector<double>(24, 0.04)), std::invalid_argument);
+  EXPECT_TRUE(inside(5, 5, draw_pursuer_start(s, 5, 1)));
+  // A perfect sensor reads exactly the evader's cell, only inside the view region.
+  std::vector<std::uint8_t> z(25, 7);
+  read_sensor(c, s, 1, 0, {2, 2}, {3, 3}, z);
+  for (int i = 0; i < 25; ++i) {
+    const Cell cell = cell_of_index(5, static_cast<std::size_t>(i));
+    const std::uint8_t want = !in_view(c, {2, 2}, cell) ? 7 : cell == Cell{3, 3} ? 1 : 0;
+    EXPECT_EQ(z[static_cast<std::size_t>(i)], want) << cell.x << "," << cell.y;
+  }
+  EXPECT_THROW(policy_move(c, {1, 1}, Action::kN), std::runtime_error);
+  EXPECT_EQ(policy_move(c, {1, 1}, Action::kSE), (Cell{2, 2}));
+  // Capture: in the view region and within the capture distance (squared, metres).
+  c.capture = 1.5;
+  EXPECT_TRUE(captures(c, {2, 2}, {3, 3}, 2.0));
+  EXPECT_FALSE(captures(c, {2, 2}, {3, 3}, 2.26));
+  EXPECT_FALSE(captures(c, {2, 2}, {4, 4}, 0.0));  // outside the view region
 }
 
 TEST(Game, GreedyLuaCapturesAndIsReproducible) {
