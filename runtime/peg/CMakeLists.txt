@@ -1,5 +1,5 @@
-# fms_peg: the pursuit-evasion game of Section 4 (grid, evader map, features, the game itself,
-# PEGASUS search over threads and MPI ranks). fms_peg_script plays it with Lua scripts.
+# fms_peg: the pursuit-evasion game of Section 4 (grid, rules, evader map, features, the game
+# itself, PEGASUS search over threads and MPI ranks). fms_peg_script plays it with Lua scripts.
 find_package(NLopt QUIET CONFIG)
 if(NOT TARGET NLopt::nlopt)
   pkg_check_modules(NLOPT REQUIRED IMPORTED_TARGET nlopt)
@@ -7,9 +7,9 @@ if(NOT TARGET NLopt::nlopt)
 endif()
 find_package(MPI COMPONENTS CXX)
 
-add_library(fms_peg STATIC grid.cpp game.cpp search.cpp)
+add_library(fms_peg STATIC grid.cpp rules.cpp filter.cpp features.cpp game.cpp search.cpp)
 fms_warnings(fms_peg)
-fms_headers(fms_peg PART peg PUBLIC game.h grid.h search.h)
+fms_headers(fms_peg PART peg PUBLIC game.h grid.h rules.h filter.h features.h search.h)
 target_link_libraries(fms_peg PUBLIC Threads::Threads PRIVATE NLopt::nlopt)
 if(MPI_CXX_FOUND)
   target_link_libraries(fms_peg PRIVATE MPI::MPI_CXX)

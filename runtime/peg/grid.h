@@ -10,7 +10,7 @@
 
 namespace fms::peg {
 
-class Forecast;  // game.h: the predicted maps p_e(. , t+1+tau | Z^t)
+class Forecast;  // filter.h: the predicted maps p_e(. , t+1+tau | Z^t)
 
 // A grid cell, 1-based as Lua counts: x is the column (growing east), y the row (growing
 // south; row 1 is the north edge). The belief map is row-major: index (y-1)*width + (x-1).

@@ -9,7 +9,7 @@
 #include <optional>
 #include <string_view>
 
-#include "peg/game.h"
+#include "peg/features.h"
 #include "script/sandbox.h"
 
 namespace fms::script {

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "peg/game.h"
+#include "peg/rules.h"
 #include "script/sandbox.h"
 
 namespace fms::script {
