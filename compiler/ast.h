@@ -81,6 +81,10 @@ struct Statement {
   Expr value;                   // kConst; kRepeat: the count
   Coord coord;                  // kWaypoint
   std::vector<Statement> body;  // kRepeat
+  // kRepeat whose block reached the end of the file without its '}' (reported as a syntax
+  // error): its body is still checked, once, so that the missing brace hides no later error;
+  // its laps are not flown (where the block was meant to end is unknown).
+  bool unclosed = false;
 };
 
 }  // namespace fms::compiler

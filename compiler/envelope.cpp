@@ -205,37 +205,50 @@ Vec3 Envelope::target_of(const Instruction& ins) const {
   return {ins.x, ins.y, ins.z};
 }
 
+bool Envelope::check_airborne(Opcode op, std::vector<std::string>& errors) {
+  if (state_.airborne || op == Opcode::kTakeoffTo) return true;
+  const char* name = bytecode::info(op).name;
+  if (state_.has_landed) {
+    errors.push_back(std::string(name) +
+                     " after Land: the vehicle is on the ground; only TakeoffTo may follow Land" +
+                     note_);
+  } else {
+    errors.push_back(std::string("the first flight command must be TakeoffTo, not ") + name +
+                     " (compile with --airborne for a vehicle already in the air)");
+  }
+  // Carry on as if airborne, from wherever the next abs command puts the vehicle; this
+  // command's own leg would only add a consequential error.
+  state_.airborne = true;
+  state_.uncertain = true;
+  return false;
+}
+
+void Envelope::rejected(Opcode op, std::vector<std::string>& errors) {
+  if (check_airborne(op, errors)) mark_uncertain();
+}
+
 void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
-  const char* name = bytecode::info(ins.op).name;
-  if (state_.uncertain) state_.corner_pending = false;
+  if (!check_airborne(ins.op, errors)) return;
   if (state_.uncertain) {
-    // Only absolute targets can be checked; they make the position known again.
-    if (ins.op == Opcode::kLand || ins.op == Opcode::kBankToTurn || ins.frame == Frame::kRel)
+    // Where the vehicle is is unknown (after a syntax error or a rejected command): only what
+    // does not depend on it is checked, and an absolute target makes it known again.
+    state_.corner_pending = false;
+    state_.velocity = {};
+    if (ins.op == Opcode::kLand) {
+      state_.airborne = false;
+      state_.has_landed = true;
       return;
-    state_.uncertain = false;
+    }
+    state_.airborne = true;
+    if (ins.op == Opcode::kBankToTurn || ins.frame == Frame::kRel) return;
     const Vec3 to{ins.x, ins.y, ins.z};
-    check_altitude(to, errors);
-    if (std::string why = fence_violation(to.x, to.y); !why.empty()) {
-      errors.push_back("the target " + point(to) + " is outside the geofence: " + why);
+    const std::size_t before = errors.size();
+    if (check_altitude(to, errors)) {
+      if (std::string why = fence_violation(to.x, to.y); !why.empty())
+        errors.push_back("the target " + point(to) + " is outside the geofence: " + why + note_);
     }
     state_.pos = to;
-    state_.velocity = {};
-    state_.airborne = true;
-    return;
-  }
-  if (!state_.airborne && ins.op != Opcode::kTakeoffTo) {
-    if (state_.has_landed) {
-      errors.push_back(std::string(name) +
-                       " after Land: the vehicle is on the ground; only TakeoffTo may follow Land" +
-                       note_);
-    } else {
-      errors.push_back(std::string("the first flight command must be TakeoffTo, not ") + name +
-                       " (compile with --airborne for a vehicle already in the air)");
-    }
-    // Carry on as if airborne, from wherever the next abs command puts the vehicle; this
-    // command's own leg would only add a consequential error.
-    state_.airborne = true;
-    state_.uncertain = true;
+    state_.uncertain = errors.size() > before;
     return;
   }
   // The velocity this instruction's leg starts with, after a planned pass-by turn.
@@ -250,10 +263,14 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
         start_checked_ = true;  // below its own target: the target's check says it
       }
       const Vec3 to = target_of(ins);
+      const std::size_t before = errors.size();
       if (check_altitude(to, errors)) check_target(ins, to, errors);
       state_.pos = to;
       state_.velocity = {};
       state_.airborne = true;
+      // A rejected target is no place to go on from: what follows is checked from the next abs
+      // target, not from it (one mistake, one diagnostic).
+      if (errors.size() > before) state_.uncertain = true;
       break;
     }
     case Opcode::kHover:
@@ -263,7 +280,15 @@ void Envelope::fly(const Instruction& ins, std::vector<std::string>& errors) {
       const bool pass_by = ins.op == Opcode::kFlyTo && ins.transit == Transit::kPassby &&
                            (to - state_.pos).norm() > 1e-9;
       // A pass-by's waypoint may lie outside the fence if its turn cuts it: the reference says.
+      const std::size_t before = errors.size();
       if (check_altitude(to, errors) && !pass_by) check_target(ins, to, errors);
+      if (errors.size() > before) {
+        state_.pos = to;
+        state_.velocity = {};
+        state_.corner_pending = false;
+        state_.uncertain = true;  // as after TakeoffTo: a rejected target feeds no later check
+        break;
+      }
       const double dx = to.x - state_.pos.x, dy = to.y - state_.pos.y;
       if (ins.heading_mode == HeadingMode::kFixed) {
         state_.heading = ins.heading;

@@ -81,6 +81,10 @@ class Envelope {
     state_.airborne = true;
     state_.uncertain = true;
   }
+  // A command the compiler rejected for one of its values (not emitted): the rule that needs
+  // no value (TakeoffTo first, only TakeoffTo after Land) is checked, then the vehicle's place
+  // is unknown as after a syntax error, so the rejected value feeds no later check.
+  void rejected(bytecode::Opcode op, std::vector<std::string>& errors);
   // The end of the program (a pass-by left pending runs on through its waypoint: its path is
   // the reference's to check).
   void finish();
@@ -90,6 +94,9 @@ class Envelope {
 
  private:
   bool check_altitude(const Vec3& p, std::vector<std::string>& errors) const;
+  // False (with the error) when the vehicle is on the ground and op is not TakeoffTo; then the
+  // vehicle is taken to be airborne somewhere unknown.
+  bool check_airborne(bytecode::Opcode op, std::vector<std::string>& errors);
   std::string fence_violation(double x, double y) const;
   void check_start(std::vector<std::string>& errors);
   void check_target(const bytecode::Instruction& ins, const Vec3& to,

@@ -353,10 +353,11 @@ class Lowering {
     for (const Statement& inner : s.body) statement(inner, depth + 1);
     if (size_error_ || head >= code.size()) return;  // the mission outgrew the format
     if (code.size() == head + 1) {
-      // Nothing to repeat: drop the Repeat again rather than emit an empty loop.
+      // Nothing to repeat: drop the Repeat again rather than emit an empty loop. A body emptied
+      // by its own errors (a command rejected, a block nested too deep) is no second mistake.
       code.pop_back();
       cols_.pop_back();
-      warning(s.span, "the repeat block has no flight commands");
+      if (errors_ == errors_before_body) warning(s.span, "the repeat block has no flight commands");
       return;
     }
     Instruction next;
@@ -365,7 +366,9 @@ class Lowering {
     next.line = s.span.line;
     push(next, s.span);
     code[head].target = static_cast<std::uint32_t>(code.size());
-    if (!count_ok || errors_ > errors_before_body || envelope_.state().uncertain) return;
+    // An unclosed block's end is unknown, so its laps are not flown: its body was checked once.
+    if (!count_ok || s.unclosed || errors_ > errors_before_body || envelope_.state().uncertain)
+      return;
     // Fly the remaining iterations on paper: a rel-frame pattern may drift out of the fence on
     // a later lap. Identical start states mean identical laps, so stop at a fixed point.
     FlightState lap_start = before;
@@ -512,7 +515,14 @@ class Lowering {
       default:
         break;
     }
-    if (!ok) return;
+    if (!ok) {
+      // Not emitted: where it would have taken the vehicle is unknown, and no later check may
+      // start from a rejected value (one mistake, one diagnostic).
+      envelope_.rejected(c.op, scratch_);
+      for (std::string& m : scratch_) error(at, std::move(m));
+      scratch_.clear();
+      return;
+    }
     if (last_flight_ && Envelope::passby_before_land(*last_flight_, ins))
       warning(last_flight_span_, Envelope::passby_before_land_message());
     push(ins, at);

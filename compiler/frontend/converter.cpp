@@ -87,14 +87,30 @@ class Converter {
         if (type == VclParser::NEWLINE || type == VclParser::SEMI) need_separator = false;
         continue;
       }
-      if (need_separator) {
+      const bool separated = !need_separator;
+      if (!separated) {
         error(span_of(child),
               "expected a newline or ';' before " + token_display(child->getStart()));
       }
       need_separator = true;
-      if (child->exception) {
+      if (separated && child->exception && unclosed_repeat(child)) {
+        // A block that ran to the end of the file without its '}' (already reported): its
+        // statements parsed on their own, so they are checked as written, not hidden.
+        out.emplace_back();
+        Statement& s = out.back();
+        s.span = span_of(child);
+        s.kind = Statement::Kind::kRepeat;
+        s.unclosed = true;
+        ParserRuleContext* alt = rule_at(child, 0);
+        s.value = expr(rule_at(alt, 1));
+        ParseTree* block = alt->children.back();
+        items(block, 1, block->children.size(), s.body);
+        continue;
+      }
+      if (child->exception || !separated) {
         // Already reported; the placeholder tells the checker that the flight state is now
-        // uncertain, so it does not pile consequential errors on the syntax error.
+        // uncertain, so it does not pile consequential errors on the syntax error (a statement
+        // run into the one before it is the syntax error's, and is not checked either).
         Statement invalid;
         invalid.kind = Statement::Kind::kInvalid;
         invalid.span = span_of(child);
@@ -104,6 +120,28 @@ class Converter {
       out.emplace_back();
       if (!statement(child, out.back())) out.pop_back();
     }
+  }
+
+  // statement : repeatBlock, whose only error is its block's missing '}' at the end of the file:
+  // the count parsed, the block opened, and the block (which resynchronises at every statement
+  // inside it) failed on the end of the file.
+  static bool unclosed_repeat(ParserRuleContext* statement) {
+    if (statement->children.size() != 1) return false;
+    auto* alt = dynamic_cast<VclParser::RepeatBlockContext*>(statement->children[0]);
+    if (!alt || alt->children.size() < 3) return false;
+    auto* count = dynamic_cast<ParserRuleContext*>(alt->children[1]);
+    auto* block = dynamic_cast<VclParser::BlockContext*>(alt->children.back());
+    if (!count || count->exception || !block || !block->exception) return false;
+    if (block->children.empty()) return false;
+    auto* open = dynamic_cast<TerminalNode*>(block->children[0]);
+    if (!open || open->getSymbol()->getType() != VclParser::LBRACE) return false;
+    try {
+      std::rethrow_exception(block->exception);
+    } catch (const antlr4::RecognitionException& e) {
+      return e.getOffendingToken() && e.getOffendingToken()->getType() == Token::EOF;
+    } catch (...) {
+    }
+    return false;
   }
 
   // statement : constDecl | waypointDecl | repeatBlock | command ;

@@ -1,7 +1,7 @@
 fms_add_test(compiler_test
   SOURCES cases_test.cpp golden_test.cpp semantics_test.cpp mutation_test.cpp vclc_cli_test.cpp
-          gate_test.cpp
-  LIBS vcl_compiler nlohmann_json::nlohmann_json INTERNALS vcl_compiler)
+          gate_test.cpp cascade_test.cpp
+  LIBS vcl_compiler fms_io nlohmann_json::nlohmann_json INTERNALS vcl_compiler)
 target_compile_definitions(compiler_test PRIVATE VCLC_PATH="$<TARGET_FILE:vclc>")
 add_dependencies(compiler_test vclc)
 

@@ -18,7 +18,7 @@ BankToTurn 90 deg radius -3 m          # error@26: the radius must be positive, 
 BankToTurn 90 deg radius 2 m vel 6 mps # error@26: radius 2 m is tighter than the vehicle can turn at 6 m/s
 repeat 0 { Hover (0, 0, ALT) abs 1 sec }   # error@8: a repeat count must be a positive integer, got 0
 repeat 1.5 { Hover (0, 0, ALT) abs 1 sec } # error@8: a repeat count must be a positive integer, got 1.5
-repeat 2 { const K = 1 }               # error@12: const declarations belong at the top level # warning@1: the repeat block has no flight commands
+repeat 2 { const K = 1 }               # error@12: const declarations belong at the top level
 FlyTo (0, 0, 5) abs                    # error@1: altitude -5 m (z = 5) is below the floor of 2 m; z points down (NED): 5 m above the ground is z = -5
 FlyTo (0, 0, -200) abs                 # error@1: altitude 200 m (z = -200) is above the ceiling of 120 m
 FlyTo (600, 0, ALT) abs                # error@1: the target (600, 0, -10) is outside the geofence: x = 600 m is outside [-500, 500]
