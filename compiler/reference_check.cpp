@@ -89,10 +89,22 @@ std::string reference_cut_short_message() {
 
 namespace {
 
-std::string breach_message(vm::Failsafe kind, const flight::Kinematics& k, Opcode op,
-                           const profile::VehicleProfile& profile, const std::string& detail,
-                           const std::string& lap = {}) {
+std::string breach_message(vm::Failsafe kind, const flight::Kinematics& k,
+                           const bytecode::Instruction& ins, const profile::VehicleProfile& profile,
+                           const std::string& detail, const std::string& lap = {}) {
+  const Opcode op = ins.op;
   const Eigen::Vector3d& p = k.position;
+  // A pass-by's waypoint may lie outside the fence when its turn cuts back inside; when the
+  // turn leaves the fence too, the waypoint outside is the mistake, and is named as the envelope
+  // names a target outside (the same words as a stop-over's), with where the path leaves.
+  if (kind == vm::Failsafe::kGeofence && op == Opcode::kFlyTo &&
+      ins.transit == bytecode::Transit::kPassby && ins.frame == bytecode::Frame::kAbs) {
+    if (std::string why = fence_violation(profile, ins.x, ins.y); !why.empty()) {
+      return "the target " + point({ins.x, ins.y, ins.z}) + " is outside the geofence: " + why +
+             lap + "; its pass-by turn leaves the fence at " + at(p) +
+             " (move the waypoint inward)";
+    }
+  }
   const std::string prefix =
       "flown on the path its flight modes plan (turns, swings and braking included), the "
       "vehicle ";
@@ -154,7 +166,7 @@ ReferenceCheck check_reference(const bytecode::Program& program,
     if (!open->consequence && !reported[open->pc] && out.errors.size() < kMaxFindings) {
       reported[open->pc] = true;
       out.errors.push_back(
-          {open->pc, breach_message(open->kind, open->worst, program.code[open->pc].op, profile, {},
+          {open->pc, breach_message(open->kind, open->worst, program.code[open->pc], profile, {},
                                     open->lap)});
     }
     open.reset();
@@ -196,7 +208,7 @@ ReferenceCheck check_reference(const bytecode::Program& program,
   out.flight_s = r.duration_s;
   out.cut_short = r.cut_short;
   if (r.failsafe != vm::Failsafe::kNone) {
-    out.errors.push_back({in_charge, breach_message(r.failsafe, last, program.code[in_charge].op,
+    out.errors.push_back({in_charge, breach_message(r.failsafe, last, program.code[in_charge],
                                                     profile, r.failsafe_message)});
   }
   return out;

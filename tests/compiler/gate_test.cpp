@@ -140,7 +140,8 @@ TEST(Gate, RefusesAPassByTurnOutOfTheGeofence) {
       .fly_to(499, 300, -10, 10, 3)
       .land(4);
   expect_refused(gate(w), "crafted.vclb: instruction 1 (line 2, FlyTo): ",
-                 "leaves the geofence at (500.958, 5.79465, -10) during this FlyTo: x = 500.958 m");
+                 "the target (501, 0, -10) is outside the geofence: x = 501 m is outside [-500, "
+                 "500]; its pass-by turn leaves the fence at (500.958, 5.79465, -10)");
   Writer u;  // a U-turn there reverses 2.5 m short of the waypoint, inside the fence
   u.takeoff_to(0, 0, -10, 1)
       .fly_to(501, 0, -10, 10, 2, vclb_writer::kHeadingAuto | vclb_writer::kPassby)

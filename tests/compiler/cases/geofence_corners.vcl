@@ -9,7 +9,7 @@ FlyTo (400, 100, -10) abs vel 5 mps passby
 FlyTo (501, 100, -10) abs vel 5 mps passby   # a U-turn reverses 2.5 m short of x = 501
 FlyTo (400, 100, -10) abs vel 5 mps stopover
 FlyTo (400, 150, -10) abs vel 5 mps passby
-FlyTo (501, 150, -10) abs vel 5 mps passby   # error@1: the vehicle leaves the geofence at (500.909, 154.296, -10) during this FlyTo: x = 500.909 m is outside [-500, 500]
+FlyTo (501, 150, -10) abs vel 5 mps passby   # error@1: the target (501, 150, -10) is outside the geofence: x = 501 m is outside [-500, 500]; its pass-by turn leaves the fence at (500.909, 154.296, -10)
 FlyTo (499, 250, -10) abs
 FlyTo (400, 100, -10) abs vel 5 mps stopover
 FlyTo (488, 100, -10) abs vel 5 mps stopover
