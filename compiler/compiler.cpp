@@ -3,6 +3,9 @@
 #include "compiler/compiler.h"
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <sstream>
 
 #include "compiler/lower.h"
 
@@ -18,6 +21,42 @@ const char* severity_name(Severity s) {
       return "note";
   }
   return "error";
+}
+
+std::string where(const Diagnostic& d) {
+  const std::string line = d.line > 0 ? "line " + std::to_string(d.line) : "";
+  std::string item;
+  if (d.item >= 0) {
+    item = "item " + std::to_string(d.item);
+    if (d.command >= 0) item += " (command " + std::to_string(d.command) + ")";
+  }
+  if (d.instruction >= 0) {
+    std::string s = "instruction " + std::to_string(d.instruction);
+    if (!item.empty()) return s + " (" + item + ")";
+    return line.empty() ? s : s + " (" + line + ")";
+  }
+  if (!item.empty()) return line.empty() ? item : line + ", " + item;
+  if (d.fragment) return line.empty() ? d.file : d.file + ", " + line;
+  return line;
+}
+
+bool numbers_items(std::string_view source_name) {
+  std::string lower(source_name);
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return lower.ends_with(".plan") || lower.ends_with(".waypoints") || lower.ends_with(".wpl");
+}
+
+std::string fragment_name(std::size_t number, double t_s) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "fragment " << number << " at t=" << (std::fabs(t_s) < 5e-7 ? 0.0 : t_s) << " s";
+  return os.str();
+}
+
+std::string line_label(std::string_view source, std::uint32_t line, std::string_view mission) {
+  const std::string own = (numbers_items(source) ? "item " : "line ") + std::to_string(line);
+  if (source.empty() || mission.empty() || source == mission) return own;
+  return std::string(source) + ", " + own;
 }
 
 std::size_t CompileResult::error_count() const {
@@ -65,6 +104,8 @@ CompileResult compile(std::string_view source, const CompileOptions& options) {
     }
   }
   if (!result.ok) result.program.code.clear();
+  if (options.fragment)
+    for (Diagnostic& d : result.diagnostics) d.fragment = true;
   return result;
 }
 

@@ -14,13 +14,47 @@ namespace fms::compiler {
 
 enum class Severity { kError, kWarning, kNote };
 
+// One finding, from any door: VCL source, an imported .plan / .waypoints file, the gate on
+// bytecode, a dynamic-mode fragment. `where()` names its place as a person reads it, and
+// diagnostics_json (compiler/diagnostics_json.h) writes it in the one schema of docs/vcl.md.
 struct Diagnostic {
-  std::string file;
-  std::uint32_t line = 0;  // 1-based
-  std::uint32_t col = 0;   // 1-based, in characters
+  std::string file;  // the file, or the fragment's name (fragment_name)
+  std::uint32_t line =
+      0;  // 1-based line of the file's text (or the instruction's, for the gate); 0: none
+  std::uint32_t col =
+      0;  // 1-based, in characters; 0: none (the gate, an import, the file as a whole)
   Severity severity = Severity::kError;
   std::string message;
+  // Where a line number alone would mislead:
+  int item = -1;          // a mission item of an imported file (QGroundControl's numbering, home 0)
+  int command = -1;       // that item's MAV_CMD, -1 when unknown
+  int instruction = -1;   // the gate's: the instruction's index, as the disassembly numbers it
+  bool fragment = false;  // `file` names a dynamic-mode fragment, not a file
 };
+
+// The place of a diagnostic as a person reads it: "line 7", "item 2 (command 16)" (a .plan
+// item), "line 12, item 2 (command 16)" (a .waypoints item), "instruction 3 (line 7)" (the
+// gate; "(item 2)" for a program imported from a .plan), "fragment 1 at t=30 s, line 1", or ""
+// for the file as a whole.
+std::string where(const Diagnostic& d);
+
+// ---- what a program's line table counts ---------------------------------------------------
+//
+// A program's source name (bytecode::Program::source_name, and so vm::Event::source) says what
+// the numbers in its line table are: the lines of a VCL file or fragment, or, for a program
+// imported from a QGroundControl .plan or QGC WPL file (named so: .plan, .waypoints, .wpl), the
+// mission item each instruction came from (the importer writes item numbers, not the lines of
+// the VCL it generated). A fragment is named where it came from, "fragment 1 at t=30 s".
+
+// True when `source_name` names an imported mission, whose line table holds mission items.
+bool numbers_items(std::string_view source_name);
+// The name a door gives the n-th dynamic-mode fragment (1-based) submitted at t_s seconds:
+// "fragment 1 at t=30 s".
+std::string fragment_name(std::size_t number, double t_s);
+// How to name line `line` of program `source` for a person: "line 7", "item 2"; when `source`
+// is not `mission` (the vehicle's mission: a fragment, a failsafe's Land) the source is named
+// too: "fragment 1 at t=30 s, line 1". An empty mission means: source is the mission.
+std::string line_label(std::string_view source, std::uint32_t line, std::string_view mission = {});
 
 // Where the mission starts; dynamic mode compiles against the vehicle's current state.
 struct StartState {
@@ -84,6 +118,10 @@ std::vector<Diagnostic> check_program(const fms::bytecode::Program& program,
                                       const StartState& start, const std::string& file_name,
                                       bool fragment = false);
 std::size_t error_count(const std::vector<Diagnostic>& diagnostics);
+
+// The VCL keywords as a mission writes them ("TakeoffTo", "abs", "heading", "knots", ...), in the
+// order of the compiler's one keyword table (frontend/keywords.cpp); the console completes them.
+std::vector<std::string> keywords();
 
 // Empty if the ANTLR runtime loaded at run time is the version the front end was written
 // against (checked once, at the first call); else why compile() refuses every source.

@@ -16,9 +16,10 @@ using bytecode::Opcode;
 
 constexpr std::uint64_t kFlightBudget = 20'000'000;  // instructions flown on paper, as lower.cpp
 
-std::string where(const Instruction& ins, std::size_t index) {
+// "instruction 3 (line 7, FlyTo): ", "instruction 3 (item 2, FlyTo): " for an imported program.
+std::string instruction_at(const Instruction& ins, std::size_t index, bool items) {
   std::string s = "instruction " + std::to_string(index) + " (";
-  if (ins.line != 0) s += "line " + std::to_string(ins.line) + ", ";
+  if (ins.line != 0) s += (items ? "item " : "line ") + std::to_string(ins.line) + ", ";
   return s + bytecode::info(ins.op).name + "): ";
 }
 
@@ -41,9 +42,19 @@ std::vector<Diagnostic> check_program(const bytecode::Program& program,
   }
   const std::vector<Instruction>& code = program.code;
   std::size_t errors = 0;
+  // A program imported from a .plan or .waypoints file numbers its instructions by item.
+  const bool items = numbers_items(program.source_name);
   auto report = [&](std::size_t pc, Severity severity, std::string message) {
     if (severity == Severity::kError) ++errors;
-    out.push_back({file_name, code[pc].line, 0, severity, where(code[pc], pc) + message});
+    Diagnostic d{file_name, code[pc].line, 0, severity,
+                 instruction_at(code[pc], pc, items) + message};
+    d.instruction = static_cast<int>(pc);
+    if (items) {
+      d.item = static_cast<int>(code[pc].line);
+      d.line = 0;
+    }
+    d.fragment = fragment;
+    out.push_back(std::move(d));
   };
 
   // Operands, once per instruction: they are the same on every lap.

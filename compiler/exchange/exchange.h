@@ -4,7 +4,8 @@
 //   export: verified bytecode -> MAVLink mission items (flown on paper, rel resolved, arcs
 //           sampled) -> .plan / .waypoints text
 //   import: .plan / .waypoints text -> mission items -> VCL text -> the VCL compiler (the same
-//           checks, the same bytecode as a .vcl mission); diagnostics name the file and item.
+//           checks, the same bytecode as a .vcl mission); diagnostics name the file and item,
+//           and the program's line table holds the item of each instruction.
 #pragma once
 
 #include <cstdint>
@@ -40,6 +41,9 @@ struct Diagnostic {
 // "FILE: item 7 (command 16): error: message", "FILE:12: item 7 (command 16): ..." for WPL,
 // "FILE: error: message" for the file as a whole.
 std::string format_diagnostic(const Diagnostic& d);
+// The same finding as the compiler's diagnostic (item and command kept, col 0), for the one
+// diagnostics schema (compiler/diagnostics_json.h).
+compiler::Diagnostic to_compiler(const Diagnostic& d);
 
 struct ImportOptions {
   // The profile, start state and file name the generated VCL is compiled with. file_name is the

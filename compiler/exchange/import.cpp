@@ -442,6 +442,13 @@ std::size_t ImportResult::warning_count() const {
                     [](const Diagnostic& d) { return d.severity == Severity::kWarning; }));
 }
 
+compiler::Diagnostic to_compiler(const Diagnostic& d) {
+  compiler::Diagnostic out{d.file, d.line, 0, d.severity, d.message};
+  out.item = d.item;
+  out.command = d.command;
+  return out;
+}
+
 std::string format_diagnostic(const Diagnostic& d) {
   std::string out = d.file;
   if (d.line > 0) out += ":" + std::to_string(d.line);
@@ -529,12 +536,31 @@ ImportResult import_mission(std::string_view text, const ImportOptions& options)
       out.item = it.number;
       out.command = it.command;
     }
+    // One item may become several commands (a waypoint and its hold): the same finding on each
+    // is one mistake, said once.
+    const bool again = !result.diagnostics.empty() && out.item >= 0 &&
+                       result.diagnostics.back().item == out.item &&
+                       result.diagnostics.back().message == out.message;
+    if (again) continue;
     result.diagnostics.push_back(std::move(out));
   }
   std::stable_sort(result.diagnostics.begin(), result.diagnostics.end(),
                    [](const Diagnostic& a, const Diagnostic& b) { return a.item < b.item; });
   result.ok = compiled.ok && result.error_count() == 0;
-  if (result.ok) result.program = std::move(compiled.program);
+  if (result.ok) {
+    result.program = std::move(compiled.program);
+    // The line table names the mission item each instruction came from, not the generated
+    // VCL's line (compiler::numbers_items: the program's source name is the imported file's).
+    // A line of no item of its own (none is expected) keeps the item before it: the line table
+    // holds no 0.
+    std::uint32_t item = 1;
+    for (bytecode::Instruction& ins : result.program.code) {
+      const int index = ins.line >= 1 && ins.line <= lines.size() ? lines[ins.line - 1].item : -1;
+      const int number = index >= 0 ? read.items[static_cast<std::size_t>(index)].number : -1;
+      if (number >= 1) item = static_cast<std::uint32_t>(number);
+      ins.line = item;
+    }
+  }
   return result;
 }
 

@@ -36,6 +36,12 @@ Kind detect_kind(std::string_view name, std::string_view contents) {
   return Kind::kVcl;
 }
 
+std::vector<compiler::Diagnostic> LoadedMission::all_diagnostics() const {
+  std::vector<compiler::Diagnostic> out = diagnostics;
+  for (const exchange::Diagnostic& d : import_diagnostics) out.push_back(exchange::to_compiler(d));
+  return out;
+}
+
 std::size_t LoadedMission::error_count() const {
   std::size_t n = compiler::error_count(diagnostics) + (error.empty() ? 0 : 1);
   for (const exchange::Diagnostic& d : import_diagnostics)

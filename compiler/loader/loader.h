@@ -63,6 +63,9 @@ struct LoadedMission {
   profile::Home origin;  // an import's local origin
   std::string error;     // a one-line reason when !ok, besides any diagnostics
 
+  // Every diagnostic as the compiler's, in order: the compiler's or the gate's, then an
+  // import's (with its item): what compiler::diagnostics_json writes in the one schema.
+  std::vector<compiler::Diagnostic> all_diagnostics() const;
   std::size_t error_count() const;  // error diagnostics, plus one for `error`
   std::size_t warning_count() const;
   // Everything to tell the operator, errors and warnings in order, one entry each: a compiler

@@ -56,10 +56,8 @@ std::vector<GeoFeature> geo_features(const FlightRecorder& recorder, const nlohm
                                      const std::string& src) {
       p["line"] = line;
       if (!src.empty() && src != source.file) p["source"] = src;  // a fragment, the failsafe
-      if (source.imported && (src.empty() || src == source.file)) {
-        if (const auto it = source.item_of_line.find(line); it != source.item_of_line.end())
-          p["item"] = it->second;
-      }
+      // An imported mission's line table holds its items.
+      if (source.imported && (src.empty() || src == source.file)) p["item"] = line;
     };
     if (!v.track.empty()) {
       // At most kGeoTrackHz points a second, and always the last one.

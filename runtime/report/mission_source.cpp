@@ -1,10 +1,8 @@
 // Where each mission came from, for the pictures and the exports: an imported .plan or
 // .waypoints file is translated again, exactly as the host's loader does, to learn its origin
-// and which generated VCL line is which of the file's mission items.
-#include <cstdlib>
+// (its program's line table holds the file's mission items).
 #include <fstream>
 #include <iterator>
-#include <sstream>
 
 #include "compiler/exchange/exchange.h"
 #include "report/report.h"
@@ -25,10 +23,8 @@ std::string MissionSource::line_label(std::uint32_t line, const std::string& sou
     if (source == "<failsafe>") return "failsafe";
     return source + " L" + std::to_string(line);
   }
-  if (imported) {
-    if (const auto it = item_of_line.find(line); it != item_of_line.end())
-      return "item " + std::to_string(it->second);
-  }
+  // An imported mission's line table holds its items (compiler::numbers_items).
+  if (imported) return "item " + std::to_string(line);
   return "L" + std::to_string(line);
 }
 
@@ -48,17 +44,6 @@ MissionSource describe_mission(const std::string& path, const profile::VehiclePr
   const exchange::ImportResult r = exchange::import_mission(text, options);
   m.imported = true;
   m.origin = r.origin;
-  // The importer ends each item's line with "  # item N: NAME (command)".
-  std::istringstream lines(r.vcl);
-  std::string line;
-  for (std::uint32_t number = 1; std::getline(lines, line); ++number) {
-    const std::size_t at = line.find("# item ");
-    if (at == std::string::npos) continue;
-    const char* digits = line.c_str() + at + 7;
-    char* end = nullptr;
-    const long item = std::strtol(digits, &end, 10);
-    if (end != digits && item >= 0) m.item_of_line[number] = static_cast<int>(item);
-  }
   return m;
 }
 

@@ -3,6 +3,8 @@
 
 #include "report/report.h"
 
+#include "compiler/compiler.h"
+
 namespace fms::report {
 
 namespace {
@@ -155,6 +157,16 @@ void FlightRecorder::after_tick(const host::VehicleHost& host) {
   }
 }
 
+namespace {
+
+// "line 7", "item 2" (an imported mission's line table holds its items), "fragment 1 at t=30 s,
+// line 1" (another program than the vehicle's mission): compiler::line_label.
+std::string label(const host::VehicleHost& host, std::size_t vehicle, const vm::Event& e) {
+  return compiler::line_label(e.source, e.line, host.name(vehicle));
+}
+
+}  // namespace
+
 void EventPrinter::on_event(const host::VehicleHost& host, std::size_t vehicle,
                             const vm::Event& e) {
   using vm::EventKind;
@@ -164,8 +176,8 @@ void EventPrinter::on_event(const host::VehicleHost& host, std::size_t vehicle,
     case EventKind::kModeStarted:
       mode_start_[vehicle] = e.t;
       if (modes_) {
-        std::fprintf(out_, "%s%7.2f s  line %-3u %-10s started\n", who.c_str(), e.t, e.line,
-                     e.command.c_str());
+        std::fprintf(out_, "%s%7.2f s  %-8s %-10s started\n", who.c_str(), e.t,
+                     label(host, vehicle, e).c_str(), e.command.c_str());
       }
       break;
     case EventKind::kModeFinished:
@@ -173,15 +185,15 @@ void EventPrinter::on_event(const host::VehicleHost& host, std::size_t vehicle,
     case EventKind::kModeTimedOut:
     case EventKind::kModePreempted:
       if (modes_) {
-        std::fprintf(out_, "%s%7.2f s  line %-3u %-10s %-8s after %.2f s, max error %.2f m\n",
-                     who.c_str(), e.t, e.line, e.command.c_str(), vm::to_string(e.kind),
-                     e.t - mode_start_[vehicle], e.max_err_m);
+        std::fprintf(out_, "%s%7.2f s  %-8s %-10s %-8s after %.2f s, max error %.2f m\n",
+                     who.c_str(), e.t, label(host, vehicle, e).c_str(), e.command.c_str(),
+                     vm::to_string(e.kind), e.t - mode_start_[vehicle], e.max_err_m);
       }
       break;
     case EventKind::kFailsafe:
       if (failsafes_) {
-        std::fprintf(err_, "%s%s: line %u: failsafe: %s\n", who.c_str(), host.name(vehicle).c_str(),
-                     e.line, e.message.c_str());
+        std::fprintf(err_, "%s%s: %s: failsafe: %s\n", who.c_str(), host.name(vehicle).c_str(),
+                     label(host, vehicle, e).c_str(), e.message.c_str());
       }
       break;
     case EventKind::kPaused:

@@ -211,16 +211,14 @@ struct MissionSource {
   std::string file;       // the mission file as flown (the program's source name)
   bool imported = false;  // a QGroundControl .plan or QGC WPL file, translated into VCL
   profile::Home origin;   // where the mission's local frame lies on the Earth
-  // Imports: the generated VCL's line -> the file's mission item (QGroundControl's numbering,
-  // home 0), from the "# item N" comment the importer writes on each item's line.
-  std::map<std::uint32_t, int> item_of_line;
-  // How a picture names a mode's line: "item N" for a line of an imported mission, else
+  // How a picture names a mode's line: "item N" for an imported mission (whose line table holds
+  // the file's mission items, QGroundControl's numbering), else
   // "L<line>"; a mode from another program than the file (`source` not empty and not the file)
   // is named by it, "--at 30 L1", or "failsafe" for the host's failsafe landing.
   std::string line_label(std::uint32_t line, const std::string& source = {}) const;
 };
-// Reads the file again: a .plan or .waypoints file is imported as `fms fly` loads it (the
-// origin and the item of each generated line); anything else is the profile's home, no items.
+// Reads the file again: a .plan or .waypoints file is imported as `fms fly` loads it (its
+// origin); anything else is the profile's home.
 MissionSource describe_mission(const std::string& path, const profile::VehicleProfile& profile);
 
 // What the pictures and exports know besides the recorder: the profile (geofence, floor and

@@ -466,14 +466,12 @@ TEST(MissionSource, AnImportedPlanKnowsItsItemsAndItsOwnHome) {
   EXPECT_TRUE(m.imported);
   EXPECT_EQ(m.origin.lat_deg, 52.0);
   EXPECT_EQ(m.origin.lon_deg, 4.37);
-  // The importer writes two comment lines, then one line per item.
-  const std::map<std::uint32_t, int> expected = {{3, 1}, {4, 2}, {5, 3}, {6, 4}};
-  EXPECT_EQ(m.item_of_line, expected);
-  EXPECT_EQ(m.line_label(4), "item 2");
-  EXPECT_EQ(m.line_label(4, plan), "item 2");
+  // The imported program's line table holds the items (the generated VCL's line 4 is item 2).
+  EXPECT_EQ(m.line_label(2), "item 2");
+  EXPECT_EQ(m.line_label(2, plan), "item 2");
   EXPECT_EQ(m.line_label(4, "--at 12"), "--at 12 L4");  // a dynamic fragment's line is its own
   EXPECT_EQ(m.line_label(1, "<failsafe>"), "failsafe");
-  EXPECT_EQ(m.line_label(9), "L9");
+  EXPECT_EQ(m.line_label(9), "item 9");
 
   const std::string vcl = ::testing::TempDir() + "plain.vcl";
   std::ofstream(vcl) << "TakeoffTo (0, 0, -5) abs\nLand\n";
@@ -481,7 +479,6 @@ TEST(MissionSource, AnImportedPlanKnowsItsItemsAndItsOwnHome) {
   p.home = {10.0, 20.0, 30.0};
   const MissionSource plain = describe_mission(vcl, p);
   EXPECT_FALSE(plain.imported);
-  EXPECT_TRUE(plain.item_of_line.empty());
   EXPECT_EQ(plain.origin.lat_deg, 10.0);
   EXPECT_EQ(plain.line_label(1), "L1");
 }
@@ -491,8 +488,10 @@ TEST(FlightSvg, AnImportedMissionsWaypointsAreLabelledWithTheirItems) {
   Flight f;
   f.add(plan, {0, 0, -10});
   for (int k = 0; k <= 400; ++k) f.tick(0, 0.1 * k, {std::min(20.0, 0.5 * 0.1 * k), 0, -10}, 0);
-  f.mode(0, 3, "TakeoffTo", 0, 1, {0, 0, -10}, vm::EventKind::kModeFinished, plan);
-  f.mode(0, 4, "FlyTo", 1, 40, {20.028, 0, -10}, vm::EventKind::kModeFinished, plan);
+  // As flown: the imported program's line table holds the items (1, 2), not the generated VCL's
+  // lines (3, 4).
+  f.mode(0, 1, "TakeoffTo", 0, 1, {0, 0, -10}, vm::EventKind::kModeFinished, plan);
+  f.mode(0, 2, "FlyTo", 1, 40, {20.028, 0, -10}, vm::EventKind::kModeFinished, plan);
   f.summary = {{"completed", true}, {"flight_time_s", 40.0}};
   f.run.finished = {true};
   const FlightContext context = flight_context({plan}, profile::VehicleProfile{});
@@ -510,7 +509,7 @@ TEST(FlightSvg, AnImportedMissionsWaypointsAreLabelledWithTheirItems) {
   EXPECT_NEAR(first[1].get<double>(), 52.0, 1e-6);
   const nlohmann::json& wp = j["features"][2];
   EXPECT_EQ(wp["properties"]["item"], 2);
-  EXPECT_EQ(wp["properties"]["line"], 4);
+  EXPECT_EQ(wp["properties"]["line"], 2);
   // Item 2 of the plan at 52.00018 N, 4.37 E, 10 m up.
   EXPECT_NEAR(wp["geometry"]["coordinates"][1].get<double>(), 52.00018, 1e-6);
   EXPECT_NEAR(wp["geometry"]["coordinates"][0].get<double>(), 4.37, 1e-6);
