@@ -11,8 +11,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
   fms_add_test(console_verdict_test SOURCES verdict_test.cpp LIBS fms_console)
   # peg start's files: read by the console, sent as contents; a server path is refused unopened.
   fms_add_test(console_files_test SOURCES peg_files_test.cpp LIBS fms_console fms_peg_script)
-  # docs/link.md's requests and replies, sent to a real server and compared; the operator
-  # guide's sample sessions, run again through the console (FMS_UPDATE_DOCS=1 rewrites them).
-  fms_add_test(console_doc_test SOURCES link_doc_test.cpp guide_samples_test.cpp
-               LIBS fms_console fms_link)
+  # docs/link.md's requests and replies, sent to a real server and compared (the docs' shell
+  # examples, the operator guide's console sessions among them, run in tests/docs/).
+  fms_add_test(console_doc_test SOURCES link_doc_test.cpp LIBS fms_console fms_link)
 endif()
