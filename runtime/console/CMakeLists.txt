@@ -2,9 +2,9 @@
 # where the vehicle host exists, HostService: the command set executed on the host, which
 # `fms repl` runs in-process and `fms serve` puts behind the link.
 pkg_check_modules(READLINE REQUIRED IMPORTED_TARGET readline)
-add_library(fms_console STATIC console.cpp options.cpp repl.cpp remote.cpp)
+add_library(fms_console STATIC commands.cpp console.cpp options.cpp repl.cpp remote.cpp)
 fms_warnings(fms_console)
-fms_headers(fms_console PART console PUBLIC console.h failsafes.h service.h)
+fms_headers(fms_console PART console PUBLIC commands.h console.h failsafes.h service.h)
 target_link_libraries(fms_console PUBLIC fms_link nlohmann_json::nlohmann_json Threads::Threads
                                   PRIVATE PkgConfig::READLINE)
 if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "console/commands.h"
+
 namespace fms::console {
 
 // What executes the console's requests (docs/link.md lists them).
@@ -70,21 +72,6 @@ bool parse_link_option(const std::vector<std::string>& args, std::size_t& i, uns
 // Connects to `fms serve` at the host and port of `args` with the key in its key file (as the
 // link checks it). Throws std::runtime_error saying why it could not.
 std::unique_ptr<Backend> connect(const LinkArgs& args, bool command);
-// How long a console over the link waits for the reply to request `op`, in wall seconds: a wait
-// (`wait`, `peg wait`) lasts as long as the mission or game it waits for, and the server bounds
-// it in the host's time; any other request is answered at once or fails after 60 s.
-double reply_timeout_s(const std::string& op);
-
-struct CommandInfo {
-  const char* name;
-  const char* usage;
-  const char* help;
-};
-// Every console command, in the order `help` lists them.
-const std::vector<CommandInfo>& command_table();
-// The VCL words completed after vcl/insert/replace.
-const std::vector<std::string>& vcl_keywords();
-
 struct ConsoleOptions {
   bool json = false;         // one JSON object per result
   bool keep_going = false;   // a script runs on after a failed command
@@ -126,8 +113,8 @@ class Console {
   bool run_watch(double seconds, bool interactive);
   void print(const nlohmann::json& reply);
   void on_telemetry(const nlohmann::json& j);
-  nlohmann::json local(const std::string& command, const std::vector<std::string>& words,
-                       const std::string& rest);
+  // A command the console answers itself (commands.h: door kConsole), its arguments checked.
+  nlohmann::json local(Command command, const std::vector<std::string>& words);
 
   Backend& backend_;
   ConsoleOptions opt_;

@@ -112,10 +112,6 @@ class RemoteBackend : public Backend {
 
 }  // namespace
 
-double reply_timeout_s(const std::string& op) {
-  return op == "wait" || op == "peg_wait" ? 24 * 3600.0 : 60.0;
-}
-
 std::unique_ptr<Backend> connect(const LinkArgs& args, bool command) {
   if (args.host.empty() || !args.port) throw std::runtime_error("no server given (HOST:PORT)");
   link::ClientOptions o;

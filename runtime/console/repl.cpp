@@ -36,38 +36,13 @@ char* next_candidate(const char* text, int state) {
   return nullptr;
 }
 
-char** complete(const char* text, int start, int /*end*/) {
-  const std::string before(rl_line_buffer, static_cast<std::size_t>(start));
-  const auto first = before.find_first_not_of(' ');
-  rl_attempted_completion_over = 1;  // no file names unless chosen below
-  g_candidates.clear();
-  if (first == std::string::npos) {
-    for (const CommandInfo& c : command_table()) g_candidates.emplace_back(c.name);
-    return rl_completion_matches(text, next_candidate);
-  }
-  const std::string command = before.substr(first, before.find(' ', first) - first);
-  if (command == "vcl" || command == "insert" || command == "replace") {
-    g_candidates = vcl_keywords();
-    return rl_completion_matches(text, next_candidate);
-  }
-  if (command == "help") {
-    for (const CommandInfo& c : command_table()) g_candidates.emplace_back(c.name);
-    return rl_completion_matches(text, next_candidate);
-  }
-  if (command == "policy" && before.find_first_not_of(' ', first + 6) == std::string::npos) {
-    g_candidates = {"load", "swap", "rollback", "show"};
-    return rl_completion_matches(text, next_candidate);
-  }
-  if (command == "wait") {
-    g_candidates = {"done"};
-    return rl_completion_matches(text, next_candidate);
-  }
-  if (command == "load" || command == "policy" || command == "reward" || command == "prior" ||
-      command == "log") {
-    rl_attempted_completion_over = 0;
-    return rl_completion_matches(text, rl_filename_completion_function);
-  }
-  return nullptr;
+// What the word completes to comes from the command table (console::complete).
+char** complete_line(const char* text, int start, int /*end*/) {
+  const Completion c = complete(std::string_view(rl_line_buffer, static_cast<std::size_t>(start)));
+  rl_attempted_completion_over = c.files ? 0 : 1;  // no file names unless the table says so
+  if (c.files) return rl_completion_matches(text, rl_filename_completion_function);
+  g_candidates = c.words;
+  return g_candidates.empty() ? nullptr : rl_completion_matches(text, next_candidate);
 }
 
 // The line readline's callback handed over, once it has (g_line_end: Ctrl-D on an empty line).
@@ -153,7 +128,7 @@ int Console::run_interactive() {
   }
   InterruptGuard guard;
   rl_readline_name = "fms";
-  rl_attempted_completion_function = complete;
+  rl_attempted_completion_function = complete_line;
   rl_catch_signals = 0;  // SIGINT is the console's (InterruptGuard), not readline's
   using_history();
   if (!opt_.history_file.empty()) read_history(opt_.history_file.c_str());

@@ -470,16 +470,17 @@ json HostService::verdict_json(std::size_t i, const vm::Status& s) const {
 }
 
 const std::vector<std::string>& HostService::ops() {
-  static const std::vector<std::string> kOps = {
-      "vehicles", "spawn", "status",    "home",       "rtl",      "load",    "run",  "pause",
-      "resume",   "abort", "land",      "vcl",        "insert",   "replace", "wait", "policy",
-      "reward",   "prior", "peg_start", "peg_status", "peg_wait", "peg_stop"};
+  static const std::vector<std::string> kOps = [] {
+    std::vector<std::string> ops;
+    for (const RequestInfo& r : request_table())
+      if (info(r.command).door == Door::kService) ops.emplace_back(r.op);
+    return ops;
+  }();
   return kOps;
 }
 
 bool HostService::needs_authority(const std::string& op) const {
-  return !(op == "vehicles" || op == "status" || op == "wait" || op == "home" ||
-           op == "peg_status" || op == "peg_wait");
+  return console::needs_authority(op);
 }
 
 json HostService::snapshot() {
@@ -664,332 +665,416 @@ json HostService::call(const json& request) {
   return reply.get();
 }
 
+// --- the requests: one handler each (console/commands.h) ----------------------------------------
+
+struct HostService::Call {
+  const json& request;
+  link::Respond& respond;
+  std::size_t i = 0;  // the vehicle, for a request that targets one
+  std::string name;   // its name
+};
+
 // Returns the reply, or null when `respond` was handed on to answer later.
 json HostService::dispatch(const json& request, link::Respond& respond) {
   const std::string op = request.value("op", std::string());
-  // An op answered below is listed in ops() (and documented in docs/link.md).
-  if (std::find(ops().begin(), ops().end(), op) == ops().end())
-    return fail("unknown command '" + op + "'");
-  if (op == "vehicles") {
-    json list = json::array();
-    std::string text;
-    for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
-      const vm::Status s = host_.status(i);
-      list.push_back(
-          {{"name", host_.name(i)}, {"state", vm::to_string(s.state)}, {"mode", s.mode}});
-      text += (text.empty() ? "" : "; ") + host_.name(i) + " " + vm::to_string(s.state) +
-              (*s.mode ? " " + std::string(s.mode) : "");
-    }
-    return {{"ok", true}, {"vehicles", list}, {"text", text.empty() ? "no vehicles" : text}};
+  // An op answered here is in the command table (and documented in docs/link.md).
+  const RequestInfo* r = find_request(op);
+  if (!r) return fail("unknown command '" + op + "'");
+  Call call{request, respond, 0, {}};
+  if (r->target == Target::kVehicle) {
+    std::string error;
+    call.i = vehicle_index(request, error);
+    if (!error.empty()) return fail(error);
+    call.name = host_.name(call.i);
   }
-  if (op == "spawn") {
-    const std::string name = request.value("name", std::string());
-    static const std::regex kName("[A-Za-z][A-Za-z0-9_-]{0,31}");
-    if (!std::regex_match(name, kName))
-      return fail("spawn: '" + name +
-                  "' is not a vehicle name (a letter, then letters, digits, _ or -; at most 32)");
-    if (host_.find(name)) return fail("spawn: there is a vehicle '" + name + "' already");
-    host::VehicleSpec spec;
-    spec.name = name;
-    const json at = request.value("at", json::array({0.0, 0.0}));
-    if (!at.is_array() || at.size() != 2 || !at[0].is_number() || !at[1].is_number())
-      return fail("spawn: 'at' must be [north, east]");
-    spec.start = {at[0].get<double>(), at[1].get<double>()};
-    const std::string where = number(spec.start.x()) + "," + number(spec.start.y());
-    // On the ground inside the fence, and clear of every other vehicle.
-    const profile::Geofence& fence = spec.profile.geofence;
-    if (!spec.start.allFinite() || spec.start.x() < fence.x_min_m ||
-        spec.start.x() > fence.x_max_m || spec.start.y() < fence.y_min_m ||
-        spec.start.y() > fence.y_max_m)
-      return fail("spawn: " + where + " is outside the geofence (north " + number(fence.x_min_m) +
-                  " to " + number(fence.x_max_m) + " m, east " + number(fence.y_min_m) + " to " +
-                  number(fence.y_max_m) + " m)");
-    for (std::size_t j = 0; j < host_.vehicle_count(); ++j) {
-      const Eigen::Vector3d other = host_.status(j).position;
-      const double d = (other - Eigen::Vector3d(spec.start.x(), spec.start.y(), 0.0)).norm();
-      if (d < kSpawnClearanceM)
-        return fail("spawn: " + where + " is " + fixed(d) + " m from " + host_.name(j) +
-                    "; a vehicle is spawned at least " + fixed(kSpawnClearanceM) +
-                    " m from the others");
-    }
-    const Eigen::Vector2d home = spec.start;
-    std::size_t index = 0;
-    try {
-      index = host_.add_vehicle(std::move(spec));
-    } catch (const std::invalid_argument& e) {
-      return fail(std::string("spawn: ") + e.what());
-    }
-    {
-      Slot& sl = slot(index);
-      std::lock_guard lock(mutex_);
-      sl.home = home;
-    }
-    answer_when_applied(
-        [name, where] {
-          return json{{"ok", true},
-                      {"vehicle", name},
-                      {"text", "spawned " + name + " on the ground at " + where}};
-        },
-        std::move(respond));
-    return nullptr;
-  }
-
-  if (op.starts_with("peg_")) return peg(op, request, respond);
-
-  std::string error;
-  const std::size_t i = vehicle_index(request, error);
-  if (!error.empty()) return fail(error);
-  const std::string name = host_.name(i);
-  const auto status_reply = [this, i](std::string prefix) {
-    return [this, i, prefix] {
-      json j = status_json(i);
-      const std::string text = j["text"];
-      const std::string own = j["vehicle"].get<std::string>() + ": ";
-      j["text"] = prefix + " -- " + (text.starts_with(own) ? text.substr(own.size()) : text);
-      return j;
-    };
+  using Handler = json (HostService::*)(Call&);
+  static constexpr Handler kHandlers[] = {
+#define FMS_SERVICE_HANDLER(op, ...) &HostService::serve_##op,
+      FMS_CONSOLE_REQUESTS(FMS_SERVICE_HANDLER)
+#undef FMS_SERVICE_HANDLER
   };
+  return (this->*kHandlers[static_cast<std::size_t>(r->request)])(call);
+}
 
-  if (op == "status") return status_json(i);
-  if (op == "home" || op == "rtl") {
-    std::optional<Eigen::Vector2d> home;
-    {
-      std::lock_guard lock(mutex_);
-      const auto it = slots_.find(i);
-      if (it != slots_.end() && it->second) home = it->second->home;
-    }
-    if (!home) return fail(name + ": no home yet (it is set where the vehicle takes off)");
-    const std::string where = "N " + fixed(home->x()) + " E " + fixed(home->y());
-    if (op == "home")
-      return {{"ok", true},
-              {"vehicle", name},
-              {"home", {home->x(), home->y()}},
-              {"text", name + ": home " + where}};
-    // Return to launch: a stop-over FlyTo home at the cruise speed and the altitude flown now
-    // (at least the floor), then Land; it replaces the rest of the mission, through the gate.
-    const vm::Status st = host_.status(i);
-    if (-st.position.z() < 0.3)
-      return fail(name + ": on the ground ('rtl' brings a vehicle in the air home)");
-    const double z = std::min(st.position.z(), -host_.profile(i).floor_m);
-    char text[160];
-    if ((st.position.head<2>() - *home).norm() < 1.0)
-      std::snprintf(text, sizeof text, "Land");
-    else
-      std::snprintf(text, sizeof text, "FlyTo (%.3f, %.3f, %.3f) abs stopover; Land", home->x(),
-                    home->y(), z);
-    const host::CommandResult cr = host_.submit_vcl(i, text, vm::Placement::kReplaceRest, "<rtl>");
-    if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, name + ": " + cr.error);
-    clear_alert(i);  // the operator has the vehicle again: out of its failsafe
-    if (st.state == vm::RunState::kPaused) host_.resume(i);
-    answer_when_applied(status_reply(name + ": returning home to " + where + ", then landing"),
-                        std::move(respond));
+// The status reply of vehicle i, its text saying first what was done: "uav1: paused -- ...".
+std::function<json()> HostService::status_reply(std::size_t i, std::string prefix) {
+  return [this, i, prefix] {
+    json j = status_json(i);
+    const std::string text = j["text"];
+    const std::string own = j["vehicle"].get<std::string>() + ": ";
+    j["text"] = prefix + " -- " + (text.starts_with(own) ? text.substr(own.size()) : text);
+    return j;
+  };
+}
+
+// Answers with the vehicle's status once the command issued has been applied.
+json HostService::applied(Call& c, const std::string& what) {
+  answer_when_applied(status_reply(c.i, c.name + ": " + what), std::move(c.respond));
+  return nullptr;
+}
+
+json HostService::serve_vehicles(Call&) {
+  json list = json::array();
+  std::string text;
+  for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
+    const vm::Status s = host_.status(i);
+    list.push_back({{"name", host_.name(i)}, {"state", vm::to_string(s.state)}, {"mode", s.mode}});
+    text += (text.empty() ? "" : "; ") + host_.name(i) + " " + vm::to_string(s.state) +
+            (*s.mode ? " " + std::string(s.mode) : "");
+  }
+  return {{"ok", true}, {"vehicles", list}, {"text", text.empty() ? "no vehicles" : text}};
+}
+
+json HostService::serve_spawn(Call& c) {
+  const std::string name = c.request.value("name", std::string());
+  static const std::regex kName("[A-Za-z][A-Za-z0-9_-]{0,31}");
+  if (!std::regex_match(name, kName))
+    return fail("spawn: '" + name +
+                "' is not a vehicle name (a letter, then letters, digits, _ or -; at most 32)");
+  if (host_.find(name)) return fail("spawn: there is a vehicle '" + name + "' already");
+  host::VehicleSpec spec;
+  spec.name = name;
+  const json at = c.request.value("at", json::array({0.0, 0.0}));
+  if (!at.is_array() || at.size() != 2 || !at[0].is_number() || !at[1].is_number())
+    return fail("spawn: 'at' must be [north, east]");
+  spec.start = {at[0].get<double>(), at[1].get<double>()};
+  const std::string where = number(spec.start.x()) + "," + number(spec.start.y());
+  // On the ground inside the fence, and clear of every other vehicle.
+  const profile::Geofence& fence = spec.profile.geofence;
+  if (!spec.start.allFinite() || spec.start.x() < fence.x_min_m || spec.start.x() > fence.x_max_m ||
+      spec.start.y() < fence.y_min_m || spec.start.y() > fence.y_max_m)
+    return fail("spawn: " + where + " is outside the geofence (north " + number(fence.x_min_m) +
+                " to " + number(fence.x_max_m) + " m, east " + number(fence.y_min_m) + " to " +
+                number(fence.y_max_m) + " m)");
+  for (std::size_t j = 0; j < host_.vehicle_count(); ++j) {
+    const Eigen::Vector3d other = host_.status(j).position;
+    const double d = (other - Eigen::Vector3d(spec.start.x(), spec.start.y(), 0.0)).norm();
+    if (d < kSpawnClearanceM)
+      return fail("spawn: " + where + " is " + fixed(d) + " m from " + host_.name(j) +
+                  "; a vehicle is spawned at least " + fixed(kSpawnClearanceM) +
+                  " m from the others");
+  }
+  const Eigen::Vector2d home = spec.start;
+  std::size_t index = 0;
+  try {
+    index = host_.add_vehicle(std::move(spec));
+  } catch (const std::invalid_argument& e) {
+    return fail(std::string("spawn: ") + e.what());
+  }
+  {
+    Slot& sl = slot(index);
+    std::lock_guard lock(mutex_);
+    sl.home = home;
+  }
+  answer_when_applied(
+      [name, where] {
+        return json{{"ok", true},
+                    {"vehicle", name},
+                    {"text", "spawned " + name + " on the ground at " + where}};
+      },
+      std::move(c.respond));
+  return nullptr;
+}
+
+json HostService::serve_status(Call& c) {
+  return status_json(c.i);
+}
+
+std::optional<Eigen::Vector2d> HostService::home_of(std::size_t i) {
+  std::lock_guard lock(mutex_);
+  const auto it = slots_.find(i);
+  if (it == slots_.end() || !it->second) return std::nullopt;
+  return it->second->home;
+}
+
+json HostService::serve_home(Call& c) {
+  const std::optional<Eigen::Vector2d> home = home_of(c.i);
+  if (!home) return fail(c.name + ": no home yet (it is set where the vehicle takes off)");
+  return {{"ok", true},
+          {"vehicle", c.name},
+          {"home", {home->x(), home->y()}},
+          {"text", c.name + ": home N " + fixed(home->x()) + " E " + fixed(home->y())}};
+}
+
+// Return to launch: a stop-over FlyTo home at the cruise speed and the altitude flown now (at
+// least the floor), then Land; it replaces the rest of the mission, through the gate.
+json HostService::serve_rtl(Call& c) {
+  const std::optional<Eigen::Vector2d> home = home_of(c.i);
+  if (!home) return fail(c.name + ": no home yet (it is set where the vehicle takes off)");
+  const std::string where = "N " + fixed(home->x()) + " E " + fixed(home->y());
+  const vm::Status st = host_.status(c.i);
+  if (-st.position.z() < 0.3)
+    return fail(c.name + ": on the ground ('rtl' brings a vehicle in the air home)");
+  const double z = std::min(st.position.z(), -host_.profile(c.i).floor_m);
+  char text[160];
+  if ((st.position.head<2>() - *home).norm() < 1.0)
+    std::snprintf(text, sizeof text, "Land");
+  else
+    std::snprintf(text, sizeof text, "FlyTo (%.3f, %.3f, %.3f) abs stopover; Land", home->x(),
+                  home->y(), z);
+  const host::CommandResult cr = host_.submit_vcl(c.i, text, vm::Placement::kReplaceRest, "<rtl>");
+  if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, c.name + ": " + cr.error);
+  clear_alert(c.i);  // the operator has the vehicle again: out of its failsafe
+  if (st.state == vm::RunState::kPaused) host_.resume(c.i);
+  return applied(c, "returning home to " + where + ", then landing");
+}
+
+json HostService::serve_load(Call& c) {
+  const json& request = c.request;
+  const std::string file = request.value("file", std::string("<console>"));
+  if (!request.contains("vcl") && !request.contains("vclb_hex"))
+    return fail(
+        "load: the request carries no mission: give 'vcl' (the file's text) or "
+        "'vclb_hex' (its bytes in hex)");
+  // The file's contents, read by the console where the operator is: the server opens no path.
+  // Either field carries any kind of file; the loader tells what it is.
+  std::string contents;
+  if (request.contains("vclb_hex")) {
+    bool ok = false;
+    contents = from_hex(request.value("vclb_hex", std::string()), ok);
+    if (!ok) return fail(file + ": vclb_hex is not hex");
+  } else {
+    contents = request.value("vcl", std::string());
+  }
+  // The loader of every door (compiler/loader): the file's kind from its name and its bytes,
+  // its checks against the vehicle's profile and its state now, the same refusals.
+  loader::LoadOptions options(host_.profile(c.i));
+  const vm::Status s = host_.status(c.i);
+  options.start.x = s.position.x();
+  options.start.y = s.position.y();
+  options.start.z = s.position.z();
+  options.start.heading = s.heading;
+  options.start.airborne = -s.position.z() > 0.3;
+  options.start.position_given = true;
+  loader::LoadedMission loaded = loader::load_mission(file, contents, options);
+  if (!loaded.ok) return load_refusal(loaded, file);
+  bytecode::Program program = std::move(loaded.program);
+  Slot& sl = slot(c.i);
+  const std::size_t n = program.code.size();
+  sl.loaded = std::move(program);
+  sl.loaded_file = file;
+  sl.loaded_instructions = n;
+  return {{"ok", true},
+          {"vehicle", c.name},
+          {"file", file},
+          {"instructions", n},
+          {"text", c.name + ": loaded " + file + " (" + std::to_string(n) +
+                       " instructions); 'run' flies it"}};
+}
+
+json HostService::serve_run(Call& c) {
+  Slot& sl = slot(c.i);
+  if (!sl.loaded) return fail(c.name + ": nothing loaded ('load FILE' first)");
+  {
+    // The verdict judges this mission alone: its record starts now.
+    std::lock_guard lock(record_mutex_);
+    recorder_->clear(c.i);
+    flights_[c.i] = Flight{};
+  }
+  const host::CommandResult cr = host_.load(c.i, *sl.loaded);
+  if (!cr.ok) return fail(c.name + ": " + cr.error);
+  clear_alert(c.i);
+  return applied(c, "running " + sl.loaded_file);
+}
+
+json HostService::serve_pause(Call& c) {
+  const vm::RunState state = host_.status(c.i).state;
+  if (state != vm::RunState::kRunning)
+    return fail(c.name + ": not flying a mission (it is " + vm::to_string(state) + ")");
+  host_.pause(c.i);
+  clear_alert(c.i);
+  return applied(c, "paused");
+}
+
+json HostService::serve_resume(Call& c) {
+  const vm::RunState state = host_.status(c.i).state;
+  if (state != vm::RunState::kPaused)
+    return fail(c.name + ": not paused (it is " + vm::to_string(state) + ")");
+  host_.resume(c.i);
+  clear_alert(c.i);
+  return applied(c, "resumed");
+}
+
+json HostService::serve_abort(Call& c) {
+  host_.abort(c.i);
+  clear_alert(c.i);
+  return applied(c, "aborted");
+}
+
+json HostService::serve_land(Call& c) {
+  const vm::Status s = host_.status(c.i);
+  if (-s.position.z() < 0.3) return fail(c.name + ": on the ground already");
+  const host::CommandResult cr =
+      host_.submit_vcl(c.i, "Land", vm::Placement::kReplaceRest, "<land>");
+  if (!cr.ok) return diagnostics_reply(cr.diagnostics, "Land", c.name + ": " + cr.error);
+  clear_alert(c.i);
+  if (s.state == vm::RunState::kPaused) host_.resume(c.i);
+  return applied(c, "landing");
+}
+
+// vcl, insert, replace: dynamic VCL, compiled against the vehicle's state now.
+json HostService::queue_fragment(Call& c, vm::Placement placement, const std::string& how) {
+  const std::string op = c.request.value("op", std::string());
+  const std::string text = c.request.value("text", std::string());
+  {
+    // A fragment with no command (`vcl ;`, a comment) would queue nothing: said so, not
+    // answered as queued.
+    compiler::CompileOptions probe;
+    probe.file_name = "<" + op + ">";
+    probe.fragment = true;
+    probe.start.airborne = true;
+    probe.threads = 1;
+    const compiler::CompileResult pr = compiler::compile(text, probe);
+    if (pr.ok && pr.program.code.empty())
+      return fail(c.name + ": nothing to queue: '" + text + "' holds no flight command");
+  }
+  const host::CommandResult cr = host_.submit_vcl(c.i, text, placement, "<" + op + ">");
+  if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, c.name + ": " + cr.error);
+  clear_alert(c.i);
+  return applied(c, how);
+}
+
+json HostService::serve_vcl(Call& c) {
+  return queue_fragment(c, vm::Placement::kAppend, "appended");
+}
+
+json HostService::serve_insert(Call& c) {
+  return queue_fragment(c, vm::Placement::kInsertNext, "inserted next");
+}
+
+json HostService::serve_replace(Call& c) {
+  return queue_fragment(c, vm::Placement::kReplaceRest, "replaced the rest");
+}
+
+json HostService::serve_wait(Call& c) {
+  const std::size_t i = c.i;
+  if (c.request.contains("seconds")) {
+    const double s = c.request.value("seconds", 0.0);
+    if (!(s > 0)) return fail("wait: SECONDS must be positive");
+    if (s > kMaxWaitS)
+      return fail("wait: at most " + fixed(kMaxWaitS, 0) +
+                  " s (24 h) of simulated time at once, not " + number(s) +
+                  " s ('wait done' waits until the mission is over)");
+    const double until = time_s_.load() + s;
+    wait_for([this, until] { return time_s_.load() >= until; },
+             status_reply(i, c.name + ": waited " + fixed(s) + " s"), s + 1,
+             "wait: the host stopped", std::move(c.respond));
     return nullptr;
   }
-  if (op == "load") {
-    const std::string file = request.value("file", std::string("<console>"));
-    if (!request.contains("vcl") && !request.contains("vclb_hex"))
-      return fail(
-          "load: the request carries no mission: give 'vcl' (the file's text) or "
-          "'vclb_hex' (its bytes in hex)");
-    // The file's contents, read by the console where the operator is: the server opens no path.
-    // Either field carries any kind of file; the loader tells what it is.
-    std::string contents;
-    if (request.contains("vclb_hex")) {
-      bool ok = false;
-      contents = from_hex(request.value("vclb_hex", std::string()), ok);
-      if (!ok) return fail(file + ": vclb_hex is not hex");
-    } else {
-      contents = request.value("vcl", std::string());
+  if (c.request.value("until", std::string()) != "done")
+    return fail("wait: give 'done' or SECONDS");
+  // Done: the mission has run out (idle), or an abort or failsafe holds the vehicle, and
+  // nothing is queued.
+  wait_for(
+      [this, i] {
+        const vm::Status s = host_.status(i);
+        return done_state(s.state) && s.queued_instructions == 0;
+      },
+      status_reply(i, c.name + ": done"), opt_.max_wait_s,
+      c.name + ": not done after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
+      std::move(c.respond));
+  return nullptr;
+}
+
+namespace {
+
+// A script's fms.vcl text is compiled and checked as a fragment; nothing acts on a policy until
+// a planner runs it.
+fs::HostHooks script_hooks() {
+  fs::HostHooks hooks;
+  hooks.vcl_check = [](std::string_view text) {
+    compiler::CompileOptions options;
+    options.file_name = "fms.vcl";
+    options.start.airborne = true;
+    options.fragment = true;
+    options.threads = 1;
+    const compiler::CompileResult r = compiler::compile(text, options);
+    for (const compiler::Diagnostic& d : r.diagnostics)
+      if (d.severity == compiler::Severity::kError)
+        throw std::runtime_error(std::to_string(d.line) + ":" + std::to_string(d.col) +
+                                 ": error: " + d.message);
+  };
+  return hooks;
+}
+
+fs::Source script_source(const json& request) {
+  return {request.value("file", std::string("<console>")), request.value("text", std::string())};
+}
+
+// reward and prior: the script loaded into `into`, or the script's error.
+template <class Script>
+json load_script(std::unique_ptr<Script>& into, const json& request, const std::string& vehicle,
+                 const std::string& kind) {
+  const fs::Source source = script_source(request);
+  try {
+    into = Script::load(source, {}, {}, script_hooks());
+  } catch (const fs::ScriptError& e) {
+    return fail(e.location());
+  }
+  return {{"ok", true},
+          {"vehicle", vehicle},
+          {kind, into->name()},
+          {"text", vehicle + ": " + kind + " '" + into->name() + "' from " + source.file}};
+}
+
+}  // namespace
+
+json HostService::serve_policy(Call& c) {
+  Slot& sl = slot(c.i);
+  const std::string& name = c.name;
+  const std::string action = c.request.value("action", std::string());
+  try {
+    if (!sl.policy) sl.policy = std::make_unique<fs::PolicySlot>(fs::Limits{}, script_hooks());
+    const std::string running = sl.policy->running_name();
+    if (action == "load" || action == "swap") {
+      if (action == "load" && !running.empty())
+        return fail(name + ": policy '" + running +
+                    "' is running ('policy swap FILE' replaces it)");
+      if (action == "swap" && running.empty())
+        return fail(name + ": no policy is running ('policy load FILE' first)");
+      sl.policy->swap(script_source(c.request));
+    } else if (action == "rollback") {
+      if (!sl.policy->rollback()) return fail(name + ": no previous policy to roll back to");
+    } else if (action != "show") {
+      return fail("policy: unknown action '" + action + "'");
     }
-    // The loader of every door (compiler/loader): the file's kind from its name and its bytes,
-    // its checks against the vehicle's profile and its state now, the same refusals.
-    loader::LoadOptions options(host_.profile(i));
-    const vm::Status s = host_.status(i);
-    options.start.x = s.position.x();
-    options.start.y = s.position.y();
-    options.start.z = s.position.z();
-    options.start.heading = s.heading;
-    options.start.airborne = -s.position.z() > 0.3;
-    options.start.position_given = true;
-    loader::LoadedMission loaded = loader::load_mission(file, contents, options);
-    if (!loaded.ok) return load_refusal(loaded, file);
-    bytecode::Program program = std::move(loaded.program);
-    Slot& sl = slot(i);
-    const std::size_t n = program.code.size();
-    sl.loaded = std::move(program);
-    sl.loaded_file = file;
-    sl.loaded_instructions = n;
+    const std::string now = sl.policy->running_name(), before = sl.policy->previous_name();
+    std::string text = name + ": policy " + (now.empty() ? "none" : "'" + now + "'");
+    if (!before.empty()) text += ", previous '" + before + "'";
+    text += ", generation " + std::to_string(sl.policy->generation());
+    if (action == "show") {
+      text += "; reward " + (sl.reward ? "'" + sl.reward->name() + "'" : std::string("none"));
+      text += ", prior " + (sl.prior ? "'" + sl.prior->name() + "'" : std::string("none"));
+    }
     return {{"ok", true},
             {"vehicle", name},
-            {"file", file},
-            {"instructions", n},
-            {"text", name + ": loaded " + file + " (" + std::to_string(n) +
-                         " instructions); 'run' flies it"}};
+            {"policy", now.empty() ? json() : json(now)},
+            {"previous", before.empty() ? json() : json(before)},
+            {"generation", sl.policy->generation()},
+            {"reward", sl.reward ? json(sl.reward->name()) : json()},
+            {"prior", sl.prior ? json(sl.prior->name()) : json()},
+            {"text", text}};
+  } catch (const fs::ScriptError& e) {
+    return fail(e.location());
   }
-  if (op == "run") {
-    Slot& sl = slot(i);
-    if (!sl.loaded) return fail(name + ": nothing loaded ('load FILE' first)");
-    {
-      // The verdict judges this mission alone: its record starts now.
-      std::lock_guard lock(record_mutex_);
-      recorder_->clear(i);
-      flights_[i] = Flight{};
-    }
-    const host::CommandResult cr = host_.load(i, *sl.loaded);
-    if (!cr.ok) return fail(name + ": " + cr.error);
-    clear_alert(i);
-    answer_when_applied(status_reply(name + ": running " + sl.loaded_file), std::move(respond));
-    return nullptr;
-  }
-  if (op == "pause" || op == "resume" || op == "abort") {
-    const vm::RunState state = host_.status(i).state;
-    if (op == "pause" && state != vm::RunState::kRunning)
-      return fail(name + ": not flying a mission (it is " + vm::to_string(state) + ")");
-    if (op == "resume" && state != vm::RunState::kPaused)
-      return fail(name + ": not paused (it is " + vm::to_string(state) + ")");
-    if (op == "pause") host_.pause(i);
-    if (op == "resume") host_.resume(i);
-    if (op == "abort") host_.abort(i);
-    clear_alert(i);
-    answer_when_applied(status_reply(name + ": " + op + (op == "abort" ? "ed" : "d")),
-                        std::move(respond));
-    return nullptr;
-  }
-  if (op == "land") {
-    const vm::Status s = host_.status(i);
-    if (-s.position.z() < 0.3) return fail(name + ": on the ground already");
-    const host::CommandResult cr =
-        host_.submit_vcl(i, "Land", vm::Placement::kReplaceRest, "<land>");
-    if (!cr.ok) return diagnostics_reply(cr.diagnostics, "Land", name + ": " + cr.error);
-    clear_alert(i);
-    if (s.state == vm::RunState::kPaused) host_.resume(i);
-    answer_when_applied(status_reply(name + ": landing"), std::move(respond));
-    return nullptr;
-  }
-  if (op == "vcl" || op == "insert" || op == "replace") {
-    const std::string text = request.value("text", std::string());
-    {
-      // A fragment with no command (`vcl ;`, a comment) would queue nothing: said so, not
-      // answered as queued.
-      compiler::CompileOptions probe;
-      probe.file_name = "<" + op + ">";
-      probe.fragment = true;
-      probe.start.airborne = true;
-      probe.threads = 1;
-      const compiler::CompileResult pr = compiler::compile(text, probe);
-      if (pr.ok && pr.program.code.empty())
-        return fail(name + ": nothing to queue: '" + text + "' holds no flight command");
-    }
-    const vm::Placement placement = op == "vcl"      ? vm::Placement::kAppend
-                                    : op == "insert" ? vm::Placement::kInsertNext
-                                                     : vm::Placement::kReplaceRest;
-    const host::CommandResult cr = host_.submit_vcl(i, text, placement, "<" + op + ">");
-    if (!cr.ok) return diagnostics_reply(cr.diagnostics, text, name + ": " + cr.error);
-    clear_alert(i);
-    const char* how = op == "vcl"      ? "appended"
-                      : op == "insert" ? "inserted next"
-                                       : "replaced the rest";
-    answer_when_applied(status_reply(name + ": " + how), std::move(respond));
-    return nullptr;
-  }
-  if (op == "wait") {
-    if (request.contains("seconds")) {
-      const double s = request.value("seconds", 0.0);
-      if (!(s > 0)) return fail("wait: SECONDS must be positive");
-      if (s > kMaxWaitS)
-        return fail("wait: at most " + fixed(kMaxWaitS, 0) +
-                    " s (24 h) of simulated time at once, not " + number(s) +
-                    " s ('wait done' waits until the mission is over)");
-      const double until = time_s_.load() + s;
-      wait_for([this, until] { return time_s_.load() >= until; },
-               status_reply(name + ": waited " + fixed(s) + " s"), s + 1, "wait: the host stopped",
-               std::move(respond));
-      return nullptr;
-    }
-    if (request.value("until", std::string()) != "done")
-      return fail("wait: give 'done' or SECONDS");
-    // Done: the mission has run out (idle), or an abort or failsafe holds the vehicle, and
-    // nothing is queued.
-    wait_for(
-        [this, i] {
-          const vm::Status s = host_.status(i);
-          return done_state(s.state) && s.queued_instructions == 0;
-        },
-        status_reply(name + ": done"), opt_.max_wait_s,
-        name + ": not done after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
-        std::move(respond));
-    return nullptr;
-  }
-  if (op == "policy" || op == "reward" || op == "prior") {
-    Slot& sl = slot(i);
-    const std::string action = request.value("action", std::string());
-    const fs::Source source{request.value("file", std::string("<console>")),
-                            request.value("text", std::string())};
-    fs::HostHooks hooks;
-    // A policy's fms.vcl text is compiled and checked as a fragment; nothing acts on the policy
-    // until a planner runs it.
-    hooks.vcl_check = [](std::string_view text) {
-      compiler::CompileOptions options;
-      options.file_name = "fms.vcl";
-      options.start.airborne = true;
-      options.fragment = true;
-      options.threads = 1;
-      const compiler::CompileResult r = compiler::compile(text, options);
-      for (const compiler::Diagnostic& d : r.diagnostics)
-        if (d.severity == compiler::Severity::kError)
-          throw std::runtime_error(std::to_string(d.line) + ":" + std::to_string(d.col) +
-                                   ": error: " + d.message);
-    };
-    try {
-      if (op == "reward") {
-        sl.reward = fs::RewardScript::load(source, {}, {}, hooks);
-        return {{"ok", true},
-                {"vehicle", name},
-                {"reward", sl.reward->name()},
-                {"text", name + ": reward '" + sl.reward->name() + "' from " + source.file}};
-      }
-      if (op == "prior") {
-        sl.prior = fs::PriorScript::load(source, {}, {}, hooks);
-        return {{"ok", true},
-                {"vehicle", name},
-                {"prior", sl.prior->name()},
-                {"text", name + ": prior '" + sl.prior->name() + "' from " + source.file}};
-      }
-      if (!sl.policy) sl.policy = std::make_unique<fs::PolicySlot>(fs::Limits{}, hooks);
-      const std::string running = sl.policy->running_name();
-      if (action == "load" || action == "swap") {
-        if (action == "load" && !running.empty())
-          return fail(name + ": policy '" + running +
-                      "' is running ('policy swap FILE' replaces it)");
-        if (action == "swap" && running.empty())
-          return fail(name + ": no policy is running ('policy load FILE' first)");
-        sl.policy->swap(source);
-      } else if (action == "rollback") {
-        if (!sl.policy->rollback()) return fail(name + ": no previous policy to roll back to");
-      } else if (action != "show") {
-        return fail("policy: unknown action '" + action + "'");
-      }
-      const std::string now = sl.policy->running_name(), before = sl.policy->previous_name();
-      std::string text = name + ": policy " + (now.empty() ? "none" : "'" + now + "'");
-      if (!before.empty()) text += ", previous '" + before + "'";
-      text += ", generation " + std::to_string(sl.policy->generation());
-      if (action == "show") {
-        text += "; reward " + (sl.reward ? "'" + sl.reward->name() + "'" : std::string("none"));
-        text += ", prior " + (sl.prior ? "'" + sl.prior->name() + "'" : std::string("none"));
-      }
-      return {{"ok", true},
-              {"vehicle", name},
-              {"policy", now.empty() ? json() : json(now)},
-              {"previous", before.empty() ? json() : json(before)},
-              {"generation", sl.policy->generation()},
-              {"reward", sl.reward ? json(sl.reward->name()) : json()},
-              {"prior", sl.prior ? json(sl.prior->name()) : json()},
-              {"text", text}};
-    } catch (const fs::ScriptError& e) {
-      return fail(e.location());
-    }
-  }
-  return fail("unknown command '" + op + "'");
+}
+
+json HostService::serve_reward(Call& c) {
+  return load_script(slot(c.i).reward, c.request, c.name, "reward");
+}
+
+json HostService::serve_prior(Call& c) {
+  return load_script(slot(c.i).prior, c.request, c.name, "prior");
+}
+
+// take and release are the link's (its server answers them); in this process no link is in
+// between, and this console always commands.
+json HostService::serve_take(Call&) {
+  return {{"ok", true}, {"commander", true}, {"text", "in-process: this console always commands"}};
+}
+
+json HostService::serve_release(Call& c) {
+  return serve_take(c);
 }
 
 // --- the pursuit-evasion game (runtime/peg/flight.h) -------------------------------------------
@@ -1026,36 +1111,42 @@ json HostService::peg_reply(const std::string& prefix) {
   return j;
 }
 
-// peg_start {args: [game flags]}, peg_status, peg_wait (until the game is over), peg_stop. The
-// pursuers are the host's first vehicles; missing ones are spawned on the start cells the seed
-// draws. The game flies its legs from the host's control thread (before_tick).
-json HostService::peg(const std::string& op, const json& request, link::Respond& respond) {
-  if (op == "peg_status") return peg_reply("peg: ");
-  if (op == "peg_wait") {
-    {
-      std::lock_guard lock(peg_mutex_);
-      if (!peg_) return fail("peg: no game ('peg start' begins one)");
-    }
-    wait_for(
-        [this] {
-          std::lock_guard lock(peg_mutex_);
-          return !peg_ || peg_->finished();
-        },
-        [this] { return peg_reply("peg: "); }, opt_.max_wait_s,
-        "peg: the game is not over after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
-        std::move(respond));
-    return nullptr;
+json HostService::serve_peg_status(Call&) {
+  return peg_reply("peg: ");
+}
+
+// Until the game is over.
+json HostService::serve_peg_wait(Call& c) {
+  {
+    std::lock_guard lock(peg_mutex_);
+    if (!peg_) return fail("peg: no game ('peg start' begins one)");
   }
-  if (op == "peg_stop") {
-    {
-      std::lock_guard lock(peg_mutex_);
-      if (!peg_ || peg_->finished()) return fail("peg: no game is running");
-      peg_->stop(host_, "stopped by the operator");
-    }
-    answer_when_applied([this] { return peg_reply("peg: "); }, std::move(respond));
-    return nullptr;
+  wait_for(
+      [this] {
+        std::lock_guard lock(peg_mutex_);
+        return !peg_ || peg_->finished();
+      },
+      [this] { return peg_reply("peg: "); }, opt_.max_wait_s,
+      "peg: the game is not over after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
+      std::move(c.respond));
+  return nullptr;
+}
+
+json HostService::serve_peg_stop(Call& c) {
+  {
+    std::lock_guard lock(peg_mutex_);
+    if (!peg_ || peg_->finished()) return fail("peg: no game is running");
+    peg_->stop(host_, "stopped by the operator");
   }
-  if (op != "peg_start") return fail("peg: unknown command '" + op.substr(4) + "'");
+  answer_when_applied([this] { return peg_reply("peg: "); }, std::move(c.respond));
+  return nullptr;
+}
+
+// peg_start {args: [game flags]}. The pursuers are the host's first vehicles; missing ones are
+// spawned on the start cells the seed draws. The game flies its legs from the host's control
+// thread (before_tick).
+json HostService::serve_peg_start(Call& call) {
+  const json& request = call.request;
   {
     std::lock_guard lock(peg_mutex_);
     if (peg_ && !peg_->finished()) return fail("peg: a game is running ('peg stop' ends it)");
@@ -1156,7 +1247,11 @@ json HostService::peg(const std::string& op, const json& request, link::Respond&
     std::lock_guard lock(peg_mutex_);
     peg_ = std::move(game);
   }
-  answer_when_applied([text] { return json{{"ok", true}, {"text", text}}; }, std::move(respond));
+  answer_when_applied(
+      [text] {
+        return json{{"ok", true}, {"text", text}};
+      },
+      std::move(call.respond));
   return nullptr;
 }
 
@@ -1181,10 +1276,6 @@ class LocalBackend : public Backend {
     service_.set_wake({});
   }
   nlohmann::json call(const nlohmann::json& request) override {
-    const std::string op = request.value("op", std::string());
-    if (op == "take" || op == "release")
-      return {
-          {"ok", true}, {"commander", true}, {"text", "in-process: this console always commands"}};
     json r = service_.call(request);
     // Events the command caused reach the telemetry handler before the next prompt.
     deliver_events();

@@ -97,10 +97,22 @@ class HostService : public link::Service, private host::Observer {
                 const vm::Event& event) override;
   void on_tick(const host::TickSample& sample) override;
   void after_tick(const host::VehicleHost& host) override;
-  nlohmann::json peg(const std::string& op, const nlohmann::json& request, link::Respond& respond);
   nlohmann::json peg_reply(const std::string& prefix);
 
+  // The request's handler, from the command table (console/commands.h).
   nlohmann::json dispatch(const nlohmann::json& request, link::Respond& respond);
+  // One handler per request of the command table, the vehicle of one that targets a vehicle
+  // found first: the reply, or null when the call's `respond` was handed on to answer later.
+  struct Call;
+#define FMS_SERVICE_HANDLER(op, ...) nlohmann::json serve_##op(Call& call);
+  FMS_CONSOLE_REQUESTS(FMS_SERVICE_HANDLER)
+#undef FMS_SERVICE_HANDLER
+  // What the handlers share: vehicle i's status reply, its text beginning with `prefix`; the
+  // status answered once the command is applied; where rtl flies; vcl, insert and replace.
+  std::function<nlohmann::json()> status_reply(std::size_t i, std::string prefix);
+  nlohmann::json applied(Call& call, const std::string& what);
+  std::optional<Eigen::Vector2d> home_of(std::size_t vehicle);
+  nlohmann::json queue_fragment(Call& call, vm::Placement placement, const std::string& how);
   // Answers with reply() once the commands issued so far have been applied.
   void answer_when_applied(std::function<nlohmann::json()> reply, link::Respond respond);
   void wait_for(std::function<bool()> ready, std::function<nlohmann::json()> reply, double limit_s,
