@@ -153,4 +153,53 @@ void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint
   predict(n, config_.evader_stay, posterior_, predicted_);
 }
 
+std::vector<double> region_prior(std::span<const double> belief, std::span<const int> owner,
+                                 std::span<const double> p) {
+  require(owner.size() == belief.size(), "region prior: the owners do not match the map");
+  const int n = static_cast<int>(p.size());
+  for (const int o : owner) require(o < n, "region prior: an owner names no region");
+  const std::size_t cells = belief.size();
+  double total = 0.0;
+  for (double b : belief) {
+    require(std::isfinite(b) && b >= 0.0, "region prior: the map must be finite and >= 0");
+    total += b;
+  }
+  // Jeffrey's rule: region s gets probability p_s, the unclaimed rest gets 1 - sum p; inside
+  // each part the current belief keeps its shape (uniform where it holds no mass).
+  const int rest = n;
+  std::vector<double> mass(static_cast<std::size_t>(n) + 1, 0.0), target(mass.size(), 0.0);
+  std::vector<std::size_t> count(mass.size(), 0);
+  double claimed = 0.0;
+  for (int s = 0; s < n; ++s) {
+    target[static_cast<std::size_t>(s)] = p[static_cast<std::size_t>(s)];
+    claimed += p[static_cast<std::size_t>(s)];
+  }
+  require(!(claimed > 1.0 + 1e-9), "the probabilities sum to " + std::to_string(claimed) + " > 1");
+  target[static_cast<std::size_t>(rest)] = std::max(0.0, 1.0 - claimed);
+  for (std::size_t i = 0; i < cells; ++i) {
+    const auto part = static_cast<std::size_t>(owner[i] < 0 ? rest : owner[i]);
+    mass[part] += total > 0.0 ? belief[i] / total : 0.0;
+    ++count[part];
+  }
+  for (int s = 0; s <= n; ++s) {
+    const auto k = static_cast<std::size_t>(s);
+    if (count[k] == 0 && target[k] > 1e-12)
+      throw std::invalid_argument(
+          s == rest ? "the entries cover the whole grid but their probabilities sum to " +
+                          std::to_string(claimed) + ", not 1"
+                    : "entry " + std::to_string(s + 1) + " lies outside the grid");
+  }
+  std::vector<double> out(cells, 0.0);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < cells; ++i) {
+    const auto part = static_cast<std::size_t>(owner[i] < 0 ? rest : owner[i]);
+    const double b = total > 0.0 ? belief[i] / total : 0.0;
+    out[i] = mass[part] > 0.0 ? target[part] * b / mass[part]
+                              : target[part] / static_cast<double>(count[part]);
+    sum += out[i];
+  }
+  for (double& v : out) v /= sum;
+  return out;
+}
+
 }  // namespace fms::peg

@@ -51,4 +51,13 @@ class EvaderMap {
   std::vector<double> posterior_, predicted_;
 };
 
+// A prior by Jeffrey's rule: region s of the map (the cells with owner[i] == s, s = 0 ..
+// p.size() - 1) gets probability p[s], the cells no region claims (owner[i] < 0) get 1 - sum p;
+// inside each part the map keeps its shape (uniform where it holds no mass). Returns the new
+// map, normalised. Throws std::invalid_argument if sizes or owners do not match, or if the
+// probabilities cannot be met ("the probabilities sum to 1.200000 > 1", "entry 2 lies outside
+// the grid", "the entries cover the whole grid but their probabilities sum to 0.5, not 1").
+std::vector<double> region_prior(std::span<const double> belief, std::span<const int> owner,
+                                 std::span<const double> p);
+
 }  // namespace fms::peg

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "peg/filter.h"
 #include "peg/rules.h"
 #include "script/sandbox.h"
 
@@ -748,12 +749,9 @@ std::vector<double> PriorScript::apply(std::span<const double> belief, int width
   if (width < 1 || height < 1 || width > 100000 || height > 100000 ||
       belief.size() != static_cast<std::size_t>(width) * static_cast<std::size_t>(height))
     throw std::invalid_argument("PriorScript::apply: belief does not match the grid");
-  double total = 0.0;
-  for (double b : belief) {
+  for (double b : belief)
     if (!std::isfinite(b) || b < 0.0)
       throw std::invalid_argument("PriorScript::apply: belief must be finite and >= 0");
-    total += b;
-  }
   const std::size_t cells = belief.size();
   std::vector<int> owner(cells, -1);
   const std::string short_file = stem(box_->file());
@@ -765,47 +763,14 @@ std::vector<double> PriorScript::apply(std::span<const double> belief, int width
   args->count = 0;
   args->short_file = short_file.c_str();
   if (!box_->run(prior_tramp, args.get())) throw box_->error(ScriptError::Kind::kRuntime);
-
-  // Jeffrey's rule: region s gets probability p_s, the unclaimed rest gets 1 - sum p; inside
-  // each part the current belief keeps its shape (uniform where it holds no mass).
-  const int n = args->count;
-  const int rest = n;
-  std::vector<double> mass(static_cast<std::size_t>(n) + 1, 0.0), target(mass.size(), 0.0);
-  std::vector<std::size_t> count(mass.size(), 0);
-  double claimed = 0.0;
-  for (int s = 0; s < n; ++s) {
-    target[static_cast<std::size_t>(s)] = args->p[s];
-    claimed += args->p[s];
+  // The regions' probabilities by Jeffrey's rule: the evader map's business (peg/filter.h).
+  try {
+    return peg::region_prior(belief, owner,
+                             std::span<const double>(args->p, args->p + args->count));
+  } catch (const std::invalid_argument& e) {
+    throw ScriptError(ScriptError::Kind::kApi, name_, short_file, 0,
+                      std::string("regions: ") + e.what());
   }
-  auto fail = [&](const std::string& message) {
-    return ScriptError(ScriptError::Kind::kApi, name_, short_file, 0, "regions: " + message);
-  };
-  if (claimed > 1.0 + 1e-9)
-    throw fail("the probabilities sum to " + std::to_string(claimed) + " > 1");
-  target[static_cast<std::size_t>(rest)] = std::max(0.0, 1.0 - claimed);
-  for (std::size_t i = 0; i < cells; ++i) {
-    const auto part = static_cast<std::size_t>(owner[i] < 0 ? rest : owner[i]);
-    mass[part] += total > 0.0 ? belief[i] / total : 0.0;
-    ++count[part];
-  }
-  for (int s = 0; s <= n; ++s) {
-    const auto k = static_cast<std::size_t>(s);
-    if (count[k] == 0 && target[k] > 1e-12)
-      throw fail(s == rest ? "the entries cover the whole grid but their probabilities sum to " +
-                                 std::to_string(claimed) + ", not 1"
-                           : "entry " + std::to_string(s + 1) + " lies outside the grid");
-  }
-  std::vector<double> out(cells, 0.0);
-  double sum = 0.0;
-  for (std::size_t i = 0; i < cells; ++i) {
-    const auto part = static_cast<std::size_t>(owner[i] < 0 ? rest : owner[i]);
-    const double b = total > 0.0 ? belief[i] / total : 0.0;
-    out[i] = mass[part] > 0.0 ? target[part] * b / mass[part]
-                              : target[part] / static_cast<double>(count[part]);
-    sum += out[i];
-  }
-  for (double& v : out) v /= sum;
-  return out;
 }
 
 }  // namespace fms::script

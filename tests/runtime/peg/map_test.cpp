@@ -120,6 +120,28 @@ TEST(EvaderMap, PriorsAndBadInput) {
   EXPECT_THROW(validate(bad), std::invalid_argument);
 }
 
+TEST(RegionPrior, JeffreysRuleKeepsTheShapeInsideEachPart) {
+  // Four cells, the map 1 : 3 : 0 : 4 (total 8); region 0 = cells 0 and 1 gets 0.5, the rest
+  // (cells 2 and 3) 0.5: cell 0 0.5 * 1/4, cell 1 0.5 * 3/4, cell 2 0, cell 3 0.5.
+  const std::vector<double> map{1.0, 3.0, 0.0, 4.0};
+  const std::vector<int> owner{0, 0, -1, -1};
+  const std::vector<double> p{0.5};
+  const std::vector<double> out = region_prior(map, owner, p);
+  ASSERT_EQ(out.size(), 4u);
+  EXPECT_NEAR(out[0], 0.125, 1e-15);
+  EXPECT_NEAR(out[1], 0.375, 1e-15);
+  EXPECT_DOUBLE_EQ(out[2], 0.0);
+  EXPECT_NEAR(out[3], 0.5, 1e-15);
+  // A region with no mass in the map is spread uniformly over its cells.
+  const std::vector<double> empty = region_prior(std::vector<double>{0.0, 0.0, 1.0, 1.0}, owner, p);
+  EXPECT_NEAR(empty[0], 0.25, 1e-15);
+  EXPECT_NEAR(empty[1], 0.25, 1e-15);
+  EXPECT_THROW(region_prior(map, owner, std::vector<double>{1.2}), std::invalid_argument);
+  EXPECT_THROW(region_prior(map, std::vector<int>{0, 0, 0, 0}, p), std::invalid_argument);
+  EXPECT_THROW(region_prior(map, std::vector<int>{0, 1, -1, -1}, p), std::invalid_argument);
+  EXPECT_THROW(region_prior(map, std::vector<int>{0, 0}, p), std::invalid_argument);
+}
+
 TEST(Capture, TheThreeByThreeBlockInsideTheView) {
   GameConfig c;  // cell 1 m, capture 1.5 m
   c.view = 2;
