@@ -13,39 +13,26 @@
 #include <nlohmann/json.hpp>
 
 #include "bytecode/disasm.h"
+#include "cli/cli.h"
 #include "compiler/compiler.h"
 #include "compiler/exchange/exchange.h"
 #include "compiler/loader/loader.h"
 
 namespace {
 
-constexpr int kExitOk = 0;
-constexpr int kExitRejected = 1;
-constexpr int kExitUsage = 2;
+using fms::cli::kExitOk;
+using fms::cli::kExitRejected;
+using fms::cli::kExitUsage;
 constexpr std::size_t kMaxPrintedDiagnostics = 50;
 
-const char* kUsage =
-    "usage: vclc MISSION.vcl [-o OUT.vclb] [--vehicle FILE] [--airborne]\n"
-    "       vclc --check MISSION.vcl|FILE.vclb [--vehicle FILE] [--airborne] [--json]\n"
-    "       vclc --disasm FILE.vcl|FILE.vclb [--vehicle FILE] [--airborne] [--json]\n"
-    "       vclc MISSION --emit plan|wpl [-o OUT] [--home LAT,LON,ALT] [--vehicle FILE]\n"
-    "       vclc --emit vcl MISSION.plan|MISSION.waypoints [-o OUT.vcl] [--home LAT,LON,ALT]\n"
-    "\n"
-    "Compiles a Vehicle Control Language mission into verified bytecode. MISSION may also be a\n"
-    "QGroundControl .plan or a QGC WPL 110 .waypoints file (docs/mission-exchange.md).\n"
-    "  -o OUT.vclb      output file (default: the mission's name with .vclb)\n"
-    "  --vehicle FILE   vehicle profile (JSON, see docs/vehicle-profile.md); default: built-in\n"
-    "                   small helicopter\n"
-    "  --airborne       the vehicle is already flying: the mission need not start with TakeoffTo\n"
-    "  --check          report diagnostics only, write nothing; a .vclb file is checked by the\n"
-    "                   gate before flight against the vehicle (docs/vehicle-profile.md)\n"
-    "  --disasm         print the instructions of a mission or a bytecode file\n"
-    "  --json           one JSON object on stdout (with --check or --disasm)\n"
-    "  --emit FORMAT    write the mission as a QGroundControl .plan (plan), a QGC WPL 110 file\n"
-    "                   (wpl), or print an imported .plan/.waypoints file as VCL (vcl)\n"
-    "  --home LAT,LON,ALT  the local frame's origin (degrees, degrees, m AMSL); default: the\n"
-    "                   vehicle profile's home (imports: the file's own home first)\n"
-    "exit status: 0 compiled (warnings allowed), 1 mission rejected, 2 usage or I/O error\n";
+constexpr const char* kModes =
+    "Compiles a Vehicle Control Language mission into verified bytecode (MISSION.vclb beside "
+    "it, or -o OUT), checks it (--check: diagnostics only; a .vclb is checked by the gate "
+    "before flight against the vehicle, docs/vehicle-profile.md), prints its instructions "
+    "(--disasm, a mission or a bytecode file), writes it as a QGroundControl .plan or QGC WPL "
+    "110 file (--emit plan|wpl), or prints an imported .plan/.waypoints file as VCL (--emit vcl; "
+    "docs/mission-exchange.md). MISSION may be a .vcl, .vclb, .plan or .waypoints file. Exit "
+    "status: 0 compiled (warnings allowed), 1 mission rejected, 2 usage or I/O error.";
 
 struct Args {
   enum class Mode { kCompile, kCheck, kDisasm } mode = Mode::kCompile;
@@ -60,6 +47,7 @@ struct Args {
 
 // "LAT,LON,ALT" in degrees, degrees, metres AMSL.
 std::optional<fms::profile::Home> parse_home(const std::string& text) {
+  if (text.empty()) return std::nullopt;
   fms::profile::Home h;
   char tail = 0;
   if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &h.lat_deg, &h.lon_deg, &h.alt_m, &tail) != 3)
@@ -109,75 +97,52 @@ nlohmann::json diagnostics_json(const std::vector<fms::compiler::Diagnostic>& ds
   return arr;
 }
 
-int parse_args(int argc, char** argv, Args& a) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string arg = argv[i];
-    auto value = [&](const char* flag) -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "vclc: %s needs a value\n", flag);
-        return nullptr;
-      }
-      return argv[++i];
-    };
-    if (arg == "-h" || arg == "--help") {
-      std::fputs(kUsage, stdout);
-      return -1;
-    } else if (arg == "--check") {
-      a.mode = Args::Mode::kCheck;
-    } else if (arg == "--disasm") {
-      a.mode = Args::Mode::kDisasm;
-    } else if (arg == "--json") {
-      a.json = true;
-    } else if (arg == "--airborne") {
-      a.airborne = true;
-    } else if (arg == "--emit") {
-      const char* v = value("--emit");
-      if (!v) return kExitUsage;
-      a.emit = v;
-      if (a.emit != "plan" && a.emit != "wpl" && a.emit != "vcl") {
-        std::fprintf(stderr, "vclc: --emit takes plan, wpl or vcl, not '%s'\n", v);
-        return kExitUsage;
-      }
-    } else if (arg == "--home") {
-      const char* v = value("--home");
-      if (!v) return kExitUsage;
-      a.home = parse_home(v);
-      if (!a.home) {
-        std::fprintf(stderr, "vclc: --home takes LAT,LON,ALT (degrees, degrees, m), not '%s'\n", v);
-        return kExitUsage;
-      }
-    } else if (arg == "-o" || arg == "--vehicle") {
-      const char* v = value(arg.c_str());
-      if (!v) return kExitUsage;
-      (arg == "-o" ? a.output : a.vehicle) = v;
-    } else if (!arg.empty() && arg[0] == '-' && arg != "-") {
-      std::fprintf(stderr, "vclc: unknown option '%s'\n%s", arg.c_str(), kUsage);
-      return kExitUsage;
-    } else if (a.input.empty()) {
-      a.input = arg;
-    } else {
-      std::fprintf(stderr, "vclc: one mission at a time ('%s' and '%s')\n", a.input.c_str(),
-                   arg.c_str());
-      return kExitUsage;
-    }
-  }
-  if (a.input.empty()) {
-    std::fputs(kUsage, stderr);
-    return kExitUsage;
-  }
-  if (a.json && a.mode == Args::Mode::kCompile) {
-    std::fprintf(stderr, "vclc: --json goes with --check or --disasm\n");
-    return kExitUsage;
-  }
-  if (!a.emit.empty() && a.mode != Args::Mode::kCompile) {
-    std::fprintf(stderr, "vclc: --emit goes with compiling, not --check or --disasm\n");
-    return kExitUsage;
-  }
-  if (!a.output.empty() && a.mode != Args::Mode::kCompile) {
-    std::fprintf(stderr, "vclc: -o goes with compiling, not --check or --disasm\n");
-    return kExitUsage;
-  }
-  return kExitOk;
+// The command line, declared: `a` is filled by the parse.
+void declare(CLI::App& app, Args& a, std::string& home) {
+  app.add_option("MISSION", a.input, "a .vcl, .vclb, .plan or .waypoints file")
+      ->required()
+      ->type_name("");
+  app.add_option("-o", a.output,
+                 "output file (default: the mission's name with .vclb, .plan or .waypoints)")
+      ->type_name("OUT");
+  app.add_option("--vehicle", a.vehicle,
+                 "vehicle profile (JSON, docs/vehicle-profile.md; default: the built-in small "
+                 "helicopter)")
+      ->type_name("FILE");
+  app.add_flag("--airborne", a.airborne,
+               "the vehicle is already flying: the mission need not start with TakeoffTo");
+  app.add_flag_callback(
+      "--check", [&a] { a.mode = Args::Mode::kCheck; }, "report diagnostics only, write nothing");
+  app.add_flag_callback(
+      "--disasm", [&a] { a.mode = Args::Mode::kDisasm; },
+      "print the instructions of a mission or a bytecode file");
+  app.add_flag("--json", a.json, "one JSON object on stdout (with --check or --disasm)");
+  app.add_option("--emit", a.emit,
+                 "write the mission as a QGroundControl .plan (plan), a QGC WPL 110 file (wpl), "
+                 "or print an imported .plan/.waypoints file as VCL (vcl)")
+      ->type_name("plan|wpl|vcl")
+      ->check(fms::cli::one_of({"plan", "wpl", "vcl"}));
+  app.add_option("--home", home,
+                 "the local frame's origin (degrees, degrees, m AMSL); default: the vehicle "
+                 "profile's home (imports: the file's own home first)")
+      ->type_name("LAT,LON,ALT")
+      ->check(CLI::Validator(
+          [](std::string& text) {
+            return parse_home(text) ? std::string()
+                                    : "'" + text + "' is not LAT,LON,ALT (degrees, degrees, m)";
+          },
+          ""));
+}
+
+// What only the whole line can tell.
+void check_args(Args& a, const std::string& home) {
+  a.home = parse_home(home);
+  if (a.json && a.mode == Args::Mode::kCompile)
+    fms::cli::usage_error("--json", "goes with --check or --disasm");
+  if (!a.emit.empty() && a.mode != Args::Mode::kCompile)
+    fms::cli::usage_error("--emit", "goes with compiling, not --check or --disasm");
+  if (!a.output.empty() && a.mode != Args::Mode::kCompile)
+    fms::cli::usage_error("-o", "goes with compiling, not --check or --disasm");
 }
 
 std::string default_output(const std::string& input, const char* extension) {
@@ -258,10 +223,7 @@ void report(const Args& a, const fms::loader::LoadedMission& m,
   }
 }
 
-int run(int argc, char** argv) {
-  Args a;
-  if (int rc = parse_args(argc, argv, a); rc != kExitOk) return rc < 0 ? kExitOk : rc;
-
+int run(Args& a) {
   std::string contents;
   if (!read_file(a.input, contents)) {
     std::fprintf(stderr, "vclc: %s: cannot read file: %s\n", a.input.c_str(), std::strerror(errno));
@@ -344,7 +306,15 @@ int run(int argc, char** argv) {
 
 int main(int argc, char** argv) {
   try {
-    return run(argc, argv);
+    CLI::App app{"the VCL compiler", "vclc"};
+    fms::cli::style(app, kModes);
+    Args a;
+    std::string home;
+    declare(app, a, home);
+    return fms::cli::run(app, fms::cli::arguments(argc, argv), [&] {
+      check_args(a, home);
+      return run(a);
+    });
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "vclc: out of memory\n");
     return kExitUsage;

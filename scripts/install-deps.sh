@@ -9,7 +9,7 @@ packages=(
   libantlr4-runtime-dev antlr4 default-jre-headless
   coinor-libipopt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  nlohmann-json3-dev libreadline-dev libssl-dev
+  nlohmann-json3-dev libreadline-dev libssl-dev libcli11-dev
   libgeographiclib-dev
   clang clang-format libclang-rt-14-dev
   libnlopt-cxx-dev libopenmpi-dev openmpi-bin

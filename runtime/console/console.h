@@ -18,6 +18,10 @@
 
 #include "console/commands.h"
 
+namespace CLI {
+class App;
+}
+
 namespace fms::console {
 
 // What executes the console's requests (docs/link.md lists them).
@@ -63,11 +67,9 @@ struct LinkArgs {
   std::optional<std::uint16_t> port;  // --port P (0: any free port) or --connect's PORT
 };
 enum LinkOption : unsigned { kKeyOption = 1, kPortOption = 2, kConnectOption = 4 };
-// If args[i] is one of the `accepted` link options, takes it and its value into `out`
-// (i moves to the value) and returns true; a missing or malformed value sets `error`, which
-// names the option and the bad text. Returns false for any other argument.
-bool parse_link_option(const std::vector<std::string>& args, std::size_t& i, unsigned accepted,
-                       LinkArgs& out, std::string& error);
+// Declares the `accepted` link options on the command line `app` (CLI11), parsed into `out`,
+// which outlives the parse; a malformed value is a usage error naming the option and the text.
+void add_link_options(CLI::App& app, unsigned accepted, LinkArgs& out);
 
 // Connects to `fms serve` at the host and port of `args` with the key in its key file (as the
 // link checks it). Throws std::runtime_error saying why it could not.

@@ -20,38 +20,24 @@ namespace fms {
 
 namespace {
 
-constexpr const char* kBenchUsage =
-    "usage: fms bench nmpc [--json] [options]\n"
-    "\n"
-    "Flies hover in gusts, hover in a steady wind with gusts (10 m/s + 2 m/s), a 10 m\n"
-    "hover-to-hover step, a circle (r 10 m, 5 m/s) and a figure eight in the simulator on the\n"
-    "vehicle host with the tracker it flies by default (the state and wind estimator in front\n"
-    "of the NMPC), then the same with a naive configuration (the NMPC alone: cold start,\n"
-    "limited-memory Hessian, Ipopt defaults, no iteration cap), and reports tracking error (RMS,\n"
-    "max, steady state: the mean offset over the second half), solve times, iterations,\n"
-    "deadline misses and fallbacks.\n"
-    "\n"
-    "options:\n"
-    "  --json                 one JSON object on stdout\n"
-    "  --horizon N            horizon steps (default 20)\n"
-    "  --step S               controller step in s (default 0.05, i.e. 20 Hz)\n"
-    "  --hessian gn|exact|lbfgs  Hessian of the tuned configuration (default gn)\n"
-    "  --max-iter K           Ipopt iterations per control step, 0 = no cap (default 2)\n"
-    "  --deadline-ms D        real-time deadline per solve (default 40)\n"
-    "  --warm-multipliers     also warm-start Ipopt's multipliers\n"
-    "  --multiplier-init      let Ipopt estimate the initial multipliers (least squares)\n"
-    "  --mumps-mem-percent P  MUMPS workspace head-room, percent (default 10)\n"
-    "  --gust S               gust standard deviation in m/s for both hovers (default 2)\n"
-    "  --wind S               steady wind of hover_wind, m/s towards north (default 10)\n"
-    "  --estimator on|off     the estimator in front of the tuned NMPC (default on)\n"
-    "  --noise                add sensor noise (2 cm, 0.3 deg, 2 cm/s, 0.5 deg/s)\n"
-    "  --duration-scale F     scale every manoeuvre's duration (default 1)\n"
-    "  --maneuver NAME        only this one (hover_gusts, hover_wind, step_10m, circle,\n"
-    "                         figure_eight)\n"
-    "  --no-baseline          skip the naive configuration\n"
-    "  --seed N               simulator seed (default 1)\n"
-    "  --telemetry FILE       per-tick records of the tuned runs (CSV, or JSON lines if the\n"
-    "                         name ends in .jsonl)\n";
+constexpr const char* kNmpcDescription =
+    "Flies hover in gusts, hover in a steady wind with gusts (10 m/s + 2 m/s), a 10 m "
+    "hover-to-hover step, a circle (r 10 m, 5 m/s) and a figure eight in the simulator on the "
+    "vehicle host with the tracker it flies by default (the state and wind estimator in front "
+    "of the NMPC), then the same with a naive configuration (the NMPC alone: cold start, "
+    "limited-memory Hessian, Ipopt defaults, no iteration cap), and reports tracking error (RMS, "
+    "max, steady state: the mean offset over the second half), solve times, iterations, "
+    "deadline misses and fallbacks.";
+
+// fms bench nmpc's options, as declared.
+struct NmpcOptions {
+  bool json = false, baseline = true, noise = false;
+  std::string estimator = "on", hessian = "gn";
+  double duration_scale = 1.0, gust = 2.0, wind = 10.0;
+  std::string only, telemetry_path;
+  nmpc::NmpcConfig cfg;
+  sim::WorldConfig world;
+};
 
 struct Summary {
   std::string name;
@@ -149,76 +135,14 @@ double overall_median(const std::vector<host::LoopResult>& runs) {
   return host::median(all);
 }
 
-int bench_nmpc(const std::vector<std::string>& args) {
-  bool json = false, baseline = true, noise = false, estimator = true;
-  double duration_scale = 1.0, gust = 2.0, wind = 10.0;
-  std::optional<std::string> only, telemetry_path;
-  nmpc::NmpcConfig cfg;
-  sim::WorldConfig world;
-  auto value = [&](std::size_t& i) -> const std::string& {
-    if (i + 1 >= args.size()) throw std::invalid_argument("missing value after " + args[i]);
-    return args[++i];
-  };
-  for (std::size_t i = 1; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--json") {
-      json = true;
-    } else if (a == "--horizon") {
-      cfg.horizon = std::stoi(value(i));
-    } else if (a == "--step") {
-      cfg.step_s = std::stod(value(i));
-    } else if (a == "--hessian") {
-      const std::string& h = value(i);
-      if (h == "gn")
-        cfg.hessian = nmpc::HessianMode::kGaussNewton;
-      else if (h == "exact")
-        cfg.hessian = nmpc::HessianMode::kExact;
-      else if (h == "lbfgs")
-        cfg.hessian = nmpc::HessianMode::kLimitedMemory;
-      else
-        throw std::invalid_argument("--hessian takes gn, exact or lbfgs");
-    } else if (a == "--max-iter") {
-      cfg.max_iterations = std::stoi(value(i));
-    } else if (a == "--deadline-ms") {
-      cfg.deadline_ms = std::stod(value(i));
-    } else if (a == "--mumps-mem-percent") {
-      cfg.mumps_mem_percent = std::stoi(value(i));
-    } else if (a == "--multiplier-init") {
-      cfg.skip_multiplier_init = false;
-    } else if (a == "--warm-multipliers") {
-      cfg.warm_start_multipliers = true;
-    } else if (a == "--gust") {
-      gust = std::stod(value(i));
-    } else if (a == "--wind") {
-      wind = std::stod(value(i));
-    } else if (a == "--estimator") {
-      const std::string& e = value(i);
-      if (e != "on" && e != "off") throw std::invalid_argument("--estimator takes on or off");
-      estimator = e == "on";
-    } else if (a == "--noise") {
-      noise = true;
-    } else if (a == "--duration-scale") {
-      duration_scale = std::stod(value(i));
-    } else if (a == "--maneuver") {
-      only = value(i);
-    } else if (a == "--no-baseline") {
-      baseline = false;
-    } else if (a == "--seed") {
-      world.seed = std::stoull(value(i));
-    } else if (a == "--telemetry") {
-      telemetry_path = value(i);
-    } else if (a == "--help" || a == "-h") {
-      std::fputs(kBenchUsage, stdout);
-      return kExitOk;
-    } else {
-      std::fprintf(stderr, "fms bench nmpc: unknown option '%s'\n\n%s", a.c_str(), kBenchUsage);
-      return kExitUsage;
-    }
-  }
-  if (cfg.horizon < 2 || !(cfg.step_s > 0.0) || !(duration_scale > 0.0)) {
-    std::fprintf(stderr, "fms bench nmpc: horizon >= 2, step > 0, duration scale > 0\n");
-    return kExitUsage;
-  }
+int bench_nmpc(NmpcOptions& o) {
+  const bool json = o.json, baseline = o.baseline, noise = o.noise, estimator = o.estimator == "on";
+  const double duration_scale = o.duration_scale, gust = o.gust, wind = o.wind;
+  nmpc::NmpcConfig& cfg = o.cfg;
+  sim::WorldConfig& world = o.world;
+  cfg.hessian = o.hessian == "exact"   ? nmpc::HessianMode::kExact
+                : o.hessian == "lbfgs" ? nmpc::HessianMode::kLimitedMemory
+                                       : nmpc::HessianMode::kGaussNewton;
   if (noise) {
     world.noise.position_m = 0.02;
     world.noise.angle_rad = 0.005;
@@ -234,24 +158,19 @@ int bench_nmpc(const std::vector<std::string>& args) {
       host::circle(p, 16.0 * duration_scale, 10.0, 5.0),
       host::figure_eight(p, 24.0 * duration_scale, 10.0, 4.0),
   };
-  if (only) {
-    std::erase_if(maneuvers, [&](const host::Maneuver& m) { return m.name != *only; });
-    if (maneuvers.empty()) {
-      std::fprintf(stderr, "fms bench nmpc: unknown manoeuvre '%s'\n", only->c_str());
-      return kExitUsage;
-    }
-  }
+  if (!o.only.empty())
+    std::erase_if(maneuvers, [&](const host::Maneuver& m) { return m.name != o.only; });
 
   std::ofstream tel_file;
   std::unique_ptr<report::TelemetryObserver> tel;
-  if (telemetry_path) {
-    tel_file.open(*telemetry_path);
+  if (!o.telemetry_path.empty()) {
+    tel_file.open(o.telemetry_path);
     if (!tel_file) {
-      std::fprintf(stderr, "fms bench nmpc: cannot write %s\n", telemetry_path->c_str());
+      std::fprintf(stderr, "fms bench nmpc: cannot write %s\n", o.telemetry_path.c_str());
       return kExitUsage;
     }
     tel = std::make_unique<report::TelemetryObserver>(
-        tel_file, report::telemetry_format_for(*telemetry_path));
+        tel_file, report::telemetry_format_for(o.telemetry_path));
   }
 
   // The naive configuration: what one gets by handing the NLP to Ipopt as it comes.
@@ -333,14 +252,75 @@ int bench_nmpc(const std::vector<std::string>& args) {
 
 }  // namespace
 
-int cmd_bench(const std::vector<std::string>& args) {
-  if (args.empty() || args[0] == "--help" || args[0] == "-h") {
-    std::fputs(kBenchUsage, args.empty() ? stderr : stdout);
-    return args.empty() ? kExitUsage : kExitOk;
-  }
-  if (args[0] == "nmpc") return bench_nmpc(args);
-  std::fprintf(stderr, "fms bench: unknown target '%s'\n\n%s", args[0].c_str(), kBenchUsage);
-  return kExitUsage;
+Runner declare_bench(CLI::App& app) {
+  app.require_subcommand(1);
+  CLI::App* sub =
+      app.add_subcommand("nmpc", "the NMPC tracker on five manoeuvres, tuned and naive");
+  sub->footer(kNmpcDescription);
+  auto o = std::make_shared<NmpcOptions>();
+  sub->add_flag("--json", o->json, "one JSON object on stdout");
+  sub->add_option("--horizon", o->cfg.horizon, "horizon steps")
+      ->type_name("N")
+      ->transform(cli::integer_in(2, 1000))
+      ->capture_default_str();
+  sub->add_option("--step", o->cfg.step_s, "controller step in s (0.05: 20 Hz)")
+      ->type_name("S")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  sub->add_option("--hessian", o->hessian, "Hessian of the tuned configuration")
+      ->type_name("gn|exact|lbfgs")
+      ->check(cli::one_of({"gn", "exact", "lbfgs"}))
+      ->capture_default_str();
+  sub->add_option("--max-iter", o->cfg.max_iterations,
+                  "Ipopt iterations per control step, 0 = no cap")
+      ->type_name("K")
+      ->transform(cli::integer_in(0, 100000))
+      ->capture_default_str();
+  sub->add_option("--deadline-ms", o->cfg.deadline_ms, "real-time deadline per solve")
+      ->type_name("D")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  sub->add_flag("--warm-multipliers", o->cfg.warm_start_multipliers,
+                "also warm-start Ipopt's multipliers");
+  sub->add_flag_callback(
+      "--multiplier-init", [o] { o->cfg.skip_multiplier_init = false; },
+      "let Ipopt estimate the initial multipliers (least squares)");
+  sub->add_option("--mumps-mem-percent", o->cfg.mumps_mem_percent,
+                  "MUMPS workspace head-room, percent")
+      ->type_name("P")
+      ->transform(cli::integer_in(0, 10000))
+      ->capture_default_str();
+  sub->add_option("--gust", o->gust, "gust standard deviation in m/s for both hovers")
+      ->type_name("S")
+      ->check(cli::kNonNegative)
+      ->capture_default_str();
+  sub->add_option("--wind", o->wind, "steady wind of hover_wind, m/s towards north")
+      ->type_name("S")
+      ->check(cli::kFinite)
+      ->capture_default_str();
+  sub->add_option("--estimator", o->estimator, "the estimator in front of the tuned NMPC")
+      ->type_name("on|off")
+      ->check(cli::one_of({"on", "off"}))
+      ->capture_default_str();
+  sub->add_flag("--noise", o->noise, "add sensor noise (2 cm, 0.3 deg, 2 cm/s, 0.5 deg/s)");
+  sub->add_option("--duration-scale", o->duration_scale, "scale every manoeuvre's duration")
+      ->type_name("F")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  sub->add_option("--maneuver", o->only, "only this one")
+      ->type_name("NAME")
+      ->check(cli::one_of({"hover_gusts", "hover_wind", "step_10m", "circle", "figure_eight"}));
+  sub->add_flag_callback(
+      "--no-baseline", [o] { o->baseline = false; }, "skip the naive configuration");
+  sub->add_option("--seed", o->world.seed, "simulator seed")
+      ->type_name("N")
+      ->transform(cli::kNonNegativeInteger)
+      ->capture_default_str();
+  sub->add_option("--telemetry", o->telemetry_path,
+                  "per-tick records of the tuned runs (CSV, or JSON lines if the name ends in "
+                  ".jsonl)")
+      ->type_name("FILE");
+  return [o] { return bench_nmpc(*o); };
 }
 
 }  // namespace fms

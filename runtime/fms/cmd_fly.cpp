@@ -28,45 +28,18 @@ namespace fms {
 
 namespace {
 
-constexpr const char* kFlyUsage =
-    "usage: fms fly MISSION.vcl|MISSION.vclb [MISSION...] [options]\n"
-    "\n"
-    "Compiles each .vcl (diagnostics as vclc prints them) or loads each .vclb through the\n"
-    "verifier, then flies every mission in the simulator, one vehicle per mission in one world,\n"
-    "with the NMPC tracker (collision avoidance between vehicles on). Warns on stderr before\n"
-    "take-off when the wind (steady plus gust level) exceeds the profile's max_wind_mps; in the\n"
-    "air a wind above it, or a tracker that keeps failing, lands the vehicle (a failsafe).\n"
-    "Prints one line per mode as it starts and ends, then a summary that judges each flight\n"
-    "against its plan: the worst waypoint miss (tolerance: the profile's pass_radius_m) and the\n"
-    "worst cross-track distance (cross_track_tolerance_m); beyond either the outcome is\n"
-    "'deviated', with a line naming the worst point and its mission line. Exit status: 0 every\n"
-    "mission completed within both tolerances, 1 a mission was rejected, deviated, or a failsafe\n"
-    "ended it, 2 usage or I/O error.\n"
-    "\n"
-    "options:\n"
-    "  --vehicle FILE     vehicle profile (JSON; default: the built-in small helicopter)\n"
-    "  --wind N,E[,G]     steady wind blowing towards north at N m/s and east at E m/s, plus\n"
-    "                     gusts of standard deviation G m/s (default calm)\n"
-    "  --seed N           simulator seed (default 1)\n"
-    "  --start X,Y        where the vehicle starts on the ground, one per mission in order\n"
-    "                     (default: below the first abs TakeoffTo target, else the origin)\n"
-    "  --svg OUT.svg      top view and altitude profile: reference, flown path, waypoints,\n"
-    "                     time and heading ticks, geofence, failsafes\n"
-    "  --geojson OUT      the flown tracks, waypoints, failsafe and end points in WGS84\n"
-    "                     latitude/longitude through the profile's home (an imported\n"
-    "                     mission's own), as a GeoJSON FeatureCollection (QGIS, geojson.io)\n"
-    "  --kml OUT          the same as KML (Google Earth; altitudes absolute, AMSL)\n"
-    "  --log OUT.csv      per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)\n"
-    "  --realtime         fly at wall-clock speed (default: as fast as it computes)\n"
-    "  --estimator on|off the state and wind estimator in front of the NMPC (offset-free\n"
-    "                     tracking in wind, docs/nmpc.md; default on); off: the NMPC alone on\n"
-    "                     the measured state, for comparison\n"
-    "  --max-time S       give up after S simulated seconds (default 1800)\n"
-    "  --at T,[V:]ACTION  dynamic mode: at simulated time T, for vehicle V (default 0): pause,\n"
-    "                     resume, abort, or append:VCL, next:VCL, replace:VCL (the VCL is\n"
-    "                     compiled against the vehicle's state then; ';' separates commands)\n"
-    "  --quiet            no per-mode lines\n"
-    "  --json             one JSON object on stdout instead of the text report\n";
+constexpr const char* kFlyDescription =
+    "Compiles each .vcl (diagnostics as vclc prints them) or loads each .vclb through the "
+    "verifier, then flies every mission in the simulator, one vehicle per mission in one world, "
+    "with the NMPC tracker (collision avoidance between vehicles on). Warns on stderr before "
+    "take-off when the wind (steady plus gust level) exceeds the profile's max_wind_mps; in the "
+    "air a wind above it, or a tracker that keeps failing, lands the vehicle (a failsafe). "
+    "Prints one line per mode as it starts and ends, then a summary that judges each flight "
+    "against its plan: the worst waypoint miss (tolerance: the profile's pass_radius_m) and the "
+    "worst cross-track distance (cross_track_tolerance_m); beyond either the outcome is "
+    "'deviated', with a line naming the worst point and its mission line. Exit status: 0 every "
+    "mission completed within both tolerances, 1 a mission was rejected, deviated, or a failsafe "
+    "ended it, 2 usage or I/O error.";
 
 // --at T,[V:]ACTION: a dynamic-mode command for vehicle V (default 0) at simulated time T.
 struct Scheduled {
@@ -89,126 +62,83 @@ struct Options {
   std::vector<Scheduled> commands;  // --at
 };
 
-[[noreturn]] void usage_error(const std::string& why) {
-  throw std::invalid_argument(why);
+// The command line as typed, before the values are taken into Options.
+struct Typed {
+  std::string wind, estimator = "on";
+  std::vector<std::string> starts, at;
+};
+
+// T,[V:]ACTION, or why it is not one.
+std::optional<Scheduled> parse_at(const std::string& spec, std::string* why) {
+  const std::size_t comma = spec.find(',');
+  if (comma == std::string::npos) {
+    *why = "'" + spec + "' is not T,[V:]ACTION";
+    return std::nullopt;
+  }
+  const std::string t = spec.substr(0, comma);
+  Scheduled c;
+  std::size_t used = 0;
+  try {
+    c.t = std::stod(t, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (t.empty() || used != t.size() || !std::isfinite(c.t) || c.t < 0) {
+    *why = "T must be a time >= 0 s, not '" + t + "'";
+    return std::nullopt;
+  }
+  std::string rest = spec.substr(comma + 1);
+  if (const std::size_t colon = rest.find(':');
+      colon != std::string::npos && colon > 0 && rest.find_first_not_of("0123456789") == colon) {
+    c.vehicle = std::stoul(rest.substr(0, colon));
+    rest = rest.substr(colon + 1);
+  }
+  const std::size_t colon = rest.find(':');
+  c.action = rest.substr(0, colon);
+  if (colon != std::string::npos) c.vcl = rest.substr(colon + 1);
+  const bool vcl_action = c.action == "append" || c.action == "next" || c.action == "replace";
+  const bool plain = c.action == "pause" || c.action == "resume" || c.action == "abort";
+  if (!(vcl_action && !c.vcl.empty()) && !(plain && colon == std::string::npos)) {
+    *why =
+        "unknown action '" + rest + "' (pause, resume, abort, append:VCL, next:VCL, replace:VCL)";
+    return std::nullopt;
+  }
+  // ';' separates statements in VCL, so one argument can carry several commands.
+  return c;
 }
 
-std::vector<double> parse_numbers(const std::string& text, const char* option) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != item.size() || item.empty() || !std::isfinite(v)) {
-      usage_error(std::string(option) + ": '" + text + "' is not a list of numbers");
-    }
-    out.push_back(v);
-  }
-  return out;
-}
-
-Options parse_options(const std::vector<std::string>& args) {
-  Options o;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) usage_error(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--vehicle") {
-      o.vehicle_file = value();
-    } else if (a == "--wind") {
-      const auto v = parse_numbers(value(), "--wind");
-      if (v.size() < 2 || v.size() > 3) usage_error("--wind takes N,E or N,E,GUST");
-      o.wind.steady_ned = {v[0], v[1], 0.0};
-      if (v.size() == 3) {
-        if (v[2] < 0) usage_error("--wind: the gust level must not be negative");
-        o.wind.gust_stddev_mps = v[2];
-      }
-    } else if (a == "--seed") {
-      const auto v = parse_numbers(value(), "--seed");
-      if (v.size() != 1 || v[0] < 0 || v[0] != std::floor(v[0])) usage_error("--seed takes N >= 0");
-      o.seed = static_cast<std::uint64_t>(v[0]);
-    } else if (a == "--start") {
-      const auto v = parse_numbers(value(), "--start");
-      if (v.size() != 2) usage_error("--start takes X,Y");
-      o.starts.emplace_back(v[0], v[1]);
-    } else if (a == "--svg") {
-      o.svg = value();
-    } else if (a == "--geojson") {
-      o.geojson = value();
-    } else if (a == "--kml") {
-      o.kml = value();
-    } else if (a == "--log") {
-      o.log = value();
-    } else if (a == "--max-time") {
-      const auto v = parse_numbers(value(), "--max-time");
-      if (v.size() != 1 || v[0] <= 0) usage_error("--max-time takes a positive number of s");
-      o.max_time_s = v[0];
-    } else if (a == "--realtime") {
-      o.realtime = true;
-    } else if (a == "--estimator") {
-      const std::string& v = value();
-      if (v != "on" && v != "off") usage_error("--estimator takes on or off");
-      o.estimator = v == "on";
-    } else if (a == "--json") {
-      o.json = true;
-    } else if (a == "--at") {
-      const std::string& spec = value();
-      const std::size_t comma = spec.find(',');
-      if (comma == std::string::npos) usage_error("--at takes T,[V:]ACTION");
-      const auto tv = parse_numbers(spec.substr(0, comma), "--at");
-      if (tv.size() != 1 || tv[0] < 0) usage_error("--at: T must be a time >= 0 s");
-      Scheduled c;
-      c.t = tv[0];
-      std::string rest = spec.substr(comma + 1);
-      if (const std::size_t colon = rest.find(':'); colon != std::string::npos && colon > 0 &&
-                                                    rest.find_first_not_of("0123456789") == colon) {
-        c.vehicle = std::stoul(rest.substr(0, colon));
-        rest = rest.substr(colon + 1);
-      }
-      const std::size_t colon = rest.find(':');
-      c.action = rest.substr(0, colon);
-      if (colon != std::string::npos) c.vcl = rest.substr(colon + 1);
-      const bool vcl_action = c.action == "append" || c.action == "next" || c.action == "replace";
-      const bool plain = c.action == "pause" || c.action == "resume" || c.action == "abort";
-      if (!(vcl_action && !c.vcl.empty()) && !(plain && colon == std::string::npos)) {
-        usage_error("--at: unknown action '" + rest +
-                    "' (pause, resume, abort, append:VCL, next:VCL, replace:VCL)");
-      }
-      // ';' separates statements in VCL, so one argument can carry several commands.
-      o.commands.push_back(c);
-    } else if (a == "--quiet") {
-      o.quiet = true;
-    } else if (!a.empty() && a[0] == '-') {
-      usage_error("unknown option " + a);
-    } else {
-      o.missions.push_back(a);
+// The values the declarations checked, into Options; what only the whole line can tell
+// (a vehicle --at names, one --start per mission) is a usage error here.
+void take(const Typed& typed, Options& o) {
+  if (!typed.wind.empty()) {
+    const std::vector<double> v = cli::numbers(typed.wind);
+    o.wind.steady_ned = {v[0], v[1], 0.0};
+    if (v.size() == 3) {
+      if (v[2] < 0) cli::usage_error("--wind", "the gust level must not be negative");
+      o.wind.gust_stddev_mps = v[2];
     }
   }
-  if (o.missions.empty()) usage_error("no mission given");
+  o.estimator = typed.estimator == "on";
+  for (const std::string& s : typed.starts) {
+    const std::vector<double> v = cli::numbers(s);
+    o.starts.emplace_back(v[0], v[1]);
+  }
+  for (const std::string& spec : typed.at) {
+    std::string why;
+    o.commands.push_back(*parse_at(spec, &why));
+  }
   for (const Scheduled& c : o.commands) {
     if (c.vehicle >= o.missions.size()) {
-      usage_error("--at: no vehicle " + std::to_string(c.vehicle) + " (vehicles are 0.." +
-                  std::to_string(o.missions.size() - 1) + ")");
+      cli::usage_error("--at", "no vehicle " + std::to_string(c.vehicle) + " (vehicles are 0.." +
+                                   std::to_string(o.missions.size() - 1) + ")");
     }
   }
   if (!o.starts.empty() && o.starts.size() != o.missions.size()) {
-    usage_error("--start given " + std::to_string(o.starts.size()) + " times for " +
-                std::to_string(o.missions.size()) + " missions (one per mission, in order)");
+    cli::usage_error("--start", "given " + std::to_string(o.starts.size()) + " times for " +
+                                    std::to_string(o.missions.size()) +
+                                    " missions (one per mission, in order)");
   }
-  return o;
 }
-
-}  // namespace
-
-namespace {
 
 // The --at commands as a host observer: each is handed to its vehicle at the start of the
 // first tick at or after its time, as an operator's console would; a run that stops when done
@@ -269,21 +199,7 @@ class Scheduler : public host::Observer {
   bool rejected_ = false;
 };
 
-}  // namespace
-
-int cmd_fly(const std::vector<std::string>& args) {
-  if (asks_for_help(args)) {
-    std::fputs(kFlyUsage, stdout);
-    return kExitOk;
-  }
-  Options opt;
-  try {
-    opt = parse_options(args);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "fms fly: error: %s\n\n%s", e.what(), kFlyUsage);
-    return kExitUsage;
-  }
-
+int fly(const Options& opt) {
   int status = kExitOk;
   const std::optional<profile::VehicleProfile> vehicle = vehicle_profile(opt.vehicle_file, &status);
   if (!vehicle) return status;
@@ -398,6 +314,74 @@ int cmd_fly(const std::vector<std::string>& args) {
   }
   // "completed" within both tolerances; deviated, rejected, aborted, a failsafe: 1.
   return summary["outcome"] == "completed" ? kExitOk : kExitRejected;
+}
+
+}  // namespace
+
+Runner declare_fly(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  auto typed = std::make_shared<Typed>();
+  app.footer(kFlyDescription);
+  app.add_option("MISSION", o->missions, "the missions, one vehicle each")
+      ->required()
+      ->type_name("");
+  add_vehicle_option(app, o->vehicle_file);
+  app.add_option("--wind", typed->wind,
+                 "steady wind blowing towards north at N m/s and east at E m/s, plus gusts of "
+                 "standard deviation G m/s (default calm)")
+      ->type_name("N,E[,G]")
+      ->check(cli::number_list(2, 3, "N,E or N,E,GUST"));
+  app.add_option("--seed", o->seed, "simulator seed")
+      ->type_name("N")
+      ->transform(cli::kNonNegativeInteger)
+      ->capture_default_str();
+  app.add_option("--start", typed->starts,
+                 "where the vehicle starts on the ground, one per mission in order (default: "
+                 "below the first abs TakeoffTo target, else the origin)")
+      ->type_name("X,Y")
+      ->check(cli::number_list(2, 2, "X,Y"));
+  app.add_option("--svg", o->svg,
+                 "top view and altitude profile: reference, flown path, waypoints, time and "
+                 "heading ticks, geofence, failsafes")
+      ->type_name("OUT.svg");
+  app.add_option("--geojson", o->geojson,
+                 "the flown tracks, waypoints, failsafe and end points in WGS84 "
+                 "latitude/longitude through the profile's home (an imported mission's own), as "
+                 "a GeoJSON FeatureCollection (QGIS, geojson.io)")
+      ->type_name("OUT");
+  app.add_option("--kml", o->kml, "the same as KML (Google Earth; altitudes absolute, AMSL)")
+      ->type_name("OUT");
+  app.add_option("--log", o->log, "per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)")
+      ->type_name("OUT.csv");
+  app.add_flag("--realtime", o->realtime,
+               "fly at wall-clock speed (default: as fast as it computes)");
+  app.add_option("--estimator", typed->estimator,
+                 "the state and wind estimator in front of the NMPC (offset-free tracking in "
+                 "wind, docs/nmpc.md); off: the NMPC alone on the measured state, for comparison")
+      ->type_name("on|off")
+      ->check(cli::one_of({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--max-time", o->max_time_s, "give up after S simulated seconds")
+      ->type_name("S")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  app.add_option("--at", typed->at,
+                 "dynamic mode: at simulated time T, for vehicle V (default 0): pause, resume, "
+                 "abort, or append:VCL, next:VCL, replace:VCL (the VCL is compiled against the "
+                 "vehicle's state then; ';' separates commands)")
+      ->type_name("T,[V:]ACTION")
+      ->check(CLI::Validator(
+          [](std::string& spec) {
+            std::string why;
+            return parse_at(spec, &why) ? std::string() : why;
+          },
+          ""));
+  app.add_flag("--quiet", o->quiet, "no per-mode lines");
+  app.add_flag("--json", o->json, "one JSON object on stdout instead of the text report");
+  return [o, typed] {
+    take(*typed, *o);
+    return fly(*o);
+  };
 }
 
 }  // namespace fms

@@ -22,26 +22,9 @@ namespace fms {
 
 namespace {
 
-const char* kUsage =
-    "usage: fms peg eval --grid N --policy FILE [--params FILE] [--set NAME=VALUE]... [--runs R]\n"
-    "                    [--seed S] [--max-steps C] [--threads T] [game flags] [--json]\n"
-    "       fms peg search --grid N [--samples M] [--horizon H] [--max-evals E] [--seed S]\n"
-    "                    [--threads T] [--T LOOKAHEAD] [--start FILE] --out FILE [game flags]\n"
-    "                    [--json]\n"
-    "       fms peg table1 [--search] [--runs R] [--seed S] [--threads T] [--max-evals E]\n"
-    "                    [--lua-dir DIR] [--json]\n"
-    "       fms peg fly [--grid N] [--cell M] [--policy FILE] [--params FILE] [--seed S]\n"
-    "                    [--svg OUT] [--json] [--max-steps K] [flight flags] (fms peg fly --help)\n"
-    "  game flags: --cell M (1) --pursuers K (2) --view CELLS (4) --capture M (1.5)\n"
-    "              --evader-stay P (0.2) --p-miss Q (0.2) --p-false P (0.1)\n"
-    "              --reward FILE --prior FILE (Lua reward and prior scripts)\n"
-    "  search plays lua/boltzmann.lua (eq. 6-7) on M scenarios of seed S; under mpirun the\n"
-    "  scenarios are split over the ranks. exit 0 ok, 1 input rejected, 2 usage or I/O\n";
-
 using UsageError = peg::FlagError;
 
 struct Options {
-  std::string mode;
   peg::GameFlags flags;  // the game, the scripts, --params and --set
   std::string start_file, out, lua_dir = FMS_LUA_DIR;
   int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 300;
@@ -50,61 +33,6 @@ struct Options {
   bool seed_given = false, json = false, search = false;
   std::string command;  // as typed, recorded in --out
 };
-
-Options parse(const std::vector<std::string>& args) {
-  Options o;
-  if (args.empty()) throw UsageError("missing eval, search, table1 or fly");
-  o.mode = args[0];
-  if (o.mode != "eval" && o.mode != "search" && o.mode != "table1")
-    throw UsageError("unknown mode '" + o.mode + "'");
-  o.command = "fms peg";
-  for (const auto& a : args) o.command += " " + a;
-  for (std::size_t i = 1; i < args.size(); ++i) {
-    const std::string& f = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw UsageError(f + " needs a value");
-      return args[++i];
-    };
-    if (peg::parse_game_flag(args, i, o.flags)) continue;
-    if (f == "--json")
-      o.json = true;
-    else if (f == "--search")
-      o.search = true;
-    else if (f == "--start")
-      o.start_file = value();
-    else if (f == "--runs")
-      o.runs = peg::flag_integer(f, value());
-    else if (f == "--max-steps")
-      o.max_steps = peg::flag_integer(f, value());
-    else if (f == "--threads")
-      o.threads = peg::flag_integer(f, value());
-    else if (f == "--samples")
-      o.samples = peg::flag_integer(f, value());
-    else if (f == "--horizon")
-      o.horizon = peg::flag_integer(f, value());
-    else if (f == "--max-evals")
-      o.max_evals = peg::flag_integer(f, value());
-    else if (f == "--T")
-      o.T = peg::flag_integer(f, value());
-    else if (f == "--out")
-      o.out = value();
-    else if (f == "--lua-dir")
-      o.lua_dir = value();
-    else if (f == "--seed") {
-      o.seed = peg::flag_seed(f, value());
-      o.seed_given = true;
-    } else {
-      throw UsageError("unknown option '" + f + "'");
-    }
-  }
-  if (o.runs < 1) throw UsageError("--runs must be >= 1");
-  if (o.max_steps < 1) throw UsageError("--max-steps must be >= 1");
-  if (o.T < 0 || o.T > 50) throw UsageError("--T must be in 0..50");
-  if (o.mode == "eval" && o.flags.scripts.policy_file.empty())
-    throw UsageError("eval needs --policy FILE");
-  if (o.mode == "search" && o.out.empty()) throw UsageError("search needs --out FILE");
-  return o;
-}
 
 nlohmann::json stats_json(const peg::Totals& t) {
   const double half = t.runs > 1 ? 1.96 * t.std() / std::sqrt(static_cast<double>(t.runs)) : 0.0;
@@ -271,21 +199,17 @@ int run_table1(Options o) {
   return kExitOk;
 }
 
-const char* kFlyUsage =
-    "usage: fms peg fly [--grid N] [--cell M] [--policy FILE] [--params FILE] [--seed S]\n"
-    "                   [--svg OUT] [--json] [--max-steps K] [flags]\n"
-    "  The game with the pursuers as simulated helicopters on the vehicle host (NMPC, collision\n"
-    "  avoidance): each decision is a dynamic-VCL FlyTo to the chosen cell's centre, checked by\n"
-    "  the envelope gate; capture is judged from the flown positions (docs/peg.md).\n"
-    "  flags (default):\n";
+constexpr const char* kFlyDescription =
+    "The game with the pursuers as simulated helicopters on the vehicle host (NMPC, collision "
+    "avoidance): each decision is a dynamic-VCL FlyTo to the chosen cell's centre, checked by "
+    "the envelope gate; capture is judged from the flown positions (docs/peg.md).";
 
-int run_fly(const std::vector<std::string>& args) {
+int run_fly(const peg::FlightFlags& typed) {
   peg::FlightArgs a;
   try {
-    a = peg::parse_flight_args(args, FMS_LUA_DIR, true);
+    a = peg::flight_args(typed, FMS_LUA_DIR);
   } catch (const peg::FlightUsageError& e) {
-    std::fprintf(stderr, "fms peg fly: %s\n%s%s", e.what(), kFlyUsage, peg::kFlightFlagsHelp);
-    return kExitUsage;
+    cli::usage_error(e.what());
   }
   const peg::GameConfig& game = a.settings.game;
   warn_if_searched_on_another_game(a.params_file, game);
@@ -347,52 +271,126 @@ int run_fly(const std::vector<std::string>& args) {
   return ok ? kExitOk : kExitRejected;
 }
 
-}  // namespace
-
-int cmd_peg(const std::vector<std::string>& args) {
-  if (!args.empty() && args[0] == "fly") {
-    const std::vector<std::string> rest(args.begin() + 1, args.end());
-    for (const auto& a : rest)
-      if (a == "--help" || a == "-h") {
-        std::printf("%s%s", kFlyUsage, peg::kFlightFlagsHelp);
-        return kExitOk;
-      }
-    try {
-      return run_fly(rest);
-    } catch (const script::ScriptError& e) {
-      std::fprintf(stderr, "fms peg fly: %s\n", e.what());
-      return kExitRejected;
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "fms peg fly: %s\n", e.what());
-      return kExitRejected;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "fms peg fly: %s\n", e.what());
-      return kExitUsage;
-    }
-  }
-  for (const auto& a : args)
-    if (a == "--help" || a == "-h") {
-      std::printf("%s", kUsage);
-      return kExitOk;
-    }
+// The errors of a game: a script's or a parameter file's (1), anything else (2).
+int played(const std::string& name, const std::function<int()>& play) {
   try {
-    const Options o = parse(args);
-    if (o.mode == "eval") return run_eval(o);
-    if (o.mode == "search") return run_search(o);
-    return run_table1(o);
+    return play();
+  } catch (const CLI::ParseError&) {
+    throw;
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "fms peg: %s\n%s", e.what(), kUsage);
-    return kExitUsage;
+    cli::usage_error(e.what());
   } catch (const script::ScriptError& e) {
-    std::fprintf(stderr, "fms peg: %s\n", e.what());
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
     return kExitRejected;
   } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "fms peg: %s\n", e.what());
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
     return kExitRejected;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fms peg: %s\n", e.what());
+    std::fprintf(stderr, "%s: %s\n", name.c_str(), e.what());
     return kExitUsage;
   }
+}
+
+// The options eval, search and table1 share: the runs played, their seed, the game.
+void add_play_options(CLI::App& app, Options& o) {
+  peg::add_game_flags(app, o.flags);
+  app.add_option("--runs", o.runs, "games played")
+      ->type_name("R")
+      ->transform(cli::integer_in(1, 1'000'000'000))
+      ->capture_default_str();
+  app.add_option("--max-steps", o.max_steps, "a game not captured after C steps is capped")
+      ->type_name("C")
+      ->transform(cli::integer_in(1, 1'000'000'000))
+      ->capture_default_str();
+  app.add_option("--threads", o.threads, "worker threads")
+      ->type_name("T")
+      ->transform(cli::integer_in(-1'000'000'000, 1'000'000'000))
+      ->capture_default_str();
+  app.add_option_function<std::uint64_t>(
+         "--seed",
+         [&o](std::uint64_t s) {
+           o.seed = s;
+           o.seed_given = true;
+         },
+         "the scenario stream")
+      ->type_name("S")
+      ->transform(cli::kNonNegativeInteger)
+      ->default_str("1");
+  app.add_flag("--json", o.json, "one JSON object on standard output");
+}
+
+// search's own options (table1 --search takes them too).
+void add_search_options(CLI::App& app, Options& o) {
+  const CLI::Validator integer = cli::integer_in(-1'000'000'000, 1'000'000'000);
+  app.add_option("--samples", o.samples, "scenarios M")
+      ->type_name("M")
+      ->transform(integer)
+      ->capture_default_str();
+  app.add_option("--horizon", o.horizon, "steps H of a scenario")
+      ->type_name("H")
+      ->transform(integer)
+      ->capture_default_str();
+  app.add_option("--max-evals", o.max_evals, "evaluations of the value")
+      ->type_name("E")
+      ->transform(integer)
+      ->capture_default_str();
+  app.add_option("--T", o.T, "the features' lookahead")
+      ->type_name("LOOKAHEAD")
+      ->transform(cli::integer_in(0, 50))
+      ->capture_default_str();
+  app.add_option("--lua-dir", o.lua_dir,
+                 "where boltzmann.lua, greedy.lua and the parameter files are (default: the "
+                 "source tree's lua/)")
+      ->type_name("DIR");
+}
+
+}  // namespace
+
+Runner declare_peg(CLI::App& app) {
+  app.require_subcommand(1);
+  app.footer(
+      "search plays lua/boltzmann.lua (eq. 6-7) on M scenarios of seed S; under mpirun the "
+      "scenarios are split over the ranks. Exit status: 0 ok, 1 input rejected, 2 usage or I/O "
+      "error.");
+  auto o = std::make_shared<Options>();
+  o->command = "fms peg";
+
+  CLI::App* eval =
+      app.add_subcommand("eval", "play a policy on many games: capture time statistics");
+  add_play_options(*eval, *o);
+  eval->get_option("--policy")->required();
+  eval->footer("");
+
+  CLI::App* search = app.add_subcommand("search", "PEGASUS: search boltzmann.lua's parameters");
+  add_play_options(*search, *o);
+  add_search_options(*search, *o);
+  search->add_option("--start", o->start_file, "a parameter file to start from (an earlier --out)")
+      ->type_name("FILE");
+  search->add_option("--out", o->out, "the parameter file written (atomically)")
+      ->type_name("FILE")
+      ->required();
+  search->footer("");
+
+  CLI::App* table1 =
+      app.add_subcommand("table1", "the paper's Table 1: greedy and searched, 10x10 and 20x20");
+  add_play_options(*table1, *o);
+  add_search_options(*table1, *o);
+  table1->add_flag("--search", o->search,
+                   "search afresh first (seed 1), writing the parameter files in --lua-dir");
+  table1->footer("");
+
+  CLI::App* fly = app.add_subcommand("fly", "the game flown by simulated helicopters");
+  fly->footer(kFlyDescription);
+  auto typed = std::make_shared<peg::FlightFlags>();
+  peg::add_flight_flags(*fly, *typed, true);
+
+  return [=] {
+    o->command = typed_command();
+    if (eval->parsed()) return played("fms peg eval", [&] { return run_eval(*o); });
+    if (search->parsed()) return played("fms peg search", [&] { return run_search(*o); });
+    if (table1->parsed()) return played("fms peg table1", [&] { return run_table1(*o); });
+    return played("fms peg fly", [&] { return run_fly(*typed); });
+  };
 }
 
 }  // namespace fms

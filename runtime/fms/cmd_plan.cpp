@@ -23,77 +23,19 @@ namespace fms {
 
 namespace {
 
-constexpr const char* kPlanUsage =
-    "usage: fms plan MISSION.vcl|.vclb|.plan|.waypoints [options]\n"
-    "\n"
-    "Loads the mission as fms fly does (the same checks), then flies its reference: the path\n"
-    "and timings the flight modes plan, without the NMPC, the vehicle exactly where its\n"
-    "reference says. Prints each command's start and end (s), its goal, and the totals; it\n"
-    "takes well under a second where a flight takes the whole simulated time. Exit status: 0\n"
-    "planned, 1 the mission was rejected, 2 usage or I/O error.\n"
-    "\n"
-    "options:\n"
-    "  --vehicle FILE     vehicle profile (JSON; default: the built-in small helicopter)\n"
-    "  --start X,Y        where the vehicle starts on the ground (default: below the first abs\n"
-    "                     TakeoffTo target, else the origin)\n"
-    "  --svg OUT.svg      the planned path in the picture fms fly draws\n"
-    "  --json             one JSON object on standard output\n"
-    "  -h, --help         this text\n";
+constexpr const char* kPlanDescription =
+    "Loads the mission as fms fly does (the same checks), then flies its reference: the path "
+    "and timings the flight modes plan, without the NMPC, the vehicle exactly where its "
+    "reference says. Prints each command's start and end (s), its goal, and the totals; it "
+    "takes well under a second where a flight takes the whole simulated time. Exit status: 0 "
+    "planned, 1 the mission was rejected, 2 usage or I/O error.";
 
 struct Options {
   std::string mission, vehicle_file, svg;
   bool json = false;
   std::optional<Eigen::Vector2d> start;
+  std::string start_text;  // --start as typed
 };
-
-[[noreturn]] void usage_error(const std::string& why) {
-  throw std::invalid_argument(why);
-}
-
-double parse_number(const std::string& text, const std::string& option) {
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (text.empty() || used != text.size() || !std::isfinite(v))
-    usage_error(option + ": '" + text + "' is not a number");
-  return v;
-}
-
-Options parse_options(const std::vector<std::string>& args) {
-  Options o;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) usage_error(a + " needs a value");
-      return args[++i];
-    };
-    if (a == "--vehicle") {
-      o.vehicle_file = value();
-    } else if (a == "--svg") {
-      o.svg = value();
-    } else if (a == "--json") {
-      o.json = true;
-    } else if (a == "--start") {
-      const std::string& v = value();
-      const std::size_t comma = v.find(',');
-      if (comma == std::string::npos) usage_error("--start takes X,Y");
-      o.start = Eigen::Vector2d(parse_number(v.substr(0, comma), "--start"),
-                                parse_number(v.substr(comma + 1), "--start"));
-    } else if (!a.empty() && a[0] == '-') {
-      usage_error("unknown option '" + a + "'");
-    } else if (o.mission.empty()) {
-      o.mission = a;
-    } else {
-      usage_error("one mission at a time (got '" + o.mission + "' and '" + a + "')");
-    }
-  }
-  if (o.mission.empty()) usage_error("no mission given");
-  return o;
-}
 
 // "12.5" as the reports write numbers: 3 decimals at most, no "-0".
 std::string fixed(double v, int decimals) {
@@ -111,20 +53,7 @@ struct PlannedMode {
   double length_m = 0;
 };
 
-}  // namespace
-
-int cmd_plan(const std::vector<std::string>& args) {
-  if (asks_for_help(args)) {
-    std::fputs(kPlanUsage, stdout);
-    return kExitOk;
-  }
-  Options opt;
-  try {
-    opt = parse_options(args);
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "fms plan: error: %s\n\n%s", e.what(), kPlanUsage);
-    return kExitUsage;
-  }
+int plan(const Options& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
 
   int status = kExitOk;
@@ -243,6 +172,32 @@ int cmd_plan(const std::vector<std::string>& args) {
     if (!r.completed) std::printf("failsafe: %s\n", r.failsafe_message.c_str());
   }
   return r.completed ? kExitOk : kExitRejected;
+}
+
+}  // namespace
+
+Runner declare_plan(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  app.footer(kPlanDescription);
+  app.add_option("MISSION", o->mission, "a .vcl, .vclb, .plan or .waypoints file")
+      ->required()
+      ->type_name("");
+  add_vehicle_option(app, o->vehicle_file);
+  app.add_option("--start", o->start_text,
+                 "where the vehicle starts on the ground (default: below the first abs "
+                 "TakeoffTo target, else the origin)")
+      ->type_name("X,Y")
+      ->check(cli::number_list(2, 2, "X,Y"));
+  app.add_option("--svg", o->svg, "the planned path in the picture fms fly draws")
+      ->type_name("OUT.svg");
+  app.add_flag("--json", o->json, "one JSON object on standard output");
+  return [o] {
+    if (!o->start_text.empty()) {
+      const std::vector<double> v = cli::numbers(o->start_text);
+      o->start = Eigen::Vector2d(v[0], v[1]);
+    }
+    return plan(*o);
+  };
 }
 
 }  // namespace fms

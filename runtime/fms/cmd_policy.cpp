@@ -21,14 +21,10 @@ namespace {
 
 namespace fs = fms::script;
 
-const char* kUsage =
-    "usage: fms policy check FILE [--json] [--params FILE] [--kind policy|reward|prior]\n"
-    "  Loads FILE in the Lua sandbox, checks the script API and dry-runs it on the probe\n"
-    "  context (10x10 grid, uniform belief, pursuers at (1,1) and (10,10)).\n"
-    "  --params FILE  JSON object overriding the script's params defaults\n"
-    "  --kind         what FILE is (default: told from the table it returns: a function\n"
-    "                 'act' makes a policy, 'weight' a reward, 'regions' a prior)\n"
-    "  exit 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O\n";
+constexpr const char* kCheckDescription =
+    "Loads FILE in the Lua sandbox, checks the script API and dry-runs it on the probe context "
+    "(10x10 grid, uniform belief, pursuers at (1,1) and (10,10)), exactly as a swap would. Exit "
+    "status: 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O error.";
 
 const char* kind_name(fs::ScriptError::Kind k) {
   switch (k) {
@@ -132,39 +128,7 @@ Detected detect_kind(const fs::Source& source, const fs::Params& overrides) {
   return d;
 }
 
-int usage_error(const std::string& message) {
-  std::fprintf(stderr, "fms policy: %s\n%s", message.c_str(), kUsage);
-  return kExitUsage;
-}
-
-}  // namespace
-
-int cmd_policy(const std::vector<std::string>& args) {
-  const auto is_help = [](const std::string& a) { return a == "--help" || a == "-h"; };
-  if (std::any_of(args.begin(), args.end(), is_help)) {
-    std::fputs(kUsage, stdout);
-    return kExitOk;
-  }
-  if (args.empty() || args[0] != "check") return usage_error("expected 'check'");
-  Options opt;
-  for (std::size_t i = 1; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "--json") {
-      opt.json = true;
-    } else if ((a == "--params" || a == "--kind") && i + 1 < args.size()) {
-      (a == "--params" ? opt.params_file : opt.kind) = args[++i];
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("unknown option '" + a + "'");
-    } else if (opt.file.empty()) {
-      opt.file = a;
-    } else {
-      return usage_error("more than one FILE");
-    }
-  }
-  if (opt.file.empty()) return usage_error("missing FILE");
-  if (!opt.kind.empty() && opt.kind != "policy" && opt.kind != "reward" && opt.kind != "prior")
-    return usage_error("--kind must be policy, reward or prior");
-
+int check(Options opt) {
   fs::Source source;
   fs::Params overrides;
   try {
@@ -308,6 +272,25 @@ int cmd_policy(const std::vector<std::string>& args) {
     std::printf("%s: ok: %s\n", opt.file.c_str(), summary.c_str());
   }
   return kExitOk;
+}
+
+}  // namespace
+
+Runner declare_policy(CLI::App& app) {
+  app.require_subcommand(1);
+  CLI::App* sub = app.add_subcommand("check", "check a Lua policy, reward or prior script");
+  sub->footer(kCheckDescription);
+  auto o = std::make_shared<Options>();
+  sub->add_option("FILE", o->file, "the script")->required()->type_name("");
+  sub->add_flag("--json", o->json, "one JSON object on standard output");
+  sub->add_option("--params", o->params_file, "JSON object overriding the script's params defaults")
+      ->type_name("FILE");
+  sub->add_option("--kind", o->kind,
+                  "what FILE is (default: told from the table it returns: a function 'act' makes "
+                  "a policy, 'weight' a reward, 'regions' a prior)")
+      ->type_name("policy|reward|prior")
+      ->check(cli::one_of({"policy", "reward", "prior"}));
+  return [o] { return check(*o); };
 }
 
 }  // namespace fms

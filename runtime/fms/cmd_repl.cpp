@@ -5,7 +5,9 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -22,75 +24,38 @@ namespace fms {
 
 namespace {
 
-const char* kReplUsage =
-    "usage: fms repl [--connect HOST:PORT --key FILE [--telemetry-only]] [--script FILE]\n"
-    "                [--json] [--keep-going] [--speed X] [--vehicle FILE] [--history FILE]\n"
-    "\n"
-    "The operator console. By default over a simulated world in this process with one\n"
-    "vehicle, uav1, standing at the origin; with --connect, over the authenticated link to a\n"
-    "world hosted by `fms serve` (docs/link.md). 'help' lists the commands.\n"
-    "\n"
-    "  --connect HOST:PORT  the server; --key FILE is the link's key (mode 0600)\n"
-    "  --telemetry-only     do not ask for command authority ('take' takes it later)\n"
-    "  --script FILE        read commands from FILE (default: the terminal, or standard input\n"
-    "                       when it is not a terminal); one line of output per result\n"
-    "  --json               one JSON object per result\n"
-    "  --keep-going         a script runs on after a failed command (exit status still 1)\n"
-    "  --speed X            in-process: the world flies at real time x X (default 1; 0: as\n"
-    "                       fast as it computes)\n"
-    "  --vehicle FILE       in-process: the vehicle profile (docs/vehicle-profile.md)\n"
-    "  --history FILE       interactive history (default ~/.fms_history)\n"
-    "\n"
-    "exit status: 0 every command succeeded, 1 a command failed, 2 usage or I/O error\n";
+constexpr const char* kReplDescription =
+    "The operator console. By default over a simulated world in this process with one vehicle, "
+    "uav1, standing at the origin; with --connect, over the authenticated link to a world hosted "
+    "by `fms serve` (docs/link.md). 'help' lists the commands."
+    " Exit status: 0 every command succeeded, 1 a command failed, 2 usage or I/O error.";
 
-int usage_error(const std::string& why) {
-  std::fprintf(stderr, "fms repl: %s\n\n%s", why.c_str(), kReplUsage);
-  return kExitUsage;
-}
-
-}  // namespace
-
-int cmd_repl(const std::vector<std::string>& args) {
+struct Options {
   std::string script, vehicle_file, history;
   console::LinkArgs link_args;
   bool json = false, keep_going = false, telemetry_only = false;
   double speed = 1.0;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    std::string bad;
-    if (console::parse_link_option(args, i, console::kConnectOption | console::kKeyOption,
-                                   link_args, bad)) {
-      if (!bad.empty()) return usage_error(bad);
-    } else if (a == "--help" || a == "-h") {
-      std::fputs(kReplUsage, stdout);
-      return kExitOk;
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--keep-going") {
-      keep_going = true;
-    } else if (a == "--telemetry-only") {
-      telemetry_only = true;
-    } else if (has_value && (a == "--script" || a == "--vehicle" || a == "--history")) {
-      (a == "--script" ? script : a == "--vehicle" ? vehicle_file : history) = args[++i];
-    } else if (a == "--speed" && has_value) {
-      try {
-        speed = std::stod(args[++i]);
-      } catch (const std::exception&) {
-        return usage_error("--speed wants a number");
-      }
-      if (!(speed >= 0)) return usage_error("--speed must be 0 or more");
-    } else {
-      return usage_error("unknown argument '" + a + "'");
-    }
-  }
+};
+
+int repl(const Options& o) {
+  const std::string& script = o.script;
+  const std::string& vehicle_file = o.vehicle_file;
+  const std::string& history = o.history;
+  const console::LinkArgs& link_args = o.link_args;
+  const bool json = o.json, keep_going = o.keep_going, telemetry_only = o.telemetry_only;
+  const double speed = o.speed;
   const bool remote = !link_args.host.empty();
-  if (remote != !link_args.key_file.empty()) return usage_error("--connect and --key go together");
+  if (remote != !link_args.key_file.empty())
+    cli::usage_error(remote ? "--connect" : "--key", "--connect and --key go together");
 
   std::ifstream script_in;
   if (!script.empty()) {
     script_in.open(script);
-    if (!script_in) return usage_error("cannot read " + script);
+    if (!script_in) {
+      std::fprintf(stderr, "fms repl: error: cannot read %s: %s\n", script.c_str(),
+                   std::strerror(errno));
+      return kExitUsage;
+    }
   }
   const bool interactive = script.empty() && ::isatty(STDIN_FILENO);
   // Ctrl-C is the console's (it clears the line, cancels a wait, never ends the process): it
@@ -158,6 +123,34 @@ int cmd_repl(const std::vector<std::string>& args) {
   backend.reset();
   service.reset();  // stops the world before the host goes
   return status;
+}
+
+}  // namespace
+
+Runner declare_repl(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  app.footer(kReplDescription);
+  console::add_link_options(app, console::kConnectOption | console::kKeyOption, o->link_args);
+  app.add_flag("--telemetry-only", o->telemetry_only,
+               "do not ask for command authority ('take' takes it later)");
+  app.add_option("--script", o->script,
+                 "read commands from FILE (default: the terminal, or standard input when it is "
+                 "not a terminal); one line of output per result")
+      ->type_name("FILE");
+  app.add_flag("--json", o->json, "one JSON object per result");
+  app.add_flag("--keep-going", o->keep_going,
+               "a script runs on after a failed command (exit status still 1)");
+  app.add_option("--speed", o->speed,
+                 "in-process: the world flies at real time x X (0: as fast as it computes)")
+      ->type_name("X")
+      ->check(cli::kNonNegative)
+      ->capture_default_str();
+  app.add_option("--vehicle", o->vehicle_file,
+                 "in-process: the vehicle profile (docs/vehicle-profile.md)")
+      ->type_name("FILE");
+  app.add_option("--history", o->history, "interactive history (default ~/.fms_history)")
+      ->type_name("FILE");
+  return [o] { return repl(*o); };
 }
 
 }  // namespace fms

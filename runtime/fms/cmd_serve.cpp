@@ -23,33 +23,20 @@ namespace fms {
 
 namespace {
 
-const char* kServeUsage =
-    "usage: fms serve --key FILE [--port P] [--bind ADDR] [--mission FILE]... [--speed X]\n"
-    "                 [--vehicle FILE] [--failsafe-land-after S] [--new-key]\n"
-    "\n"
-    "Hosts simulated vehicles and serves them to operator consoles over TCP, every frame\n"
-    "authenticated with HMAC-SHA256 under the key in FILE (docs/link.md). Prints the address\n"
-    "it listens on, then logs connections, refusals and failsafes on standard error. Runs\n"
-    "until interrupted (Ctrl-C, SIGTERM).\n"
-    "\n"
-    "  --key FILE          the link's key: 64 hex digits, mode 0600 (group/other access refused)\n"
-    "  --new-key           write a new random key to FILE first (refuses to overwrite)\n"
-    "  --port P            TCP port (default 0: any free port; the one bound is printed)\n"
-    "  --bind ADDR         IPv4 address to listen on (default 127.0.0.1, loopback only)\n"
-    "  --mission FILE      a vehicle flying this .vcl/.vclb from the start, named after the\n"
-    "                      file (repeatable); without any, one idle vehicle uav1 at the origin\n"
-    "  --speed X           the world flies at real time x X (default 1)\n"
-    "  --vehicle FILE      the vehicle profile (docs/vehicle-profile.md)\n"
-    "  --failsafe-land-after S  after the commanding console's link is lost the vehicles\n"
-    "                      hover; they land after S seconds unless a console takes command\n"
-    "                      (default 30)\n"
-    "\n"
-    "exit status: 0 stopped by a signal, 1 a mission was rejected, 2 usage or I/O error\n";
+constexpr const char* kServeDescription =
+    "Hosts simulated vehicles and serves them to operator consoles over TCP, every frame "
+    "authenticated with HMAC-SHA256 under the key in FILE (docs/link.md). Prints the address it "
+    "listens on, then logs connections, refusals and failsafes on standard error. Runs until "
+    "interrupted (Ctrl-C, SIGTERM)."
+    " Exit status: 0 stopped by a signal, 1 a mission was rejected, 2 usage or I/O error.";
 
-int usage_error(const std::string& why) {
-  std::fprintf(stderr, "fms serve: %s\n\n%s", why.c_str(), kServeUsage);
-  return kExitUsage;
-}
+struct Options {
+  std::string bind = "127.0.0.1", vehicle_file;
+  console::LinkArgs link_args;
+  std::vector<std::string> missions;
+  double speed = 1.0, land_after = 30;
+  bool new_key = false;
+};
 
 void log_line(const std::string& line) {
   const std::time_t now = std::time(nullptr);
@@ -58,47 +45,13 @@ void log_line(const std::string& line) {
   std::fprintf(stderr, "%s %s\n", stamp, line.c_str());
 }
 
-}  // namespace
-
-int cmd_serve(const std::vector<std::string>& args) {
-  std::string bind = "127.0.0.1", vehicle_file;
-  console::LinkArgs link_args;
-  std::vector<std::string> missions;
-  double speed = 1.0, land_after = 30;
-  bool new_key = false;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
-    try {
-      std::string bad;
-      if (console::parse_link_option(args, i, console::kPortOption | console::kKeyOption, link_args,
-                                     bad)) {
-        if (!bad.empty()) return usage_error(bad);
-      } else if (a == "--help" || a == "-h") {
-        std::fputs(kServeUsage, stdout);
-        return kExitOk;
-      } else if (a == "--new-key") {
-        new_key = true;
-      } else if (a == "--bind" && has_value) {
-        bind = args[++i];
-      } else if (a == "--vehicle" && has_value) {
-        vehicle_file = args[++i];
-      } else if (a == "--mission" && has_value) {
-        missions.push_back(args[++i]);
-      } else if (a == "--speed" && has_value) {
-        speed = std::stod(args[++i]);
-        if (!(speed >= 0)) return usage_error("--speed must be 0 or more");
-      } else if (a == "--failsafe-land-after" && has_value) {
-        land_after = std::stod(args[++i]);
-        if (!(land_after >= 0)) return usage_error("--failsafe-land-after must be 0 or more");
-      } else {
-        return usage_error("unknown argument '" + a + "'");
-      }
-    } catch (const std::exception&) {
-      return usage_error(a + " wants a number");
-    }
-  }
-  if (link_args.key_file.empty()) return usage_error("--key FILE is required");
+int serve(const Options& o) {
+  const std::string& bind = o.bind;
+  const std::string& vehicle_file = o.vehicle_file;
+  const console::LinkArgs& link_args = o.link_args;
+  const std::vector<std::string>& missions = o.missions;
+  const double speed = o.speed, land_after = o.land_after;
+  const bool new_key = o.new_key;
   const std::string& key_file = link_args.key_file;
 
   link::ServerOptions so;
@@ -173,6 +126,37 @@ int cmd_serve(const std::vector<std::string>& args) {
   log_line(std::string("fms serve: stopping (") + (signal == SIGINT ? "SIGINT" : "SIGTERM") + ")");
   server->stop();
   return kExitOk;
+}
+
+}  // namespace
+
+Runner declare_serve(CLI::App& app) {
+  auto o = std::make_shared<Options>();
+  app.footer(kServeDescription);
+  console::add_link_options(app, console::kKeyOption | console::kPortOption, o->link_args);
+  app.get_option("--key")->required();
+  app.add_flag("--new-key", o->new_key,
+               "write a new random key to FILE first (refuses to overwrite)");
+  app.add_option("--bind", o->bind, "IPv4 address to listen on (127.0.0.1: loopback only)")
+      ->type_name("ADDR")
+      ->capture_default_str();
+  app.add_option("--mission", o->missions,
+                 "a vehicle flying this .vcl/.vclb from the start, named after the file "
+                 "(repeatable); without any, one idle vehicle uav1 at the origin")
+      ->type_name("FILE");
+  app.add_option("--speed", o->speed, "the world flies at real time x X")
+      ->type_name("X")
+      ->check(cli::kNonNegative)
+      ->capture_default_str();
+  app.add_option("--vehicle", o->vehicle_file, "the vehicle profile (docs/vehicle-profile.md)")
+      ->type_name("FILE");
+  app.add_option("--failsafe-land-after", o->land_after,
+                 "after the commanding console's link is lost the vehicles hover; they land "
+                 "after S seconds unless a console takes command")
+      ->type_name("S")
+      ->check(cli::kNonNegative)
+      ->capture_default_str();
+  return [o] { return serve(*o); };
 }
 
 }  // namespace fms

@@ -2,24 +2,36 @@
 #pragma once
 
 #include <cstdio>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "cli/cli.h"
 #include "profile/vehicle_profile.h"
 
 namespace fms {
 
 // Exit codes shared by every tool (ARCHITECTURE.md): 0 ok, 1 input rejected, 2 usage or I/O.
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitRejected = 1;
-inline constexpr int kExitUsage = 2;
+using cli::kExitOk;
+using cli::kExitRejected;
+using cli::kExitUsage;
 
-// True when the arguments ask for the usage text (--help or -h anywhere).
-inline bool asks_for_help(const std::vector<std::string>& args) {
-  for (const std::string& a : args)
-    if (a == "--help" || a == "-h") return true;
-  return false;
+// The command line as typed ("fms peg search --grid 10 ..."), for files that record how they
+// were made; main() sets it.
+inline std::string& typed_command() {
+  static std::string line;
+  return line;
+}
+
+// What runs a subcommand once its command line is parsed; returns the exit status.
+using Runner = std::function<int()>;
+
+// --vehicle FILE, as fms fly and fms plan declare it.
+inline void add_vehicle_option(CLI::App& app, std::string& file) {
+  app.add_option("--vehicle", file,
+                 "vehicle profile (JSON; default: the built-in small helicopter)")
+      ->type_name("FILE");
 }
 
 // The profile --vehicle FILE names (the built-in one for an empty name). A file that cannot be
@@ -36,7 +48,8 @@ inline std::optional<profile::VehicleProfile> vehicle_profile(const std::string&
   return p.profile;
 }
 
-#define FMS_COMMAND(name, summary) int cmd_##name(const std::vector<std::string>& args);
+// Each subcommand declares its options (and sub-subcommands) on `app` and returns its runner.
+#define FMS_COMMAND(name, summary) Runner declare_##name(CLI::App& app);
 #include "fms/commands.def"
 #undef FMS_COMMAND
 

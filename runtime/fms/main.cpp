@@ -1,56 +1,49 @@
-// fms: the vehicle host. Dispatches to one subcommand per file (see commands.def).
+// fms: the vehicle host. Dispatches to one subcommand per file (see commands.def); every
+// command line is declared with CLI11 (cli/cli.h), which also writes each --help.
+#include <algorithm>
 #include <cstdio>
-#include <cstring>
 #include <exception>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fms/commands.h"
 
-namespace {
-
-struct Command {
-  const char* name;
-  int (*run)(const std::vector<std::string>&);
-  const char* summary;
-};
-
-#define FMS_COMMAND(name, summary) {#name, fms::cmd_##name, summary},
-const Command kCommands[] = {
-#include "fms/commands.def"
-    {nullptr, nullptr, nullptr},
-};
-#undef FMS_COMMAND
-
-void print_usage(std::FILE* out) {
-  std::fprintf(out, "usage: fms COMMAND [ARGS...]\n\ncommands:\n");
-  for (const Command* c = kCommands; c->name; ++c)
-    std::fprintf(out, "  %-8s %s\n", c->name, c->summary);
-  std::fprintf(out, "\n'fms COMMAND --help' describes one command.\n");
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    print_usage(stderr);
+  CLI::App app{"", "fms"};
+  fms::cli::style(app, "'fms COMMAND --help' describes one command.");
+  std::vector<std::pair<CLI::App*, fms::Runner>> commands;
+#define FMS_COMMAND(name, summary)                                  \
+  {                                                                 \
+    CLI::App* sub = app.add_subcommand(#name, summary)->footer(""); \
+    commands.emplace_back(sub, fms::declare_##name(*sub));          \
+  }
+#include "fms/commands.def"
+#undef FMS_COMMAND
+  app.require_subcommand(1, 1);
+
+  std::vector<std::string> args = fms::cli::arguments(argc, argv);
+  if (args.empty()) {
+    std::fputs(app.help().c_str(), stderr);
     return fms::kExitUsage;
   }
-  if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
-      !std::strcmp(argv[1], "help")) {
-    print_usage(stdout);
-    return fms::kExitOk;
+  if (args[0] == "help") args[0] = "--help";
+  fms::typed_command() = "fms";
+  for (const std::string& a : args) fms::typed_command() += " " + a;
+  const bool known = std::any_of(commands.begin(), commands.end(),
+                                 [&](const auto& c) { return c.first->get_name() == args[0]; });
+  if (!known && args[0] != "--help" && args[0] != "-h") {
+    std::fprintf(stderr, "fms: unknown command '%s'\n\n%s", args[0].c_str(), app.help().c_str());
+    return fms::kExitUsage;
   }
-  for (const Command* c = kCommands; c->name; ++c) {
-    if (std::strcmp(argv[1], c->name) != 0) continue;
-    try {
-      return c->run(std::vector<std::string>(argv + 2, argv + argc));
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "fms %s: error: %s\n", c->name, e.what());
+  try {
+    return fms::cli::run(app, args, [&] {
+      for (const auto& [sub, run] : commands)
+        if (sub->parsed()) return run();
       return fms::kExitUsage;
-    }
+    });
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", fms::cli::command_name(app).c_str(), e.what());
+    return fms::kExitUsage;
   }
-  std::fprintf(stderr, "fms: unknown command '%s'\n\n", argv[1]);
-  print_usage(stderr);
-  return fms::kExitUsage;
 }

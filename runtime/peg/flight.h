@@ -56,6 +56,23 @@ struct FlightArgs {
   std::string svg;  // --svg OUT (the CLI only)
   bool json = false;
 };
+// The flags as declared on a command line (add_flight_flags), before flight_args takes them.
+struct FlightFlags {
+  FlightFlags();  // the flying defaults: 10 m cells, capture 1.5 cells
+  FlightSettings settings;
+  GameFlags flags;
+  std::string centre;  // --centre N,E as typed
+  std::string svg;     // --svg OUT (the CLI only)
+  bool json = false;
+};
+// Declares the flown game's flags on `app` (CLI11), parsed into `typed` (which outlives the
+// parse; the defaults its help shows are those of a FlightFlags{}); `allow_output`: --svg and
+// --json too.
+void add_flight_flags(CLI::App& app, FlightFlags& typed, bool allow_output);
+// The parsed flags checked and their files read, as parse_flight_args does after parsing.
+FlightArgs flight_args(const FlightFlags& typed, const std::string& lua_dir,
+                       const FlagFiles* files = nullptr);
+// Parses `args` with add_flight_flags, then flight_args.
 // Throws FlightUsageError naming the flag; a bad parameter file throws std::invalid_argument
 // (std::runtime_error if it cannot be read). `allow_output`: --svg and --json accepted.
 // With `files` (the console's peg start: the files read where the operator is), the files the

@@ -1,9 +1,12 @@
 // The flags of the flown game (fms peg fly, the console's peg start), its JSON and its text.
+#include <CLI/CLI.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
 
+#include "cli/cli.h"
 #include "peg/flight.h"
 
 namespace fms::peg {
@@ -16,44 +19,66 @@ const char* const kFlightFlagsHelp =
     "  --pursuers K (2)  --view CELLS (4)  --capture M (1.5 cells)  --evader-stay P (0.2)\n"
     "  --p-miss Q (0.2)  --p-false P (0.1)\n";
 
-FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
-                             bool allow_output, const FlagFiles* files) {
-  FlightArgs o;
-  FlightSettings& s = o.settings;
-  GameFlags flags;
-  flags.game = s.game;
+FlightFlags::FlightFlags() {
+  flags.game = settings.game;
   flags.game.cell = 10.0;
-  for (std::size_t i = 0; i < args.size(); ++i) {
-    const std::string& f = args[i];
-    auto value = [&]() -> const std::string& {
-      if (i + 1 >= args.size()) throw FlightUsageError(f + " needs a value");
-      return args[++i];
-    };
-    if (parse_game_flag(args, i, flags)) continue;
-    if (f == "--altitude")
-      s.altitude_m = flag_number(f, value());
-    else if (f == "--centre" || f == "--center") {
-      const std::string& v = value();
-      const auto comma = v.find(',');
-      if (comma == std::string::npos) throw FlightUsageError(f + " expects N,E");
-      s.centre = {flag_number(f, v.substr(0, comma)), flag_number(f, v.substr(comma + 1))};
-    } else if (f == "--speed")
-      s.speed_mps = flag_number(f, value());
-    else if (f == "--step-period")
-      s.step_period_s = flag_number(f, value());
-    else if (f == "--max-leg")
-      s.max_leg_s = flag_number(f, value());
-    else if (f == "--max-steps")
-      s.max_steps = flag_integer(f, value());
-    else if (f == "--seed")
-      s.seed = flag_seed(f, value());
-    else if (allow_output && f == "--svg")
-      o.svg = value();
-    else if (allow_output && f == "--json")
-      o.json = true;
-    else
-      throw FlightUsageError("unknown option '" + f + "'");
+  flags.game.capture = 1.5 * flags.game.cell;  // unless given, 1.5 of the cells flown
+}
+
+void add_flight_flags(CLI::App& app, FlightFlags& t, bool allow_output) {
+  FlightSettings& s = t.settings;
+  add_game_flags(app, t.flags);
+  app.get_option("--cell")->description("cell size in metres on the ground");
+  app.get_option("--capture")->description("capture distance in metres (default 1.5 cells)");
+  app.get_option("--capture")->default_str("");
+  app.add_option("--altitude", s.altitude_m, "the pursuers fly at this height, m")
+      ->type_name("M")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  app.add_option("--centre,--center", t.centre,
+                 "the grid's centre in local NED metres (default 0,0)")
+      ->type_name("N,E")
+      ->check(cli::number_list(2, 2, "N,E"));
+  app.add_option("--speed", s.speed_mps, "FlyTo speed (0: the profile's cruise speed)")
+      ->type_name("MPS")
+      ->check(cli::kNonNegative)
+      ->capture_default_str();
+  app.add_option("--step-period", s.step_period_s,
+                 "0: decide when every pursuer has arrived; > 0: a decision every S seconds")
+      ->type_name("S")
+      ->check(cli::kNonNegative)
+      ->capture_default_str();
+  app.add_option("--max-leg", s.max_leg_s, "a leg not arrived after S seconds is cut short")
+      ->type_name("S")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  app.add_option("--max-steps", s.max_steps, "decisions before the game counts as not captured")
+      ->type_name("K")
+      ->transform(cli::integer_in(1, 100000))
+      ->capture_default_str();
+  app.add_option("--seed", s.seed, "the scenario stream")
+      ->type_name("S")
+      ->transform(cli::kNonNegativeInteger)
+      ->capture_default_str();
+  app.get_option("--policy")->description("the Lua policy (default lua/greedy.lua)");
+  if (allow_output) {
+    app.add_option("--svg", t.svg, "the game drawn: tracks, cells, the final map")
+        ->type_name("OUT");
+    app.add_flag("--json", t.json, "one JSON object on standard output");
   }
+}
+
+FlightArgs flight_args(const FlightFlags& t, const std::string& lua_dir, const FlagFiles* files) {
+  FlightArgs o;
+  o.settings = t.settings;
+  FlightSettings& s = o.settings;
+  const GameFlags& flags = t.flags;
+  if (!t.centre.empty()) {
+    const std::vector<double> v = cli::numbers(t.centre);
+    s.centre = {v[0], v[1]};
+  }
+  o.svg = t.svg;
+  o.json = t.json;
   s.game = flags.game;
   GameConfig& g = s.game;
   o.scripts = flags.scripts;
@@ -64,12 +89,6 @@ FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::st
   } catch (const std::invalid_argument& e) {
     throw FlightUsageError(e.what());
   }
-  if (!(s.altitude_m > 0.0)) throw FlightUsageError("--altitude must be > 0");
-  if (s.speed_mps < 0.0) throw FlightUsageError("--speed must be >= 0");
-  if (s.step_period_s < 0.0) throw FlightUsageError("--step-period must be >= 0");
-  if (!(s.max_leg_s > 0.0)) throw FlightUsageError("--max-leg must be > 0");
-  if (s.max_steps < 1 || s.max_steps > 100000)
-    throw FlightUsageError("--max-steps must be in 1..100000");
   o.params_file = flags.params_file;
   if (files) {
     // Every file a flag names was read by the caller: take its text, open nothing.
@@ -97,6 +116,22 @@ FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::st
   }
   if (o.scripts.policy_file.empty()) o.scripts.policy_file = lua_dir + "/greedy.lua";
   return o;
+}
+
+FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
+                             bool allow_output, const FlagFiles* files) {
+  FlightFlags t;
+  CLI::App app;
+  app.allow_extras();
+  add_flight_flags(app, t, allow_output);
+  try {
+    app.parse(std::vector<std::string>(args.rbegin(), args.rend()));
+  } catch (const CLI::ParseError& e) {
+    throw FlightUsageError(e.what());
+  }
+  if (!app.remaining().empty())
+    throw FlightUsageError("unknown option '" + app.remaining()[0] + "'");
+  return flight_args(t, lua_dir, files);
 }
 
 nlohmann::json flight_json(const FlightGame& g) {

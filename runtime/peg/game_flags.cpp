@@ -1,6 +1,10 @@
 #include "peg/game_flags.h"
 
+#include <CLI/CLI.hpp>
+
 #include <cmath>
+
+#include "cli/cli.h"
 
 namespace fms::peg {
 
@@ -30,43 +34,67 @@ std::uint64_t flag_seed(const std::string& flag, const std::string& text) {
   return static_cast<std::uint64_t>(v);
 }
 
-bool parse_game_flag(const std::vector<std::string>& args, std::size_t& i, GameFlags& flags) {
-  const std::string& f = args[i];
-  auto value = [&]() -> const std::string& {
-    if (i + 1 >= args.size()) throw FlagError(f + " needs a value");
-    return args[++i];
-  };
+void add_game_flags(CLI::App& app, GameFlags& flags) {
+  const std::string group = "game flags";
   GameConfig& g = flags.game;
-  if (f == "--grid")
-    g.grid = flag_integer(f, value());
-  else if (f == "--cell")
-    g.cell = flag_number(f, value());
-  else if (f == "--pursuers")
-    g.pursuers = flag_integer(f, value());
-  else if (f == "--view")
-    g.view = flag_integer(f, value());
-  else if (f == "--capture") {
-    g.capture = flag_number(f, value());
-    flags.capture_given = true;
-  } else if (f == "--evader-stay")
-    g.evader_stay = flag_number(f, value());
-  else if (f == "--p-miss")
-    g.p_miss = flag_number(f, value());
-  else if (f == "--p-false")
-    g.p_false = flag_number(f, value());
-  else if (f == "--policy")
-    flags.scripts.policy_file = value();
-  else if (f == "--params")
-    flags.params_file = value();
-  else if (f == "--set")
-    flags.sets.push_back(value());
-  else if (f == "--reward")
-    flags.scripts.reward_file = value();
-  else if (f == "--prior")
-    flags.scripts.prior_file = value();
-  else
-    return false;
-  return true;
+  const CLI::Validator integer = cli::integer_in(-1'000'000'000, 1'000'000'000);
+  app.add_option("--grid", g.grid, "the field is N x N cells")
+      ->type_name("N")
+      ->transform(integer)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--cell", g.cell, "cell size in metres")
+      ->type_name("M")
+      ->check(cli::kFinite)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--pursuers", g.pursuers, "n_p")
+      ->type_name("K")
+      ->transform(integer)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--view", g.view, "visibility: the cells within Chebyshev distance CELLS")
+      ->type_name("CELLS")
+      ->transform(integer)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--capture", g.capture, "capture distance in metres")
+      ->type_name("M")
+      ->check(cli::kFinite)
+      ->capture_default_str()
+      ->each([&flags](const std::string&) { flags.capture_given = true; })
+      ->group(group);
+  app.add_option("--evader-stay", g.evader_stay, "the evader stays with probability P")
+      ->type_name("P")
+      ->check(cli::kFinite)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--p-miss", g.p_miss, "false-negative rate of the sensor")
+      ->type_name("Q")
+      ->check(cli::kFinite)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--p-false", g.p_false, "false-positive rate of the sensor")
+      ->type_name("P")
+      ->check(cli::kFinite)
+      ->capture_default_str()
+      ->group(group);
+  app.add_option("--policy", flags.scripts.policy_file, "the Lua policy")
+      ->type_name("FILE")
+      ->group(group);
+  app.add_option("--params", flags.params_file, "a parameter file over the script's params")
+      ->type_name("FILE")
+      ->group(group);
+  app.add_option("--set", flags.sets,
+                 "a parameter over the file's (repeatable; true, false or a number)")
+      ->type_name("NAME=VALUE")
+      ->group(group);
+  app.add_option("--reward", flags.scripts.reward_file, "an operator's reward script")
+      ->type_name("FILE")
+      ->group(group);
+  app.add_option("--prior", flags.scripts.prior_file, "a prior script (the initial map)")
+      ->type_name("FILE")
+      ->group(group);
 }
 
 const std::vector<std::string>& file_flags() {

@@ -12,6 +12,10 @@
 #include "peg/game.h"
 #include "peg/script_policy.h"
 
+namespace CLI {
+class App;
+}
+
 namespace fms::peg {
 
 // A malformed flag (unknown, missing or non-numeric value, out of range): a usage error.
@@ -33,10 +37,11 @@ struct GameFlags {
   std::vector<std::string> sets;  // --set NAME=VALUE, in the order given
   bool capture_given = false;
 };
-// When args[i] is a game flag (--grid --cell --pursuers --view --capture --evader-stay --p-miss
-// --p-false --policy --params --set --reward --prior), takes it and its value into `flags`,
-// leaves i at the value and returns true; otherwise changes nothing and returns false.
-bool parse_game_flag(const std::vector<std::string>& args, std::size_t& i, GameFlags& flags);
+// Declares the game flags (--grid --cell --pursuers --view --capture --evader-stay --p-miss
+// --p-false --policy --params --set --reward --prior) on the command line `app` (CLI11), in
+// the help group "game flags", parsed into `flags` (which outlives the parse; its values
+// before the parse are the defaults the help shows). The ranges are validate()'s.
+void add_game_flags(CLI::App& app, GameFlags& flags);
 // The parameter file (none if empty), then each NAME=VALUE over it (true, false or a number).
 script::Params parameter_overrides(const std::string& params_file,
                                    const std::vector<std::string>& sets);
