@@ -3,18 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
-#include <string>
 
 #include <time.h>
-#include <unistd.h>
 
 #include "nmpc/lqr.h"
+#include "nmpc/tracker_impl.h"
 #include "nmpc/tracking_nlp.h"
 
 namespace fms::nmpc {
@@ -66,20 +62,6 @@ void set_options(Ipopt::IpoptApplication& app, const NmpcConfig& c) {
 
 }  // namespace
 
-struct NmpcTracker::Impl {
-  NmpcConfig cfg;
-  Ipopt::SmartPtr<TrackingNlp> nlp;
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
-  // The last returned plan, as NLP variables, and how many steps ago it was made.
-  std::vector<double> plan;
-  bool have_plan = false;
-  int plan_age = 0;
-  int solves = 0;
-  bool optimized_once = false;
-  // The fallback that flies when there is no plan at all.
-  std::unique_ptr<HoverLqr> lqr;
-};
-
 NmpcTracker::NmpcTracker(const NmpcConfig& config) : impl_(std::make_unique<Impl>()) {
   if (config.horizon < 2) throw std::invalid_argument("nmpc: horizon must be at least 2");
   if (!(config.step_s > 0.0)) throw std::invalid_argument("nmpc: step must be positive");
@@ -123,9 +105,6 @@ void NmpcTracker::reset(const State& x) {
   impl_->plan_age = 0;
 }
 
-namespace {
-
-// Fills `w` with the trajectory that holds the trim input from x (cold start).
 void cold_guess(const Layout& lay, const State& x, const Input& u, const NmpcConfig& c,
                 const Eigen::Vector3d& wind, std::vector<double>* w) {
   State s = x;
@@ -137,6 +116,8 @@ void cold_guess(const Layout& lay, const State& x, const Input& u, const NmpcCon
     if (!s.allFinite()) s = x;
   }
 }
+
+namespace {
 
 // Shifts a plan by `by` steps (repeating its last input), re-anchors x_0 at the measured state
 // and moves the heading by whole turns so that the plan starts next to the measured heading.
@@ -271,96 +252,6 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
   out.stats.deadline_missed =
       (measured_ok && nlp.deadline_hit()) || out.stats.solve_ms > c.deadline_ms;
   return out;
-}
-
-namespace {
-
-// The perturbed cold start both checks run at, so that neither is made at a special point.
-void check_point(TrackingNlp& nlp, const NmpcConfig& c, const State& x,
-                 std::span<const ReferencePoint> reference,
-                 std::span<const NeighbourPrediction> neighbours) {
-  if (static_cast<int>(reference.size()) != c.horizon + 1)
-    throw std::invalid_argument("nmpc: derivative checks need horizon + 1 reference points");
-  cold_guess(nlp.layout(), x, nlp.trim_input(), c, nlp.wind(), &nlp.guess());
-  for (std::size_t i = 0; i < nlp.guess().size(); ++i)
-    nlp.guess()[i] += 0.01 * std::sin(1.7 * static_cast<double>(i));
-  nlp.set_problem(x, reference, neighbours);
-}
-
-}  // namespace
-
-double NmpcTracker::cost_hessian_error(const State& x, std::span<const ReferencePoint> reference,
-                                       std::span<const NeighbourPrediction> neighbours) {
-  Impl& m = *impl_;
-  TrackingNlp& nlp = *m.nlp;
-  check_point(nlp, m.cfg, x, reference, neighbours);
-  Index n = 0, mc = 0, nnz_j = 0, nnz_h = 0;
-  Ipopt::TNLP::IndexStyleEnum style;
-  nlp.get_nlp_info(n, mc, nnz_j, nnz_h, style);
-  std::vector<Index> rows(nnz_h), cols(nnz_h);
-  std::vector<double> vals(nnz_h), lambda(mc, 0.0);
-  const std::vector<double> w = nlp.guess();
-  nlp.eval_h(n, w.data(), true, 1.0, mc, lambda.data(), true, nnz_h, rows.data(), cols.data(),
-             nullptr);
-  nlp.eval_h(n, w.data(), true, 1.0, mc, lambda.data(), true, nnz_h, nullptr, nullptr, vals.data());
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
-  for (Index e = 0; e < nnz_h; ++e) {
-    h(rows[e], cols[e]) += vals[e];
-    if (rows[e] != cols[e]) h(cols[e], rows[e]) += vals[e];
-  }
-  double worst = 0.0;
-  std::vector<double> wp = w, wm = w, gp(n), gm(n);
-  for (Index i = 0; i < n; ++i) {
-    const double step = 1e-6;
-    wp[i] = w[i] + step;
-    wm[i] = w[i] - step;
-    nlp.eval_grad_f(n, wp.data(), true, gp.data());
-    nlp.eval_grad_f(n, wm.data(), true, gm.data());
-    wp[i] = wm[i] = w[i];
-    for (Index r = 0; r < n; ++r)
-      worst = std::max(worst, std::fabs((gp[r] - gm[r]) / (2 * step) - h(r, i)));
-  }
-  m.have_plan = false;
-  return worst;
-}
-
-int NmpcTracker::derivative_test(const State& x, std::span<const ReferencePoint> reference,
-                                 std::span<const NeighbourPrediction> neighbours) {
-  Impl& m = *impl_;
-  TrackingNlp& nlp = *m.nlp;
-  check_point(nlp, m.cfg, x, reference, neighbours);
-  nlp.start_clock(1e9, false);
-  const std::string path = "/tmp/fms_nmpc_derivative_test_" + std::to_string(::getpid()) + ".txt";
-  Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
-  Ipopt::OptionsList& o = *app->Options();
-  o.SetIntegerValue("print_level", 0);
-  o.SetStringValue("sb", "yes");
-  o.SetStringValue("output_file", path);
-  o.SetIntegerValue("file_print_level", 5);
-  const bool second = m.cfg.hessian == HessianMode::kExact;
-  o.SetStringValue("derivative_test", second ? "second-order" : "first-order");
-  o.SetNumericValue("derivative_test_tol", 1e-4);
-  o.SetNumericValue("derivative_test_perturbation", 1e-7);
-  o.SetIntegerValue("max_iter", 0);
-  o.SetStringValue("hessian_approximation", second ? "exact" : "limited-memory");
-  app->Initialize();
-  app->OptimizeTNLP(m.nlp);
-  app = nullptr;  // closes the output file
-  std::ifstream in(path);
-  std::string line;
-  int errors = -1;
-  while (std::getline(in, line)) {
-    if (line.find("No errors detected by derivative checker") != std::string::npos) errors = 0;
-    const std::size_t at = line.find("Derivative checker detected");
-    int count = 0;
-    if (at != std::string::npos &&
-        std::sscanf(line.c_str() + at + sizeof("Derivative checker detected") - 1, "%d", &count) ==
-            1)
-      errors = count;
-  }
-  std::remove(path.c_str());
-  m.have_plan = false;
-  return errors;
 }
 
 }  // namespace fms::nmpc
