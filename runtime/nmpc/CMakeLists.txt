@@ -1,5 +1,5 @@
 # fms_nmpc: the Ipopt NMPC tracker behind the Tracker interface, and its LQR fallback.
-add_library(fms_nmpc nmpc.cpp tracking_nlp.cpp derivative_checks.cpp lqr.cpp)
+add_library(fms_nmpc nmpc.cpp tracking_nlp.cpp fallback.cpp derivative_checks.cpp lqr.cpp)
 fms_warnings(fms_nmpc)
 fms_headers(fms_nmpc PART nmpc PUBLIC nmpc.h lqr.h ONLY nmpc.h lqr.h tracking_nlp.h tracker_impl.h)
 target_link_libraries(fms_nmpc PUBLIC fms_tracker fms_model PRIVATE PkgConfig::IPOPT)

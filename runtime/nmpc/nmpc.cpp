@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -117,10 +116,6 @@ void cold_guess(const Layout& lay, const State& x, const Input& u, const NmpcCon
   }
 }
 
-namespace {
-
-// Shifts a plan by `by` steps (repeating its last input), re-anchors x_0 at the measured state
-// and moves the heading by whole turns so that the plan starts next to the measured heading.
 void shifted(const Layout& lay, const std::vector<double>& plan, int by, const State& x,
              const NmpcConfig& c, const Eigen::Vector3d& wind, std::vector<double>* w) {
   const int n = lay.n_steps;
@@ -145,6 +140,14 @@ void shifted(const Layout& lay, const std::vector<double>& plan, int by, const S
   for (int i = 0; i < kNx; ++i) (*w)[lay.x_index(0, i)] = x[i];
 }
 
+void fill_output(const TrackingNlp& nlp, const NmpcConfig& c, const std::vector<double>& w,
+                 TrackerOutput& out) {
+  for (int k = 0; k <= c.horizon; ++k) out.predicted[k] = nlp.state(w.data(), k);
+  out.input = model::clamp_input(nlp.input(w.data(), 0), c.params);
+}
+
+namespace {
+
 bool plan_finite(const std::vector<double>& w) {
   return std::all_of(w.begin(), w.end(), [](double v) { return std::isfinite(v); });
 }
@@ -165,11 +168,6 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
 
   TrackerOutput out;
   out.predicted.resize(static_cast<std::size_t>(n) + 1);
-  auto fill_output = [&](const std::vector<double>& w) {
-    for (int k = 0; k <= n; ++k) out.predicted[k] = nlp.state(w.data(), k);
-    out.input = model::clamp_input(nlp.input(w.data(), 0), c.params);
-  };
-
   const bool measured_ok = model::all_finite(x);
   bool solved = false;
   if (measured_ok) {
@@ -207,45 +205,10 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
       out.stats.status = SolveStatus::kSolved;
       out.stats.converged = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
       out.stats.cost = nlp.solution_cost();
-      fill_output(m.plan);
+      fill_output(nlp, c, m.plan, out);
     }
   }
-  if (!solved) {
-    if (m.have_plan && m.plan_age + 1 < n) {
-      // Fallback: the previous plan, one step on, flown closed loop: its input for this step
-      // plus the LQR's feedback on the state it predicted for now (never open loop).
-      const State x_plan = nlp.state(m.plan.data(), 1);
-      const Input u_plan = nlp.input(m.plan.data(), 1);
-      std::vector<double>& w = nlp.guess();
-      shifted(lay, m.plan, 1, measured_ok ? x : x_plan, c, nlp.wind(), &w);
-      m.plan = w;
-      ++m.plan_age;
-      out.stats.status = SolveStatus::kFallback;
-      out.stats.cost = nlp.cost(m.plan.data(), nullptr);
-      fill_output(m.plan);
-      out.input =
-          measured_ok ? m.lqr->feedback(x, x_plan, u_plan) : model::clamp_input(u_plan, c.params);
-    } else {
-      m.have_plan = false;
-      out.stats.status = SolveStatus::kHoverFallback;
-      // No plan: the LQR about hover holds the current reference point (never open loop),
-      // about the hover trim in the estimated wind once the NLP has one (set_problem ran).
-      const ReferencePoint& r0 = reference.front();
-      if (measured_ok && !nlp.wind().isZero()) {
-        State hover = nlp.trim_state();
-        hover[model::kX] = r0.x;
-        hover[model::kY] = r0.y;
-        hover[model::kZ] = r0.z;
-        hover[model::kPsi] = r0.psi;
-        out.input = m.lqr->feedback(x, hover, nlp.trim_input());
-      } else {
-        out.input = measured_ok ? m.lqr->input(x, Eigen::Vector4d(r0.x, r0.y, r0.z, r0.psi))
-                                : model::clamp_input(nlp.trim_input(), c.params);
-      }
-      for (auto& s : out.predicted) s = measured_ok ? x : nlp.trim_state();
-      out.stats.cost = std::numeric_limits<double>::quiet_NaN();
-    }
-  }
+  if (!solved) fall_back(x, measured_ok, reference, out);
   if (!model::all_finite(out.input)) out.input = model::clamp_input(nlp.trim_input(), c.params);
   out.stats.solve_ms = seconds_since(t0) * 1e3;
   out.stats.cpu_ms = (thread_cpu_s() - cpu0) * 1e3;

@@ -107,6 +107,9 @@ class NmpcTracker final : public Tracker {
                             std::span<const NeighbourPrediction> neighbours);
 
  private:
+  // step()'s fallbacks when the step made no new plan (fallback.cpp).
+  void fall_back(const model::State& x, bool measured_ok, std::span<const ReferencePoint> reference,
+                 TrackerOutput& out);
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
