@@ -3,51 +3,32 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <numbers>
 #include <sstream>
 #include <string>
 
 #include "peg/flight.h"
+#include "report/svg_draw.h"
 
 namespace fms::peg {
 
 namespace {
 
-std::string escape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    if (c == '&')
-      out += "&amp;";
-    else if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
-}
-
 // A five-pointed star of outer radius r at (x, y): the capture.
 std::string star(double x, double y, double r) {
   std::string points;
-  char b[48];
   for (int k = 0; k < 10; ++k) {
     const double a = -0.5 * std::numbers::pi + k * std::numbers::pi / 5;
     const double rr = k % 2 == 0 ? r : 0.45 * r;
-    std::snprintf(b, sizeof b, "%.1f,%.1f ", x + rr * std::cos(a), y + rr * std::sin(a));
-    points += b;
+    points += report::svg_number(x + rr * std::cos(a)) + "," +
+              report::svg_number(y + rr * std::sin(a)) + " ";
   }
   return points;
 }
 
 }  // namespace
 
-// The flown game's picture (issue 31 wants one SVG writer; report/svg_draw.h has the pieces, but
-// this library does not link fms_report, so the few it needs are here).
+// The flown game's picture, drawn with the reports' pieces (report/svg_draw.h).
 void write_flight_svg(const std::string& path, const FlightTrace& t, const FlightResult& r) {
   // Map north/east to the page: east right, north up, the grid 600 px wide, room above it for
   // the title and the column numbers, left of it for the row numbers, below it for the legend.
@@ -60,24 +41,18 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   };
   const auto px = [&](const Eigen::Vector2d& ne) {
     const Eigen::Vector2d p = page(ne);
-    char b[64];
-    std::snprintf(b, sizeof b, "%.1f,%.1f", p.x(), p.y());
-    return std::string(b);
+    return report::svg_number(p.x()) + "," + report::svg_number(p.y());
   };
   const auto centre = [&](Cell c) {
     const double mid = 0.5 * (n + 1);
     return Eigen::Vector2d(t.centre.x() + t.cell * (mid - c.y),
                            t.centre.y() + t.cell * (c.x - mid));
   };
-  const char* colours[] = {"#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2"};
   const std::size_t pursuers = t.tracks.size();
   const double w = left + map + right;
   const double legend_top = top + map + 28;
   const double height = legend_top + 18.0 * static_cast<double>(pursuers + 3) + 24;
   std::ostringstream o;
-  o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << height
-    << "\" viewBox=\"0 0 " << w << " " << height
-    << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   // The title says how the game ended, at which step and by whom.
   std::string title = std::string("fms peg fly: ") + to_string(r.phase);
   char b[256];
@@ -87,10 +62,9 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   }
   if (r.captured_by >= 0 && static_cast<std::size_t>(r.captured_by) < r.names.size())
     title += " by " + r.names[static_cast<std::size_t>(r.captured_by)];
-  o << "<title>" << escape(title) << "</title>\n";
-  o << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+  o << report::svg_open(w, height, title);
   o << "<text id=\"title\" x=\"" << left << "\" y=\"24\" font-size=\"15\" font-weight=\"bold\">"
-    << escape(title) << "</text>\n";
+    << report::xml_escape(title) << "</text>\n";
   // The map shaded from its least likely cell (white) to its likeliest (blue), sqrt so that the
   // rest still shows after a detection peaks it; a uniform map (nothing learnt) stays white.
   double most = 0.0, least = t.final_map.empty() ? 0.0 : t.final_map.front();
@@ -132,7 +106,7 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
     << " m; north up</text>\n";
   // Pursuers: the track flown, a hollow square where it started, a dot where it ended.
   for (std::size_t k = 0; k < pursuers; ++k) {
-    const char* c = colours[k % 6];
+    const std::string c = report::vehicle_colour(k);
     o << "<polyline id=\"track" << k + 1 << "\" fill=\"none\" stroke=\"" << c
       << "\" stroke-width=\"2\" points=\"";
     for (const Eigen::Vector2d& p : t.tracks[k]) o << px(p) << " ";
@@ -183,9 +157,9 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
     }
     if (r.captured_by == static_cast<int>(k)) text += ", captured the evader";
     o << "<g class=\"legend\"><line x1=\"" << left << "\" y1=\"" << ly - 4 << "\" x2=\""
-      << left + 24 << "\" y2=\"" << ly - 4 << "\" stroke=\"" << colours[k % 6]
+      << left + 24 << "\" y2=\"" << ly - 4 << "\" stroke=\"" << report::vehicle_colour(k)
       << "\" stroke-width=\"2\"/><text x=\"" << left + 30 << "\" y=\"" << ly << "\">"
-      << escape(text) << "</text></g>\n";
+      << report::xml_escape(text) << "</text></g>\n";
     ly += 18;
   }
   std::snprintf(b, sizeof b, "evader: its cell at each step, last at (%d,%d)", r.evader.x,
@@ -215,13 +189,7 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   o << "<text x=\"" << left << "\" y=\"" << ly << "\" font-size=\"11\" fill=\"#555\">" << b
     << "</text>\n";
   o << "</svg>\n";
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!(f << o.str())) throw std::ios_base::failure("cannot write " + path);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::ios_base::failure("cannot write " + path);
+  report::write_svg_file(path, o.str());
 }
 
 }  // namespace fms::peg

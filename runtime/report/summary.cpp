@@ -7,6 +7,7 @@
 #include "flight/mode.h"
 #include "flight/track_metrics.h"
 #include "report/report.h"
+#include "report/svg_draw.h"
 
 namespace fms::report {
 
@@ -15,17 +16,11 @@ namespace {
 // A coordinate as a mission writes it: at most one decimal, no trailing ".0" ("60", "-10",
 // "2.5").
 std::string coord(double v) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.1f", std::abs(v) < 0.05 ? 0.0 : v);
-  std::string s = buf;
-  if (s.size() > 2 && s.compare(s.size() - 2, 2, ".0") == 0) s.resize(s.size() - 2);
-  return s;
+  return axis_label(v, 1);
 }
 
 std::string metres(double v, int decimals = 1) {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
+  return fixed(v, decimals);
 }
 
 // A tolerance as the profile gives it: "3", "0.25".
@@ -229,14 +224,16 @@ void print_summary(std::FILE* out, const nlohmann::json& summary, double max_tim
     const std::string said = outcome == "completed" || outcome == "deviated"
                                  ? outcome
                                  : "NOT completed (" + outcome + ")";
-    std::fprintf(
-        out,
-        "%s: %s; final (%.2f, %.2f, %.2f) m, heading %.1f deg%s; NMPC solve %.1f ms "
-        "median, %.1f ms p99, %d fallbacks\n",
-        v["mission"].get<std::string>().c_str(), said.c_str(), f["x"].get<double>(),
-        f["y"].get<double>(), f["z"].get<double>(), f["psi"].get<double>() * 180 / std::numbers::pi,
-        f["landed"].get<bool>() ? ", landed" : "", v["tracker"]["solve_ms_median"].get<double>(),
-        v["tracker"]["solve_ms_p99"].get<double>(), v["tracker"]["fallbacks"].get<int>());
+    std::fprintf(out,
+                 "%s: %s; final (%s, %s, %s) m, heading %s deg%s; NMPC solve %.1f ms median, %.1f "
+                 "ms p99, %d fallbacks\n",
+                 v["mission"].get<std::string>().c_str(), said.c_str(),
+                 fixed(f["x"].get<double>(), 2).c_str(), fixed(f["y"].get<double>(), 2).c_str(),
+                 fixed(f["z"].get<double>(), 2).c_str(),
+                 fixed(f["psi"].get<double>() * 180 / std::numbers::pi, 1).c_str(),
+                 f["landed"].get<bool>() ? ", landed" : "",
+                 v["tracker"]["solve_ms_median"].get<double>(),
+                 v["tracker"]["solve_ms_p99"].get<double>(), v["tracker"]["fallbacks"].get<int>());
     std::fprintf(out, "  path: %s\n", describe_path(v["path"]).c_str());
     // The reason, on a line of its own; named by its mission when several fly.
     if (!v["deviation"].is_null())

@@ -1,12 +1,9 @@
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <functional>
 #include <numbers>
 #include <optional>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,15 +15,9 @@ namespace fms::report {
 
 namespace {
 
-std::string fmt(const char* format, double a) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, a);
-  return buf;
-}
-
-// A number for an SVG attribute: one decimal is a tenth of a pixel.
+// A number for an SVG attribute.
 std::string num(double v) {
-  return axis_label(v, 1);
+  return svg_number(v);
 }
 
 // The index of the track point nearest time t (the track is in time order).
@@ -226,8 +217,8 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
   if (names.size() > 24) names = std::to_string(vehicles.size()) + " missions";
   out << "<text x=\"" << pad << "\" y=\"22\" font-size=\"15\" font-weight=\"bold\">"
       << xml_escape(context.title + " " + names + " \xE2\x80\x94 " +
-                    (completed ? "completed" : "NOT completed") + ", " +
-                    fmt("%.1f", flight_time_s) + " s")
+                    (completed ? "completed" : "NOT completed") + ", " + fixed(flight_time_s, 1) +
+                    " s")
       << "</text>\n";
 
   // ---- the top view: frame, fence, grid ----
@@ -533,7 +524,7 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
       status += ": " + vs["path"]["deviation"].get<std::string>();
     if (v.failsafe_t_s >= 0) {
       status += outcome == "failsafe" ? " at " : "; failsafe at ";
-      status += fmt("%.1f", v.failsafe_t_s) + " s";
+      status += fixed(v.failsafe_t_s, 1) + " s";
       if (v.failsafe_line > 0) status += " (" + sources[i].line_label(v.failsafe_line) + ")";
       status += ": " + v.failsafe;
     }
@@ -631,15 +622,7 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
   }
   const double height = ly + 18;
 
-  std::ofstream file(path);
-  if (!file) throw std::runtime_error("cannot write " + path);
-  file << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\""
-       << num(height) << "\" viewBox=\"0 0 " << width << ' ' << num(height)
-       << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
-       << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-       << out.str() << "</svg>\n";
-  file.flush();
-  if (!file) throw std::runtime_error("cannot write " + path);
+  write_svg_file(path, svg_open(width, height) + out.str() + "</svg>\n");
 }
 
 }  // namespace fms::report

@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
 
 namespace fms::report {
 
@@ -34,21 +38,55 @@ std::string xml_escape(std::string_view text) {
   return out;
 }
 
-std::string axis_label(double value, int decimals) {
+std::string fixed(double value, int decimals) {
   decimals = std::clamp(decimals, 0, 9);
-  const double unit = std::pow(10.0, -decimals);
-  // Anything that prints as zero is zero, without a sign.
   if (!std::isfinite(value)) return "?";
-  if (std::fabs(value) < 0.5 * unit) value = 0.0;
-  char buf[64];
+  char buf[352];  // DBL_MAX in %.9f
   std::snprintf(buf, sizeof buf, "%.*f", decimals, value);
-  std::string s = buf;
+  // Anything that prints as zero is zero, without a sign: the test is on the printed digits,
+  // so that a value just under half a unit in the last place cannot slip through as "-0.0".
+  if (buf[0] == '-' && std::strspn(buf + 1, "0.") == std::strlen(buf + 1))
+    std::memmove(buf, buf + 1, std::strlen(buf));
+  return buf;
+}
+
+std::string axis_label(double value, int decimals) {
+  std::string s = fixed(value, decimals);
   if (s.find('.') != std::string::npos) {
     s.erase(s.find_last_not_of('0') + 1);
     if (s.back() == '.') s.pop_back();
   }
-  if (s == "-0") s = "0";
   return s;
+}
+
+std::string svg_number(double value) {
+  return axis_label(value, 1);
+}
+
+std::string svg_open(double width, double height, std::string_view title) {
+  std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + svg_number(width) +
+                  "\" height=\"" + svg_number(height) + "\" viewBox=\"0 0 " + svg_number(width) +
+                  " " + svg_number(height) + "\" font-family=\"sans-serif\" font-size=\"12\">\n";
+  if (!title.empty()) s += "<title>" + xml_escape(title) + "</title>\n";
+  return s + "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
+}
+
+void write_svg_file(const std::string& path, std::string_view svg) {
+  const std::string tmp = path + ".tmp";
+  const auto fail = [&](int err) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot write " + path +
+                             (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
+  };
+  errno = 0;
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) fail(errno);
+    f.write(svg.data(), static_cast<std::streamsize>(svg.size()));
+    f.flush();
+    if (!f) fail(errno);
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(errno);
 }
 
 double nice_step(double at_least) {

@@ -1,6 +1,7 @@
-// Small pieces every SVG picture needs: text escaping, axis numbers, "nice" tick steps, the
-// vehicles' colours, and a label placer that keeps labels apart and on the canvas. The flight
-// picture (report/svg.cpp) draws with them; they are public so that another picture can too.
+// Small pieces every SVG picture needs: the one number formatter of the reports, text escaping,
+// axis numbers, "nice" tick steps, the vehicles' colours, the document's head and its atomic
+// write, and a label placer that keeps labels apart and on the canvas. The flight picture
+// (report/svg.cpp) and the flown game's picture (peg/flight_svg.cpp) draw with them.
 #pragma once
 
 #include <cstddef>
@@ -11,11 +12,25 @@
 
 namespace fms::report {
 
+// The reports' number formatter: `decimals` decimals (0..9), and a value that prints as zero
+// prints without a sign ("0.00", never "-0.00"); "?" for a value that is not finite. Every
+// number a report prints goes through it (or axis_label, which uses it).
+std::string fixed(double value, int decimals);
+
 // Text for an SVG/XML text node or attribute: & < > " ' escaped.
 std::string xml_escape(std::string_view text);
 
 // An axis number: at most `decimals` decimals, trailing zeros dropped, and never "-0".
 std::string axis_label(double value, int decimals = 1);
+// A coordinate or length in an SVG attribute: a tenth of a pixel is enough (axis_label(v, 1)).
+std::string svg_number(double value);
+
+// The start of an SVG document `width` x `height` px (sans-serif, 12 px): the <svg> element, the
+// <title> when one is given (escaped), and a white background.
+std::string svg_open(double width, double height, std::string_view title = {});
+// Writes a whole document to `path` through a temporary file renamed over it, so that a
+// reader never sees half a picture. Throws std::runtime_error("cannot write PATH: why").
+void write_svg_file(const std::string& path, std::string_view svg);
 
 // The smallest of 1, 2, 5 x 10^k that is >= at_least (> 0); 1 for anything not positive.
 double nice_step(double at_least);

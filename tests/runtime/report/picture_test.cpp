@@ -10,6 +10,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -64,6 +65,38 @@ TEST(SvgDraw, AxisLabelsNeverSayMinusZero) {
   EXPECT_EQ(nice_time_step(40.0), 60.0);
   EXPECT_EQ(nice_time_step(0.4), 0.5);
   EXPECT_EQ(xml_escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
+}
+
+// The reports' one number formatter: a value that prints as zero has no sign, at any number of
+// decimals; others print as %.*f does.
+TEST(SvgDraw, FixedNeverSaysMinusZero) {
+  EXPECT_EQ(fixed(-0.0, 1), "0.0");
+  EXPECT_EQ(fixed(-0.0022, 2), "0.00");
+  EXPECT_EQ(fixed(-0.004999, 2), "0.00");
+  EXPECT_EQ(fixed(-0.4, 0), "0");
+  EXPECT_EQ(fixed(-0.005001, 2), "-0.01");
+  EXPECT_EQ(fixed(-1.25, 1), "-1.2");
+  EXPECT_EQ(fixed(12.5, 3), "12.500");
+  EXPECT_EQ(fixed(std::nan(""), 1), "?");
+  EXPECT_EQ(svg_number(-0.04), "0");
+  EXPECT_EQ(svg_number(34.0), "34");
+}
+
+// The document's head, and the write that leaves no half picture: a directory that does not
+// exist is named with the reason.
+TEST(SvgDraw, TheHeadAndTheWriteAreTheReportsOwn) {
+  EXPECT_EQ(svg_open(660, 1016),
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"660\" height=\"1016\" viewBox=\"0 0 "
+            "660 1016\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" "
+            "height=\"100%\" fill=\"white\"/>\n");
+  EXPECT_NE(svg_open(10, 10, "a 'b' & c").find("<title>a &apos;b&apos; &amp; c</title>\n<rect"),
+            std::string::npos);
+  try {
+    write_svg_file("/nonexistent-dir/x.svg", "<svg/>");
+    ADD_FAILURE() << "wrote into a directory that does not exist";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "cannot write /nonexistent-dir/x.svg: No such file or directory");
+  }
 }
 
 TEST(SvgDraw, EveryVehicleHasItsOwnColourAndNoneIsTheFailureRed) {

@@ -2,6 +2,8 @@
 // summary, text and SVG of a flight compared with golden files.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -308,6 +310,39 @@ TEST(Summary, LandedMeansGroundContactNowNotHeight) {
   j = summarise(host, recorder, run);
   EXPECT_FALSE(j["vehicles"][0]["final"]["landed"].get<bool>()) << j["vehicles"][0].dump();
   EXPECT_EQ(j["vehicles"][0]["modes"].back()["status"], "done");
+}
+
+// A vehicle landed a few millimetres south-west of the origin: its final place prints as zeros
+// without a sign (issue 27: the summary said "final (-0.00, -0.00, 0.00) m").
+TEST(Summary, AFinalPlaceThatRoundsToZeroHasNoMinusSign) {
+  const nlohmann::json path = {
+      {"worst_waypoint", nullptr},
+      {"cross_track", {{"max_m", 0.0}, {"line", nullptr}, {"tolerance_m", 3.0}}}};
+  const nlohmann::json summary = {
+      {"vehicles",
+       {{{"mission", "m.vcl"},
+         {"outcome", "completed"},
+         {"deviation", nullptr},
+         {"path", path},
+         {"final", {{"x", -0.0022}, {"y", -0.0047}, {"z", -0.0}, {"psi", -1e-4}, {"landed", true}}},
+         {"tracker", {{"solve_ms_median", 4.0}, {"solve_ms_p99", 6.0}, {"fallbacks", 0}}}}}},
+      {"min_separation_m", nullptr},
+      {"timed_out", false},
+      {"wall_time_s", 1.0},
+      {"flight_time_s", 10.0},
+      {"vm_us_per_tick_median", 0.5}};
+  char* text = nullptr;
+  std::size_t size = 0;
+  std::FILE* out = open_memstream(&text, &size);
+  ASSERT_NE(out, nullptr);
+  print_summary(out, summary, 100);
+  std::fclose(out);
+  const std::string printed(text, size);
+  std::free(text);
+  EXPECT_NE(printed.find("m.vcl: completed; final (0.00, 0.00, 0.00) m, heading 0.0 deg, landed"),
+            std::string::npos)
+      << printed;
+  EXPECT_EQ(printed.find("-0.0"), std::string::npos) << printed;
 }
 
 }  // namespace
