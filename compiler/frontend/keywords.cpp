@@ -1,6 +1,7 @@
 #include "compiler/frontend/keywords.h"
 
 #include "VclParser.h"
+#include "compiler/compiler.h"
 #include "compiler/frontend.h"
 
 namespace fms::compiler::frontend {
@@ -91,3 +92,17 @@ std::string nearest_keyword_spelling(std::string_view word) {
 }
 
 }  // namespace fms::compiler::frontend
+
+namespace fms::compiler {
+
+std::vector<std::string> keywords() {
+  std::vector<std::string> out;
+  for (const frontend::Keyword& k : frontend::kKeywords) {
+    std::string_view spelling = k.spelling;
+    if (spelling.ends_with('=')) spelling.remove_suffix(1);  // "heading=": the word is "heading"
+    out.emplace_back(spelling);
+  }
+  return out;
+}
+
+}  // namespace fms::compiler

@@ -11,6 +11,8 @@
 #include <optional>
 #include <sstream>
 
+#include "compiler/compiler.h"
+
 namespace fms::console {
 
 using nlohmann::json;
@@ -36,11 +38,6 @@ constexpr std::pair<std::string_view, Command> kAliases[] = {{"exit", Command::q
 
 // The game flags that name a file (peg::file_flags()): `peg start` sends those files' contents.
 const std::vector<std::string> kPegFileFlags = {"--policy", "--params", "--reward", "--prior"};
-
-const std::vector<std::string> kVclKeywords = {
-    "TakeoffTo", "Hover",    "FlyTo",       "MoveTo", "BankToTurn", "Land",   "abs",
-    "rel",       "heading",  "autoheading", "vel",    "radius",     "passby", "stopover",
-    "const",     "waypoint", "repeat",      "sec",    "min",        "deg",    "mps"};
 
 // The number of edits (insert, delete, substitute, swap two neighbours) from a to b.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
@@ -385,7 +382,8 @@ std::string did_you_mean(const std::string& word) {
 }
 
 const std::vector<std::string>& vcl_keywords() {
-  return kVclKeywords;
+  static const std::vector<std::string> kWords = compiler::keywords();
+  return kWords;
 }
 
 Completion complete(std::string_view before) {

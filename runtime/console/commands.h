@@ -176,7 +176,7 @@ double reply_timeout_s(std::string_view op);
 // two from five letters, or the one command the word begins), else empty.
 std::string did_you_mean(const std::string& word);
 
-// The VCL words completed after vcl/insert/replace.
+// The VCL words completed after vcl/insert/replace: the compiler's keywords (compiler::keywords).
 const std::vector<std::string>& vcl_keywords();
 
 // What the word being completed may become, `before` being the line up to it: words to choose

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "compiler/compiler.h"
 #include "console/commands.h"
 #include "console/console.h"
 #include "console/service.h"
@@ -254,4 +255,18 @@ TEST(ConsoleCommandTable, CompletionFollowsTheTable) {
   EXPECT_EQ(console::complete("vcl FlyTo (1, 2, 3) ").words, console::vcl_keywords());
   EXPECT_TRUE(console::complete("status ").words.empty());
   EXPECT_FALSE(console::complete("status ").files);
+}
+
+// The words completed after vcl, insert and replace are the compiler's keywords, every one of
+// them (21 of its 29 were before: no rad, ft, knots, mph, m, fps, kmps, kmph).
+TEST(ConsoleCommandTable, CompletionOffersEveryCompilerKeyword) {
+  const std::vector<std::string> keywords = fms::compiler::keywords();
+  EXPECT_GE(keywords.size(), 29u);
+  for (const char* command : {"vcl ", "insert Hover (0, 0, -3) ", "replace "}) {
+    const std::vector<std::string> offered = console::complete(command).words;
+    for (const std::string& k : keywords) EXPECT_TRUE(contains(offered, k)) << command << k;
+    EXPECT_EQ(offered.size(), keywords.size()) << command;
+  }
+  for (const char* k : {"TakeoffTo", "heading", "rad", "ft", "knots", "mph", "kmph", "repeat"})
+    EXPECT_TRUE(contains(keywords, k)) << k;
 }
