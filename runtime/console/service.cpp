@@ -115,33 +115,8 @@ bool done_state(vm::RunState s) {
   return s == vm::RunState::kIdle || s == vm::RunState::kHolding || s == vm::RunState::kEmpty;
 }
 
-std::string event_name(vm::EventKind k) {
-  switch (k) {
-    case vm::EventKind::kModeStarted:
-      return "started";
-    case vm::EventKind::kModeFinished:
-      return "done";
-    case vm::EventKind::kModeFailed:
-      return "failed";
-    case vm::EventKind::kModeTimedOut:
-      return "timeout";
-    case vm::EventKind::kModePreempted:
-      return "preempted";
-    case vm::EventKind::kFailsafe:
-      return "failsafe";
-    case vm::EventKind::kPaused:
-      return "paused";
-    case vm::EventKind::kResumed:
-      return "resumed";
-    case vm::EventKind::kAborted:
-      return "aborted";
-    case vm::EventKind::kCommandsQueued:
-      return "queued";
-    case vm::EventKind::kMissionComplete:
-      return "mission complete";
-  }
-  return "event";
-}
+// The lost-link failsafe's name (the link's), beginning its messages.
+const std::string kLostLink = link::kLostLinkFailsafe;
 
 // VCL errors as one line (what the console prints) and in full (source line and caret).
 json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
@@ -280,10 +255,10 @@ void HostService::on_event(const host::VehicleHost& host, std::size_t vehicle, c
     if (f && f->lands && it->second.failed.empty()) {
       it->second.doing = "landed at " + fixed(e.t) + " s";
       it->second.land_at.reset();
-      j["event"] = "failsafe landed";
+      j["event"] = kFailsafeLanded;
       j["failsafe"] = f->name;
-      j["text"] = "[" + host.name(vehicle) + "] " + fixed(e.t, 2) + " s  failsafe landed (" +
-                  f->name + "): the mission did not complete";
+      j["text"] = "[" + host.name(vehicle) + "] " + fixed(e.t, 2) + " s  " + kFailsafeLanded +
+                  " (" + f->name + "): the mission did not complete";
     }
   }
   std::function<void()> wake;
@@ -322,7 +297,7 @@ void HostService::after_tick(const host::VehicleHost& host) {
 
 json HostService::event_json(std::size_t vehicle, const vm::Event& e) const {
   const std::string name = host_.name(vehicle);
-  const std::string what = event_name(e.kind);
+  const std::string what = vm::to_string(e.kind);
   std::string text = "[" + name + "] " + fixed(e.t, 2) + " s";
   if (e.line > 0) text += "  line " + std::to_string(e.line);
   if (!e.command.empty()) text += "  " + e.command;
@@ -379,7 +354,7 @@ void HostService::failsafe_event(std::size_t i, const std::string& event,
   e.line = st.line;
   e.command = st.command;
   e.message = message;
-  if (event == "failsafe") {
+  if (event == vm::to_string(vm::EventKind::kFailsafe)) {
     // The flight's record has it as the host's own failsafes: its verdict is "failsafe".
     std::lock_guard lock(record_mutex_);
     recorder_->record_event(i, host_.name(i), e, st.position);
@@ -518,11 +493,11 @@ link::FailsafeReport HostService::on_command_link_lost(const std::string& why,
     if (flying) host_.pause(i);
     {
       std::lock_guard lock(alert_mutex_);
-      alerts_[i] = {"lost_link", time_s_.load(), "command link lost: " + why, "hovering",
-                    {},          land_at};
+      alerts_[i] = {kLostLink, time_s_.load(), "command link lost: " + why, "hovering",
+                    {},        land_at};
     }
-    failsafe_event(i, "failsafe",
-                   "lost_link: command link lost (" + why + "): hovering; landing in " +
+    failsafe_event(i, vm::to_string(vm::EventKind::kFailsafe),
+                   kLostLink + ": command link lost (" + why + "): hovering; landing in " +
                        fixed(land_after_s, 0) + " s unless a console takes command");
   }
   return {};
@@ -541,7 +516,7 @@ link::FailsafeReport HostService::on_failsafe_timeout() {
     {
       std::lock_guard lock(alert_mutex_);
       Alert& a = alerts_[i];
-      if (a.name.empty()) a = {"lost_link", time_s_.load(), "command link lost", "", {}, {}};
+      if (a.name.empty()) a = {kLostLink, time_s_.load(), "command link lost", "", {}, {}};
       a.land_at.reset();
       a.doing = cr.ok ? "landing" : "hovering";
       if (!cr.ok) a.failed = "the landing failed: " + error;
@@ -551,12 +526,12 @@ link::FailsafeReport HostService::on_failsafe_timeout() {
       report.ok = false;
       report.text += (report.text.empty() ? "" : "; ") + host_.name(i) + ": " + error;
       failsafe_event(
-          i, "failsafe failed",
-          "lost_link: no console took command, and the landing failed: " + error + "; hovering");
+          i, kFailsafeFailed,
+          kLostLink + ": no console took command, and the landing failed: " + error + "; hovering");
       continue;
     }
     if (s.state == vm::RunState::kPaused) host_.resume(i);
-    failsafe_event(i, "failsafe landing", "lost_link: no console took command: landing");
+    failsafe_event(i, kFailsafeLanding, kLostLink + ": no console took command: landing");
   }
   return report;
 }
@@ -566,7 +541,7 @@ void HostService::on_failsafe_called_off(const std::string& who) {
   {
     std::lock_guard lock(alert_mutex_);
     for (auto it = alerts_.begin(); it != alerts_.end();) {
-      if (it->second.name == "lost_link" && it->second.land_at) {
+      if (it->second.name == kLostLink && it->second.land_at) {
         called_off.push_back(it->first);
         it = alerts_.erase(it);
       } else {
@@ -575,8 +550,8 @@ void HostService::on_failsafe_called_off(const std::string& who) {
     }
   }
   for (const std::size_t i : called_off)
-    failsafe_event(i, "failsafe called off",
-                   "lost_link: " + who + "; holding" +
+    failsafe_event(i, kFailsafeCalledOff,
+                   kLostLink + ": " + who + "; holding" +
                        (host_.status(i).state == vm::RunState::kPaused
                             ? std::string(" (paused: 'resume' continues)")
                             : std::string()));

@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <stdexcept>
 #include <thread>
 
@@ -88,9 +87,6 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
   if (!v->reference_fn) {
     vm::SequencerOptions so = config_.sequencer;
     so.profile = spec.profile;
-    // The host's fallback failsafe lands; the sequencer's would only hold.
-    if (config_.fallback_land_steps > 0)
-      so.fallback_persist_s = std::numeric_limits<double>::infinity();
     v->seq = std::make_unique<vm::Sequencer>(so);
     if (spec.program) {
       if (std::string why = v->seq->load(std::move(*spec.program)); !why.empty()) {

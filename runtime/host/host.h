@@ -81,8 +81,8 @@ struct HostConfig {
   // Failsafes the host owns (docs/nmpc.md, "The fallback" and "The wind limit"). Both end
   // the mission and land the vehicle where it is, flown by whatever the tracker can give
   // (under a persistent fallback: the NMPC's LQR); 0 disables each.
-  // - this many consecutive control steps without a solved plan (1 s at 20 Hz); it replaces
-  //   the sequencer's own fallback failsafe, which would only hold;
+  // - this many consecutive control steps without a solved plan (1 s at 20 Hz): the one
+  //   fallback failsafe (the sequencer has none; with 0 nothing trips on fallbacks);
   int fallback_land_steps = 20;
   // - the tracker's estimated wind, averaged (exponential, wind_average_s from zero at
   //   take-off), above wind_limit_factor x the profile's max_wind_mps (steady plus gusts)

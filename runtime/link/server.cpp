@@ -57,8 +57,7 @@ constexpr std::size_t kReadBudget = 4 * kReadChunk;  // per connection per loop 
 constexpr double kCloseFlushS = 1.0;
 constexpr int kPollMaxMs = 50;
 constexpr int kUnauthenticatedLogLinesPerS = 50;
-// The lost-link failsafe's name, as console/failsafes.h lists it.
-constexpr const char* kLostLink = "lost_link";
+constexpr const char* kLostLink = kLostLinkFailsafe;
 
 void set_nonblocking(int fd) {
   const int flags = ::fcntl(fd, F_GETFL, 0);

@@ -25,6 +25,10 @@ namespace fms::link {
 // that waits for the vehicles must not hold up the server's thread).
 using Respond = std::function<void(nlohmann::json reply)>;
 
+// The lost-link failsafe's name, in the failsafe telemetry and in the vehicles' status and
+// events (console/failsafes.h lists it with the other failsafes).
+inline constexpr const char* kLostLinkFailsafe = "lost_link";
+
 // What the service did about a failsafe: ok when every vehicle it applies to did what the
 // failsafe does; else `text` says which could not and why. The server logs it and sends it in
 // the failsafe telemetry (docs/link.md), so a failsafe that cannot act is never silent.

@@ -25,7 +25,7 @@ const char* to_string(EventKind k) {
     case EventKind::kCommandsQueued:
       return "queued";
     case EventKind::kMissionComplete:
-      return "complete";
+      return "mission complete";
   }
   return "?";
 }
@@ -54,8 +54,6 @@ const char* to_string(Failsafe f) {
       return "mode timeout";
     case Failsafe::kModeFailed:
       return "mode failed";
-    case Failsafe::kTrackerFallback:
-      return "tracker fallback persisted";
     case Failsafe::kGeofence:
       return "geofence breach";
     case Failsafe::kAltitudeFloor:

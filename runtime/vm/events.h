@@ -50,7 +50,6 @@ enum class Failsafe {
   kNone,
   kModeTimeout,
   kModeFailed,
-  kTrackerFallback,
   kGeofence,       // outside the fence or above the ceiling
   kAltitudeFloor,  // below the profile's floor outside take-off and landing
   kOverspeed,      // persistently faster than the profile's maximum speed

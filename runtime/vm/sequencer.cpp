@@ -12,26 +12,11 @@ using bytecode::Opcode;
 // Height below which a vehicle with no mode running counts as standing on the ground.
 constexpr double kOnGroundBelowM = 0.3;
 
-namespace {
-// Local, so that the VM needs the tracker's types but none of its code.
-const char* solve_status_name(tracker::SolveStatus s) {
-  switch (s) {
-    case tracker::SolveStatus::kSolved:
-      return "solved";
-    case tracker::SolveStatus::kFallback:
-      return "fallback";
-    case tracker::SolveStatus::kHoverFallback:
-      return "hover fallback";
-  }
-  return "?";
-}
-}  // namespace
-
 Sequencer::Sequencer(SequencerOptions options) : options_(std::move(options)) {}
 Sequencer::~Sequencer() = default;
 
 std::string Sequencer::load(bytecode::Program program) {
-  if (std::string why = bytecode::verify(program); !why.empty()) return why;
+  if (const auto v = bytecode::verify(program); !v) return v.error().message;
   auto frame = std::make_shared<Frame>();
   frame->source = std::move(program.source_name);
   frame->code = std::move(program.code);
@@ -42,7 +27,7 @@ std::string Sequencer::load(bytecode::Program program) {
 }
 
 std::string Sequencer::submit(bytecode::Program fragment, Placement placement) {
-  if (std::string why = bytecode::verify(fragment); !why.empty()) return why;
+  if (const auto v = bytecode::verify(fragment); !v) return v.error().message;
   auto frame = std::make_shared<Frame>();
   frame->source = std::move(fragment.source_name);
   frame->code = std::move(fragment.code);
@@ -114,13 +99,8 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
       } else {
         enter_failsafe(breach, why);
       }
-    } else if (pending_failsafe_ == Failsafe::kTrackerFallback) {
-      enter_failsafe(Failsafe::kTrackerFallback,
-                     "tracker fell back for " + std::to_string(options_.fallback_persist_s) +
-                         " s (" + std::string(solve_status_name(tracker_.status)) + ")");
     }
   }
-  pending_failsafe_ = Failsafe::kNone;
 
   if (state_ == RunState::kRunning && active_) {
     current_.max_err_m =
@@ -344,17 +324,8 @@ void Sequencer::apply(Request& r) {
   }
 }
 
-void Sequencer::report_tracker(const tracker::TrackerStats& stats, double t) {
+void Sequencer::report_tracker(const tracker::TrackerStats& stats, double /*t*/) {
   tracker_ = stats;
-  if (stats.status == tracker::SolveStatus::kSolved) {
-    fallback_since_ = -1;
-    return;
-  }
-  if (fallback_since_ < 0) fallback_since_ = t;
-  if (t - fallback_since_ >= options_.fallback_persist_s) {
-    pending_failsafe_ = Failsafe::kTrackerFallback;
-    fallback_since_ = -1;
-  }
 }
 
 void Sequencer::hold(std::unique_ptr<flight::Mode> mode) {

@@ -2,9 +2,9 @@
 // until the mode reports done, failed or timed out, then fetches the next. Control flow
 // (Repeat/Next) runs without taking a tick. Batch mode loads a whole mission; dynamic mode
 // queues verified fragments while flying (append, insert as next, replace the rest), and
-// pause / resume / abort. Failsafes (mode timeout, mode failure, persistent tracker fallback,
-// geofence or ceiling breach, altitude floor breach, persistent overspeed) put the vehicle into
-// hover and say why.
+// pause / resume / abort. Failsafes (mode timeout, mode failure, geofence or ceiling breach,
+// altitude floor breach, persistent overspeed) put the vehicle into hover and say why. The
+// persistent tracker fallback is the vehicle host's failsafe (host::HostConfig), not this one's.
 //
 // Threads: tick(), reference() and report_tracker() belong to the control thread. submit(),
 // pause(), resume(), abort(), status() and take_events() may be called from any thread: commands
@@ -45,8 +45,6 @@ struct SequencerOptions {
   // A mode's timeout: timeout_factor x its nominal duration + timeout_margin_s.
   double timeout_factor = 1.5;
   double timeout_margin_s = 10.0;
-  // A tracker fallback lasting this long triggers the failsafe.
-  double fallback_persist_s = 1.0;
   // The envelope in flight (the gate checked the program against it before it flew): below
   // profile.floor_m by more than this margin outside TakeoffTo and Land, and faster than
   // overspeed_factor x profile.max_speed_mps for overspeed_persist_s, trigger failsafes.
@@ -79,7 +77,7 @@ class Sequencer {
   void tick(const flight::Kinematics& now, double t);
   // The reference over the horizon: out[k] = y_d(t + k dt), from the mode now in charge.
   void reference(double t, double dt, std::span<flight::Setpoint> out) const;
-  // The tracker's statistics for the tick just flown (status and fallback failsafe).
+  // The tracker's statistics for the tick just flown (for the status).
   void report_tracker(const tracker::TrackerStats& stats, double t);
 
   // Dynamic mode, any thread. submit() verifies the fragment first; an invalid one changes
@@ -156,8 +154,6 @@ class Sequencer {
   const bytecode::Instruction* last_queued_flight_ =
       nullptr;  // hold_ is bridging two modes the fetch budget kept apart
   Failsafe last_failsafe_ = Failsafe::kNone;
-  Failsafe pending_failsafe_ = Failsafe::kNone;
-  double fallback_since_ = -1;
   double overspeed_since_ = -1;
   tracker::TrackerStats tracker_;
   flight::Kinematics now_;

@@ -308,5 +308,49 @@ TEST(VehicleHost, TellsTheTrackerWhenTheVehicleStandsOnTheGround) {
   EXPECT_EQ(flying, std::vector<bool>(3, false));
 }
 
+// The persistent tracker fallback has one owner, the host (HostConfig::fallback_land_steps):
+// the sequencer has none of its own. A vehicle in the air whose every solve falls back trips
+// it once, after fallback_land_steps steps, and lands; with fallback_land_steps = 0 it is off
+// and nothing trips at all. (Before, the sequencer's own fallback failsafe, switched off by an
+// infinite timer only while the host's was on, came back when the host's was off: after 1 s
+// "tracker fallback persisted: tracker fell back for 1.000000 s (fallback)", holding.)
+TEST(VehicleHost, ThePersistentTrackerFallbackIsTheHostsFailsafeAlone) {
+  for (const int steps : {20, 0}) {
+    SCOPED_TRACE(steps);
+    HostConfig hc;
+    hc.fallback_land_steps = steps;
+    hc.make_tracker = [](std::size_t, std::size_t) {
+      return std::make_unique<test::TrimTracker>(
+          kHorizon, [](tracker::TrackerOutput& out, int, auto, auto) {
+            out.stats.status = tracker::SolveStatus::kFallback;
+          });
+    };
+    VehicleHost host(hc);
+    VehicleSpec s;
+    s.name = "v";
+    s.initial = airborne(0, 0);
+    s.program = hover_program(30.0);
+    host.add_vehicle(std::move(s));
+    struct Failsafes : Observer {
+      std::vector<vm::Event> seen;
+      void on_event(const VehicleHost&, std::size_t, const vm::Event& e) override {
+        if (e.kind == vm::EventKind::kFailsafe) seen.push_back(e);
+      }
+    } failsafes;
+    host.add_observer(&failsafes);
+    for (int k = 0; k < 100; ++k) host.step();  // 5 s
+    if (steps == 0) {
+      EXPECT_TRUE(failsafes.seen.empty()) << failsafes.seen.front().message;
+      EXPECT_EQ(host.status(0).state, vm::RunState::kRunning);
+      continue;
+    }
+    ASSERT_EQ(failsafes.seen.size(), 1u) << failsafes.seen.back().message;
+    EXPECT_EQ(failsafes.seen[0].message.rfind("tracker_fallback: no solved plan for 20", 0), 0u)
+        << failsafes.seen[0].message;
+    EXPECT_NEAR(failsafes.seen[0].t, 19 * host.step_s(), 1e-9);
+    EXPECT_STREQ(host.status(0).command, "Land");
+  }
+}
+
 }  // namespace
 }  // namespace fms::host

@@ -183,38 +183,22 @@ TEST(Sequencer, FailingModeTriggersTheFailsafe) {
   EXPECT_EQ(sim.of(EventKind::kFailsafe).size(), 1u);
 }
 
-TEST(Sequencer, PersistentTrackerFallbackTriggersTheFailsafeAShortOneDoesNot) {
+// The tracker's fallbacks are the host's failsafe (host::HostConfig::fallback_land_steps), not
+// the sequencer's: however long they last, it flies on, and its status carries the last stats.
+TEST(Sequencer, TrackerFallbacksTripNoFailsafeOfTheSequencers) {
   Sequencer seq;
   ASSERT_EQ(seq.load(square_mission()), "");
   PerfectTracking sim{seq};
   tracker::TrackerStats fallback;
   fallback.status = tracker::SolveStatus::kFallback;
-  tracker::TrackerStats solved;
-  solved.status = tracker::SolveStatus::kSolved;
   sim.run_for(3);
-  for (int i = 0; i < 12; ++i) {  // 0.6 s of fallback, then recovered
+  for (int i = 0; i < 100; ++i) {  // 5 s
     seq.report_tracker(fallback, sim.t);
     sim.tick();
   }
-  seq.report_tracker(solved, sim.t);
-  sim.run_for(2);
   EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
-  // Another short one: a solved step in between starts the count afresh, they do not add up.
-  for (int i = 0; i < 12; ++i) {
-    seq.report_tracker(fallback, sim.t);
-    sim.tick();
-  }
-  seq.report_tracker(solved, sim.t);
-  sim.run_for(2);
-  EXPECT_TRUE(sim.of(EventKind::kFailsafe).empty());
-  for (int i = 0; i < 30; ++i) {  // 1.5 s
-    seq.report_tracker(fallback, sim.t);
-    sim.tick();
-  }
-  const auto failsafes = sim.of(EventKind::kFailsafe);
-  ASSERT_EQ(failsafes.size(), 1u);
-  EXPECT_NE(failsafes[0].message.find("tracker fallback"), std::string::npos);
-  EXPECT_EQ(seq.state(), RunState::kHolding);
+  EXPECT_EQ(seq.state(), RunState::kRunning);
+  EXPECT_EQ(seq.status().tracker.status, tracker::SolveStatus::kFallback);
 }
 
 TEST(Sequencer, GeofenceBreachHoldsInsideTheFence) {
