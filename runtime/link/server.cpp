@@ -16,39 +16,10 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "link/connection.h"
 #include "link/payload.h"
 
 namespace fms::link {
-
-struct Server::Connection {
-  Connection(int fd_, std::uint32_t id, std::string peer_, const Key& key, double t)
-      : fd(fd_),
-        link_id(id),
-        peer(std::move(peer_)),
-        reader(key),
-        state(id, false),
-        opened_at(t),
-        last_frame_at(t) {}
-  int fd;
-  std::uint32_t link_id;
-  std::string peer;
-  FrameReader reader;
-  LinkState state;
-  std::uint64_t out_counter = 0;
-  std::string out;  // bytes queued to send, from out_pos
-  std::size_t out_pos = 0;
-  bool authenticated = false;
-  bool closing = false;  // flush what is queued (a refusal), then close
-  bool dead = false;     // closed; removed at the end of the loop iteration
-  double opened_at, last_frame_at, closing_since = 0;
-  double partial_since = -1;    // when the frame the reader holds part of began; < 0: none
-  bool drained = true;          // the last read emptied the socket (no bytes waiting unread)
-  std::uint64_t frames_in = 0;  // frames cut from the stream, whether accepted or refused
-  int refusals = 0;
-
-  std::size_t queued() const { return out.size() - out_pos; }
-  std::string name() const { return "link " + std::to_string(link_id) + " (" + peer + ")"; }
-};
 
 namespace {
 
@@ -57,7 +28,6 @@ constexpr std::size_t kReadBudget = 4 * kReadChunk;  // per connection per loop 
 constexpr double kCloseFlushS = 1.0;
 constexpr int kPollMaxMs = 50;
 constexpr int kUnauthenticatedLogLinesPerS = 50;
-constexpr const char* kLostLink = kLostLinkFailsafe;
 
 void set_nonblocking(int fd) {
   const int flags = ::fcntl(fd, F_GETFL, 0);
@@ -66,12 +36,6 @@ void set_nonblocking(int fd) {
 
 std::string errno_text() {
   return std::strerror(errno);
-}
-
-std::string seconds(double s) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g s", s);
-  return buf;
 }
 
 }  // namespace
@@ -440,65 +404,21 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
   const auto authority = [&](bool commander) {
     return nlohmann::json{{"ok", true}, {"link", c.link_id}, {"commander", commander}};
   };
-  const auto become_commander = [&](const char* how) {
-    Connection* previous = commander_;
-    commander_ = &c;
-    std::string text = "link " + std::to_string(c.link_id) + " " + how + " command authority";
-    if (previous && previous != &c) text += " from link " + std::to_string(previous->link_id);
-    std::string line = "server: " + c.name() + " " + how + " command authority";
-    if (previous && previous != &c) line += " from " + previous->name();
-    const bool called_off = lost_at_ >= 0;
-    if (called_off) {
-      line += "; the failsafe landing is called off, vehicles hold";
-      text += "; the failsafe landing is called off, the vehicles hold";
-    }
-    lost_at_ = -1;
-    log(line);
-    broadcast({{"kind", "authority"},
-               {"commander", c.link_id},
-               {"previous", previous ? nlohmann::json(previous->link_id) : nlohmann::json()},
-               {"why", how},
-               {"text", "authority: " + text}});
-    if (called_off) {
-      const std::string who = "link " + std::to_string(c.link_id) + " took command";
-      try {
-        service_.on_failsafe_called_off(who);
-      } catch (const std::exception& e) {
-        log(std::string("server: calling the failsafe off failed inside the service: ") + e.what());
-      }
-      broadcast({{"kind", "failsafe"},
-                 {"failsafe", kLostLink},
-                 {"action", "called off"},
-                 {"why", who},
-                 {"ok", true},
-                 {"text", std::string("failsafe: ") + kLostLink + ": called off: " + who +
-                              "; the vehicles hold until 'resume'"}});
-    }
-  };
   if (op == "ping") {
     reply({{"ok", true}});
   } else if (op == "attach") {
     const bool wants = request->value("role", std::string("telemetry")) == "command";
-    if (wants && !commander_) become_commander("took");
+    if (wants && !commander_) become_commander(c, "took");
     nlohmann::json j = authority(commander_ == &c);
     if (wants && commander_ != &c)
       j["note"] = "link " + std::to_string(commander_->link_id) +
                   " commands; 'take' takes command authority";
     reply(j);
   } else if (op == "take") {
-    if (commander_ != &c) become_commander("took");
+    if (commander_ != &c) become_commander(c, "took");
     reply(authority(true));
   } else if (op == "release") {
-    if (commander_ == &c) {
-      commander_ = nullptr;
-      log("server: " + c.name() + " released command authority");
-      broadcast({{"kind", "authority"},
-                 {"commander", nullptr},
-                 {"previous", c.link_id},
-                 {"why", "released"},
-                 {"text", "authority: link " + std::to_string(c.link_id) +
-                              " released command authority; no console commands"}});
-    }
+    release_command(c);
     reply(authority(false));
   } else if (service_.needs_authority(op) && commander_ != &c) {
     reply({{"ok", false},
@@ -634,50 +554,6 @@ void Server::close(Connection& c, const std::string& why) {
   ::close(c.fd);
 }
 
-// The commander is gone: every link is told (authority), the failsafe begins (the service
-// pauses what flies), and what the service could or could not do goes out with it.
-void Server::lose_commander(const std::string& why, double t) {
-  const std::uint32_t previous = commander_ ? commander_->link_id : 0;
-  commander_ = nullptr;
-  lost_at_ = t;
-  const std::string land_in = seconds(opt_.failsafe_land_after_s);
-  log("server: command link lost (" + why + "): failsafe: vehicles hover; they land in " +
-      std::to_string(static_cast<int>(opt_.failsafe_land_after_s)) +
-      " s unless a console takes command");
-  {
-    std::lock_guard lock(stats_mutex_);
-    ++stats_.links_lost;
-  }
-  broadcast({{"kind", "authority"},
-             {"commander", nullptr},
-             {"previous", previous},
-             {"why", "lost"},
-             {"text", "authority: the command link of link " + std::to_string(previous) +
-                          " was lost (" + why + "); no console commands"}});
-  FailsafeReport report;
-  try {
-    report = service_.on_command_link_lost(why, opt_.failsafe_land_after_s);
-  } catch (const std::exception& e) {
-    report = {false, std::string("the service failed: ") + e.what()};
-  }
-  if (!report.ok) log("server: failsafe: the vehicles could not all be held: " + report.text);
-  nlohmann::json j = {{"kind", "failsafe"},
-                      {"failsafe", kLostLink},
-                      {"action", "hover"},
-                      {"why", "command link lost: " + why},
-                      {"land_in_s", opt_.failsafe_land_after_s},
-                      {"ok", report.ok}};
-  std::string text = std::string("failsafe: ") + kLostLink + ": command link lost (" + why +
-                     "): the vehicles hover; they land in " + land_in +
-                     " unless a console takes command";
-  if (!report.ok) {
-    j["error"] = report.text;
-    text += "; FAILED: " + report.text;
-  }
-  j["text"] = text;
-  broadcast(j);
-}
-
 // The reasons are counted before close() logs them and closes (see close()). A frame is only
 // judged incomplete once its connection's socket has been read dry, so a server that was busy
 // does not blame a peer for bytes it had not read yet.
@@ -703,40 +579,7 @@ void Server::check_timers(double t) {
       close(*c, "idle: no frame for more than " + seconds(opt_.idle_timeout_s));
     }
   }
-  if (commander_ && t - commander_->last_frame_at > opt_.command_silence_s) {
-    Connection* c = commander_;
-    lose_commander(c->name() + ": silent for more than " + seconds(opt_.command_silence_s), t);
-  }
-  if (lost_at_ >= 0 && t - lost_at_ >= opt_.failsafe_land_after_s) {
-    lost_at_ = -1;
-    log("server: failsafe: no console took command: vehicles land");
-    {
-      std::lock_guard lock(stats_mutex_);
-      ++stats_.failsafe_lands;
-    }
-    FailsafeReport report;
-    try {
-      report = service_.on_failsafe_timeout();
-    } catch (const std::exception& e) {
-      report = {false, std::string("the service failed: ") + e.what()};
-    }
-    // A landing that did not happen is said so, to the log and to every link.
-    if (!report.ok) log("server: failsafe: the landing failed: " + report.text);
-    nlohmann::json j = {{"kind", "failsafe"},
-                        {"failsafe", kLostLink},
-                        {"action", "land"},
-                        {"why", "no console took command"},
-                        {"ok", report.ok}};
-    std::string text =
-        std::string("failsafe: ") + kLostLink + ": no console took command: the vehicles land";
-    if (!report.ok) {
-      j["error"] = report.text;
-      text = std::string("failsafe: ") + kLostLink +
-             ": no console took command: the landing FAILED: " + report.text;
-    }
-    j["text"] = text;
-    broadcast(j);
-  }
+  check_authority(t);
 }
 
 }  // namespace fms::link

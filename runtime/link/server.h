@@ -142,7 +142,11 @@ class Server {
   void close(Connection& c, const std::string& why);
   void reap_closed();  // drops closed connections and publishes the open counts
   void check_timers(double now);
+  // Command authority (authority.cpp).
+  void become_commander(Connection& c, const char* how);
+  void release_command(Connection& c);
   void lose_commander(const std::string& why, double now);
+  void check_authority(double now);
   void log(const std::string& line);
   // Lines about connections that have not authenticated go through a budget per second, so
   // that a flood of connections cannot flood the log; what is left out is summed up.
