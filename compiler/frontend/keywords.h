@@ -1,5 +1,5 @@
 // The VCL keywords. The lexer reads every keyword as an IDENT and retypes it by its lower-cased
-// text (antlr_tuning.cpp); messages spell keywords as written here.
+// text (antlr_tuning.h); messages spell keywords as written here.
 #pragma once
 
 #include <cstddef>

@@ -11,7 +11,7 @@
 //        6     2  u16 flags, 0
 //        8     4  u32 link id: chosen by the server for each connection, in its hello
 //       12     8  u64 counter: increases with every frame one side sends on a link
-//       20     n  payload: UTF-8 JSON text (messages.h), n = L - 48
+//       20     n  payload: UTF-8 JSON text (payload.h), n = L - 48
 //   20 + n    32  tag: HMAC-SHA256(key, bytes 0 .. 20 + n), the whole frame before it
 //
 // The receiver checks the length against kMaxFrameBytes from the first four bytes, before it
@@ -42,7 +42,7 @@ inline constexpr std::size_t kMaxPayloadBytes = kMaxFrameBytes - kMinFrameBytes;
 inline constexpr std::uint8_t kFromServer = 0x80;
 
 enum class FrameType : std::uint8_t {
-  kCommand = 0x01,    // console -> server: one request (messages.h)
+  kCommand = 0x01,    // console -> server: one request (docs/link.md)
   kHello = 0x81,      // server -> console, first frame of a link: announces the link id
   kReply = 0x82,      // server -> console: the answer to one command, or a refusal
   kTelemetry = 0x83,  // server -> console: status snapshots and events
