@@ -15,6 +15,7 @@
 #include "bytecode/disasm.h"
 #include "cli/cli.h"
 #include "compiler/compiler.h"
+#include "compiler/diagnostics_json.h"
 #include "compiler/exchange/exchange.h"
 #include "compiler/loader/loader.h"
 
@@ -83,18 +84,6 @@ bool write_file_atomically(const std::string& path, const std::vector<std::uint8
   std::filesystem::rename(tmp, path, ec);
   if (ec) std::filesystem::remove(tmp, ec);
   return !ec;
-}
-
-nlohmann::json diagnostics_json(const std::vector<fms::compiler::Diagnostic>& ds) {
-  nlohmann::json arr = nlohmann::json::array();
-  for (const auto& d : ds) {
-    arr.push_back({{"file", d.file},
-                   {"line", d.line},
-                   {"col", d.col},
-                   {"severity", fms::compiler::severity_name(d.severity)},
-                   {"message", d.message}});
-  }
-  return arr;
 }
 
 // The command line, declared: `a` is filled by the parse.
@@ -187,19 +176,11 @@ int emit_exchange(const Args& a, const fms::bytecode::Program& program,
 void report(const Args& a, const fms::loader::LoadedMission& m,
             const fms::bytecode::Program* disassembled) {
   if (a.json) {
-    nlohmann::json diags = diagnostics_json(m.diagnostics);
-    for (const auto& d : m.import_diagnostics) {
-      diags.push_back({{"file", d.file},
-                       {"line", d.line},
-                       {"item", d.item},
-                       {"command", d.command},
-                       {"severity", fms::compiler::severity_name(d.severity)},
-                       {"message", d.message}});
-    }
+    // The one schema (docs/vcl.md, "Diagnostics as JSON"), an import's with its item.
     nlohmann::json out = {{"ok", m.ok},
                           {"errors", m.error_count()},
                           {"warnings", m.warning_count()},
-                          {"diagnostics", diags}};
+                          {"diagnostics", fms::compiler::diagnostics_json(m.all_diagnostics())}};
     if (!m.error.empty()) out["error"] = m.error;
     if (disassembled) out.update(fms::bytecode::program_json(*disassembled));
     std::cout << out.dump(2) << "\n";

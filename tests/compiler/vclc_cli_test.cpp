@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "io/read_file.h"
 #include "vclb_writer.h"
 
 namespace fs = std::filesystem;
@@ -163,6 +164,36 @@ TEST(Vclc, CheckRunsTheGateOnABytecodeFile) {
               static_cast<std::streamsize>(bytes.size()));
   }
   EXPECT_EQ(vclc("--check " + fine.string()).status, 0);
+}
+
+// vclc --json wrote an import's diagnostics with no col, line 0 and its own keys (item,
+// command): every door's diagnostics are the one schema now (docs/vcl.md, "Diagnostics as JSON").
+TEST(Vclc, JsonDiagnosticsOfEveryDoorHaveTheOneSchema) {
+  const fs::path dir = tmp_dir();
+  const fs::path plan = dir / "high.plan";
+  {
+    std::string text =
+        fms::io::read_file(src("tests/compiler/exchange/files/qgc_coordinate.plan")).bytes;
+    text.replace(text.find("[0, 0, 12]"), 10, "[0, 0, 130]");
+    std::ofstream(plan, std::ios::binary) << text;
+  }
+  const fs::path vcl = dir / "fast.vcl";
+  std::ofstream(vcl) << "TakeoffTo (0, 0, -10) abs\nFlyTo (20, 0, -10) abs vel 30 mps\nLand\n";
+  const std::vector<std::string> keys = {"col",  "file",    "instruction", "item",
+                                         "line", "message", "severity",    "where"};
+  for (const fs::path& f : {plan, vcl}) {
+    const ToolRun r = vclc("--check --json " + f.string());
+    EXPECT_EQ(r.status, 1) << f;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j["diagnostics"].size(), 1u) << r.out;
+    std::vector<std::string> got;
+    for (const auto& [k, v] : j["diagnostics"][0].items()) got.push_back(k);
+    EXPECT_EQ(got, keys) << r.out;
+  }
+  const auto p = nlohmann::json::parse(vclc("--check --json " + plan.string()).out);
+  EXPECT_EQ(p["diagnostics"][0]["item"], 1);
+  EXPECT_EQ(p["diagnostics"][0]["where"], "item 1 (command 22)");
+  EXPECT_EQ(p["diagnostics"][0]["col"], 0);
 }
 
 }  // namespace
