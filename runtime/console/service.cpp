@@ -12,6 +12,7 @@
 
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
+#include "compiler/diagnostics_json.h"
 #include "compiler/loader/loader.h"
 #include "console/failsafes.h"
 #include "peg/flight.h"
@@ -136,7 +137,7 @@ json diagnostics_reply(const std::vector<compiler::Diagnostic>& diagnostics,
               : d.file + ":" + std::to_string(d.line) + ":" + std::to_string(d.col) + ": " +
                     d.message;
     full += compiler::format_diagnostic(d, source) + "\n";
-    list.push_back({{"file", d.file}, {"line", d.line}, {"col", d.col}, {"message", d.message}});
+    list.push_back(compiler::diagnostic_json(d));  // the one schema (docs/vcl.md)
   }
   if (line.empty()) line = fallback.empty() ? "rejected" : fallback;
   if (errors > 1) line += " (and " + std::to_string(errors - 1) + " more)";
@@ -154,14 +155,17 @@ json load_refusal(const loader::LoadedMission& m, const std::string& file) {
                              m.error.empty() ? file + ": rejected" : m.error);
   std::string line, full;
   std::size_t errors = 0;
+  json list = json::array();
   for (const exchange::Diagnostic& d : m.import_diagnostics) {
     if (d.severity != compiler::Severity::kError) continue;
     if (errors++ == 0) line = exchange::format_diagnostic(d);
     full += exchange::format_diagnostic(d) + "\n";
+    list.push_back(compiler::diagnostic_json(exchange::to_compiler(d)));
   }
   if (errors == 0) return fail(m.error.empty() ? file + ": rejected" : m.error);
   if (errors > 1) line += " (and " + std::to_string(errors - 1) + " more)";
   json r = fail(line);
+  r["diagnostics"] = list;
   r["diagnostics_text"] = full;
   return r;
 }
