@@ -128,7 +128,8 @@ double frontier_value(const PlannerView& v, const FeatureSettings& s, Forecast& 
 
 // f3 over R(from, a): the cells c != from with -45 < angle(c - from, heading) <= 45 degrees,
 // measured clockwise on the map (so each diagonal or axis ray belongs to exactly two regions,
-// its own heading's and the one 45 degrees counter-clockwise of it).
+// its own heading's and the one 45 degrees counter-clockwise of it, and the regions of N, E,
+// S, W, like those of NE, SE, SW, NW, share out the grid).
 // Narrows [lo, hi] to the integers v with a v + b >= 0.
 void clip(int a, int b, int& lo, int& hi) {
   if (a > 0) {
@@ -152,6 +153,10 @@ double quadrant_value(const PlannerView& v, const FeatureSettings& s, Cell from,
   }
   std::fill_n(scratch.mass.begin(), bins, 0.0);
   std::fill_n(scratch.count.begin(), bins, 0);
+  // Bin d - near, near the distance from `next` to the grid (0 unless ctx.heading_mass is asked
+  // about a cell off the grid): every cell of the grid is within max(width, height) - 1 of it.
+  const int near = std::max(std::max({0, 1 - next.x, next.x - v.width}),
+                            std::max({0, 1 - next.y, next.y - v.height}));
   // Per row, the region is an interval of x: with v = c - from, dot = h.v > 0, cross + dot > 0
   // and dot - cross >= 0 are each linear in v.x (cross = hx vy - hy vx > 0 is clockwise of the
   // heading, y growing south).
@@ -165,19 +170,28 @@ double quadrant_value(const PlannerView& v, const FeatureSettings& s, Cell from,
     const int dy = std::abs(y - next.y);
     for (int vx = lo; vx <= hi; ++vx) {
       const int x = from.x + vx;
-      const auto d = static_cast<std::size_t>(std::max(dy, std::abs(x - next.x)));
+      const auto d = static_cast<std::size_t>(std::max(dy, std::abs(x - next.x)) - near);
       const std::size_t i = row + static_cast<std::size_t>(x - 1);
       scratch.mass[d] += v.belief[i] * weight(v, s, i);
       ++scratch.count[d];
     }
   }
-  double sum = 0.0, g = 1.0;
+  double sum = 0.0, g = near > 0 ? std::pow(s.gamma3, near) : 1.0;
   for (std::size_t d = 0; d < bins; ++d, g *= s.gamma3)
     if (scratch.count[d] > 0) sum += g / scratch.count[d] * scratch.mass[d];
   return sum;
 }
 
 }  // namespace
+
+double heading_mass(const PlannerView& v, Cell from, Action a, double gamma) {
+  require(gamma >= 0.0 && gamma <= 1.0, "heading_mass: gamma must be in [0, 1]");
+  validate(v);
+  if (a == Action::kStay) return 0.0;
+  FeatureSettings s;
+  s.gamma3 = gamma;
+  return quadrant_value(v, s, from, static_cast<int>(a), move_clamped(v, from, a));
+}
 
 std::array<Features, kActionCount> features(const PlannerView& v, const FeatureSettings& s) {
   validate(v);

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <string>
-#include <vector>
 
 #include "peg/grid.h"
 
@@ -143,33 +142,6 @@ double frontier_mass(const PlannerView& v, Cell from, Cell to) {
       const Cell c{x, y};
       if (visible_from(v, to, c) && !visible_from(v, from, c)) sum += v.belief[index_of(v, c)];
     }
-  return sum;
-}
-
-double heading_mass(const PlannerView& v, Cell from, Action a, double gamma) {
-  if (a == Action::kStay) return 0.0;
-  const Cell u = offset(a);
-  const double ux = u.x, uy = u.y;
-  const double ulen = std::sqrt(ux * ux + uy * uy);
-  const Cell next = move_clamped(v, from, a);
-  const std::size_t max_d = static_cast<std::size_t>(std::max(v.width, v.height)) + 1;
-  std::vector<double> mass(max_d, 0.0);
-  std::vector<int> count(max_d, 0);
-  // cos(45 deg), a hair above so that cells exactly on the 45-degree boundary are out.
-  constexpr double kCos45 = 0.70711;
-  for (int y = 1; y <= v.height; ++y) {
-    for (int x = 1; x <= v.width; ++x) {
-      const double vx = x - from.x, vy = y - from.y;
-      const double vlen = std::sqrt(vx * vx + vy * vy);
-      if (vlen == 0.0 || vx * ux + vy * uy <= kCos45 * vlen * ulen) continue;
-      const auto d = static_cast<std::size_t>(chebyshev(next, Cell{x, y}));
-      mass[d] += v.belief[index_of(v, Cell{x, y})];
-      ++count[d];
-    }
-  }
-  double sum = 0.0, g = 1.0;
-  for (std::size_t d = 0; d < max_d; ++d, g *= gamma)
-    if (count[d] > 0) sum += g / count[d] * mass[d];
   return sum;
 }
 

@@ -77,11 +77,6 @@ double visible_mass(const PlannerView& view, Cell from);
 // Mass that comes into view by moving from `from` to `to`: visible from to, not from from
 // (the paper's "frontier" cells of f2).
 double frontier_mass(const PlannerView& view, Cell from, Cell to);
-// The paper's f3 for action a from `from`: sum over the cells c of R(from, a) of
-// gamma^d(next, c) / n_d * belief(c), where R is the cells less than 45 degrees off a's
-// heading, next = move_clamped(from, a), d the Chebyshev distance and n_d the number of
-// cells of R at distance d. 0 for STAY.
-double heading_mass(const PlannerView& view, Cell from, Action a, double gamma);
 int chebyshev(Cell a, Cell b);  // number of king moves: the distance of the action set
 double euclidean(Cell a, Cell b);
 Cell move_clamped(const PlannerView& view, Cell from, Action a);  // off-grid moves stay put

@@ -18,6 +18,7 @@
 #include <variant>
 #include <vector>
 
+#include "peg/features.h"
 #include "peg/grid.h"
 
 namespace fms::script {

@@ -121,6 +121,77 @@ TEST(Features, F3OverTheQuadrant) {
   EXPECT_DOUBLE_EQ(of(f3, Action::kNE).f3, ne);
 }
 
+// Which f3 is the paper's. Section 4 sums f3 "over the quadrant, depending on the proceeding
+// direction": R(x, u) is a quarter of the plane around x, so the quadrants of N, E, S and W
+// share out the cells around x, each cell in exactly one, and so do those of NE, SE, SW, NW.
+// Cells on a 45-degree ray must then go to one side: an open cone (both rays out) leaves the
+// diagonal cells in no axis quadrant, a closed one puts them in two. Ours gives each ray to the
+// quadrant it is 45 degrees clockwise of (docs/peg.md).
+TEST(Features, F3RegionsAreQuadrantsThatShareOutTheGrid) {
+  for (const Cell from : {Cell{3, 3}, Cell{2, 4}, Cell{1, 1}, Cell{5, 2}}) {
+    for (int i = 0; i < 25; ++i) {
+      const Cell c = cell_of_index(5, static_cast<std::size_t>(i));
+      if (c == from) continue;
+      Board b(5);
+      b.belief.assign(25, 0.0);
+      b.belief[static_cast<std::size_t>(i)] = 1.0;
+      b.pursuers = {from};
+      const PlannerView v = b.view();
+      int axis = 0, diagonal = 0;
+      for (Action a : {Action::kN, Action::kE, Action::kS, Action::kW})
+        axis += heading_mass(v, from, a, 0.5) > 0.0 ? 1 : 0;
+      for (Action a : {Action::kNE, Action::kSE, Action::kSW, Action::kNW})
+        diagonal += heading_mass(v, from, a, 0.5) > 0.0 ? 1 : 0;
+      EXPECT_EQ(axis, 1) << "cell (" << c.x << ", " << c.y << ") from (" << from.x << ", " << from.y
+                         << ")";
+      EXPECT_EQ(diagonal, 1) << "cell (" << c.x << ", " << c.y << ") from (" << from.x << ", "
+                             << from.y << ")";
+    }
+  }
+}
+
+// The case both definitions were pinned on: 5x5, uniform belief 1/25, the pursuer at (3,3),
+// heading N, gamma 0.5, so next = (3,2). By hand, R((3,3), N) = the cells (x, y) with y < 3 and
+// -45 < angle <= 45 degrees clockwise from N, i.e. -(3 - y) < x - 3 <= (3 - y):
+//   row 2 (3 - y = 1): x - 3 in (-1, 1]: (3,2) (4,2)           [(2,2), on the NW ray, is out]
+//   row 1 (3 - y = 2): x - 3 in (-2, 2]: (2,1) (3,1) (4,1) (5,1) [(1,1), on the NW ray, is out]
+// Chebyshev distance from next (3,2): (3,2) 0; (4,2) (2,1) (3,1) (4,1) 1; (5,1) 2. So n_0 = 1,
+// n_1 = 4, n_2 = 1, and f3 = (0.5^0 * 1/1 + 0.5^1 * 4/4 + 0.5^2 * 1/1) / 25 = 1.75 / 25 = 0.07.
+// The open cone that ctx.heading_mass had dropped (4,2) and (5,1): (1 + 0.5 * 3/3) / 25 = 0.06,
+// which the test above rejects (the cells on the NE ray from (3,3) were in no axis quadrant).
+TEST(Features, F3OfTheCaseWorkedByHandIsPointZeroSeven) {
+  Board b(5);
+  b.pursuers = {{3, 3}};
+  const PlannerView v = b.view();
+  EXPECT_NEAR(heading_mass(v, {3, 3}, Action::kN, 0.5), 0.07, 1e-15);
+  FeatureSettings s;
+  s.gamma3 = 0.5;
+  EXPECT_NEAR(of(features(v, s), Action::kN).f3, 0.07, 1e-15);
+}
+
+// ctx.heading_mass and the features' f3 are one definition: equal for every action, on a
+// map that is not uniform and a grid whose edges clip the quadrants.
+TEST(Features, HeadingMassIsTheFeaturesF3) {
+  Board b(7);
+  double sum = 0.0;
+  for (std::size_t i = 0; i < b.belief.size(); ++i)
+    sum += b.belief[i] = 1.0 + static_cast<double>((i * 7) % 11);
+  for (double& p : b.belief) p /= sum;
+  for (const Cell me : {Cell{4, 3}, Cell{1, 7}, Cell{7, 2}}) {
+    b.pursuers = {me};
+    const PlannerView v = b.view();
+    FeatureSettings s;
+    s.gamma3 = 0.7;
+    const auto f = features(v, s);
+    for (int a = 0; a < kActionCount; ++a) {
+      if (!of(f, static_cast<Action>(a)).offered) continue;
+      EXPECT_DOUBLE_EQ(heading_mass(v, me, static_cast<Action>(a), 0.7),
+                       of(f, static_cast<Action>(a)).f3)
+          << "action " << a;
+    }
+  }
+}
+
 TEST(Phi, Equation6) {
   Features f;
   f.f1 = 0.7;

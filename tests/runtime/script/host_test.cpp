@@ -44,14 +44,16 @@ TEST(PlannerView, GeometryHelpers) {
 TEST(PlannerView, HeadingMassIsThePapersF3) {
   Grid g(5, 5);
   const PlannerView v = g.view();
-  // R({3,3}, N) = (3,2) at d = 0 from next = (3,2); (2,1), (3,1), (4,1) at d = 1; (1,1) and
-  // (5,1) lie exactly on the 45-degree boundary and are out.
-  EXPECT_NEAR(heading_mass(v, {3, 3}, Action::kN, 0.5), (1.0 + 0.5 / 3 * 3) / 25, 1e-12);
+  // R({3,3}, N) = (3,2) at d = 0 from next = (3,2); (4,2), (2,1), (3,1), (4,1) at d = 1; (5,1)
+  // at d = 2: the NE ray is in R(., N), the NW ray ((2,2), (1,1)) is not. So (1 + 0.5 * 4/4 +
+  // 0.25 * 1/1) / 25 = 0.07 (features_test.cpp: F3OfTheCaseWorkedByHandIsPointZeroSeven).
+  EXPECT_NEAR(heading_mass(v, {3, 3}, Action::kN, 0.5), (1.0 + 0.5 + 0.25) / 25, 1e-15);
   EXPECT_DOUBLE_EQ(heading_mass(v, {3, 3}, Action::kStay, 0.5), 0.0);
   EXPECT_DOUBLE_EQ(heading_mass(v, {3, 1}, Action::kN, 0.5), 0.0);  // nothing north of row 1
 }
 
-// The C++ helper against a plain Lua transcription of the same sum, on a non-uniform map.
+// The C++ helper against a plain Lua transcription of the same sum, on a non-uniform map: the
+// quadrant ahead of a, -45 < angle <= 45 degrees clockwise (cross = ux vy - uy vx, y south).
 TEST(PlannerView, HeadingMassMatchesALuaReference) {
   Grid g(9, 7);
   double sum = 0.0;
@@ -66,12 +68,11 @@ TEST(PlannerView, HeadingMassMatchesALuaReference) {
       if a == 0 then return 0 end
       local nx, ny = ctx.move(x, y, a)
       local ux, uy = DX[a], DY[a]
-      local ulen = math.sqrt(ux * ux + uy * uy)
       local m, n = {}, {}
       for cy = 1, ctx.height do for cx = 1, ctx.width do
         local vx, vy = cx - x, cy - y
-        local vlen = math.sqrt(vx * vx + vy * vy)
-        if vlen > 0 and vx * ux + vy * uy > 0.70711 * vlen * ulen then
+        local dot, cross = vx * ux + vy * uy, ux * vy - uy * vx
+        if dot > 0 and -dot < cross and cross <= dot then
           local d = ctx.dist(nx, ny, cx, cy)
           m[d] = (m[d] or 0) + ctx.belief(cx, cy); n[d] = (n[d] or 0) + 1
         end
@@ -81,12 +82,34 @@ TEST(PlannerView, HeadingMassMatchesALuaReference) {
       return s
     end
     return { name = 'ref', act = function(ctx)
-      for a = 0, 8 do
-        local want, got = f3(ctx, 4, 3, a, 0.7), ctx.heading_mass(4, 3, a, 0.7)
-        assert(math.abs(want - got) < 1e-12, 'action ' .. a .. ': ' .. want .. ' vs ' .. got)
+      for _, at in ipairs({ {4, 3}, {1, 1}, {9, 7}, {-3, 20} }) do
+        for a = 0, 8 do
+          local want, got = f3(ctx, at[1], at[2], a, 0.7), ctx.heading_mass(at[1], at[2], a, 0.7)
+          assert(math.abs(want - got) < 1e-12, 'action ' .. a .. ': ' .. want .. ' vs ' .. got)
+        end
       end
       return 0 end })"));
   EXPECT_NO_THROW(p->act(g.view(), probe_uniform()));
+}
+
+// A cell far off the grid is a valid question (the quadrant holds the grid's cells seen from
+// there); it wrote past the distance bins and crashed the host before (fms policy check on
+// such a policy: segmentation fault).
+TEST(PlannerView, HeadingMassFromFarOffTheGrid) {
+  Grid g(10, 10);
+  const PlannerView v = g.view();
+  // gamma 1: the grid is ahead of NW, each distance's mean belief counted once (10 distances).
+  const double far = heading_mass(v, {100000, 100000}, Action::kNW, 1.0);
+  EXPECT_GT(far, 0.0);
+  EXPECT_LE(far, 10.0 * 0.01 + 1e-12);
+  EXPECT_DOUBLE_EQ(heading_mass(v, {100000, 100000}, Action::kNW, 0.5), 0.0);  // 0.5^99990
+  EXPECT_DOUBLE_EQ(heading_mass(v, {100000, 100000}, Action::kSE, 1.0), 0.0);  // nothing ahead
+  auto p = Policy::load(src(R"(
+    return { name = 'far', act = function(ctx)
+      local v = ctx.heading_mass(1 << 29, 1 << 29, 'NW', 0.5)
+      assert(v >= 0 and v < 1, tostring(v))
+      return 0 end })"));
+  EXPECT_NO_THROW(p->act(v, probe_uniform()));
 }
 
 TEST(PlannerView, ValidateRejectsInconsistentViews) {
