@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "compiler/diagnostics_json.h"
 #include "compiler/loader/loader.h"
 #include "fms/commands.h"
 #include "host/host.h"
@@ -29,8 +30,10 @@ namespace fms {
 namespace {
 
 constexpr const char* kFlyDescription =
-    "Compiles each .vcl (diagnostics as vclc prints them) or loads each .vclb through the "
-    "verifier, then flies every mission in the simulator, one vehicle per mission in one world, "
+    "Compiles each .vcl (diagnostics as vclc prints them), loads each .vclb through the "
+    "verifier, or imports each QGroundControl .plan or QGC WPL 110 .waypoints file "
+    "(docs/mission-exchange.md), then flies every mission in the simulator, one vehicle per "
+    "mission in one world, "
     "with the NMPC tracker (collision avoidance between vehicles on). Warns on stderr before "
     "take-off when the wind (steady plus gust level) exceeds the profile's max_wind_mps; in the "
     "air a wind above it, or a tracker that keeps failing, lands the vehicle (a failsafe). "
@@ -207,6 +210,7 @@ int fly(const Options& opt) {
 
   // Every mission is compiled or verified before anything flies.
   std::vector<host::VehicleSpec> specs(opt.missions.size());
+  nlohmann::json loads = nlohmann::json::array();  // each mission's load, for --json
   int worst = kExitOk;
   for (std::size_t i = 0; i < opt.missions.size(); ++i) {
     std::optional<Eigen::Vector2d> start;
@@ -221,6 +225,11 @@ int fly(const Options& opt) {
     loader::LoadedMission m = loader::load_mission_file(opt.missions[i], lo);
     for (const std::string& line : m.messages())
       std::fprintf(stderr, m.io_error ? "fms fly: error: %s\n" : "%s\n", line.c_str());
+    nlohmann::json loaded = {{"mission", opt.missions[i]},
+                             {"ok", m.ok},
+                             {"diagnostics", compiler::diagnostics_json(m.all_diagnostics())}};
+    if (!m.error.empty()) loaded["error"] = m.error;
+    loads.push_back(std::move(loaded));
     if (!m.ok) {
       worst = std::max(worst, m.io_error ? kExitUsage : kExitRejected);
       continue;
@@ -231,7 +240,14 @@ int fly(const Options& opt) {
     specs[i].program = std::move(m.program);
   }
   if (worst != kExitOk) {
-    std::fprintf(stderr, "fms fly: nothing flown\n");
+    // Nothing flies; with --json standard output still gets its one object, saying why.
+    if (opt.json)
+      std::printf("%s\n",
+                  nlohmann::json({{"ok", false}, {"outcome", "rejected"}, {"missions", loads}})
+                      .dump(2)
+                      .c_str());
+    else
+      std::fprintf(stderr, "fms fly: nothing flown\n");
     return worst;
   }
 
