@@ -100,7 +100,9 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
       if (const double* d = std::get_if<double>(&v)) st.start[k] = *d;
     if (cluster.rank() == 0) warn_if_searched_on_another_game(o.start_file, game);
   }
-  if (cluster.rank() == 0)
+  // The progress line redraws itself with '\r': on a terminal only, so a log gets none of it.
+  const bool progress = cluster.rank() == 0 && cli::is_terminal(stderr);
+  if (progress)
     st.progress = [&](int evals, double best, double elapsed) {
       const double left = elapsed / evals * (o.max_evals - evals);
       std::fprintf(stderr,
@@ -109,8 +111,8 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
       std::fflush(stderr);
     };
   const peg::SearchResult r = peg::pegasus_search(ev, st, &cluster);
+  if (progress) std::fprintf(stderr, "\n");
   if (cluster.rank() == 0) {
-    std::fprintf(stderr, "\n");
     peg::write_param_file(out, r, st, game, cluster.size(), o.threads, o.command);
   }
   return r;
