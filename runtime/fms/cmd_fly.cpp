@@ -338,7 +338,8 @@ Runner declare_fly(CLI::App& app) {
   auto o = std::make_shared<Options>();
   auto typed = std::make_shared<Typed>();
   app.footer(kFlyDescription);
-  app.add_option("MISSION", o->missions, "the missions, one vehicle each")
+  app.add_option("MISSION", o->missions,
+                 "the missions (.vcl, .vclb, .plan or .waypoints), one vehicle each")
       ->required()
       ->type_name("");
   add_vehicle_option(app, o->vehicle_file);
