@@ -96,11 +96,11 @@ CompileResult compile(std::string_view source, const CompileOptions& options) {
   result.ok = result.error_count() == 0;
   if (result.ok) {
     // The verifier is the contract with the VM: the compiler must never emit what it rejects.
-    if (std::string why = bytecode::verify(result.program); !why.empty()) {
+    if (const auto v = bytecode::verify(result.program); !v) {
       result.ok = false;
       result.diagnostics.push_back(
           {options.file_name, 1, 1, Severity::kError,
-           "internal compiler error: emitted bytecode fails verification: " + why});
+           "internal compiler error: emitted bytecode fails verification: " + v.error().message});
     }
   }
   if (!result.ok) result.program.code.clear();

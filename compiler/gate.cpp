@@ -36,8 +36,8 @@ std::vector<Diagnostic> check_program(const bytecode::Program& program,
                                       const StartState& start, const std::string& file_name,
                                       bool fragment) {
   std::vector<Diagnostic> out;
-  if (std::string why = bytecode::verify(program); !why.empty()) {
-    out.push_back({file_name, 0, 0, Severity::kError, "bad bytecode (" + why + ")"});
+  if (const auto v = bytecode::verify(program); !v) {
+    out.push_back({file_name, 0, 0, Severity::kError, "bad bytecode (" + v.error().message + ")"});
     return out;
   }
   const std::vector<Instruction>& code = program.code;

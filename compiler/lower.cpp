@@ -111,7 +111,7 @@ class Lowering {
     envelope_.finish();
     // The path, on the flight modes' own reference, once every point rule holds.
     if (errors_ == 0 && !result_.program.code.empty() &&
-        bytecode::verify(result_.program).empty()) {
+        bytecode::verify(result_.program).has_value()) {
       const ReferenceCheck check = check_reference(result_.program, profile_, opt_.start);
       for (const ReferenceFinding& f : check.errors) {
         error({result_.program.code[f.pc].line, f.pc < cols_.size() ? cols_[f.pc] : 1}, f.message);

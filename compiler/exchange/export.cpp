@@ -492,8 +492,8 @@ ExportResult export_mission(const bytecode::Program& program, Format format,
     result.error = "export writes .plan or QGC WPL files only";
     return result;
   }
-  if (std::string why = bytecode::verify(program); !why.empty()) {
-    result.error = "the program does not verify: " + why;
+  if (const auto v = bytecode::verify(program); !v) {
+    result.error = "the program does not verify: " + v.error().message;
     return result;
   }
   if (std::none_of(program.code.begin(), program.code.end(),

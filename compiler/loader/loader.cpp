@@ -83,12 +83,12 @@ LoadedMission load_mission(const std::string& name, std::string_view contents,
     case Kind::kBytecode: {
       // Never compiled as source, however damaged its magic.
       const auto* bytes = reinterpret_cast<const std::uint8_t*>(contents.data());
-      bytecode::LoadResult r = bytecode::load({bytes, contents.size()}, name);
-      if (!r.ok) {
-        m.error = r.error;
+      auto r = bytecode::load({bytes, contents.size()}, name);
+      if (!r) {
+        m.error = r.error().text();
         return m;
       }
-      m.program = std::move(r.program);
+      m.program = std::move(*r);
       if (options.gate) {
         // The gate: the envelope the compiler checks source against, on the bytecode, from
         // where the vehicle will stand.

@@ -282,58 +282,59 @@ std::vector<std::uint8_t> encode(const Program& program) {
   return out;
 }
 
-std::string verify(const Program& program) {
+Result<> verify(const Program& program) {
   const std::size_t n = program.code.size();
-  if (n > kMaxInstructions) return "too many instructions";
+  if (n > kMaxInstructions) return fail("too many instructions");
   std::vector<std::uint32_t> open_loops;  // indices of Repeat instructions
   for (std::uint32_t i = 0; i < n; ++i) {
     const Instruction& ins = program.code[i];
     if (static_cast<std::size_t>(ins.op) >= kOpcodeCount) {
-      return "instruction " + std::to_string(i) + ": unknown opcode";
+      return fail("instruction " + std::to_string(i) + ": unknown opcode");
     }
     const OpcodeInfo& oi = info(ins.op);
     const std::uint8_t flags = ins.flags();
     if ((flags & ~(oi.flag_mask | kHeadingModeMask)) != 0) {
-      return "instruction " + std::to_string(i) + " (" + oi.name + "): invalid flags";
+      return fail("instruction " + std::to_string(i) + " (" + oi.name + "): invalid flags");
     }
     if (static_cast<unsigned>(ins.heading_mode) > 2 ||
         !(oi.heading_modes & (1u << static_cast<unsigned>(ins.heading_mode)))) {
-      return "instruction " + std::to_string(i) + " (" + oi.name + "): invalid heading mode";
+      return fail("instruction " + std::to_string(i) + " (" + oi.name + "): invalid heading mode");
     }
     for (std::size_t k = 0; k < oi.operand_count; ++k) {
       const Operand kind = oi.operands[k];
       if (const char* why = operand_range_error(kind, ins.operand(kind), ins.heading_mode)) {
-        return describe_operand_error(i, oi.name, kind, why);
+        return fail(describe_operand_error(i, oi.name, kind, why));
       }
     }
-    if (ins.line == 0) return "instruction " + std::to_string(i) + ": line table entry is 0";
+    if (ins.line == 0) return fail("instruction " + std::to_string(i) + ": line table entry is 0");
     if (ins.op == Opcode::kRepeat) {
       if (open_loops.size() >= kMaxLoopDepth) {
-        return "instruction " + std::to_string(i) + " (Repeat): loops nested deeper than 16";
+        return fail("instruction " + std::to_string(i) + " (Repeat): loops nested deeper than 16");
       }
       if (ins.target <= i + 1 || ins.target > n) {
-        return "instruction " + std::to_string(i) + " (Repeat): jump target " +
-               std::to_string(ins.target) + " is out of range";
+        return fail("instruction " + std::to_string(i) + " (Repeat): jump target " +
+                    std::to_string(ins.target) + " is out of range");
       }
       open_loops.push_back(i);
     } else if (ins.op == Opcode::kNext) {
       if (open_loops.empty()) {
-        return "instruction " + std::to_string(i) + " (Next): no loop to close";
+        return fail("instruction " + std::to_string(i) + " (Next): no loop to close");
       }
       const std::uint32_t head = open_loops.back();
       open_loops.pop_back();
       if (ins.target != head + 1) {
-        return "instruction " + std::to_string(i) + " (Next): jump target " +
-               std::to_string(ins.target) + " is not its loop's body";
+        return fail("instruction " + std::to_string(i) + " (Next): jump target " +
+                    std::to_string(ins.target) + " is not its loop's body");
       }
       if (program.code[head].target != i + 1) {
-        return "instruction " + std::to_string(head) + " (Repeat): jump target " +
-               std::to_string(program.code[head].target) + " is not past its Next";
+        return fail("instruction " + std::to_string(head) + " (Repeat): jump target " +
+                    std::to_string(program.code[head].target) + " is not past its Next");
       }
     }
   }
   if (!open_loops.empty()) {
-    return "instruction " + std::to_string(open_loops.back()) + " (Repeat): loop is never closed";
+    return fail("instruction " + std::to_string(open_loops.back()) +
+                " (Repeat): loop is never closed");
   }
   return {};
 }
@@ -343,13 +344,10 @@ bool looks_like_bytecode(std::span<const std::uint8_t> bytes) {
          std::memcmp(bytes.data(), kMagic.data(), kMagic.size()) == 0;
 }
 
-LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label) {
-  LoadResult result;
-  auto reject = [&](const std::string& why) {
-    result.ok = false;
-    result.program = {};
-    result.error = std::string(file_label) + ": bad bytecode (" + why + ")";
-    return result;
+Result<Program> load(std::span<const std::uint8_t> bytes, std::string_view file_label) {
+  Program program;
+  auto reject = [&](const std::string& why) -> Result<Program> {
+    return fail("bad bytecode (" + why + ")", Location{std::string(file_label)});
   };
 
   Reader h(bytes);
@@ -390,7 +388,7 @@ LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label
   const std::uint16_t name_len = b.u16();
   if (name_len > kMaxSourceNameBytes) return reject("source name too long");
   if (!b.take(name_len, &p)) return reject("truncated source name");
-  result.program.source_name.assign(reinterpret_cast<const char*>(p), name_len);
+  program.source_name.assign(reinterpret_cast<const char*>(p), name_len);
   const std::uint32_t count = b.u32();
   if (b.failed()) return reject("truncated instruction count");
   if (count > kMaxInstructions)
@@ -399,7 +397,7 @@ LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label
   // before allocating for them.
   if (static_cast<std::uint64_t>(count) * 6 > b.remaining())
     return reject("truncated instructions");
-  std::vector<Instruction>& code = result.program.code;
+  std::vector<Instruction>& code = program.code;
   code.resize(count);
   for (std::uint32_t i = 0; i < count; ++i) {
     const std::uint8_t op = b.u8();
@@ -433,19 +431,13 @@ LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label
   for (std::uint32_t i = 0; i < count; ++i) code[i].line = b.u32();
   if (b.failed()) return reject("truncated line table");
   if (b.remaining() != 0) return reject("trailing bytes after the line table");
-  if (std::string why = verify(result.program); !why.empty()) return reject(why);
-  result.ok = true;
-  return result;
+  if (const Result<> valid = verify(program); !valid) return reject(valid.error().message);
+  return program;
 }
 
-LoadResult load_file(const std::string& path) {
+Result<Program> load_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    LoadResult r;
-    r.io_error = true;
-    r.error = path + ": cannot open file";
-    return r;
-  }
+  if (!in) return fail("cannot open file", Location{path}, ErrorKind::kIo);
   const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                         std::istreambuf_iterator<char>());
   return load(bytes, path);

@@ -31,6 +31,8 @@
 #include <string_view>
 #include <vector>
 
+#include "result/result.h"
+
 namespace fms::bytecode {
 
 inline constexpr std::array<std::uint8_t, 4> kMagic = {0x1b, 'V', 'C', 'L'};
@@ -116,20 +118,17 @@ struct Program {
 // Serialises a program. The program must satisfy verify(); the compiler guarantees it.
 std::vector<std::uint8_t> encode(const Program& program);
 
-// Checks a decoded program's semantics (operand ranges, flags, loop structure). Returns
-// an empty string when valid, else why not.
-std::string verify(const Program& program);
+// Checks a decoded program's semantics (operand ranges, flags, loop structure): nothing when
+// valid, else an error whose message says why not ("instruction 3 (Next): no loop to close").
+Result<> verify(const Program& program);
 
-struct LoadResult {
-  bool ok = false;
-  Program program;
-  bool io_error = false;  // the file could not be read at all (not a verdict on its bytes)
-  std::string error;      // "<file>: bad bytecode (<why>)" when !ok
-};
-
-// Decodes and verifies untrusted bytes; nothing of a rejected file is returned.
-LoadResult load(std::span<const std::uint8_t> bytes, std::string_view file_label);
-LoadResult load_file(const std::string& path);
+// Decodes and verifies untrusted bytes: the program, or an error located at the file
+// (error().where->file is file_label) whose message is "bad bytecode (<why>)", so that
+// error().text() reads "<file>: bad bytecode (<why>)". Nothing of a rejected file is returned.
+Result<Program> load(std::span<const std::uint8_t> bytes, std::string_view file_label);
+// load() of a file's bytes; a file that cannot be read at all is an ErrorKind::kIo error
+// ("<path>: cannot open file"), not a verdict on its bytes.
+Result<Program> load_file(const std::string& path);
 
 // True when the bytes start with the bytecode magic (used to tell .vclb from .vcl).
 bool looks_like_bytecode(std::span<const std::uint8_t> bytes);

@@ -33,9 +33,10 @@ std::vector<Diagnostic> gate(const Writer& w,
                              fms::compiler::StartState start = on_ground_at_origin(),
                              bool fragment = false) {
   const std::vector<std::uint8_t> bytes = w.bytes();
-  fms::bytecode::LoadResult loaded = fms::bytecode::load(bytes, "crafted.vclb");
-  EXPECT_TRUE(loaded.ok) << loaded.error;
-  return fms::compiler::check_program(loaded.program, fms::profile::VehicleProfile{}, start,
+  const auto loaded = fms::bytecode::load(bytes, "crafted.vclb");
+  EXPECT_TRUE(loaded) << (loaded ? "" : loaded.error().text());
+  if (!loaded) return {};
+  return fms::compiler::check_program(*loaded, fms::profile::VehicleProfile{}, start,
                                       "crafted.vclb", fragment);
 }
 

@@ -43,9 +43,9 @@ TEST_P(GoldenTest, DisassemblyMatchesGolden) {
 
   // Through the encoder and the loader, so the golden file covers the round trip.
   const auto loaded = fms::bytecode::load(fms::bytecode::encode(result.program), options.file_name);
-  ASSERT_TRUE(loaded.ok) << loaded.error;
-  const std::string text = fms::bytecode::disassemble(loaded.program) +
-                           fms::bytecode::program_json(loaded.program).dump(1) + "\n";
+  ASSERT_TRUE(loaded) << loaded.error().text();
+  const std::string text =
+      fms::bytecode::disassemble(*loaded) + fms::bytecode::program_json(*loaded).dump(1) + "\n";
 
   const fs::path golden =
       fs::path(FMS_SOURCE_DIR) / "tests/compiler/golden" / (GetParam().stem().string() + ".disasm");

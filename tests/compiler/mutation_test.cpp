@@ -63,7 +63,7 @@ TEST(Mutation, CompilerAcceptsOrRejectsCleanly) {
         ASSERT_NO_THROW((void)fms::compiler::format_diagnostic(d, src));
       }
     } else {
-      ASSERT_TRUE(fms::bytecode::verify(r.program).empty());
+      ASSERT_TRUE(fms::bytecode::verify(r.program));
     }
   }
   EXPECT_GT(rejected, 1000);  // the mutator really produces bad missions
@@ -104,14 +104,13 @@ TEST(Mutation, LoaderAcceptsOrRejectsCleanly) {
       for (int k = 0; k < 4; ++k)
         bytes[28 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(crc >> (8 * k));
     }
-    fms::bytecode::LoadResult r;
+    fms::Result<fms::bytecode::Program> r;
     ASSERT_NO_THROW(r = fms::bytecode::load(bytes, "mutant.vclb"));
-    if (!r.ok) {
+    if (!r) {
       ++rejected;
-      ASSERT_EQ(r.error.rfind("mutant.vclb: bad bytecode (", 0), 0u) << r.error;
-      ASSERT_TRUE(r.program.code.empty());
+      ASSERT_EQ(r.error().text().rfind("mutant.vclb: bad bytecode (", 0), 0u) << r.error().text();
     } else {
-      ASSERT_TRUE(fms::bytecode::verify(r.program).empty());
+      ASSERT_TRUE(fms::bytecode::verify(*r));
     }
   }
   EXPECT_GT(rejected, 1000);

@@ -27,9 +27,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (r.ok) {
     const auto bytes = fms::bytecode::encode(r.program);
     const auto back = fms::bytecode::load(bytes, "fuzz.vclb");
-    if (!back.ok || fms::bytecode::encode(back.program) != bytes) std::abort();
+    if (!back || fms::bytecode::encode(*back) != bytes) std::abort();
     const auto gate =
-        fms::compiler::check_program(back.program, options.profile, options.start, "fuzz.vclb");
+        fms::compiler::check_program(*back, options.profile, options.start, "fuzz.vclb");
     if (fms::compiler::error_count(gate) != 0) std::abort();
   }
   return 0;

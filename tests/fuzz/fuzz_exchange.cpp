@@ -29,7 +29,7 @@ void check(std::string_view text, const char* name) {
   }
   const auto bytes = fms::bytecode::encode(r.program);
   const auto back = fms::bytecode::load(bytes, "fuzz.vclb");
-  if (!back.ok || fms::bytecode::encode(back.program) != bytes) std::abort();
+  if (!back || fms::bytecode::encode(*back) != bytes) std::abort();
   if (r.program.code.empty()) return;  // nothing to export (QGroundControl wants an item)
   for (const auto format : {fms::exchange::Format::kPlan, fms::exchange::Format::kWpl}) {
     fms::exchange::ExportOptions eo;

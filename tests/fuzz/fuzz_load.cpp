@@ -9,11 +9,11 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto r = fms::bytecode::load(std::span<const std::uint8_t>(data, size), "fuzz.vclb");
-  if (r.ok) {
-    if (!fms::bytecode::verify(r.program).empty()) std::abort();
-    const auto again = fms::bytecode::encode(r.program);
+  if (r) {
+    if (!fms::bytecode::verify(*r)) std::abort();
+    const auto again = fms::bytecode::encode(*r);
     if (again.size() != size || !std::equal(again.begin(), again.end(), data)) std::abort();
-    (void)fms::bytecode::disassemble(r.program);
+    (void)fms::bytecode::disassemble(*r);
   }
   return 0;
 }

@@ -51,10 +51,17 @@ std::vector<std::uint8_t> with_crc(std::vector<std::uint8_t> b) {
 }
 
 std::string why(const std::vector<std::uint8_t>& b) {
-  const LoadResult r = load(b, "f.vclb");
-  EXPECT_FALSE(r.ok);
-  EXPECT_EQ(r.error.rfind("f.vclb: bad bytecode (", 0), 0u) << r.error;
-  return r.error;
+  const fms::Result<Program> r = load(b, "f.vclb");
+  EXPECT_FALSE(r);
+  if (r) return "";
+  EXPECT_EQ(r.error().text().rfind("f.vclb: bad bytecode (", 0), 0u) << r.error().text();
+  return r.error().text();
+}
+
+// The verifier's verdict as text: "" when the program is valid, else why not.
+std::string verdict(const Program& p) {
+  const fms::Result<> v = verify(p);
+  return v ? "" : v.error().message;
 }
 
 // Offset of instruction i's first byte (opcode) in the encoded sample.
@@ -72,15 +79,31 @@ std::size_t instruction_offset(const Program& p, std::size_t i) {
 
 TEST(Loader, RoundTrip) {
   const Program p = sample();
-  ASSERT_EQ(verify(p), "");
-  const LoadResult r = load(encode(p), "f.vclb");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_EQ(r.program.source_name, "sample.vcl");
-  ASSERT_EQ(r.program.code.size(), 5u);
-  EXPECT_EQ(r.program.code[2].heading_mode, HeadingMode::kFixed);
-  EXPECT_DOUBLE_EQ(r.program.code[2].heading, 0.5);
-  EXPECT_EQ(r.program.code[4].line, 4u);
-  EXPECT_EQ(disassemble(r.program), disassemble(p));
+  ASSERT_EQ(verdict(p), "");
+  const fms::Result<Program> r = load(encode(p), "f.vclb");
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_EQ(r->source_name, "sample.vcl");
+  ASSERT_EQ(r->code.size(), 5u);
+  EXPECT_EQ(r->code[2].heading_mode, HeadingMode::kFixed);
+  EXPECT_DOUBLE_EQ(r->code[2].heading, 0.5);
+  EXPECT_EQ(r->code[4].line, 4u);
+  EXPECT_EQ(disassemble(*r), disassemble(p));
+}
+
+// The loader's errors are fms::Error: located at the file, a rejection or an I/O failure.
+TEST(Loader, ErrorsSayWhichFileAndWhetherItWasReadAtAll) {
+  std::vector<std::uint8_t> b = encode(sample());
+  b[0] = 'X';
+  const fms::Result<Program> bad = load(b, "f.vclb");
+  ASSERT_FALSE(bad);
+  ASSERT_TRUE(bad.error().where.has_value());
+  EXPECT_EQ(bad.error().where->file, "f.vclb");
+  EXPECT_EQ(bad.error().message, "bad bytecode (not a VCL bytecode file: bad magic)");
+  EXPECT_FALSE(bad.error().io());
+  const fms::Result<Program> missing = load_file("/nonexistent-dir/m.vclb");
+  ASSERT_FALSE(missing);
+  EXPECT_TRUE(missing.error().io());
+  EXPECT_EQ(missing.error().text(), "/nonexistent-dir/m.vclb: cannot open file");
 }
 
 TEST(Loader, Truncated) {
@@ -218,50 +241,51 @@ Program nest(std::size_t depth) {
 }
 
 TEST(Verifier, LoopsNestSixteenDeepButNotSeventeen) {
-  EXPECT_EQ(verify(nest(1)), "");
-  EXPECT_EQ(verify(nest(kMaxLoopDepth)), "");
-  const std::string deep = verify(nest(kMaxLoopDepth + 1));
+  EXPECT_EQ(verdict(nest(1)), "");
+  EXPECT_EQ(verdict(nest(kMaxLoopDepth)), "");
+  const std::string deep = verdict(nest(kMaxLoopDepth + 1));
   EXPECT_NE(deep.find("instruction 16 (Repeat): loops nested deeper than 16"), std::string::npos)
       << deep;
   // Through the loader too.
-  const LoadResult r = load(encode(nest(kMaxLoopDepth + 1)), "n.vclb");
-  EXPECT_FALSE(r.ok);
-  EXPECT_TRUE(r.program.code.empty());
-  EXPECT_TRUE(load(encode(nest(kMaxLoopDepth)), "n.vclb").ok);
+  const fms::Result<Program> r = load(encode(nest(kMaxLoopDepth + 1)), "n.vclb");
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().message,
+            "bad bytecode (instruction 16 (Repeat): loops nested deeper than 16)");
+  EXPECT_TRUE(load(encode(nest(kMaxLoopDepth)), "n.vclb"));
 }
 
 TEST(Verifier, StrayNextIsRejected) {
   Program p;
   p.code = {hover(), op(Opcode::kNext, 0)};
-  EXPECT_NE(verify(p).find("instruction 1 (Next): no loop to close"), std::string::npos)
-      << verify(p);
+  EXPECT_NE(verdict(p).find("instruction 1 (Next): no loop to close"), std::string::npos)
+      << verdict(p);
   // A Next after its loop was already closed is as stray.
   p.code = {op(Opcode::kRepeat, 3, 2), hover(), op(Opcode::kNext, 1), op(Opcode::kNext, 1)};
-  EXPECT_NE(verify(p).find("instruction 3 (Next): no loop to close"), std::string::npos)
-      << verify(p);
+  EXPECT_NE(verdict(p).find("instruction 3 (Next): no loop to close"), std::string::npos)
+      << verdict(p);
 }
 
 TEST(Verifier, RepeatMustJumpJustPastItsNext) {
   Program p;
   // Repeat 0 .. Next 2; Land 3, Hover 4. Target 3 is right; 4 skips the Land; 2 is the Next.
   p.code = {op(Opcode::kRepeat, 3, 2), hover(), op(Opcode::kNext, 1), op(Opcode::kLand), hover()};
-  EXPECT_EQ(verify(p), "");
+  EXPECT_EQ(verdict(p), "");
   p.code[0].target = 4;
-  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 4 is not past its Next"),
+  EXPECT_NE(verdict(p).find("instruction 0 (Repeat): jump target 4 is not past its Next"),
             std::string::npos)
-      << verify(p);
+      << verdict(p);
   p.code[0].target = 5;
-  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 5 is not past its Next"),
+  EXPECT_NE(verdict(p).find("instruction 0 (Repeat): jump target 5 is not past its Next"),
             std::string::npos)
-      << verify(p);
+      << verdict(p);
   p.code[0].target = 2;
-  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 2 is not past its Next"),
+  EXPECT_NE(verdict(p).find("instruction 0 (Repeat): jump target 2 is not past its Next"),
             std::string::npos)
-      << verify(p);
+      << verdict(p);
   p.code[0].target = 1;  // its own body: would loop on the Repeat itself
-  EXPECT_NE(verify(p).find("instruction 0 (Repeat): jump target 1 is out of range"),
+  EXPECT_NE(verdict(p).find("instruction 0 (Repeat): jump target 1 is out of range"),
             std::string::npos)
-      << verify(p);
+      << verdict(p);
 }
 
 TEST(Verifier, EmptyLoopBodyIsValid) {
@@ -269,12 +293,12 @@ TEST(Verifier, EmptyLoopBodyIsValid) {
   // without taking a tick (tests/runtime/vm).
   Program p;
   p.code = {op(Opcode::kRepeat, 2, 3), op(Opcode::kNext, 1), op(Opcode::kLand)};
-  EXPECT_EQ(verify(p), "");
-  EXPECT_TRUE(load(encode(p), "e.vclb").ok);
+  EXPECT_EQ(verdict(p), "");
+  EXPECT_TRUE(load(encode(p), "e.vclb"));
   // The Next of an empty body must still point at its (empty) body, not at the Repeat.
   p.code[1].target = 0;
-  EXPECT_NE(verify(p).find("(Next): jump target 0 is not its loop's body"), std::string::npos)
-      << verify(p);
+  EXPECT_NE(verdict(p).find("(Next): jump target 0 is not its loop's body"), std::string::npos)
+      << verdict(p);
 }
 
 TEST(Loader, TrailingBytes) {
