@@ -106,9 +106,8 @@ fs::Params read_param_file(const std::string& path) {
 }
 
 fs::Params read_param_text(const std::string& name, const std::string& text) {
-  const nlohmann::json j = parse_json_text(name, text);
+  parse_json_text(name, text);  // malformed JSON: the message names the file as before
   try {
-    if (j.is_object() && j.contains("params")) return fs::parse_params_json(j["params"].dump());
     return fs::parse_params_json(text);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(name + ": " + e.what());

@@ -39,6 +39,12 @@ Params parse_params_json(std::string_view text) {
     throw std::invalid_argument(std::string("parameter file: ") + e.what());
   }
   if (!j.is_object()) throw std::invalid_argument("parameter file: expected a JSON object");
+  // The file `fms peg search --out` writes: the params are its "params" object, the rest (the
+  // game, the search's settings and value) describes where they came from.
+  if (const auto wrapped = j.find("params"); wrapped != j.end() && wrapped->is_object()) {
+    nlohmann::json inner = *wrapped;
+    j = std::move(inner);
+  }
   Params out;
   for (const auto& [key, value] : j.items()) {
     if (value.is_boolean()) {

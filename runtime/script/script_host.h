@@ -82,7 +82,9 @@ class ScriptError : public std::runtime_error {
 // `params` table may be overridden, with a value of the same Lua type.
 using ParamValue = std::variant<double, bool, std::string>;
 using Params = std::map<std::string, ParamValue>;
-// Parses a JSON object of numbers, booleans and strings; throws std::invalid_argument.
+// Parses a parameter file: a JSON object of numbers, booleans and strings, or an object whose
+// "params" member is one (the file `fms peg search --out` writes; its other members are not
+// parameters). Every command that takes --params reads it here. Throws std::invalid_argument.
 Params parse_params_json(std::string_view text);
 
 // The script's text and the file name used in its messages (the chunk name).

@@ -276,6 +276,18 @@ TEST(Policy, ParamsAreOverriddenOnlyWhenDeclaredWithTheSameType) {
   EXPECT_THROW(parse_params_json("{"), std::invalid_argument);
 }
 
+TEST(Params, ASearchFileIsAParameterFile) {
+  // What fms peg search --out writes: the params under "params", the rest about the search.
+  const Params p = parse_params_json(
+      R"({"game": {"grid": 10}, "params": {"beta": 2.5, "T": 3}, "value": 4.1, "policy": "b"})");
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(std::get<double>(p.at("beta")), 2.5);
+  EXPECT_EQ(std::get<double>(p.at("T")), 3.0);
+  EXPECT_EQ(parse_params_json(R"({"beta": 1, "name": "x"})").size(), 2u);  // the plain form
+  EXPECT_THROW(parse_params_json(R"({"params": {"bad": [1]}})"), std::invalid_argument);
+  EXPECT_THROW(parse_params_json(R"({"game": {"grid": 10}})"), std::invalid_argument);
+}
+
 TEST(Policy, VclGoesThroughTheHostHandler) {
   const auto text =
       src("return {name='v', act=function(ctx)\n fms.vcl(ctx.t == 0 and "

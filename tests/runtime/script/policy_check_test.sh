@@ -42,4 +42,9 @@ rc=$?
 rm -f "${TMPDIR:-/tmp}/fms_policy_vcl_$$.json"
 [ $rc -eq 1 ] || fail "bad vcl: exit $rc"
 echo "$err" | grep -q "vcl_policy.lua:10: fms.vcl: 1:12: error: expected ',' after '2', found ')'" || fail "bad vcl: $err"
+# The file fms peg search --out writes is a parameter file for every --params (issue 27): its
+# "params" are taken, the rest describes the search ('game' must be a number, before).
+out=$("$fms" policy check "$src/lua/boltzmann.lua" --params "$src/lua/boltzmann_10x10.json" 2>&1) ||
+  fail "search file: exit $?: $out"
+echo "$out" | grep -q "alpha5=20" || fail "search file: its params not taken: $out"
 echo "ok"
