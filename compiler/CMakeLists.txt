@@ -13,4 +13,4 @@ add_subdirectory(loader)
 
 add_executable(vclc vclc.cpp)
 fms_warnings(vclc)
-target_link_libraries(vclc PRIVATE fms_cli vcl_compiler vcl_exchange vcl_loader nlohmann_json::nlohmann_json)
+target_link_libraries(vclc PRIVATE fms_cli fms_io vcl_compiler vcl_exchange vcl_loader nlohmann_json::nlohmann_json)

@@ -18,6 +18,7 @@
 #include "compiler/diagnostics_json.h"
 #include "compiler/exchange/exchange.h"
 #include "compiler/loader/loader.h"
+#include "io/read_file.h"
 
 namespace {
 
@@ -59,15 +60,13 @@ std::optional<fms::profile::Home> parse_home(const std::string& text) {
   return h;
 }
 
-bool read_file(const std::string& path, std::string& out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return false;
-  out.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  return !in.bad();
-}
-
-// Writes through a temporary file and a rename, so a failed write never leaves half a file.
+// Writes through a temporary file and a rename, so a failed write never leaves half a file;
+// "-" is standard output.
 bool write_file_atomically(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  if (fms::cli::is_stdout(path)) {
+    std::fwrite(bytes.data(), 1, bytes.size(), stdout);
+    return std::fflush(stdout) == 0;
+  }
   const std::string tmp = path + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -92,7 +91,8 @@ void declare(CLI::App& app, Args& a, std::string& home) {
       ->required()
       ->type_name("");
   app.add_option("-o", a.output,
-                 "output file (default: the mission's name with .vclb, .plan or .waypoints)")
+                 "output file, - for standard output (default: the mission's name with .vclb, "
+                 ".plan or .waypoints)")
       ->type_name("OUT");
   app.add_option("--vehicle", a.vehicle,
                  "vehicle profile (JSON, docs/vehicle-profile.md; default: the built-in small "
@@ -164,7 +164,9 @@ int emit_exchange(const Args& a, const fms::bytecode::Program& program,
     std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", path.c_str(), std::strerror(errno));
     return kExitUsage;
   }
-  std::printf("%s: %zu mission items -> %s\n", a.input.c_str(), out.items, path.c_str());
+  // With -o - the file is standard output, and what was written is said on stderr.
+  std::fprintf(fms::cli::is_stdout(path) ? stderr : stdout, "%s: %zu mission items -> %s\n",
+               a.input.c_str(), out.items, path.c_str());
   return kExitOk;
 }
 
@@ -205,11 +207,12 @@ void report(const Args& a, const fms::loader::LoadedMission& m,
 }
 
 int run(Args& a) {
-  std::string contents;
-  if (!read_file(a.input, contents)) {
-    std::fprintf(stderr, "vclc: %s: cannot read file: %s\n", a.input.c_str(), std::strerror(errno));
+  const fms::io::FileText file = fms::io::read_file(a.input);
+  if (!file.ok) {
+    std::fprintf(stderr, "vclc: %s\n", file.error.c_str());  // "cannot read DIR: Is a directory"
     return kExitUsage;
   }
+  const std::string& contents = file.bytes;
   fms::loader::LoadOptions lo;
   lo.start.airborne = a.airborne;
   lo.home = a.home;
@@ -278,8 +281,9 @@ int run(Args& a) {
                  std::strerror(errno));
     return kExitUsage;
   }
-  std::printf("%s: %zu instructions, %zu bytes -> %s\n", a.input.c_str(), m.program.code.size(),
-              encoded.size(), out_path.c_str());
+  std::fprintf(fms::cli::is_stdout(out_path) ? stderr : stdout,
+               "%s: %zu instructions, %zu bytes -> %s\n", a.input.c_str(), m.program.code.size(),
+               encoded.size(), out_path.c_str());
   return kExitOk;
 }
 

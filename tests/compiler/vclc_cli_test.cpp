@@ -196,4 +196,60 @@ TEST(Vclc, JsonDiagnosticsOfEveryDoorHaveTheOneSchema) {
   EXPECT_EQ(p["diagnostics"][0]["col"], 0);
 }
 
+// A directory is a file that cannot be read, said with the reason (it was "internal error:
+// basic_filebuf::underflow error reading the file: Is a directory").
+TEST(Vclc, ADirectoryCannotBeReadAndSaysWhy) {
+  const fs::path dir = tmp_dir();
+  const std::string cmd = std::string(VCLC_PATH) + " " + dir.string() + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  ToolRun r;
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("vclc: cannot read " + dir.string() + ": Is a directory"), std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("internal error"), std::string::npos) << r.out;
+  fs::remove_all(dir);
+}
+
+// -o - writes standard output, not a file named '-' (which it used to create).
+TEST(Vclc, DashIsStandardOutput) {
+  const fs::path dir = tmp_dir();
+  const std::string cd = "cd " + dir.string() + " && ";
+  const std::string demo = src("missions/demo.vcl");
+  const std::string cmd = cd + VCLC_PATH + " " + demo + " -o - 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string bytes;
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof buf, p)) > 0;) bytes.append(buf, n);
+  ASSERT_EQ(pclose(p), 0);
+  EXPECT_FALSE(fs::exists(dir / "-"));
+  const fs::path file = dir / "demo.vclb";
+  ASSERT_EQ(vclc(demo + " -o " + file.string()).status, 0);
+  std::ifstream in(file, std::ios::binary);
+  const std::string written((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(bytes, written);
+  const ToolRun plan = vclc(demo + " --emit plan -o -");
+  EXPECT_EQ(plan.status, 0);
+  EXPECT_TRUE(nlohmann::json::parse(plan.out).contains("mission")) << plan.out;
+  EXPECT_FALSE(fs::exists(dir / "-"));
+  fs::remove_all(dir);
+}
+
+// --disasm --json of a bytecode file carries ok and diagnostics, as --check's does.
+TEST(Vclc, DisasmJsonOfBytecodeHasOkAndDiagnostics) {
+  const fs::path dir = tmp_dir();
+  const fs::path out = dir / "demo.vclb";
+  ASSERT_EQ(vclc(src("missions/demo.vcl") + " -o " + out.string()).status, 0);
+  const auto j = nlohmann::json::parse(vclc("--disasm " + out.string() + " --json").out);
+  EXPECT_TRUE(j["ok"].get<bool>());
+  EXPECT_TRUE(j["diagnostics"].is_array());
+  EXPECT_FALSE(j["instructions"].empty());
+  fs::remove_all(dir);
+}
+
 }  // namespace
