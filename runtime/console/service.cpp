@@ -343,6 +343,14 @@ json HostService::alert_json(std::size_t i, std::string& text) const {
   return j;
 }
 
+std::string HostService::failsafe_failure(std::size_t vehicle) const {
+  std::lock_guard lock(alert_mutex_);
+  const auto it = alerts_.find(vehicle);
+  if (it == alerts_.end() || it->second.failed.empty()) return {};
+  return "the " + it->second.name + " failsafe could not act (" + it->second.failed + "); " +
+         it->second.doing;
+}
+
 void HostService::clear_alert(std::size_t vehicle) {
   std::lock_guard lock(alert_mutex_);
   alerts_.erase(vehicle);
@@ -943,14 +951,19 @@ json HostService::serve_wait(Call& c) {
   if (c.request.value("until", std::string()) != "done")
     return fail("wait: give 'done' or SECONDS");
   // Done: the mission has run out (idle), or an abort or failsafe holds the vehicle, and
-  // nothing is queued.
+  // nothing is queued. A failsafe that could not act ends the wait too, as a failure: the
+  // vehicle will not get done by itself (a script stops there, exit status 1).
+  const std::string name = c.name;
   wait_for(
       [this, i] {
         const vm::Status s = host_.status(i);
-        return done_state(s.state) && s.queued_instructions == 0;
+        return (done_state(s.state) && s.queued_instructions == 0) || !failsafe_failure(i).empty();
       },
-      status_reply(i, c.name + ": done"), opt_.max_wait_s,
-      c.name + ": not done after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
+      [this, i, name, done = status_reply(i, name + ": done")] {
+        const std::string failure = failsafe_failure(i);
+        return failure.empty() ? done() : fail(name + ": not done: " + failure);
+      },
+      opt_.max_wait_s, c.name + ": not done after " + fixed(opt_.max_wait_s, 0) + " s of waiting",
       std::move(c.respond));
   return nullptr;
 }

@@ -137,6 +137,9 @@ class HostService : public link::Service, private host::Observer {
   // events, the flight's record (its verdict) and the log, as the host's are.
   void failsafe_event(std::size_t vehicle, const std::string& event, const std::string& message);
   void clear_alert(std::size_t vehicle);
+  // Why vehicle i's failsafe could not act, with what it does instead; empty if it could (or
+  // it is in none).
+  std::string failsafe_failure(std::size_t vehicle) const;
   nlohmann::json alert_json(std::size_t vehicle, std::string& text) const;
 
   host::VehicleHost& host_;

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <future>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -323,4 +324,17 @@ TEST(ConsoleServe, AFailsafeLandingThatCannotBeFlownIsReported) {
       },
       10))
       << watcher.all();
+  // `wait done` does not wait for a vehicle its failsafe could not land: it fails at once, so
+  // a script stops there (it used to wait its 3600 s, the vehicle hovering paused).
+  auto promise = std::make_shared<std::promise<json>>();
+  std::future<json> waited = promise->get_future();
+  w.service->handle({{"op", "wait"}, {"vehicle", "uav1"}, {"until", "done"}},
+                    [promise](json j) { promise->set_value(std::move(j)); });
+  ASSERT_EQ(waited.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  const json r = waited.get();
+  EXPECT_EQ(r["ok"], false) << r.dump();
+  EXPECT_EQ(r.value("error", ""),
+            "uav1: not done: the lost_link failsafe could not act (the landing failed: injected: "
+            "the gate refused the Land); hovering")
+      << r.dump();
 }
