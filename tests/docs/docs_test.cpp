@@ -62,8 +62,7 @@ TEST_P(DocExamples, Run) {
   fs::current_path(before);
   fd::remove_scratch(setup);
   std::cout << doc.file << ": " << doc.examples.size() << " examples run (" << commands
-            << " commands or typed lines), " << doc.illustrations.size()
-            << " illustrations not run\n";
+            << " commands), " << doc.illustrations.size() << " illustrations not run\n";
 }
 
 std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
