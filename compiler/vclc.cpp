@@ -290,21 +290,24 @@ int run(Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  const std::vector<std::string> args = fms::cli::arguments(argc, argv);
   try {
     CLI::App app{"the VCL compiler", "vclc"};
     fms::cli::style(app, kModes);
     Args a;
     std::string home;
     declare(app, a, home);
-    return fms::cli::run(app, fms::cli::arguments(argc, argv), [&] {
+    return fms::cli::run(app, args, [&] {
       check_args(a, home);
       return run(a);
     });
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "vclc: out of memory\n");
+    fms::cli::print_json_error(args, "vclc", "out of memory", "error");
     return kExitUsage;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vclc: internal error: %s\n", e.what());
+    fms::cli::print_json_error(args, "vclc", std::string("internal error: ") + e.what(), "error");
     return kExitUsage;
   }
 }

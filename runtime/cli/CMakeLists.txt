@@ -3,4 +3,4 @@
 add_library(fms_cli STATIC cli.cpp)
 fms_warnings(fms_cli)
 fms_headers(fms_cli PART cli PUBLIC cli.h)
-target_link_libraries(fms_cli PUBLIC CLI11::CLI11)
+target_link_libraries(fms_cli PUBLIC CLI11::CLI11 PRIVATE nlohmann_json::nlohmann_json)

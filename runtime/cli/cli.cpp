@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 namespace fms::cli {
@@ -231,8 +232,21 @@ int run(CLI::App& app, const std::vector<std::string>& args, const std::function
     const std::string name = command_name(app);
     std::fprintf(stderr, "%s: error: %s\nrun '%s --help' for the options\n", name.c_str(),
                  why.c_str(), name.c_str());
+    print_json_error(args, name, why, "usage");
     return kExitUsage;
   }
+}
+
+bool asks_for_json(const std::vector<std::string>& args) {
+  return std::find(args.begin(), args.end(), "--json") != args.end();
+}
+
+void print_json_error(const std::vector<std::string>& args, const std::string& command,
+                      const std::string& error, const std::string& kind) {
+  if (!asks_for_json(args)) return;
+  const nlohmann::json j = {{"ok", false}, {"command", command}, {"error", error}, {"kind", kind}};
+  std::fputs((j.dump(2) + "\n").c_str(), stdout);
+  std::fflush(stdout);
 }
 
 const CLI::Validator kFinite(

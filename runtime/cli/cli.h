@@ -35,6 +35,15 @@ void style(CLI::App& app, const std::string& footer = "");
 int run(CLI::App& app, const std::vector<std::string>& args, const std::function<int()>& then);
 std::vector<std::string> arguments(int argc, char** argv);  // argv[1..]
 
+// --json promises one JSON object on standard output, failure included: when `args` hold
+// --json, an error that ends the command before it printed its own object is also written
+// there as {"ok": false, "command", "error", "kind"}, kind "usage" (a usage error, exit 2) or
+// "error" (the command failed). run() does it for usage errors; a tool's last-resort handler
+// calls it for the rest.
+bool asks_for_json(const std::vector<std::string>& args);
+void print_json_error(const std::vector<std::string>& args, const std::string& command,
+                      const std::string& error, const std::string& kind);
+
 // The (sub)command the parse arrived at, as typed: "fms peg search".
 std::string command_name(const CLI::App& app);
 

@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
     });
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: error: %s\n", fms::cli::command_name(app).c_str(), e.what());
+    fms::cli::print_json_error(args, fms::cli::command_name(app), e.what(), "error");
     return fms::kExitUsage;
   }
 }

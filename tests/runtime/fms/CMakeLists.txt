@@ -6,5 +6,6 @@ add_test(NAME fms_policy_kind
 add_test(NAME fms_link_options
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/link_options_test.sh $<TARGET_FILE:fms>)
 add_test(NAME fms_json
-         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/json_test.sh $<TARGET_FILE:fms> ${PROJECT_SOURCE_DIR})
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/json_test.sh $<TARGET_FILE:fms> ${PROJECT_SOURCE_DIR}
+                 $<TARGET_FILE:vclc>)
 add_test(NAME fms_progress COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/progress_test.sh $<TARGET_FILE:fms>)

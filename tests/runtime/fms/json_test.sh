@@ -2,7 +2,7 @@
 # --json means one JSON object on standard output, success or failure: fms fly with a mission
 # that cannot be read or is rejected prints {"ok": false, "missions": [...]} with the reason
 # and the diagnostics, and no "nothing flown" on stderr. A file that cannot be read says why.
-# usage: json_test.sh FMS SOURCE_DIR
+# usage: json_test.sh FMS SOURCE_DIR [VCLC]
 fms=$1
 src=$2
 tmp=${TMPDIR:-/tmp}/fms_json_$$
@@ -26,4 +26,18 @@ printf 'TakeoffTo(abs 0, 0, 10\nLand()\n' >"$tmp/bad.vcl"
 [ $? -eq 1 ] || fail "rejected mission: exit status"
 json "m=j['missions']; assert j['ok'] is False and not m[0]['ok'] and m[0]['diagnostics'][0]['severity'] == 'error' and m[1]['ok']" \
   "rejected mission --json: $(cat "$tmp/out")" <"$tmp/out"
+# A usage error under --json is a JSON object too (stdout was empty), for fms and vclc alike.
+"$fms" fly "$src/missions/demo.vcl" --seed nope --json >"$tmp/out" 2>"$tmp/err"
+[ $? -eq 2 ] || fail "usage error: exit status"
+json "assert j['ok'] is False and j['kind'] == 'usage' and j['command'] == 'fms fly' and '--seed' in j['error']" \
+  "usage error --json: $(cat "$tmp/out")" <"$tmp/out"
+grep -q "fms fly: error: " "$tmp/err" || fail "usage error not on stderr: $(cat "$tmp/err")"
+"$fms" fly "$src/missions/demo.vcl" --seed nope >"$tmp/out" 2>/dev/null
+[ -s "$tmp/out" ] && fail "without --json a usage error printed on stdout: $(cat "$tmp/out")"
+if [ -n "$3" ]; then
+  "$3" "$src/missions/demo.vcl" --frob --json >"$tmp/out" 2>/dev/null
+  [ $? -eq 2 ] || fail "vclc usage error: exit status"
+  json "assert j['ok'] is False and j['kind'] == 'usage' and j['command'] == 'vclc'" \
+    "vclc usage error --json: $(cat "$tmp/out")" <"$tmp/out"
+fi
 echo "ok"
