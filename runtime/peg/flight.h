@@ -80,8 +80,6 @@ FlightArgs flight_args(const FlightFlags& typed, const std::string& lua_dir,
 // under another name) is a FlightUsageError. The default policy, in lua_dir, is the caller's.
 FlightArgs parse_flight_args(const std::vector<std::string>& args, const std::string& lua_dir,
                              bool allow_output, const FlagFiles* files = nullptr);
-// The flags, for --help and the console's help.
-extern const char* const kFlightFlagsHelp;
 
 enum class FlightPhase { kTakeoff, kPlaying, kCaptured, kCapped, kRefused, kStopped, kFailed };
 const char* to_string(FlightPhase phase);

@@ -11,14 +11,6 @@
 
 namespace fms::peg {
 
-const char* const kFlightFlagsHelp =
-    "  --grid N (10)  --cell M (10 m)  --altitude M (10 m)  --centre N,E (0,0)\n"
-    "  --policy FILE (lua/greedy.lua)  --params FILE  --set NAME=VALUE  --reward FILE\n"
-    "  --prior FILE  --seed S (1)  --max-steps K (40)  --speed MPS (cruise)\n"
-    "  --step-period S (0: decide when both pursuers have arrived)  --max-leg S (60)\n"
-    "  --pursuers K (2)  --view CELLS (4)  --capture M (1.5 cells)  --evader-stay P (0.2)\n"
-    "  --p-miss Q (0.2)  --p-false P (0.1)\n";
-
 FlightFlags::FlightFlags() {
   flags.game = settings.game;
   flags.game.cell = 10.0;
