@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <numbers>
+#include <optional>
+#include <utility>
+
+#include "io/read_file.h"
 
 namespace fms::bytecode {
 namespace {
@@ -436,10 +438,10 @@ Result<Program> load(std::span<const std::uint8_t> bytes, std::string_view file_
 }
 
 Result<Program> load_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail("cannot open file", Location{path}, ErrorKind::kIo);
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                        std::istreambuf_iterator<char>());
+  const io::FileText file = io::read_file(path);
+  // "cannot read PATH: No such file or directory", "... Is a directory": the path is in the text.
+  if (!file.ok) return fail(file.error, std::nullopt, ErrorKind::kIo);
+  const std::vector<std::uint8_t> bytes(file.bytes.begin(), file.bytes.end());
   return load(bytes, path);
 }
 

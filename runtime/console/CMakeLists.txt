@@ -6,7 +6,7 @@ add_library(fms_console STATIC commands.cpp console.cpp options.cpp repl.cpp rem
 fms_warnings(fms_console)
 fms_headers(fms_console PART console PUBLIC commands.h console.h failsafes.h service.h)
 target_link_libraries(fms_console PUBLIC fms_link nlohmann_json::nlohmann_json Threads::Threads
-                                  PRIVATE PkgConfig::READLINE CLI11::CLI11 vcl_compiler)
+                                  PRIVATE PkgConfig::READLINE CLI11::CLI11 fms_io vcl_compiler)
 if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
   target_sources(fms_console PRIVATE service.cpp)
   target_link_libraries(fms_console PUBLIC fms_host PRIVATE fms_peg_flight fms_report fms_script vcl_compiler vcl_loader)

@@ -3,15 +3,13 @@
 #include "console/commands.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <sstream>
+#include <utility>
 
 #include "compiler/compiler.h"
+#include "io/read_file.h"
 
 namespace fms::console {
 
@@ -67,12 +65,12 @@ std::vector<std::string> split(std::string_view s, char by) {
 
 // A file's bytes, or nullopt and `error`.
 std::optional<std::string> read_file(const std::string& path, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = "cannot read " + path + ": " + std::strerror(errno);
+  io::FileText file = io::read_file(path);
+  if (!file.ok) {
+    error = std::move(file.error);
     return std::nullopt;
   }
-  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return std::move(file.bytes);
 }
 
 // Whether `s` is UTF-8, which a JSON string carries as it is (shortest forms, no surrogates).

@@ -19,7 +19,7 @@ endif()
 add_library(fms_peg_script STATIC script_policy.cpp game_flags.cpp)
 fms_warnings(fms_peg_script)
 fms_headers(fms_peg_script PART peg PUBLIC script_policy.h game_flags.h)
-target_link_libraries(fms_peg_script PUBLIC fms_peg fms_script PRIVATE fms_cli nlohmann_json::nlohmann_json)
+target_link_libraries(fms_peg_script PUBLIC fms_peg fms_script PRIVATE fms_cli fms_io nlohmann_json::nlohmann_json)
 
 # fms_peg_flight: the game flown on the vehicle host (fms peg fly, the console's peg commands).
 add_library(fms_peg_flight STATIC flight.cpp flight_args.cpp flight_svg.cpp)

@@ -6,10 +6,12 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "peg/script_policy.h"
+
+#include "io/read_file.h"
 
 namespace fms::peg {
 
@@ -18,11 +20,9 @@ namespace {
 namespace fs = fms::script;
 
 std::string read_text_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
+  io::FileText file = io::read_file(path);
+  if (!file.ok) throw std::runtime_error(file.error);  // "cannot read PATH: Is a directory", ...
+  return std::move(file.bytes);
 }
 
 nlohmann::json parse_json_text(const std::string& name, const std::string& text) {

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <sstream>
+#include <utility>
 
 #include <nlohmann/json.hpp>
+
+#include "io/read_file.h"
 
 namespace fms::profile {
 
@@ -173,16 +175,14 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
 }
 
 ProfileResult load_profile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  io::FileText file = io::read_file(path);
+  if (!file.ok) {
     ProfileResult r;
     r.io_error = true;
-    r.error = path + ": cannot open vehicle profile";
+    r.error = std::move(file.error);  // "cannot read PATH: No such file or directory", ...
     return r;
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_profile(text.str(), path);
+  return parse_profile(file.bytes, path);
 }
 
 }  // namespace fms::profile

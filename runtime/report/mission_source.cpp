@@ -1,10 +1,9 @@
 // Where each mission came from, for the pictures and the exports: an imported .plan or
 // .waypoints file is translated again, exactly as the host's loader does, to learn its origin
 // (its program's line table holds the file's mission items).
-#include <fstream>
-#include <iterator>
 
 #include "compiler/exchange/exchange.h"
+#include "io/read_file.h"
 #include "report/report.h"
 
 namespace fms::report {
@@ -33,9 +32,9 @@ MissionSource describe_mission(const std::string& path, const profile::VehiclePr
   m.file = path;
   m.origin = profile.home;
   if (ends_with(path, ".vclb")) return m;  // bytecode: no items, the profile's frame
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return m;
-  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const io::FileText file = io::read_file(path);
+  if (!file.ok) return m;
+  const std::string& text = file.bytes;
   const exchange::Format format = exchange::detect_format(path, text);
   if (format != exchange::Format::kPlan && format != exchange::Format::kWpl) return m;
   exchange::ImportOptions options;

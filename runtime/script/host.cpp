@@ -4,10 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
+#include <utility>
 
+#include "io/read_file.h"
 #include "peg/filter.h"
 #include "peg/rules.h"
 #include "script/sandbox.h"
@@ -62,12 +62,9 @@ Params parse_params_json(std::string_view text) {
 }
 
 Source read_source(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot open " + path);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw std::runtime_error("cannot read " + path);
-  return Source{path, text.str()};
+  io::FileText file = io::read_file(path);
+  if (!file.ok) throw std::runtime_error(file.error);  // "cannot read PATH: Is a directory", ...
+  return Source{path, std::move(file.bytes)};
 }
 
 namespace {

@@ -103,7 +103,17 @@ TEST(Loader, ErrorsSayWhichFileAndWhetherItWasReadAtAll) {
   const fms::Result<Program> missing = load_file("/nonexistent-dir/m.vclb");
   ASSERT_FALSE(missing);
   EXPECT_TRUE(missing.error().io());
-  EXPECT_EQ(missing.error().text(), "/nonexistent-dir/m.vclb: cannot open file");
+  EXPECT_EQ(missing.error().text(),
+            "cannot read /nonexistent-dir/m.vclb: No such file or directory");
+}
+
+TEST(Loader, ADirectoryIsAnIoErrorThatSaysWhy) {
+  // Before io::read_file the loader gave no reason ("cannot open file").
+  const std::string dir = ::testing::TempDir();
+  const fms::Result<Program> d = load_file(dir);
+  ASSERT_FALSE(d);
+  EXPECT_TRUE(d.error().io());
+  EXPECT_EQ(d.error().text(), "cannot read " + dir + ": Is a directory");
 }
 
 TEST(Loader, Truncated) {

@@ -109,6 +109,16 @@ TEST(Profile, MissingFileIsAnIoError) {
   const auto r = fms::profile::load_profile("/nonexistent/profile.json");
   EXPECT_FALSE(r.ok);
   EXPECT_TRUE(r.io_error);
+  EXPECT_EQ(r.error, "cannot read /nonexistent/profile.json: No such file or directory");
+}
+
+TEST(Profile, ADirectoryIsAnIoErrorThatSaysWhy) {
+  // Before io::read_file the loader gave no reason ("DIR: cannot open vehicle profile").
+  const std::string dir = ::testing::TempDir();
+  const auto r = fms::profile::load_profile(dir);
+  EXPECT_FALSE(r.ok);
+  EXPECT_TRUE(r.io_error);
+  EXPECT_EQ(r.error, "cannot read " + dir + ": Is a directory");
 }
 
 TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {

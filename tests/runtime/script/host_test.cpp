@@ -2,6 +2,8 @@
 // scripts, the example scripts in lua/, determinism for a fixed random stream.
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 #include "test_util.h"
 
@@ -240,6 +242,24 @@ TEST(Policy, LoadErrorsNameTheFileAndLine) {
       [] { Policy::load(src("local a = nil\nlocal b = a.field\n", "dir/f.lua")); }, K::kRuntime,
       "script 'f.lua': f.lua:2: attempt to index a nil value");
   EXPECT_EQ(e.location(), "f.lua:2: attempt to index a nil value (local 'a')");
+}
+
+TEST(Policy, ReadSourceSaysWhyAFileCannotBeRead) {
+  // Before io::read_file a directory read as an empty script and a missing file said only
+  // "cannot open PATH".
+  const std::string dir = ::testing::TempDir();
+  try {
+    read_source(dir);
+    FAIL() << "a directory was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot read " + dir + ": Is a directory");
+  }
+  try {
+    read_source("/nonexistent/p.lua");
+    FAIL() << "a missing file was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot read /nonexistent/p.lua: No such file or directory");
+  }
 }
 
 TEST(Policy, InitRunsBeforeTheFirstActAndErrorsAreReported) {
