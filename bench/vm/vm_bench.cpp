@@ -56,7 +56,7 @@ struct Flight {
   double t = 0;
   std::array<fms::flight::Setpoint, 21> horizon;
   Flight() {
-    if (!seq.load(patrol()).empty()) std::abort();
+    if (!seq.load(patrol())) std::abort();
   }
   void tick() {
     seq.tick(vehicle, t);

@@ -89,8 +89,8 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
     so.profile = spec.profile;
     v->seq = std::make_unique<vm::Sequencer>(so);
     if (spec.program) {
-      if (std::string why = v->seq->load(std::move(*spec.program)); !why.empty()) {
-        throw std::invalid_argument(v->name + ": bad bytecode (" + why + ")");
+      if (const Result<> loaded = v->seq->load(std::move(*spec.program)); !loaded) {
+        throw std::invalid_argument(v->name + ": bad bytecode (" + loaded.error().text() + ")");
       }
     }
   }
@@ -180,8 +180,11 @@ CommandResult VehicleHost::load(std::size_t vehicle, bytecode::Program program) 
     r.error = v.name + ": flies a fixed reference and takes no commands";
     return r;
   }
-  r.error = v.seq->load(std::move(program));
-  r.ok = r.error.empty();
+  if (const Result<> loaded = v.seq->load(std::move(program)); !loaded) {
+    r.error = loaded.error().text();
+    return r;
+  }
+  r.ok = true;
   return r;
 }
 

@@ -38,8 +38,11 @@ DynamicResult gate_and_queue(Sequencer& sequencer, bytecode::Program program, Pl
     result.error = name + ": refused by the gate, " + std::to_string(errors) + " error(s)";
     return result;
   }
-  result.error = sequencer.submit(std::move(program), placement);
-  result.ok = result.error.empty();
+  if (const Result<> queued = sequencer.submit(std::move(program), placement); !queued) {
+    result.error = queued.error().text();
+    return result;
+  }
+  result.ok = true;
   return result;
 }
 

@@ -20,9 +20,9 @@ ReferenceResult fly_reference(const bytecode::Program& program, const flight::Ki
     so.observe_envelope = [&breach](Failsafe f, const std::string&) { breach = f; };
   }
   Sequencer seq(so);
-  if (std::string why = seq.load(program); !why.empty()) {
+  if (const Result<> loaded = seq.load(program); !loaded) {
     result.failsafe = Failsafe::kModeFailed;
-    result.failsafe_message = why;
+    result.failsafe_message = loaded.error().text();
     return result;
   }
   flight::Kinematics now = start;

@@ -15,8 +15,8 @@ constexpr double kOnGroundBelowM = 0.3;
 Sequencer::Sequencer(SequencerOptions options) : options_(std::move(options)) {}
 Sequencer::~Sequencer() = default;
 
-std::string Sequencer::load(bytecode::Program program) {
-  if (const auto v = bytecode::verify(program); !v) return v.error().message;
+Result<> Sequencer::load(bytecode::Program program) {
+  if (auto v = bytecode::verify(program); !v) return v;
   auto frame = std::make_shared<Frame>();
   frame->source = std::move(program.source_name);
   frame->code = std::move(program.code);
@@ -26,8 +26,8 @@ std::string Sequencer::load(bytecode::Program program) {
   return {};
 }
 
-std::string Sequencer::submit(bytecode::Program fragment, Placement placement) {
-  if (const auto v = bytecode::verify(fragment); !v) return v.error().message;
+Result<> Sequencer::submit(bytecode::Program fragment, Placement placement) {
+  if (auto v = bytecode::verify(fragment); !v) return v;
   auto frame = std::make_shared<Frame>();
   frame->source = std::move(fragment.source_name);
   frame->code = std::move(fragment.code);

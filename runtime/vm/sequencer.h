@@ -26,6 +26,7 @@
 #include "bytecode/bytecode.h"
 #include "flight/mode.h"
 #include "profile/vehicle_profile.h"
+#include "result/result.h"
 #include "tracker/tracker.h"
 #include "vm/events.h"
 
@@ -68,9 +69,9 @@ class Sequencer {
   Sequencer(const Sequencer&) = delete;
   Sequencer& operator=(const Sequencer&) = delete;
 
-  // Batch mode: the mission, replacing anything loaded or queued. Returns the verifier's
+  // Batch mode: the mission, replacing anything loaded or queued. Fails with the verifier's
   // complaint (and changes nothing) if the program is not valid bytecode.
-  std::string load(bytecode::Program program);
+  Result<> load(bytecode::Program program);
 
   // One control tick at time t with the vehicle's (observed) state: applies queued commands,
   // checks failsafes and the running mode's completion, fetches and starts the next mode.
@@ -81,8 +82,8 @@ class Sequencer {
   void report_tracker(const tracker::TrackerStats& stats, double t);
 
   // Dynamic mode, any thread. submit() verifies the fragment first; an invalid one changes
-  // nothing and returns why.
-  std::string submit(bytecode::Program fragment, Placement placement);
+  // nothing and fails with why.
+  Result<> submit(bytecode::Program fragment, Placement placement);
   void pause();
   void resume();
   void abort();

@@ -10,6 +10,7 @@ namespace {
 
 using testing::PerfectTracking;
 using testing::ProgramBuilder;
+using testing::verdict;
 
 std::vector<std::string> started_sources(const PerfectTracking& sim) {
   std::vector<std::string> out;
@@ -21,7 +22,7 @@ std::vector<std::string> started_sources(const PerfectTracking& sim) {
 TEST(Dynamic, CompiledFragmentFliesFromWhereTheVehicleIs) {
   Sequencer seq;
   profile::VehicleProfile profile;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).build())), "");
   PerfectTracking sim{seq};
   while (seq.status().line != 2) sim.tick();
   // Airborne now: the fragment may start with any command; rel is relative to where the
@@ -43,7 +44,8 @@ TEST(Dynamic, CompiledFragmentFliesFromWhereTheVehicleIs) {
 TEST(Dynamic, FragmentThatFailsToCompileChangesNothing) {
   Sequencer seq;
   profile::VehicleProfile profile;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build())),
+            "");
   PerfectTracking sim{seq};
   sim.run_for(2);
   const DynamicResult r = submit_vcl(seq, "FlyTo (0, 5, 0) rel vel 2 mps\nFlyTo (1, 2) abs\n",
@@ -76,7 +78,8 @@ TEST(Dynamic, OnTheGroundTheFragmentMustTakeOffFirst) {
 TEST(Dynamic, AppendedBehindALandMustTakeOffAgain) {
   Sequencer seq;
   profile::VehicleProfile profile;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build())),
+            "");
   PerfectTracking sim{seq};
   sim.run_for(3);  // airborne, but the queue ends on the ground
   EXPECT_TRUE(seq.status().on_ground_after_queue);
@@ -96,7 +99,7 @@ TEST(Dynamic, AppendedBehindALandMustTakeOffAgain) {
 TEST(Dynamic, FragmentIsCheckedAgainstTheProfile) {
   Sequencer seq;
   profile::VehicleProfile profile;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).hover(30).build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).hover(30).build())), "");
   PerfectTracking sim{seq};
   sim.run_for(12);
   const DynamicResult r =
@@ -113,7 +116,7 @@ TEST(Dynamic, ReplaceIsCheckedFromTheVehiclesVelocity) {
   SequencerOptions o;
   o.profile.geofence.y_max_m = 100;
   Sequencer seq(o);
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(0, 200, -10, 8).build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(0, 200, -10, 8).build())), "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.y() < 75 && sim.t < 120) sim.tick();
   ASSERT_GT(sim.vehicle.velocity.y(), 7.9);
@@ -137,7 +140,9 @@ TEST(Dynamic, ReplaceIsCheckedFromTheVehiclesVelocity) {
   EXPECT_NEAR(sim.vehicle.position.y(), 95, 0.5);
   // Hovering, the turn that was refused at speed is accepted.
   Sequencer still(o);
-  ASSERT_EQ(still.load(ProgramBuilder("m").takeoff(-10).fly_to(0, 80, -10).hover(30).build()), "");
+  ASSERT_EQ(
+      verdict(still.load(ProgramBuilder("m").takeoff(-10).fly_to(0, 80, -10).hover(30).build())),
+      "");
   PerfectTracking sim2{still};
   while (std::string(still.status().command) != "Hover" && sim2.t < 120) sim2.tick();
   sim2.run_for(1);
@@ -152,7 +157,8 @@ TEST(Dynamic, ReplaceIsCheckedFromTheVehiclesVelocity) {
 TEST(Dynamic, ReplaceWhilePausedWaitsForTheResume) {
   Sequencer seq;
   profile::VehicleProfile profile;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10).land().build())),
+            "");
   PerfectTracking sim{seq};
   while (seq.status().line != 2) sim.tick();
   sim.run_for(4);
@@ -185,7 +191,8 @@ TEST(Dynamic, ReplaceAfterAFailsafeIsANewPlan) {
     SequencerOptions o;
     o.profile.geofence.x_max_m = 30;
     Sequencer seq(o);
-    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(60, 0, -10).land().build()), "");
+    ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(60, 0, -10).land().build())),
+              "");
     PerfectTracking sim{seq};
     sim.run();
     ASSERT_EQ(seq.status().last_failsafe, Failsafe::kGeofence);
@@ -210,7 +217,7 @@ TEST(Dynamic, ReplaceAfterAFailsafeIsANewPlan) {
 TEST(Dynamic, BytecodeFragmentPassesTheGateBeforeItIsQueued) {
   Sequencer seq;
   profile::VehicleProfile profile;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).hover(30).build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).hover(30).build())), "");
   PerfectTracking sim{seq};
   while (seq.status().line != 2) sim.tick();
   const std::uint32_t queued = seq.status().queued_instructions;

@@ -11,10 +11,12 @@ namespace {
 
 using testing::PerfectTracking;
 using testing::ProgramBuilder;
+using testing::verdict;
 
 TEST(Failsafe, DescentBelowTheFloorHoldsAboveIt) {
   Sequencer seq;  // the default profile's floor is 2 m
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).fly_to(20, 0, -0.5).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder().takeoff(-10).fly_to(20, 0, -0.5).land().build())),
+            "");
   PerfectTracking sim{seq};
   sim.run();
   const auto failsafes = sim.of(EventKind::kFailsafe);
@@ -32,7 +34,9 @@ TEST(Failsafe, DescentBelowTheFloorHoldsAboveIt) {
 
 TEST(Failsafe, TakeoffAndLandingPassThroughTheFloor) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).hover(1).land().takeoff(-5).land().build()), "");
+  ASSERT_EQ(
+      verdict(seq.load(ProgramBuilder().takeoff(-10).hover(1).land().takeoff(-5).land().build())),
+      "");
   PerfectTracking sim{seq};
   sim.run();
   EXPECT_TRUE(seq.completed());
@@ -41,7 +45,7 @@ TEST(Failsafe, TakeoffAndLandingPassThroughTheFloor) {
 
 TEST(Failsafe, FlyingOnFromTheGroundAfterLandIsCaughtAtTheFloor) {
   Sequencer seq;  // a program the gate refuses (only TakeoffTo may follow Land)
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).land().fly_to(20, 0, -10).build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder().takeoff(-10).land().fly_to(20, 0, -10).build())), "");
   PerfectTracking sim{seq};
   sim.run();
   const auto failsafes = sim.of(EventKind::kFailsafe);
@@ -62,7 +66,7 @@ void gust(PerfectTracking& sim, double speed_mps, double seconds) {
 
 TEST(Failsafe, PersistentOverspeedHolds) {
   Sequencer seq;  // maximum 10 m/s; the failsafe is above 11 m/s for 1 s
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).hover(60).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder().takeoff(-10).hover(60).land().build())), "");
   PerfectTracking sim{seq};
   while (seq.status().line != 2) sim.tick();
   gust(sim, 14, 0.6);  // a short one passes
@@ -84,7 +88,7 @@ TEST(Failsafe, AboveTheCeilingIsAGeofenceBreach) {
   SequencerOptions o;
   o.profile.ceiling_m = 20;
   Sequencer seq(o);
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).fly_to(0, 0, -40).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder().takeoff(-10).fly_to(0, 0, -40).land().build())), "");
   PerfectTracking sim{seq};
   sim.run();
   ASSERT_EQ(sim.of(EventKind::kFailsafe).size(), 1u);

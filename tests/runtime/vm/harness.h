@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "bytecode/bytecode.h"
@@ -13,6 +14,12 @@
 namespace fms::vm::testing {
 
 inline constexpr double kDt = 0.05;
+
+// What Sequencer::load() or submit() answered, as text: "" when accepted, else why not (so that
+// ASSERT_EQ(verdict(seq.load(p)), "") prints the complaint).
+inline std::string verdict(const Result<>& r) {
+  return r ? std::string() : r.error().text();
+}
 
 struct PerfectTracking {
   explicit PerfectTracking(Sequencer& s) : seq(s) {}

@@ -16,6 +16,7 @@ namespace {
 using Eigen::Vector3d;
 using testing::PerfectTracking;
 using testing::ProgramBuilder;
+using testing::verdict;
 
 // Forwards to the real mode and logs (line of the mode, line of the successor it was told).
 class Recorder final : public flight::Mode {
@@ -67,6 +68,16 @@ Track fly_and_watch(PerfectTracking& sim, const Vector3d& corner) {
 
 constexpr auto kPassby = bytecode::Transit::kPassby;
 
+// Up, east to (40, 0) passing by, north to (40, 40), down.
+bytecode::Program pass_by_then_north() {
+  return ProgramBuilder("m")
+      .takeoff(-10)
+      .fly_to(40, 0, -10, 5, kPassby)
+      .fly_to(40, 40, -10)
+      .land()
+      .build();
+}
+
 TEST(Lookahead, TheRunningModeIsToldItsSuccessorThroughLoops) {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> told;
   SequencerOptions options;
@@ -78,7 +89,7 @@ TEST(Lookahead, TheRunningModeIsToldItsSuccessorThroughLoops) {
   b.takeoff(-10);                                                                          // line 1
   b.repeat(2, [&] { b.fly_to(20, 0, -10, 5, kPassby).fly_to(20, 20, -10, 5, kPassby); });  // 2-5
   b.fly_to(0, 0, -10).land();  // lines 6, 7
-  ASSERT_EQ(seq.load(b.build()), "");
+  ASSERT_EQ(verdict(seq.load(b.build())), "");
   PerfectTracking sim{seq};
   sim.run();
   ASSERT_TRUE(seq.completed());
@@ -88,13 +99,7 @@ TEST(Lookahead, TheRunningModeIsToldItsSuccessorThroughLoops) {
 
 TEST(Lookahead, BatchPassByTurnsBeforeTheWaypointAndFliesTheNextLegOnItsLine) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder("m")
-                         .takeoff(-10)
-                         .fly_to(40, 0, -10, 5, kPassby)
-                         .fly_to(40, 40, -10)
-                         .land()
-                         .build()),
-            "");
+  ASSERT_EQ(verdict(seq.load(pass_by_then_north())), "");
   PerfectTracking sim{seq};
   const Track tr = fly_and_watch(sim, {40, 0, -10});
   EXPECT_TRUE(seq.completed());
@@ -105,10 +110,13 @@ TEST(Lookahead, BatchPassByTurnsBeforeTheWaypointAndFliesTheNextLegOnItsLine) {
 
 TEST(Lookahead, ACommandAppendedBeforeTheTurnIsTurnedInto) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build()), "");
+  ASSERT_EQ(
+      verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build())),
+      "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.x() < 15) sim.tick();
-  ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(), Placement::kAppend),
+  ASSERT_EQ(verdict(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(),
+                               Placement::kAppend)),
             "");
   const Track tr = fly_and_watch(sim, {40, 0, -10});
   EXPECT_TRUE(seq.completed());
@@ -119,12 +127,15 @@ TEST(Lookahead, ACommandAppendedBeforeTheTurnIsTurnedInto) {
 
 TEST(Lookahead, ACommandAppendedWhilePausedIsTurnedIntoAfterTheResume) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build()), "");
+  ASSERT_EQ(
+      verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build())),
+      "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.x() < 15) sim.tick();
   seq.pause();
   sim.run_for(2);
-  ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(), Placement::kAppend),
+  ASSERT_EQ(verdict(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(),
+                               Placement::kAppend)),
             "");
   sim.run_for(2);
   seq.resume();
@@ -139,12 +150,12 @@ TEST(Lookahead, ACommandAppendedWhilePausedIsTurnedIntoAfterTheResume) {
 // the next leg out of the velocity (which swung past the corner).
 TEST(Lookahead, APassByResumedPastItsTurnsEntryTurnsFromWhereItStopped) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder("m")
-                         .takeoff(-10)
-                         .fly_to(40, 0, -10, 2, kPassby)  // the turn begins 0.71 m short
-                         .fly_to(40, 40, -10)
-                         .land()
-                         .build()),
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder("m")
+                                 .takeoff(-10)
+                                 .fly_to(40, 0, -10, 2, kPassby)  // the turn begins 0.71 m short
+                                 .fly_to(40, 40, -10)
+                                 .land()
+                                 .build())),
             "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.x() < 38) sim.tick();
@@ -168,10 +179,13 @@ TEST(Lookahead, APassByResumedPastItsTurnsEntryTurnsFromWhereItStopped) {
 // swung 12 m past the corner.
 TEST(Lookahead, ACommandAppendedPastWhereItsTurnWouldBeginIsStillTurnedInto) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build()), "");
+  ASSERT_EQ(
+      verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(40, 0, -10, 5, kPassby).build())),
+      "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.x() < 36.8) sim.tick();  // the turn at 5 m/s begins at x = 35.6
-  ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(), Placement::kAppend),
+  ASSERT_EQ(verdict(seq.submit(ProgramBuilder("a").fly_to(40, 40, -10).land().build(),
+                               Placement::kAppend)),
             "");
   double furthest_x = 0;
   do {
@@ -184,16 +198,12 @@ TEST(Lookahead, ACommandAppendedPastWhereItsTurnWouldBeginIsStillTurnedInto) {
 
 TEST(Lookahead, ACommandInsertedDuringTheTurnLetsTheTurnFinishSmoothly) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(ProgramBuilder("m")
-                         .takeoff(-10)
-                         .fly_to(40, 0, -10, 5, kPassby)
-                         .fly_to(40, 40, -10)
-                         .land()
-                         .build()),
-            "");
+  ASSERT_EQ(verdict(seq.load(pass_by_then_north())), "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.y() < 0.5) sim.tick();  // turning towards (40, 40)
-  ASSERT_EQ(seq.submit(ProgramBuilder("i").fly_to(60, 0, -10).build(), Placement::kInsertNext), "");
+  ASSERT_EQ(
+      verdict(seq.submit(ProgramBuilder("i").fly_to(60, 0, -10).build(), Placement::kInsertNext)),
+      "");
   const Track tr = fly_and_watch(sim, {40, 0, -10});
   EXPECT_TRUE(seq.completed());
   EXPECT_LE(tr.closest, 2.5 + 1e-6);  // the turn was flown as planned

@@ -18,6 +18,7 @@ using bytecode::Opcode;
 using testing::kDt;
 using testing::PerfectTracking;
 using testing::ProgramBuilder;
+using testing::verdict;
 
 bytecode::Program square_mission() {
   return ProgramBuilder()
@@ -31,7 +32,7 @@ bytecode::Program square_mission() {
 
 TEST(Sequencer, FliesAMissionModeByModeWithItsLines) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   sim.run();
   ASSERT_TRUE(seq.completed());
@@ -68,7 +69,7 @@ TEST(Sequencer, RejectsUnverifiedBytecode) {
   Sequencer seq;
   auto bad = square_mission();
   bad.code[1].vel = -3;
-  EXPECT_NE(seq.load(bad), "");
+  EXPECT_NE(verdict(seq.load(bad)), "");
   PerfectTracking sim{seq};
   sim.tick();
   EXPECT_EQ(seq.state(), RunState::kEmpty);
@@ -84,7 +85,7 @@ TEST(Sequencer, RepeatRunsTheBodyCountTimesWithoutTakingATick) {
   });                                                     // Next 7
   b.land();                                               // 8
   Sequencer seq;
-  ASSERT_EQ(seq.load(b.build()), "");
+  ASSERT_EQ(verdict(seq.load(b.build())), "");
   PerfectTracking sim{seq};
   sim.run();
   ASSERT_TRUE(seq.completed());
@@ -104,7 +105,7 @@ TEST(Sequencer, EmptyLoopNestsDoNotStallATick) {
   SequencerOptions options;
   options.max_control_steps_per_tick = 1000;
   Sequencer seq(options);
-  ASSERT_EQ(seq.load(b.build()), "");
+  ASSERT_EQ(verdict(seq.load(b.build())), "");
   PerfectTracking sim{seq};
   sim.run_for(15);  // takeoff done, now in the loops: each tick yields after 1000 steps
   EXPECT_EQ(seq.state(), RunState::kRunning);
@@ -145,7 +146,7 @@ SequencerOptions with_stuck(Opcode which, bool fail) {
 
 TEST(Sequencer, ModeTimeoutTriggersTheFailsafe) {
   Sequencer seq(with_stuck(Opcode::kFlyTo, false));
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   sim.run();
   EXPECT_FALSE(seq.completed());
@@ -171,7 +172,7 @@ TEST(Sequencer, ModeTimeoutTriggersTheFailsafe) {
 
 TEST(Sequencer, FailingModeTriggersTheFailsafe) {
   Sequencer seq(with_stuck(Opcode::kHover, true));
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   sim.run();
   EXPECT_FALSE(seq.completed());
@@ -187,7 +188,7 @@ TEST(Sequencer, FailingModeTriggersTheFailsafe) {
 // the sequencer's: however long they last, it flies on, and its status carries the last stats.
 TEST(Sequencer, TrackerFallbacksTripNoFailsafeOfTheSequencers) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   tracker::TrackerStats fallback;
   fallback.status = tracker::SolveStatus::kFallback;
@@ -205,7 +206,7 @@ TEST(Sequencer, GeofenceBreachHoldsInsideTheFence) {
   SequencerOptions o;
   o.profile.geofence.x_max_m = 30;
   Sequencer seq(o);
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).fly_to(60, 0, -10).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder().takeoff(-10).fly_to(60, 0, -10).land().build())), "");
   PerfectTracking sim{seq};
   sim.run();
   const auto failsafes = sim.of(EventKind::kFailsafe);
@@ -242,11 +243,11 @@ TEST_P(GeofenceFace, BreachHoldsAMetreInside) {
   SequencerOptions o;
   f.tighten(o.profile);
   Sequencer seq(o);
-  ASSERT_EQ(seq.load(ProgramBuilder()
-                         .takeoff(-10)
-                         .fly_to(f.target.x(), f.target.y(), f.target.z())
-                         .land()
-                         .build()),
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder()
+                                 .takeoff(-10)
+                                 .fly_to(f.target.x(), f.target.y(), f.target.z())
+                                 .land()
+                                 .build())),
             "");
   PerfectTracking sim{seq};
   sim.run();
@@ -287,7 +288,7 @@ TEST(Sequencer, GeofenceBreachWhilePausedTriggersTheFailsafe) {
   SequencerOptions o;
   o.profile.geofence.x_max_m = 30;
   Sequencer seq(o);
-  ASSERT_EQ(seq.load(ProgramBuilder().takeoff(-10).fly_to(60, 0, -10).land().build()), "");
+  ASSERT_EQ(verdict(seq.load(ProgramBuilder().takeoff(-10).fly_to(60, 0, -10).land().build())), "");
   PerfectTracking sim{seq};
   while (sim.vehicle.position.x() < 27 && sim.t < 120) sim.tick();
   ASSERT_GT(sim.vehicle.velocity.x(), 4.0);  // at cruise: braking takes it past x = 30
@@ -310,7 +311,7 @@ TEST(Sequencer, GeofenceBreachWhilePausedTriggersTheFailsafe) {
 
 TEST(Sequencer, PauseHoldsPositionAndResumeFinishesTheMode) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   while (seq.status().line != 2) sim.tick();
   sim.run_for(2);  // under way on the first leg, braking room short of its end
@@ -343,7 +344,7 @@ TEST(Sequencer, PauseHoldsPositionAndResumeFinishesTheMode) {
 
 TEST(Sequencer, AbortHoversThenWaitsForCommands) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   while (seq.status().line != 3) sim.tick();
   sim.run_for(2);
@@ -356,7 +357,8 @@ TEST(Sequencer, AbortHoversThenWaitsForCommands) {
   EXPECT_EQ(sim.of(EventKind::kAborted).size(), 1u);
   EXPECT_LT(sim.vehicle.velocity.norm(), 1e-6);
   // New commands put it back to work.
-  ASSERT_EQ(seq.submit(ProgramBuilder("after-abort").land().build(), Placement::kAppend), "");
+  ASSERT_EQ(verdict(seq.submit(ProgramBuilder("after-abort").land().build(), Placement::kAppend)),
+            "");
   sim.run();
   const auto started = sim.of(EventKind::kModeStarted);
   EXPECT_EQ(started.back().command, "Land");
@@ -375,10 +377,11 @@ TEST(Sequencer, DynamicAppendInsertAndReplace) {
   // Append: runs after the mission.
   {
     Sequencer seq;
-    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).build()), "");
+    ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).build())), "");
     PerfectTracking sim{seq};
     sim.run_for(1);
-    ASSERT_EQ(seq.submit(ProgramBuilder("a").fly_to(0, 10, -10).land().build(), Placement::kAppend),
+    ASSERT_EQ(verdict(seq.submit(ProgramBuilder("a").fly_to(0, 10, -10).land().build(),
+                                 Placement::kAppend)),
               "");
     sim.run();
     EXPECT_TRUE(seq.completed());
@@ -387,23 +390,26 @@ TEST(Sequencer, DynamicAppendInsertAndReplace) {
   // Insert next: runs after the mode in progress, before the rest of the mission.
   {
     Sequencer seq;
-    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build()), "");
+    ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(10, 0, -10).land().build())),
+              "");
     PerfectTracking sim{seq};
     sim.run_for(1);
-    ASSERT_EQ(seq.submit(ProgramBuilder("i").hover(1).build(), Placement::kInsertNext), "");
+    ASSERT_EQ(verdict(seq.submit(ProgramBuilder("i").hover(1).build(), Placement::kInsertNext)),
+              "");
     sim.run();
     EXPECT_EQ(started_sources(sim), (std::vector<std::string>{"m:1", "i:1", "m:2", "m:3"}));
   }
   // Replace the rest: the mode in progress is cut short, the old rest never runs.
   {
     Sequencer seq;
-    ASSERT_EQ(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(50, 0, -10).land().build()), "");
+    ASSERT_EQ(verdict(seq.load(ProgramBuilder("m").takeoff(-10).fly_to(50, 0, -10).land().build())),
+              "");
     PerfectTracking sim{seq};
     while (seq.status().line != 2) sim.tick();
     sim.run_for(3);
-    ASSERT_EQ(
-        seq.submit(ProgramBuilder("r").fly_to(0, 0, -12).land().build(), Placement::kReplaceRest),
-        "");
+    ASSERT_EQ(verdict(seq.submit(ProgramBuilder("r").fly_to(0, 0, -12).land().build(),
+                                 Placement::kReplaceRest)),
+              "");
     sim.run();
     EXPECT_TRUE(seq.completed());
     EXPECT_EQ(started_sources(sim), (std::vector<std::string>{"m:1", "m:2", "r:1", "r:2"}));
@@ -414,14 +420,14 @@ TEST(Sequencer, DynamicAppendInsertAndReplace) {
 
 TEST(Sequencer, InvalidFragmentChangesNothing) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   sim.run_for(2);
   ProgramBuilder bad("bad");
   bad.fly_to(1, 1, -10);
   bad.p.code[0].target = 7;  // a jump on a FlyTo: flags/loop structure are fine, range is not
   bad.p.code[0].vel = std::nan("");
-  EXPECT_NE(seq.submit(bad.build(), Placement::kReplaceRest), "");
+  EXPECT_NE(verdict(seq.submit(bad.build(), Placement::kReplaceRest)), "");
   sim.run();
   EXPECT_TRUE(seq.completed());
   EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 5u);
@@ -445,7 +451,7 @@ bool wait_for(Pred pred, std::chrono::milliseconds limit = std::chrono::seconds(
 // stops ticking until the commander's call is queued, then sees it at its next tick.
 TEST(Sequencer, StatusAndCommandsFromOtherThreadsWhileFlying) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   std::atomic<bool> stop{false};
   std::atomic<int> reads{0};
   std::atomic<bool> consistent{true};
@@ -527,7 +533,7 @@ TEST(Sequencer, StatusAndCommandsFromOtherThreadsWhileFlying) {
 
 TEST(Sequencer, HorizonComesFromTheModeInCharge) {
   Sequencer seq;
-  ASSERT_EQ(seq.load(square_mission()), "");
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
   PerfectTracking sim{seq};
   sim.run_for(1);
   std::array<flight::Setpoint, 21> horizon;
