@@ -57,6 +57,12 @@ std::string fixed(double v, int decimals = 1) {
   return buf;
 }
 
+// Height above the ground from a NED z: 0.0 - z, never -0.0 (which JSON prints as "-0.0" for a
+// parked vehicle, whose z is +0.0).
+double altitude_m(double z) {
+  return 0.0 - z;
+}
+
 // A number an operator typed, in a message: fixed() when it is of a sane size, else %g.
 std::string number(double v) {
   if (std::abs(v) < 1e6) return fixed(v);
@@ -403,7 +409,7 @@ json HostService::status_json(std::size_t i) const {
             {"t", s.t},
             {"position", {s.position.x(), s.position.y(), s.position.z()}},
             {"velocity", {s.velocity.x(), s.velocity.y(), s.velocity.z()}},
-            {"altitude_m", -s.position.z()},
+            {"altitude_m", altitude_m(s.position.z())},
             {"heading_deg", degrees(s.heading)},
             {"queued", s.queued_instructions}};
   std::string failsafe_text;
@@ -416,8 +422,8 @@ json HostService::status_json(std::size_t i) const {
     text += " (" + std::string(s.command) + " line " + std::to_string(s.line) + ", " +
             std::to_string(static_cast<int>(s.progress * 100 + 0.5)) + "%)";
   text += ", N " + fixed(s.position.x()) + " E " + fixed(s.position.y()) + " alt " +
-          fixed(-s.position.z()) + " m, heading " + fixed(degrees(s.heading), 0) + " deg, " +
-          std::to_string(s.queued_instructions) + " queued";
+          fixed(altitude_m(s.position.z())) + " m, heading " + fixed(degrees(s.heading), 0) +
+          " deg, " + std::to_string(s.queued_instructions) + " queued";
   text += ", t " + fixed(s.t) + " s" + failsafe_text;
   if (json verdict = verdict_json(i, s); !verdict.is_null()) {
     text += "; verdict: " + verdict["text"].get<std::string>();

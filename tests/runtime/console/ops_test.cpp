@@ -162,6 +162,15 @@ TEST(ConsoleService, ReturnsToLaunchAndLands) {
   EXPECT_EQ(r["state"], "idle") << r.dump();
 }
 
+TEST(ConsoleService, AParkedVehiclesAltitudeIsZeroNotMinusZero) {
+  // The status JSON read "altitude_m":-0.0 for a vehicle on the ground (it wrote -z).
+  World w;
+  const json r = w.uav1({{"op", "status"}});
+  ASSERT_TRUE(r.value("ok", false)) << r.dump();
+  EXPECT_FALSE(std::signbit(r["altitude_m"].get<double>())) << r.dump();
+  EXPECT_NE(r.dump().find("\"altitude_m\":0.0,"), std::string::npos) << r.dump();
+}
+
 namespace {
 
 // A console over the in-process service, its output in memory.
