@@ -4,5 +4,5 @@ find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
 add_library(fms_link STATIC frame.cpp key.cpp payload.cpp server.cpp authority.cpp client.cpp)
 fms_warnings(fms_link)
 fms_headers(fms_link PART link PUBLIC client.h server.h key.h frame.h)
-target_link_libraries(fms_link PUBLIC nlohmann_json::nlohmann_json Threads::Threads
+target_link_libraries(fms_link PUBLIC fms_result nlohmann_json::nlohmann_json Threads::Threads
                                PRIVATE OpenSSL::Crypto)

@@ -215,8 +215,7 @@ nlohmann::json Client::call(const nlohmann::json& request, double timeout_s) {
 void Client::dispatch(const Frame& frame) {
   const std::string bad = state_.accept(frame);
   if (!bad.empty()) return;  // a frame not for this link, stale or replayed: dropped
-  std::string error;
-  std::optional<nlohmann::json> j = parse_payload(frame.payload, error);
+  Result<nlohmann::json> j = parse_payload(frame.payload);
   if (!j) return;
   if (frame.type == FrameType::kReply) {
     const std::uint64_t re = j->value("re", std::uint64_t{0});

@@ -32,19 +32,16 @@ int nesting_depth(std::string_view text, int limit) {
 
 }  // namespace
 
-std::optional<nlohmann::json> parse_payload(std::string_view text, std::string& error) {
+Result<nlohmann::json> parse_payload(std::string_view text) {
   if (nesting_depth(text, kMaxPayloadDepth) > kMaxPayloadDepth) {
-    error = "payload nested deeper than " + std::to_string(kMaxPayloadDepth) + " levels";
-    return std::nullopt;
+    return fail("payload nested deeper than " + std::to_string(kMaxPayloadDepth) + " levels");
   }
   nlohmann::json j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (j.is_discarded()) {
-    error = "payload is not JSON";
-    return std::nullopt;
+    return fail("payload is not JSON");
   }
   if (!j.is_object()) {
-    error = "payload is not a JSON object";
-    return std::nullopt;
+    return fail("payload is not a JSON object");
   }
   return j;
 }

@@ -4,17 +4,18 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <string_view>
+
+#include "result/result.h"
 
 namespace fms::link {
 
 inline constexpr int kMaxPayloadDepth = 32;
 
-// The object in `text`, or nullopt and `error` saying why (not JSON, nested deeper than
+// The object in `text`, or an error saying why not (not JSON, nested deeper than
 // kMaxPayloadDepth, not an object).
-std::optional<nlohmann::json> parse_payload(std::string_view text, std::string& error);
+Result<nlohmann::json> parse_payload(std::string_view text);
 
 // Compact JSON text; strings that are not valid UTF-8 are repaired, never thrown on.
 std::string dump_payload(const nlohmann::json& j);

@@ -385,14 +385,13 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
     std::lock_guard lock(stats_mutex_);
     ++stats_.authenticated;
   }
-  std::string error;
-  const std::optional<nlohmann::json> request = parse_payload(frame.payload, error);
+  const Result<nlohmann::json> request = parse_payload(frame.payload);
   const auto reply = [&](nlohmann::json j) {
     j["re"] = frame.counter;
     send(c, FrameType::kReply, j);
   };
   if (!request) {
-    refuse(c, frame.counter, error);
+    refuse(c, frame.counter, request.error().text());
     return;
   }
   const auto op_it = request->find("op");

@@ -28,9 +28,8 @@ fms::link::Key fuzz_key() {
 
 void take(fms::link::LinkState& state, const fms::link::Frame& f) {
   (void)state.accept(f);
-  std::string error;
-  const auto j = fms::link::parse_payload(f.payload, error);
-  if (!j && error.empty()) std::abort();
+  const auto j = fms::link::parse_payload(f.payload);
+  if (!j && j.error().text().empty()) std::abort();
   if (j && (!j->is_object() || fms::link::dump_payload(*j).empty())) std::abort();
 }
 

@@ -277,21 +277,22 @@ TEST(Key, WritesANewProtectedKeyAndNeverOverwrites) {
 }
 
 TEST(Payload, ParsesObjectsAndRefusesTheRest) {
-  std::string error;
-  auto j = fl::parse_payload(R"({"op":"load","text":"a\"[[[["})", error);
+  // Why a payload was refused ("" when it was not).
+  const auto refusal = [](std::string_view text) {
+    const fms::Result<nlohmann::json> j = fl::parse_payload(text);
+    return j ? std::string() : j.error().text();
+  };
+  auto j = fl::parse_payload(R"({"op":"load","text":"a\"[[[["})");
   ASSERT_TRUE(j);
   EXPECT_EQ((*j)["op"], "load");
-  EXPECT_FALSE(fl::parse_payload("[1,2]", error));
-  EXPECT_EQ(error, "payload is not a JSON object");
-  EXPECT_FALSE(fl::parse_payload("{\"op\":", error));
-  EXPECT_EQ(error, "payload is not JSON");
-  EXPECT_FALSE(fl::parse_payload("", error));
-  EXPECT_FALSE(fl::parse_payload(std::string(100000, '['), error));
-  EXPECT_NE(error.find("nested deeper than 32"), std::string::npos);
+  EXPECT_EQ(refusal("[1,2]"), "payload is not a JSON object");
+  EXPECT_EQ(refusal("{\"op\":"), "payload is not JSON");
+  EXPECT_EQ(refusal(""), "payload is not JSON");
+  EXPECT_EQ(refusal(std::string(100000, '[')), "payload nested deeper than 32 levels");
   std::string deep = "{\"a\":";
   for (int i = 0; i < 30; ++i) deep += "[";
   for (int i = 0; i < 30; ++i) deep += "]";
-  EXPECT_TRUE(fl::parse_payload(deep + "}", error)) << error;
+  EXPECT_EQ(refusal(deep + "}"), "");
   // Invalid UTF-8 in a string is repaired on the way out, never thrown.
   nlohmann::json bad = {{"s", std::string("\xff\xfe")}};
   EXPECT_NO_THROW((void)fl::dump_payload(bad));

@@ -225,8 +225,9 @@ class RawPeer {
       auto f = next(timeout_s);
       if (!f) return std::nullopt;
       if (f->type != fl::FrameType::kReply) continue;
-      std::string error;
-      return fl::parse_payload(f->payload, error);
+      fms::Result<json> j = fl::parse_payload(f->payload);
+      if (!j) return std::nullopt;
+      return std::move(*j);
     }
   }
   bool hello() {
