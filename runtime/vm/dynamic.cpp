@@ -59,9 +59,10 @@ DynamicResult submit_vcl(Sequencer& sequencer, std::string_view source, Placemen
 
   compiler::CompileResult compiled = compiler::compile(source, options);
   DynamicResult result;
+  const std::size_t errors = compiled.error_count();  // before the diagnostics move out
   result.diagnostics = std::move(compiled.diagnostics);
   if (!compiled.ok) {
-    result.error = name + ": rejected, " + std::to_string(compiled.error_count()) + " error(s)";
+    result.error = name + ": rejected, " + std::to_string(errors) + " error(s)";
     return result;
   }
   // The compiler applied the same envelope; the gate is the one door every fragment passes.

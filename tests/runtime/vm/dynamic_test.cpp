@@ -54,6 +54,11 @@ TEST(Dynamic, FragmentThatFailsToCompileChangesNothing) {
   ASSERT_FALSE(r.diagnostics.empty());
   EXPECT_EQ(r.diagnostics[0].line, 2u);
   EXPECT_EQ(r.diagnostics[0].file, "op-bad");
+  // The count is of the diagnostics returned (it read "rejected, 0 error(s)": counted after
+  // they were moved out).
+  EXPECT_EQ(r.error, "op-bad: rejected, " + std::to_string(compiler::error_count(r.diagnostics)) +
+                         " error(s)");
+  EXPECT_EQ(r.error.find("rejected, 0 error"), std::string::npos) << r.error;
   sim.run();
   EXPECT_TRUE(seq.completed());
   EXPECT_EQ(sim.of(EventKind::kModeStarted).size(), 3u);
