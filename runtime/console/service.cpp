@@ -575,15 +575,12 @@ void HostService::on_failsafe_called_off(const std::string& who) {
                             : std::string()));
 }
 
-std::size_t HostService::vehicle_index(const json& request, std::string& error) const {
+Result<std::size_t> HostService::vehicle_index(const json& request) const {
   const std::string name = request.value("vehicle", std::string());
-  if (name.empty()) {
-    error = "no vehicle given";
-    return 0;
-  }
+  if (name.empty()) return fms::fail("no vehicle given");
   const std::optional<std::size_t> i = host_.find(name);
-  if (!i) error = "no vehicle '" + name + "'";
-  return i.value_or(0);
+  if (!i) return fms::fail("no vehicle '" + name + "'");
+  return *i;
 }
 
 HostService::Slot& HostService::slot(std::size_t vehicle) {
@@ -675,9 +672,9 @@ json HostService::dispatch(const json& request, link::Respond& respond) {
   if (!r) return fail("unknown command '" + op + "'");
   Call call{request, respond, 0, {}};
   if (r->target == Target::kVehicle) {
-    std::string error;
-    call.i = vehicle_index(request, error);
-    if (!error.empty()) return fail(error);
+    const Result<std::size_t> i = vehicle_index(request);
+    if (!i) return fail(i.error().text());
+    call.i = *i;
     call.name = host_.name(call.i);
   }
   using Handler = json (HostService::*)(Call&);

@@ -25,6 +25,7 @@
 #include "console/console.h"
 #include "host/host.h"
 #include "link/server.h"
+#include "result/result.h"
 
 namespace fms::peg {
 class FlightGame;
@@ -118,7 +119,8 @@ class HostService : public link::Service, private host::Observer {
   void wait_for(std::function<bool()> ready, std::function<nlohmann::json()> reply, double limit_s,
                 std::string timeout_error, link::Respond respond);
   void work();
-  std::size_t vehicle_index(const nlohmann::json& request, std::string& error) const;
+  // The vehicle the request names, or why not (none named, no such vehicle).
+  Result<std::size_t> vehicle_index(const nlohmann::json& request) const;
   Slot& slot(std::size_t vehicle);
   nlohmann::json status_json(std::size_t vehicle) const;
   nlohmann::json event_json(std::size_t vehicle, const vm::Event& e) const;
