@@ -19,6 +19,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "compiler/compiler.h"
 #include "compiler/diagnostics_json.h"
 #include "compiler/loader/loader.h"
 #include "fms/commands.h"
@@ -169,7 +170,7 @@ class Scheduler : public host::Observer {
 
  private:
   // False if its VCL was rejected (it then changes nothing, and its diagnostics are printed).
-  bool run(const Scheduled& c, host::VehicleHost& host) const {
+  bool run(const Scheduled& c, host::VehicleHost& host) {
     if (!json_)
       std::printf("          --at %.2f s, vehicle %zu: %s%s%s\n", c.t, c.vehicle, c.action.c_str(),
                   c.vcl.empty() ? "" : ": ", c.vcl.c_str());
@@ -183,8 +184,8 @@ class Scheduler : public host::Observer {
       const vm::Placement placement = c.action == "append" ? vm::Placement::kAppend
                                       : c.action == "next" ? vm::Placement::kInsertNext
                                                            : vm::Placement::kReplaceRest;
-      char name[64];
-      std::snprintf(name, sizeof name, "--at %g", c.t);
+      // Named as the console names its fragments: "fragment 1 at t=30 s".
+      const std::string name = compiler::fragment_name(++fragments_, c.t);
       const host::CommandResult r = host.submit_vcl(c.vehicle, c.vcl, placement, name);
       for (const compiler::Diagnostic& d : r.diagnostics) {
         std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, c.vcl).c_str());
@@ -198,6 +199,7 @@ class Scheduler : public host::Observer {
   }
 
   std::vector<Scheduled> commands_;
+  std::size_t fragments_ = 0;  // the VCL fragments handed over so far, to number them
   bool json_;
   bool rejected_ = false;
 };

@@ -266,6 +266,17 @@ TEST(Dynamic, AbortHoversThenLandsOnCommandButIsNotACompletion) {
   EXPECT_TRUE(j["vehicles"][0]["final"]["landed"].get<bool>());
 }
 
+// A fragment is named as the console names one: its number and time, not "--at 3".
+TEST(Dynamic, ARejectedFragmentIsNamedByItsNumberAndTime) {
+  const ToolRun r = fms("fly " + kSource +
+                        "/tests/e2e/crossing_north.vcl --json --at '3,append:FlyTo (1, 2) abs'");
+  EXPECT_NE(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("fragment 1 at t=3 s:1:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("fms fly: fragment 1 at t=3 s: rejected, 1 error(s)"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find("--at 3"), std::string::npos) << r.err;
+}
+
 // Replacing the rest while flying: the leg in progress is cut short where the vehicle is, the
 // fragment flies from there (compiled against the vehicle's state, its velocity included), and
 // a replaced plan flown to its end is a completed flight.

@@ -502,7 +502,8 @@ TEST(MissionSource, AnImportedPlanKnowsItsItemsAndItsOwnHome) {
   // The imported program's line table holds the items (the generated VCL's line 4 is item 2).
   EXPECT_EQ(m.line_label(2), "item 2");
   EXPECT_EQ(m.line_label(2, plan), "item 2");
-  EXPECT_EQ(m.line_label(4, "--at 12"), "--at 12 L4");  // a dynamic fragment's line is its own
+  EXPECT_EQ(m.line_label(4, "fragment 1 at t=12 s"),
+            "fragment 1 at t=12 s L4");  // a dynamic fragment's line is its own
   EXPECT_EQ(m.line_label(1, "<failsafe>"), "failsafe");
   EXPECT_EQ(m.line_label(9), "item 9");
 
