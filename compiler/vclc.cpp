@@ -207,12 +207,12 @@ void report(const Args& a, const fms::loader::LoadedMission& m,
 }
 
 int run(Args& a) {
-  const fms::io::FileText file = fms::io::read_file(a.input);
-  if (!file.ok) {
-    std::fprintf(stderr, "vclc: %s\n", file.error.c_str());  // "cannot read DIR: Is a directory"
+  const fms::Result<std::string> file = fms::io::read_file(a.input);
+  if (!file) {  // "cannot read DIR: Is a directory"
+    std::fprintf(stderr, "vclc: %s\n", file.error().text().c_str());
     return kExitUsage;
   }
-  const std::string& contents = file.bytes;
+  const std::string& contents = *file;
   fms::loader::LoadOptions lo;
   lo.start.airborne = a.airborne;
   lo.home = a.home;

@@ -135,14 +135,14 @@ LoadedMission load_mission(const std::string& name, std::string_view contents,
 }
 
 LoadedMission load_mission_file(const std::string& path, const LoadOptions& options) {
-  io::FileText file = io::read_file(path);
-  if (!file.ok) {
+  const Result<std::string> file = io::read_file(path);
+  if (!file) {
     LoadedMission m;
     m.io_error = true;
-    m.error = std::move(file.error);  // "cannot read PATH: Is a directory", ...
+    m.error = file.error().message;  // "cannot read PATH: Is a directory", ...
     return m;
   }
-  return load_mission(path, file.bytes, options);
+  return load_mission(path, *file, options);
 }
 
 Eigen::Vector2d default_start(const bytecode::Program& program) {

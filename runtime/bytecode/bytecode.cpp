@@ -438,10 +438,10 @@ Result<Program> load(std::span<const std::uint8_t> bytes, std::string_view file_
 }
 
 Result<Program> load_file(const std::string& path) {
-  const io::FileText file = io::read_file(path);
   // "cannot read PATH: No such file or directory", "... Is a directory": the path is in the text.
-  if (!file.ok) return fail(file.error, std::nullopt, ErrorKind::kIo);
-  const std::vector<std::uint8_t> bytes(file.bytes.begin(), file.bytes.end());
+  const Result<std::string> file = io::read_file(path);
+  if (!file) return fail(file.error());
+  const std::vector<std::uint8_t> bytes(file->begin(), file->end());
   return load(bytes, path);
 }
 

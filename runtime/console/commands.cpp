@@ -63,16 +63,6 @@ std::vector<std::string> split(std::string_view s, char by) {
   }
 }
 
-// A file's bytes, or nullopt and `error`.
-std::optional<std::string> read_file(const std::string& path, std::string& error) {
-  io::FileText file = io::read_file(path);
-  if (!file.ok) {
-    error = std::move(file.error);
-    return std::nullopt;
-  }
-  return std::move(file.bytes);
-}
-
 // Whether `s` is UTF-8, which a JSON string carries as it is (shortest forms, no surrogates).
 bool valid_utf8(const std::string& s) {
   for (std::size_t i = 0; i < s.size();) {
@@ -157,9 +147,8 @@ ParsedLine bare(const Line& l) {
 }
 // A request with one file's text (and its name).
 ParsedLine with_file(const Line& l, const std::string& path, json r) {
-  std::string error;
-  const std::optional<std::string> text = read_file(path, error);
-  if (!text) return refuse(l, error);
+  const Result<std::string> text = io::read_file(path);
+  if (!text) return refuse(l, text.error().message);
   r["file"] = path;
   r["text"] = *text;
   return request(l, std::move(r));
@@ -229,9 +218,8 @@ ParsedLine parse_spawn(const Line& l) {
 ParsedLine parse_load(const Line& l) {
   if (l.args() != 1) return usage(l);
   const std::string& path = l.words[1];
-  std::string error;
-  const std::optional<std::string> bytes = read_file(path, error);
-  if (!bytes) return refuse(l, error);
+  const Result<std::string> bytes = io::read_file(path);
+  if (!bytes) return refuse(l, bytes.error().message);
   // The vehicle host's loader (the one every door uses) tells from the name and the bytes what
   // they are. Text goes as it is, anything else (bytecode, bytes that are not UTF-8) in hex.
   json r = {{"op", "load"}, {"file", path}};
@@ -298,10 +286,9 @@ ParsedLine parse_peg(const Line& l) {
     if (std::find(kPegFileFlags.begin(), kPegFileFlags.end(), flag) == kPegFileFlags.end())
       continue;
     const std::string& path = args[++k];
-    std::string error;
-    const std::optional<std::string> text = read_file(path, error);
+    const Result<std::string> text = io::read_file(path);
     if (!text || !valid_utf8(*text))
-      return refuse(l, "peg start: " + (text ? path + " is not UTF-8 text" : error));
+      return refuse(l, "peg start: " + (text ? path + " is not UTF-8 text" : text.error().message));
     files[flag.substr(2)] = {{"file", path}, {"text", *text}};
   }
   if (!files.empty()) r["files"] = files;

@@ -10,15 +10,13 @@
 namespace fms::io {
 namespace {
 
-FileText failure(const std::string& path, const std::string& reason) {
-  FileText r;
-  r.error = "cannot read " + path + ": " + reason;
-  return r;
+Failure failure(const std::string& path, const std::string& reason) {
+  return fail("cannot read " + path + ": " + reason, std::nullopt, ErrorKind::kIo);
 }
 
 }  // namespace
 
-FileText read_file(const std::string& path, std::size_t max_bytes) {
+Result<std::string> read_file(const std::string& path, std::size_t max_bytes) {
   if (path.empty()) return failure("''", "no file name given");
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return failure(path, std::strerror(errno));
@@ -29,11 +27,11 @@ FileText read_file(const std::string& path, std::size_t max_bytes) {
   struct stat st {};
   if (::fstat(fd, &st) != 0) return failure(path, std::strerror(errno));
   if (S_ISDIR(st.st_mode)) return failure(path, std::strerror(EISDIR));
-  FileText r;
+  std::string bytes;
   if (S_ISREG(st.st_mode)) {
     if (static_cast<std::size_t>(st.st_size) > max_bytes)
       return failure(path, "larger than " + std::to_string(max_bytes) + " bytes");
-    r.bytes.reserve(static_cast<std::size_t>(st.st_size));
+    bytes.reserve(static_cast<std::size_t>(st.st_size));
   }
   char buffer[64 * 1024];
   for (;;) {
@@ -43,12 +41,11 @@ FileText read_file(const std::string& path, std::size_t max_bytes) {
       return failure(path, std::strerror(errno));
     }
     if (n == 0) break;
-    if (r.bytes.size() + static_cast<std::size_t>(n) > max_bytes)
+    if (bytes.size() + static_cast<std::size_t>(n) > max_bytes)
       return failure(path, "larger than " + std::to_string(max_bytes) + " bytes");
-    r.bytes.append(buffer, static_cast<std::size_t>(n));
+    bytes.append(buffer, static_cast<std::size_t>(n));
   }
-  r.ok = true;
-  return r;
+  return bytes;
 }
 
 }  // namespace fms::io

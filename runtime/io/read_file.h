@@ -7,19 +7,16 @@
 #include <cstddef>
 #include <string>
 
+#include "result/result.h"
+
 namespace fms::io {
 
 // Larger files are refused rather than read (a device such as /dev/zero never ends).
 inline constexpr std::size_t kMaxFileBytes = std::size_t{1} << 30;  // 1 GiB
 
-struct FileText {
-  bool ok = false;
-  std::string bytes;  // the file's contents, when ok
-  std::string error;  // when !ok: "cannot read PATH: REASON"
-};
-
-// The file at `path`, whole. Regular files, pipes and devices are read to their end (at most
+// The file at `path`, whole: its bytes, or an I/O error (ErrorKind::kIo) whose text is
+// "cannot read PATH: REASON". Regular files, pipes and devices are read to their end (at most
 // max_bytes); a directory is refused as one.
-FileText read_file(const std::string& path, std::size_t max_bytes = kMaxFileBytes);
+Result<std::string> read_file(const std::string& path, std::size_t max_bytes = kMaxFileBytes);
 
 }  // namespace fms::io

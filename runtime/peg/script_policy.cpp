@@ -20,9 +20,9 @@ namespace {
 namespace fs = fms::script;
 
 std::string read_text_file(const std::string& path) {
-  io::FileText file = io::read_file(path);
-  if (!file.ok) throw std::runtime_error(file.error);  // "cannot read PATH: Is a directory", ...
-  return std::move(file.bytes);
+  Result<std::string> file = io::read_file(path);
+  if (!file) throw std::runtime_error(file.error().text());  // "cannot read PATH: Is a directory"
+  return std::move(*file);
 }
 
 nlohmann::json parse_json_text(const std::string& name, const std::string& text) {

@@ -175,14 +175,14 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
 }
 
 ProfileResult load_profile(const std::string& path) {
-  io::FileText file = io::read_file(path);
-  if (!file.ok) {
+  const Result<std::string> file = io::read_file(path);
+  if (!file) {
     ProfileResult r;
     r.io_error = true;
-    r.error = std::move(file.error);  // "cannot read PATH: No such file or directory", ...
+    r.error = file.error().message;  // "cannot read PATH: No such file or directory", ...
     return r;
   }
-  return parse_profile(file.bytes, path);
+  return parse_profile(*file, path);
 }
 
 }  // namespace fms::profile

@@ -32,9 +32,9 @@ MissionSource describe_mission(const std::string& path, const profile::VehiclePr
   m.file = path;
   m.origin = profile.home;
   if (ends_with(path, ".vclb")) return m;  // bytecode: no items, the profile's frame
-  const io::FileText file = io::read_file(path);
-  if (!file.ok) return m;
-  const std::string& text = file.bytes;
+  const Result<std::string> file = io::read_file(path);
+  if (!file) return m;
+  const std::string& text = *file;
   const exchange::Format format = exchange::detect_format(path, text);
   if (format != exchange::Format::kPlan && format != exchange::Format::kWpl) return m;
   exchange::ImportOptions options;

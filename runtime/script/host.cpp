@@ -62,9 +62,9 @@ Params parse_params_json(std::string_view text) {
 }
 
 Source read_source(const std::string& path) {
-  io::FileText file = io::read_file(path);
-  if (!file.ok) throw std::runtime_error(file.error);  // "cannot read PATH: Is a directory", ...
-  return Source{path, std::move(file.bytes)};
+  Result<std::string> file = io::read_file(path);
+  if (!file) throw std::runtime_error(file.error().text());  // "cannot read PATH: Is a directory"
+  return Source{path, std::move(*file)};
 }
 
 namespace {

@@ -25,9 +25,9 @@ std::vector<fs::path> missions() {
 }
 
 std::string text_of(const fs::path& p) {
-  fms::io::FileText f = fms::io::read_file(p.string());
-  EXPECT_TRUE(f.ok) << f.error;
-  return f.bytes;
+  const fms::Result<std::string> f = fms::io::read_file(p.string());
+  EXPECT_TRUE(f) << f.error().text();
+  return f.value_or("");
 }
 
 std::vector<std::string> errors(const std::vector<Diagnostic>& ds) {

@@ -173,7 +173,7 @@ TEST(Vclc, JsonDiagnosticsOfEveryDoorHaveTheOneSchema) {
   const fs::path plan = dir / "high.plan";
   {
     std::string text =
-        fms::io::read_file(src("tests/compiler/exchange/files/qgc_coordinate.plan")).bytes;
+        fms::io::read_file(src("tests/compiler/exchange/files/qgc_coordinate.plan")).value();
     text.replace(text.find("[0, 0, 12]"), 10, "[0, 0, 130]");
     std::ofstream(plan, std::ios::binary) << text;
   }

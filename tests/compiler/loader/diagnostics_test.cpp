@@ -17,9 +17,9 @@ namespace fms {
 namespace {
 
 std::string read(const std::string& path) {
-  io::FileText f = io::read_file(path);
-  EXPECT_TRUE(f.ok) << f.error;
-  return f.bytes;
+  const Result<std::string> f = io::read_file(path);
+  EXPECT_TRUE(f) << f.error().text();
+  return f.value_or("");
 }
 
 // The block of docs/vcl.md marked ```json diagnostics-example.

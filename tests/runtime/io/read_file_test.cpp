@@ -24,25 +24,26 @@ TEST(ReadFile, ReadsTheWholeFileBytesAsTheyAre) {
   std::string bytes(200'000, '\0');
   for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 7 % 256);
   std::ofstream(p, std::ios::binary) << bytes;
-  const fms::io::FileText r = fms::io::read_file(p.string());
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_EQ(r.bytes, bytes);
-  EXPECT_TRUE(r.error.empty());
+  const fms::Result<std::string> r = fms::io::read_file(p.string());
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_EQ(*r, bytes);
   std::ofstream(scratch("empty.vcl"), std::ios::binary);
-  const fms::io::FileText e = fms::io::read_file(scratch("empty.vcl").string());
-  EXPECT_TRUE(e.ok);
-  EXPECT_TRUE(e.bytes.empty());
+  const fms::Result<std::string> e = fms::io::read_file(scratch("empty.vcl").string());
+  ASSERT_TRUE(e);
+  EXPECT_TRUE(e->empty());
 }
 
 TEST(ReadFile, SaysWhyAFileCannotBeRead) {
   const std::string missing = scratch("nope.vcl").string();
-  EXPECT_EQ(fms::io::read_file(missing).error,
-            "cannot read " + missing + ": No such file or directory");
+  const fms::Result<std::string> m = fms::io::read_file(missing);
+  ASSERT_FALSE(m);
+  EXPECT_EQ(m.error().text(), "cannot read " + missing + ": No such file or directory");
+  EXPECT_TRUE(m.error().io());
   const std::string dir = scratch("").parent_path().string();
-  const fms::io::FileText d = fms::io::read_file(dir);
-  EXPECT_FALSE(d.ok);
-  EXPECT_EQ(d.error, "cannot read " + dir + ": Is a directory");
-  EXPECT_FALSE(fms::io::read_file("").ok);
+  const fms::Result<std::string> d = fms::io::read_file(dir);
+  ASSERT_FALSE(d);
+  EXPECT_EQ(d.error().text(), "cannot read " + dir + ": Is a directory");
+  EXPECT_FALSE(fms::io::read_file(""));
 }
 
 TEST(ReadFile, SaysPermissionDenied) {
@@ -50,18 +51,18 @@ TEST(ReadFile, SaysPermissionDenied) {
   const fs::path p = scratch("secret.vcl");
   std::ofstream(p) << "Land\n";
   ::chmod(p.c_str(), 0);
-  EXPECT_EQ(fms::io::read_file(p.string()).error,
+  EXPECT_EQ(fms::io::read_file(p.string()).error().text(),
             "cannot read " + p.string() + ": Permission denied");
 }
 
 TEST(ReadFile, RefusesMoreThanItsLimit) {
   const fs::path p = scratch("big.vcl");
   std::ofstream(p) << std::string(100, 'x');
-  EXPECT_TRUE(fms::io::read_file(p.string(), 100).ok);
-  EXPECT_EQ(fms::io::read_file(p.string(), 99).error,
+  EXPECT_TRUE(fms::io::read_file(p.string(), 100));
+  EXPECT_EQ(fms::io::read_file(p.string(), 99).error().text(),
             "cannot read " + p.string() + ": larger than 99 bytes");
   // A device without an end is read only up to the limit.
-  EXPECT_EQ(fms::io::read_file("/dev/zero", 1000).error,
+  EXPECT_EQ(fms::io::read_file("/dev/zero", 1000).error().text(),
             "cannot read /dev/zero: larger than 1000 bytes");
 }
 
