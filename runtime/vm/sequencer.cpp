@@ -110,12 +110,11 @@ void Sequencer::tick(const flight::Kinematics& now, double t) {
         end_mode(EventKind::kModeFinished, {});
         break;
       case flight::ModeStatus::kFailed:
-        enter_failsafe(Failsafe::kModeFailed, std::string(current_.command) + " failed");
+        enter_failsafe(Failsafe::kModeFailed, unfinished(" failed"));
         break;
       case flight::ModeStatus::kRunning:
         if (t > current_.deadline) {
-          enter_failsafe(Failsafe::kModeTimeout,
-                         std::string(current_.command) + " did not complete by its timeout");
+          enter_failsafe(Failsafe::kModeTimeout, unfinished(" did not complete by its timeout"));
         }
         break;
     }
@@ -202,6 +201,15 @@ void Sequencer::end_mode(EventKind kind, const std::string& message) {
   handover_.reset();
   if (kind == EventKind::kModeFinished) handover_ = active_->handover(t_);
   active_.reset();
+}
+
+std::string Sequencer::unfinished(const char* what) const {
+  std::string message = std::string(current_.command) + what;
+  if (options_.explain_unfinished && active_) {
+    if (const std::string cause = options_.explain_unfinished(active_->goal()); !cause.empty())
+      message += ": " + cause;
+  }
+  return message;
 }
 
 Failsafe Sequencer::envelope_breach(const flight::Kinematics& now, double t, std::string& why) {

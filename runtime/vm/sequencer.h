@@ -23,6 +23,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "bytecode/bytecode.h"
 #include "flight/mode.h"
 #include "profile/vehicle_profile.h"
@@ -60,6 +62,11 @@ struct SequencerOptions {
   // flies on instead of entering the failsafe: the reference check (vm/reference_flight.h)
   // finds every breach of a program, not only the first.
   std::function<void(Failsafe, const std::string&)> observe_envelope;
+  // Asked, when the running mode times out or fails, for a cause the sequencer cannot see
+  // (the host: another vehicle whose separation holds this one off the mode's goal): a clause
+  // that the message continues with after ": " ("FlyTo did not complete by its timeout: held
+  // ..."), or empty. Control thread.
+  std::function<std::string(const Eigen::Vector3d& goal)> explain_unfinished;
 };
 
 class Sequencer {
@@ -122,6 +129,8 @@ class Sequencer {
   bool step();  // fetches and executes one instruction; false when there is nothing to run
   void start_mode(const Frame& frame, std::uint32_t pc, const bytecode::Instruction& ins);
   void end_mode(EventKind kind, const std::string& message);
+  // "COMMAND WHAT", continued by options_.explain_unfinished's cause when it has one.
+  std::string unfinished(const char* what) const;
   void enter_failsafe(Failsafe why, const std::string& message);
   // The envelope failsafes (fence, ceiling, floor, speed) for the state seen this tick: the
   // one to enter and why, or kNone.

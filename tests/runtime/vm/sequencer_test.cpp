@@ -184,6 +184,46 @@ TEST(Sequencer, FailingModeTriggersTheFailsafe) {
   EXPECT_EQ(sim.of(EventKind::kFailsafe).size(), 1u);
 }
 
+// A mode that times out or fails asks explain_unfinished for the cause the sequencer cannot see
+// (the host names a vehicle holding it off); the mode's end and the failsafe both carry it, the
+// failsafe's message still beginning with the failsafe's name. An empty answer adds nothing.
+TEST(Sequencer, AnUnfinishedModeCarriesTheCauseItIsToldOf) {
+  for (const bool fail : {false, true}) {
+    SequencerOptions o = with_stuck(Opcode::kFlyTo, fail);
+    std::vector<Eigen::Vector3d> asked;
+    o.explain_unfinished = [&asked](const Eigen::Vector3d& goal) {
+      asked.push_back(goal);
+      return std::string("held 1.6 m from its goal by the separation from vehicle b");
+    };
+    Sequencer seq(o);
+    ASSERT_EQ(verdict(seq.load(square_mission())), "");
+    PerfectTracking sim{seq};
+    sim.run();
+    const std::string what = fail ? "FlyTo failed" : "FlyTo did not complete by its timeout";
+    const auto ended = sim.of(fail ? EventKind::kModeFailed : EventKind::kModeTimedOut);
+    ASSERT_EQ(ended.size(), 1u);
+    EXPECT_EQ(ended[0].message,
+              what + ": held 1.6 m from its goal by the separation from vehicle b");
+    const auto failsafes = sim.of(EventKind::kFailsafe);
+    ASSERT_EQ(failsafes.size(), 1u);
+    EXPECT_EQ(failsafes[0].message,
+              std::string(fail ? "mode failed: " : "mode timeout: ") + what +
+                  ": held 1.6 m from its goal by the separation from vehicle b");
+    // Asked once, with the stuck mode's goal (where it started: after the take-off).
+    ASSERT_EQ(asked.size(), 1u);
+    EXPECT_LT((asked[0] - ended[0].goal).norm(), 1e-9);
+  }
+  SequencerOptions o = with_stuck(Opcode::kFlyTo, false);
+  o.explain_unfinished = [](const Eigen::Vector3d&) { return std::string(); };
+  Sequencer seq(o);
+  ASSERT_EQ(verdict(seq.load(square_mission())), "");
+  PerfectTracking sim{seq};
+  sim.run();
+  const auto failsafes = sim.of(EventKind::kFailsafe);
+  ASSERT_EQ(failsafes.size(), 1u);
+  EXPECT_EQ(failsafes[0].message, "mode timeout: FlyTo did not complete by its timeout");
+}
+
 // The tracker's fallbacks are the host's failsafe (host::HostConfig::fallback_land_steps), not
 // the sequencer's: however long they last, it flies on, and its status carries the last stats.
 TEST(Sequencer, TrackerFallbacksTripNoFailsafeOfTheSequencers) {
