@@ -90,6 +90,14 @@ const NmpcConfig& NmpcTracker::config() const {
   return impl_->cfg;
 }
 
+tracker::SeparationTerm NmpcTracker::separation() const {
+  const NmpcConfig& c = impl_->cfg;
+  if (c.collision_weight <= 0.0) return {};
+  // c(d) = w / (1 + exp((d - r_a) / l)) is w / 100 at d = r_a + l ln 99.
+  return {c.collision_radius_m,
+          c.collision_radius_m + c.collision_margin_m + c.collision_softness_m * std::log(99.0)};
+}
+
 void NmpcTracker::set_disturbance(const Eigen::Vector3d& wind_ned) {
   impl_->nlp->set_wind(wind_ned.allFinite() ? wind_ned : Eigen::Vector3d::Zero());
 }

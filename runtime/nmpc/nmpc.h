@@ -88,6 +88,9 @@ class NmpcTracker final : public Tracker {
   void reset(const model::State& x) override;
   TrackerOutput step(const model::State& x, std::span<const ReferencePoint> reference,
                      std::span<const NeighbourPrediction> neighbours) override;
+  // The collision term: keeps collision_radius_m; c(d) falls under 1 % of its weight beyond
+  // r_a + l ln 99. None when collision_weight is 0.
+  tracker::SeparationTerm separation() const override;
 
   const NmpcConfig& config() const;
   // Offset-free tracking: the disturbance the prediction uses from the next step() on, the

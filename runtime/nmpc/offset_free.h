@@ -25,6 +25,7 @@ class OffsetFreeTracker final : public nmpc::Tracker {
   nmpc::TrackerOutput step(const model::State& measured,
                            std::span<const nmpc::ReferencePoint> reference,
                            std::span<const nmpc::NeighbourPrediction> neighbours) override;
+  tracker::SeparationTerm separation() const override { return nmpc_.separation(); }
 
   const Estimator& estimator() const { return estimator_; }
   nmpc::NmpcTracker& nmpc() { return nmpc_; }

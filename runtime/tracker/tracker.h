@@ -48,6 +48,14 @@ struct TrackerOutput {
   Eigen::Vector3d disturbance_ned = Eigen::Vector3d::Zero();
 };
 
+// How a tracker keeps its vehicle apart from the others' predictions (the NMPC's collision
+// potential), in the terms the host's diagnostics use: a mode held off its goal by another
+// vehicle within reach_m is said to be held by that vehicle's separation. All 0: no such term.
+struct SeparationTerm {
+  double keep_m = 0.0;   // the safety distance the term is tuned to keep
+  double reach_m = 0.0;  // beyond this distance its push is negligible (under 1 % of its weight)
+};
+
 class Tracker {
  public:
   virtual ~Tracker() = default;
@@ -59,6 +67,8 @@ class Tracker {
   virtual void set_on_ground(bool /*on_ground*/) {}
   virtual TrackerOutput step(const model::State& x, std::span<const ReferencePoint> reference,
                              std::span<const NeighbourPrediction> neighbours) = 0;
+  // The tracker's separation term (default: none).
+  virtual SeparationTerm separation() const { return {}; }
 };
 
 inline const char* to_string(SolveStatus s) {
