@@ -8,16 +8,9 @@
 
 #include "peg/features.h"
 #include "peg/filter.h"
+#include "peg/require.h"
 
 namespace fms::peg {
-
-namespace {
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
-
-}  // namespace
 
 namespace {
 

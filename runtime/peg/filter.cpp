@@ -6,16 +6,9 @@
 #include <string>
 
 #include "peg/filter.h"
+#include "peg/require.h"
 
 namespace fms::peg {
-
-namespace {
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
-
-}  // namespace
 
 void predict(int n, double stay, std::span<const double> in, std::span<double> out) {
   // out(y) = stay in(y) + sum over the in-grid neighbours x of y of q(x), q = (1 - stay) in / n(x):

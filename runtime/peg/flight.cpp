@@ -9,14 +9,11 @@
 #include <stdexcept>
 
 #include "peg/flight.h"
+#include "peg/require.h"
 
 namespace fms::peg {
 
 namespace {
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
 
 std::string metres(double v) {
   char b[32];

@@ -5,17 +5,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "peg/require.h"
 #include "peg/rules.h"
 
 namespace fms::peg {
-
-namespace {
-
-void require(bool ok, const std::string& message) {
-  if (!ok) throw std::invalid_argument(message);
-}
-
-}  // namespace
 
 std::uint64_t mix64(std::uint64_t z) {
   z += 0x9e3779b97f4a7c15ULL;
