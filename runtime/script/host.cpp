@@ -277,13 +277,25 @@ ScriptError::Kind load_failure_kind(const LoadArgs& a) {
   return ScriptError::Kind::kRuntime;
 }
 
-// Loads source into box as a script table with the given entry point; throws ScriptError.
-LoadArgs load_table(Sandbox& box, const Source& source, const Params& overrides, const char* entry,
-                    bool policy) {
+// A script read and run in a sandbox of its own, its table checked: the box and what loading
+// found (the entry point's reference, a policy's init, ctx and params).
+struct LoadedScript {
+  std::unique_ptr<Sandbox> box;
+  LoadArgs args;
+};
+
+// The one loading path of every kind of script (a policy, its `act` with init and ctx; a
+// reward script, its `weight`; a prior script, its `regions`): a sandbox named after the file,
+// the source run there as a script table with the given entry point; throws ScriptError.
+LoadedScript load_script(const Source& source, const Params& overrides, Limits limits,
+                         HostHooks hooks, const char* entry, bool policy) {
   const std::string short_file = stem(source.file);
   const std::string chunk = "@" + short_file;
+  LoadedScript loaded{std::make_unique<Sandbox>(short_file, source.file, limits, std::move(hooks)),
+                      {}};
+  Sandbox& box = *loaded.box;
   box.set_source_lines(source.text);
-  LoadArgs a;
+  LoadArgs& a = loaded.args;
   a.box = &box;
   a.text = source.text.data();
   a.len = source.text.size();
@@ -295,7 +307,7 @@ LoadArgs load_table(Sandbox& box, const Source& source, const Params& overrides,
   a.with_ctx = policy;
   if (!box.run(load_tramp, &a)) throw box.error(load_failure_kind(a));
   box.set_name(a.name);
-  return a;
+  return loaded;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -391,9 +403,10 @@ struct CallScope {
 
 std::unique_ptr<Policy> Policy::load(const Source& source, const Params& overrides, Limits limits,
                                      HostHooks hooks) {
+  LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "act", true);
+  const LoadArgs& a = loaded.args;
   std::unique_ptr<Policy> p(new Policy);
-  p->box_ = std::make_unique<Sandbox>(stem(source.file), source.file, limits, std::move(hooks));
-  const LoadArgs a = load_table(*p->box_, source, overrides, "act", true);
+  p->box_ = std::move(loaded.box);
   p->name_ = p->box_->name();
   p->act_ref_ = a.entry_ref;
   p->init_ref_ = a.init_ref;
@@ -597,11 +610,11 @@ int weights_tramp(lua_State* L) {
 
 std::unique_ptr<RewardScript> RewardScript::load(const Source& source, const Params& overrides,
                                                  Limits limits, HostHooks hooks) {
+  LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "weight", false);
   std::unique_ptr<RewardScript> r(new RewardScript);
-  r->box_ = std::make_unique<Sandbox>(stem(source.file), source.file, limits, std::move(hooks));
-  const LoadArgs a = load_table(*r->box_, source, overrides, "weight", false);
+  r->box_ = std::move(loaded.box);
   r->name_ = r->box_->name();
-  r->weight_ref_ = a.entry_ref;
+  r->weight_ref_ = loaded.args.entry_ref;
   return r;
 }
 
@@ -738,11 +751,11 @@ int prior_tramp(lua_State* L) {
 
 std::unique_ptr<PriorScript> PriorScript::load(const Source& source, const Params& overrides,
                                                Limits limits, HostHooks hooks) {
+  LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "regions", false);
   std::unique_ptr<PriorScript> p(new PriorScript);
-  p->box_ = std::make_unique<Sandbox>(stem(source.file), source.file, limits, std::move(hooks));
-  const LoadArgs a = load_table(*p->box_, source, overrides, "regions", false);
+  p->box_ = std::move(loaded.box);
   p->name_ = p->box_->name();
-  p->regions_ref_ = a.entry_ref;
+  p->regions_ref_ = loaded.args.entry_ref;
   return p;
 }
 
