@@ -1,7 +1,11 @@
-// Command authority (docs/link.md): one commanding link at a time, taken (attach as commander,
-// take) and released, lost (closed or silent), and the lost-link failsafe it starts, which a
-// console taking command calls off and which lands the vehicles once its time is up.
+// Command authority (docs/link.md): the state machine (authority.h) and what the server does on
+// each of its transitions: one commanding link at a time, taken (attach as commander, take) and
+// released, lost (closed or silent), and the lost-link failsafe it starts, which a console
+// taking command calls off and which lands the vehicles once its time is up.
+#include "link/authority.h"
+
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "link/connection.h"
@@ -15,21 +19,171 @@ constexpr const char* kLostLink = kLostLinkFailsafe;
 
 }  // namespace
 
-// `c` takes command authority (`how`: "took"), from whoever held it; a pending failsafe landing
-// is called off.
-void Server::become_commander(Connection& c, const char* how) {
-  Connection* previous = commander_;
-  commander_ = &c;
+// ---------------------------------------------------------------------------------------------
+// The state machine
+
+const char* to_string(AuthorityState state) {
+  switch (state) {
+    case AuthorityState::kFree:
+      return "free";
+    case AuthorityState::kHeld:
+      return "held";
+    case AuthorityState::kLost:
+      return "lost";
+  }
+  return "?";
+}
+
+const char* to_string(AuthorityTransition transition) {
+  switch (transition) {
+    case AuthorityTransition::kTook:
+      return "took";
+    case AuthorityTransition::kTookOver:
+      return "took over";
+    case AuthorityTransition::kCalledOff:
+      return "called off";
+    case AuthorityTransition::kReleased:
+      return "released";
+    case AuthorityTransition::kLostClosed:
+      return "lost (closed)";
+    case AuthorityTransition::kLostSilent:
+      return "lost (silent)";
+    case AuthorityTransition::kLanded:
+      return "landed";
+    case AuthorityTransition::kAttachRefused:
+      return "attach refused";
+    case AuthorityTransition::kAlreadyHeld:
+      return "already held";
+    case AuthorityTransition::kNotHolder:
+      return "not the holder";
+    case AuthorityTransition::kNothingDue:
+      return "nothing due";
+  }
+  return "?";
+}
+
+AuthorityStep Authority::go(AuthorityTransition t, AuthorityState to, std::uint32_t commander,
+                            double now) {
+  const AuthorityStep s{t, state_, to, commander_};
+  state_ = to;
+  commander_ = commander;
+  lost_at_ = to == AuthorityState::kLost ? (s.from == AuthorityState::kLost ? lost_at_ : now) : -1;
+  return s;
+}
+
+AuthorityStep Authority::step(const AuthorityEvent& e) {
+  using K = AuthorityEvent::Kind;
+  using S = AuthorityState;
+  using T = AuthorityTransition;
+  const auto stay = [&](T t) { return go(t, state_, commander_, e.now); };
+  switch (state_) {
+    case S::kFree:
+      switch (e.kind) {
+        case K::kAttachAsCommander:
+        case K::kTake:
+          return go(T::kTook, S::kHeld, e.link, e.now);
+        case K::kRelease:
+        case K::kClosed:
+          return stay(T::kNotHolder);
+        case K::kTick:
+          return stay(T::kNothingDue);
+      }
+      break;
+    case S::kHeld: {
+      const bool holder = e.link == commander_;
+      switch (e.kind) {
+        case K::kAttachAsCommander:
+          return stay(holder ? T::kAlreadyHeld : T::kAttachRefused);
+        case K::kTake:
+          return holder ? stay(T::kAlreadyHeld) : go(T::kTookOver, S::kHeld, e.link, e.now);
+        case K::kRelease:
+          return holder ? go(T::kReleased, S::kFree, 0, e.now) : stay(T::kNotHolder);
+        case K::kClosed:
+          return holder ? go(T::kLostClosed, S::kLost, 0, e.now) : stay(T::kNotHolder);
+        case K::kTick:
+          return e.now - e.commander_last_frame_at > silence_s_
+                     ? go(T::kLostSilent, S::kLost, 0, e.now)
+                     : stay(T::kNothingDue);
+      }
+      break;
+    }
+    case S::kLost:
+      switch (e.kind) {
+        case K::kAttachAsCommander:
+        case K::kTake:
+          return go(T::kCalledOff, S::kHeld, e.link, e.now);
+        case K::kRelease:
+        case K::kClosed:
+          return stay(T::kNotHolder);
+        case K::kTick:
+          return e.now - lost_at_ >= land_after_s_ ? go(T::kLanded, S::kFree, 0, e.now)
+                                                   : stay(T::kNothingDue);
+      }
+      break;
+  }
+  throw std::logic_error("Authority::step: an event outside the table");
+}
+
+// ---------------------------------------------------------------------------------------------
+// What the server does on each transition
+
+Server::Connection* Server::connection(std::uint32_t link_id) {
+  for (auto& c : connections_)
+    if (c->link_id == link_id) return c.get();
+  return nullptr;
+}
+
+bool Server::commands(const Connection& c) const {
+  return authority_->commands(c.link_id);
+}
+
+void Server::on_authority(const AuthorityEvent& event, const std::string& why) {
+  // The commander before the step, by its connection (a closed one is still listed until the
+  // end of the loop iteration).
+  Connection* const previous = connection(authority_->commander());
+  const AuthorityStep s = authority_->step(event);
+  switch (s.transition) {
+    case AuthorityTransition::kTook:
+    case AuthorityTransition::kTookOver:
+    case AuthorityTransition::kCalledOff:
+      took_command(*connection(event.link),
+                   s.transition == AuthorityTransition::kTookOver ? previous : nullptr,
+                   s.transition == AuthorityTransition::kCalledOff);
+      break;
+    case AuthorityTransition::kReleased:
+      released_command(*previous);
+      break;
+    case AuthorityTransition::kLostClosed:
+      lost_command(s.previous, why);
+      break;
+    case AuthorityTransition::kLostSilent:
+      lost_command(s.previous,
+                   (previous ? previous->name() : "link " + std::to_string(s.previous)) +
+                       ": silent for more than " + seconds(opt_.command_silence_s));
+      break;
+    case AuthorityTransition::kLanded:
+      failsafe_time_up();
+      break;
+    case AuthorityTransition::kAttachRefused:
+    case AuthorityTransition::kAlreadyHeld:
+    case AuthorityTransition::kNotHolder:
+    case AuthorityTransition::kNothingDue:
+      break;
+  }
+}
+
+// `c` took command authority (from `previous`, if another link held it); `called_off`: a pending
+// failsafe landing is called off.
+void Server::took_command(Connection& c, Connection* previous, bool called_off) {
+  const char* how = "took";
   std::string text = "link " + std::to_string(c.link_id) + " " + how + " command authority";
-  if (previous && previous != &c) text += " from link " + std::to_string(previous->link_id);
+  if (previous) text += " from link " + std::to_string(previous->link_id);
   std::string line = "server: " + c.name() + " " + how + " command authority";
-  if (previous && previous != &c) line += " from " + previous->name();
-  const bool called_off = lost_at_ >= 0;
+  if (previous) line += " from " + previous->name();
   if (called_off) {
     line += "; the failsafe landing is called off, vehicles hold";
     text += "; the failsafe landing is called off, the vehicles hold";
   }
-  lost_at_ = -1;
   log(line);
   broadcast({{"kind", "authority"},
              {"commander", c.link_id},
@@ -53,9 +207,7 @@ void Server::become_commander(Connection& c, const char* how) {
   }
 }
 
-void Server::release_command(Connection& c) {
-  if (commander_ != &c) return;
-  commander_ = nullptr;
+void Server::released_command(Connection& c) {
   log("server: " + c.name() + " released command authority");
   broadcast({{"kind", "authority"},
              {"commander", nullptr},
@@ -65,12 +217,9 @@ void Server::release_command(Connection& c) {
                           " released command authority; no console commands"}});
 }
 
-// The commander is gone: every link is told (authority), the failsafe begins (the service
-// pauses what flies), and what the service could or could not do goes out with it.
-void Server::lose_commander(const std::string& why, double t) {
-  const std::uint32_t previous = commander_ ? commander_->link_id : 0;
-  commander_ = nullptr;
-  lost_at_ = t;
+// The commander (link `previous`) is gone: every link is told (authority), the failsafe begins
+// (the service pauses what flies), and what the service could or could not do goes out with it.
+void Server::lost_command(std::uint32_t previous, const std::string& why) {
   const std::string land_in = seconds(opt_.failsafe_land_after_s);
   log("server: command link lost (" + why + "): failsafe: vehicles hover; they land in " +
       std::to_string(static_cast<int>(opt_.failsafe_land_after_s)) +
@@ -109,41 +258,46 @@ void Server::lose_commander(const std::string& why, double t) {
   broadcast(j);
 }
 
-// The commander silent too long is lost; the failsafe's time up, the vehicles land.
-void Server::check_authority(double t) {
-  if (commander_ && t - commander_->last_frame_at > opt_.command_silence_s) {
-    Connection* c = commander_;
-    lose_commander(c->name() + ": silent for more than " + seconds(opt_.command_silence_s), t);
+// No console took command in the failsafe's time: the vehicles land.
+void Server::failsafe_time_up() {
+  log("server: failsafe: no console took command: vehicles land");
+  {
+    std::lock_guard lock(stats_mutex_);
+    ++stats_.failsafe_lands;
   }
-  if (lost_at_ >= 0 && t - lost_at_ >= opt_.failsafe_land_after_s) {
-    lost_at_ = -1;
-    log("server: failsafe: no console took command: vehicles land");
-    {
-      std::lock_guard lock(stats_mutex_);
-      ++stats_.failsafe_lands;
-    }
-    FailsafeReport report;
-    try {
-      report = service_.on_failsafe_timeout();
-    } catch (const std::exception& e) {
-      report = {false, std::string("the service failed: ") + e.what()};
-    }
-    // A landing that did not happen is said so, to the log and to every link.
-    if (!report.ok) log("server: failsafe: the landing failed: " + report.text);
-    nlohmann::json j = {{"kind", "failsafe"},
-                        {"failsafe", kLostLink},
-                        {"action", "land"},
-                        {"why", "no console took command"},
-                        {"ok", report.ok}};
-    std::string text =
-        std::string("failsafe: ") + kLostLink + ": no console took command: the vehicles land";
-    if (!report.ok) {
-      j["error"] = report.text;
-      text = std::string("failsafe: ") + kLostLink +
-             ": no console took command: the landing FAILED: " + report.text;
-    }
-    j["text"] = text;
-    broadcast(j);
+  FailsafeReport report;
+  try {
+    report = service_.on_failsafe_timeout();
+  } catch (const std::exception& e) {
+    report = {false, std::string("the service failed: ") + e.what()};
+  }
+  // A landing that did not happen is said so, to the log and to every link.
+  if (!report.ok) log("server: failsafe: the landing failed: " + report.text);
+  nlohmann::json j = {{"kind", "failsafe"},
+                      {"failsafe", kLostLink},
+                      {"action", "land"},
+                      {"why", "no console took command"},
+                      {"ok", report.ok}};
+  std::string text =
+      std::string("failsafe: ") + kLostLink + ": no console took command: the vehicles land";
+  if (!report.ok) {
+    j["error"] = report.text;
+    text = std::string("failsafe: ") + kLostLink +
+           ": no console took command: the landing FAILED: " + report.text;
+  }
+  j["text"] = text;
+  broadcast(j);
+}
+
+// Time passes: the commander silent too long is lost; the failsafe's time up, the vehicles land
+// (both in one call when the failsafe's time is 0, as before).
+void Server::check_authority(double t) {
+  for (;;) {
+    const Connection* c = connection(authority_->commander());
+    const double last = c ? c->last_frame_at : -std::numeric_limits<double>::infinity();
+    const AuthorityState before = authority_->state();
+    on_authority({AuthorityEvent::Kind::kTick, 0, t, last});
+    if (authority_->state() == before) return;
   }
 }
 

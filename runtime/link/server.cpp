@@ -16,6 +16,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "link/authority.h"
 #include "link/connection.h"
 #include "link/payload.h"
 
@@ -41,7 +42,9 @@ std::string errno_text() {
 }  // namespace
 
 Server::Server(Service& service, ServerOptions options)
-    : service_(service), opt_(std::move(options)) {
+    : service_(service),
+      opt_(std::move(options)),
+      authority_(std::make_unique<Authority>(opt_.command_silence_s, opt_.failsafe_land_after_s)) {
   const std::string where = opt_.bind + ":" + std::to_string(opt_.port);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -217,7 +220,7 @@ void Server::publish_counts() {
   std::lock_guard lock(stats_mutex_);
   stats_.connections = pending + links;
   stats_.pending = pending;
-  stats_.has_commander = commander_ != nullptr;
+  stats_.has_commander = authority_->state() == AuthorityState::kHeld;
 }
 
 // The pending pool is full: the oldest pending connection goes (one already being closed for
@@ -407,24 +410,25 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
     reply({{"ok", true}});
   } else if (op == "attach") {
     const bool wants = request->value("role", std::string("telemetry")) == "command";
-    if (wants && !commander_) become_commander(c, "took");
-    nlohmann::json j = authority(commander_ == &c);
-    if (wants && commander_ != &c)
-      j["note"] = "link " + std::to_string(commander_->link_id) +
+    if (wants) on_authority({AuthorityEvent::Kind::kAttachAsCommander, c.link_id, t});
+    nlohmann::json j = authority(commands(c));
+    if (wants && !commands(c))
+      j["note"] = "link " + std::to_string(authority_->commander()) +
                   " commands; 'take' takes command authority";
     reply(j);
   } else if (op == "take") {
-    if (commander_ != &c) become_commander(c, "took");
+    on_authority({AuthorityEvent::Kind::kTake, c.link_id, t});
     reply(authority(true));
   } else if (op == "release") {
-    release_command(c);
+    on_authority({AuthorityEvent::Kind::kRelease, c.link_id, t});
     reply(authority(false));
-  } else if (service_.needs_authority(op) && commander_ != &c) {
+  } else if (service_.needs_authority(op) && !commands(c)) {
     reply({{"ok", false},
            {"error", "'" + op + "' refused: this console has telemetry only" +
-                         (commander_ ? "; link " + std::to_string(commander_->link_id) +
-                                           " commands ('take' takes command authority)"
-                                     : std::string("; 'take' takes command authority"))}});
+                         (authority_->state() == AuthorityState::kHeld
+                              ? "; link " + std::to_string(authority_->commander()) +
+                                    " commands ('take' takes command authority)"
+                              : std::string("; 'take' takes command authority"))}});
   } else {
     {
       std::lock_guard lock(stats_mutex_);
@@ -549,7 +553,8 @@ void Server::close(Connection& c, const std::string& why) {
   if (c.dead) return;
   c.dead = true;
   if (!why.empty()) log_about(c, "server: " + c.name() + " closed: " + why);
-  if (commander_ == &c) lose_commander(c.name() + ": " + (why.empty() ? "closed" : why), now());
+  on_authority({AuthorityEvent::Kind::kClosed, c.link_id, now()},
+               c.name() + ": " + (why.empty() ? "closed" : why));
   ::close(c.fd);
 }
 

@@ -20,6 +20,9 @@
 
 namespace fms::link {
 
+class Authority;  // command authority's state machine (authority.h, private to fms_link)
+struct AuthorityEvent;
+
 // How a service answers one request: with the reply object, {"ok": true, ...} or
 // {"ok": false, "error": "..."}, exactly once, from any thread, at once or later (a request
 // that waits for the vehicles must not hold up the server's thread).
@@ -142,10 +145,15 @@ class Server {
   void close(Connection& c, const std::string& why);
   void reap_closed();  // drops closed connections and publishes the open counts
   void check_timers(double now);
-  // Command authority (authority.cpp).
-  void become_commander(Connection& c, const char* how);
-  void release_command(Connection& c);
-  void lose_commander(const std::string& why, double now);
+  // Command authority (authority.cpp): every event goes through the state machine
+  // (authority.h), and each transition does what on_authority says.
+  Connection* connection(std::uint32_t link_id);  // the listed connection of this id, or null
+  bool commands(const Connection& c) const;
+  void on_authority(const AuthorityEvent& event, const std::string& why = {});
+  void took_command(Connection& c, Connection* previous, bool called_off);
+  void released_command(Connection& c);
+  void lost_command(std::uint32_t previous, const std::string& why);
+  void failsafe_time_up();
   void check_authority(double now);
   void log(const std::string& line);
   // Lines about connections that have not authenticated go through a budget per second, so
@@ -162,8 +170,7 @@ class Server {
   int wake_pipe_[2] = {-1, -1};
   std::uint16_t port_ = 0;
   std::vector<std::unique_ptr<Connection>> connections_;
-  Connection* commander_ = nullptr;
-  double lost_at_ = -1;  // when the failsafe began; < 0 when none is pending
+  std::unique_ptr<Authority> authority_;  // who commands, and the lost-link failsafe's time
   double next_telemetry_ = 0;
   std::uint64_t telemetry_seq_ = 0;
   double unauth_log_since_ = 0;  // the second the budget counts
