@@ -14,7 +14,7 @@ namespace {
 void BM_EstimatorUpdate(benchmark::State& state) {
   const fms::estimate::EstimatorConfig ec;
   fms::estimate::Estimator est(ec);
-  const fms::model::Trim t = fms::model::trim_hover(ec.params);
+  const fms::model::Trim t = fms::model::trim_hover(ec.params).value();
   est.reset(t.x, Eigen::Vector3d(10.0, 0.0, 0.0));
   fms::model::State meas = t.x;
   int k = 0;

@@ -36,7 +36,7 @@ void host_tick(benchmark::State& state) {
   for (std::size_t i = 0; i < vehicles; ++i) {
     host::VehicleSpec s;
     s.name = "v" + std::to_string(i);
-    model::State x = model::trim_hover({}, 0.0).x;
+    model::State x = model::trim_hover({}, 0.0)->x;
     x[model::kX] = 10.0 * static_cast<double>(i);
     x[model::kZ] = -10.0;
     s.initial = x;
@@ -58,7 +58,7 @@ void sim_tick(benchmark::State& state) {
   const auto vehicles = static_cast<int>(state.range(0));
   sim::WorldConfig wc;
   sim::World w(wc);
-  const model::Trim t = model::trim_hover({}, 0.0);
+  const model::Trim t = model::trim_hover({}, 0.0).value();
   for (int i = 0; i < vehicles; ++i) {
     model::State x = t.x;
     x[model::kX] = 10.0 * i;

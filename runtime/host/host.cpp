@@ -79,7 +79,7 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
   if (spec.initial) {
     v->initial = *spec.initial;
   } else {
-    v->initial = model::trim_hover(config_.world.params, spec.start_heading_rad).x;
+    v->initial = model::trim_hover(config_.world.params, spec.start_heading_rad)->x;
     v->initial[model::kX] = spec.start.x();
     v->initial[model::kY] = spec.start.y();
     v->initial[model::kZ] = flight::kGroundZ;
@@ -267,7 +267,7 @@ void VehicleHost::join_pending() {
         config_.make_tracker ? config_.make_tracker(joined_, count) : default_tracker(config_);
     if (!v.tracker) throw std::logic_error("the tracker factory returned no tracker");
     v.world_id = world_.add_vehicle(
-        v.initial, model::trim_hover(config_.world.params, v.initial[model::kPsi]).u);
+        v.initial, model::trim_hover(config_.world.params, v.initial[model::kPsi])->u);
     v.tracker->reset(v.initial);
     step_s_ = v.tracker->step_s();
     const auto n = static_cast<std::size_t>(v.tracker->horizon()) + 1;

@@ -18,7 +18,7 @@ double eased_phase(double t, double rate, double tau) {
 }
 
 model::State hover_at(const model::Params& p, double x, double y, double psi) {
-  model::State s = model::trim_hover(p, psi).x;
+  model::State s = model::trim_hover(p, psi)->x;
   s[model::kX] = x;
   s[model::kY] = y;
   s[model::kZ] = -kAltitude;

@@ -3,4 +3,4 @@ add_library(fms_model model.cpp)
 fms_warnings(fms_model)
 # Headers are included as "model/model.h" from the runtime root.
 fms_headers(fms_model PART model PUBLIC model.h params.h)
-target_link_libraries(fms_model PUBLIC Eigen3::Eigen)
+target_link_libraries(fms_model PUBLIC Eigen3::Eigen fms_result)

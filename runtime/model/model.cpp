@@ -1,6 +1,7 @@
 #include "model/model.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 
@@ -174,7 +175,7 @@ TrimVec trim_residual(const TrimVec& z, double psi, const Eigen::Vector3d& v_ned
   return res;
 }
 
-Trim solve_trim(const Params& p, double speed, double psi, const Eigen::Vector3d& wind) {
+Result<Trim> solve_trim(const Params& p, double speed, double psi, const Eigen::Vector3d& wind) {
   const Eigen::Vector3d v_ned(speed * std::cos(psi), speed * std::sin(psi), 0.0);
   TrimVec z = TrimVec::Zero();
   z[2] = speed;
@@ -198,18 +199,25 @@ Trim solve_trim(const Params& p, double speed, double psi, const Eigen::Vector3d
   }
   unpack(z, psi, &t.x, &t.u);
   t.residual = trim_residual(z, psi, v_ned, p, wind).lpNorm<Eigen::Infinity>();
-  t.ok = t.residual < 1e-9 && t.u.allFinite() && (t.u.array() >= p.input_min.array()).all() &&
-         (t.u.array() <= p.input_max.array()).all();
+  const auto why_not = [&](const char* reason) {
+    char text[160];
+    std::snprintf(text, sizeof text, "no trim at %.1f m/s, heading %.2f rad, wind %.1f m/s: %s",
+                  speed, psi, wind.norm(), reason);
+    return fail(text);
+  };
+  if (!(t.residual < 1e-9) || !t.u.allFinite()) return why_not("Newton did not converge");
+  if ((t.u.array() < p.input_min.array()).any() || (t.u.array() > p.input_max.array()).any())
+    return why_not("it needs an input outside its limits");
   return t;
 }
 
 }  // namespace
 
-Trim trim_hover(const Params& p, double psi, const Eigen::Vector3d& wind_ned) {
+Result<Trim> trim_hover(const Params& p, double psi, const Eigen::Vector3d& wind_ned) {
   return solve_trim(p, 0.0, psi, wind_ned);
 }
 
-Trim trim_level_flight(const Params& p, double speed_mps, double psi) {
+Result<Trim> trim_level_flight(const Params& p, double speed_mps, double psi) {
   return solve_trim(p, speed_mps, psi, Eigen::Vector3d::Zero());
 }
 

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "model/params.h"
+#include "result/result.h"
 
 namespace fms::model {
 
@@ -56,14 +57,16 @@ struct Trim {
   State x = State::Zero();
   Input u = Input::Zero();
   double residual = 0.0;  // inf-norm of the trim equations at the answer
-  bool ok = false;
 };
 
 // Hover at the origin with heading psi, in a steady wind (NED, m/s): held still over the ground.
-Trim trim_hover(const Params& p, double psi = 0.0,
-                const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
+// Fails when Newton finds no trim with every input inside its limits (a wind too strong for the
+// helicopter, parameters that cannot lift it); the shipped parameters trim in calm air, so
+// reading a calm-air trim's value is safe.
+Result<Trim> trim_hover(const Params& p, double psi = 0.0,
+                        const Eigen::Vector3d& wind_ned = Eigen::Vector3d::Zero());
 // Steady straight level flight at speed_mps along heading psi (ground track = heading, no wind).
-Trim trim_level_flight(const Params& p, double speed_mps, double psi = 0.0);
+Result<Trim> trim_level_flight(const Params& p, double speed_mps, double psi = 0.0);
 
 // Helpers for the layers above.
 inline Eigen::Vector3d position_ned(const State& x) {

@@ -11,8 +11,9 @@ using model::Input;
 using model::State;
 
 HoverLqr::HoverLqr(const HoverLqrConfig& config) : config_(config) {
-  trim_ = model::trim_hover(config_.params, 0.0);
-  if (!trim_.ok) throw std::runtime_error("lqr: no hover trim for these parameters");
+  const Result<model::Trim> trim = model::trim_hover(config_.params, 0.0);
+  if (!trim) throw std::runtime_error("lqr: " + trim.error().message);
+  trim_ = *trim;
   model::step_rk4_jacobian(trim_.x, trim_.u, config_.step_s, config_.params, &a_, &b_);
   const model::StateMatrix q = config_.q.asDiagonal();
   const Eigen::Matrix4d r = config_.r.asDiagonal();

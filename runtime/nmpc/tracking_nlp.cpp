@@ -26,7 +26,7 @@ TrackingNlp::TrackingNlp(const NmpcConfig& c) : cfg_(c) {
   z_l_.assign(lay_.num_vars(), 0.0);
   z_u_.assign(lay_.num_vars(), 0.0);
   lambda_.assign(lay_.num_constraints(), 0.0);
-  trim_ = model::trim_hover(c.params);
+  trim_ = model::trim_hover(c.params).value();
   build_jacobian_pattern();
 }
 
@@ -34,9 +34,9 @@ void TrackingNlp::update_trim(double psi) {
   if (wind_.isZero() && trim_wind_.isZero()) return;  // calm air: the construction's trim
   if ((wind_ - trim_wind_).norm() < 0.05 && std::fabs(model::wrap_angle(psi - trim_psi_)) < 0.02)
     return;
-  const model::Trim t = model::trim_hover(cfg_.params, psi, wind_);
-  if (!t.ok) return;  // keep the last trim: the cost stays well defined
-  trim_ = t;
+  const Result<model::Trim> t = model::trim_hover(cfg_.params, psi, wind_);
+  if (!t) return;  // keep the last trim: the cost stays well defined
+  trim_ = *t;
   trim_wind_ = wind_;
   trim_psi_ = psi;
 }

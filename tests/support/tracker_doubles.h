@@ -24,12 +24,12 @@ class TrimTracker : public tracker::Tracker {
                                   std::span<const tracker::NeighbourPrediction> neighbours)>;
 
   explicit TrimTracker(int horizon, Hook hook = {}) : horizon_(horizon), hook_(std::move(hook)) {
-    TrimTracker::reset(model::trim_hover({}, 0.0).x);
+    TrimTracker::reset(model::trim_hover({}, 0.0)->x);
   }
   double step_s() const override { return 0.05; }
   int horizon() const override { return horizon_; }
   void reset(const model::State& x) override {
-    const model::Trim trim = model::trim_hover({}, x[model::kPsi]);
+    const model::Trim trim = model::trim_hover({}, x[model::kPsi]).value();
     base_.stats = {};
     base_.input = trim.u;
     base_.predicted.assign(static_cast<std::size_t>(horizon_) + 1, trim.x);

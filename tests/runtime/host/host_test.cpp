@@ -44,7 +44,7 @@ HostConfig trim_config(std::vector<std::vector<double>>* seen = nullptr) {
 
 // Hover trim at 10 m above (north, east): airborne, so that no floor failsafe applies.
 model::State airborne(double north, double east) {
-  model::State x = model::trim_hover({}, 0.0).x;
+  model::State x = model::trim_hover({}, 0.0)->x;
   x[model::kX] = north;
   x[model::kY] = east;
   x[model::kZ] = -10.0;
@@ -245,7 +245,7 @@ class DiveTracker : public tracker::Tracker {
   tracker::TrackerOutput step(const model::State&, std::span<const tracker::ReferencePoint>,
                               std::span<const tracker::NeighbourPrediction>) override {
     tracker::TrackerOutput out;
-    out.input = model::trim_hover({}, 0.0).u;
+    out.input = model::trim_hover({}, 0.0)->u;
     out.input[model::kUthetaM] = model::Params{}.input_min[model::kUthetaM];
     out.predicted.assign(3, model::State::Zero());
     out.stats.status = tracker::SolveStatus::kSolved;

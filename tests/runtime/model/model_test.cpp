@@ -37,8 +37,7 @@ TEST(Rotation, YawNinetyMapsForwardToEast) {
 
 TEST(Physics, ThrustPointsUpAndGravityDown) {
   const Params p;
-  const Trim t = trim_hover(p);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_hover(p).value();
   // More collective than trim accelerates upwards (negative w_dot in NED), less falls.
   Input more = t.u, less = t.u;
   more[kUthetaM] += 0.05;
@@ -54,7 +53,7 @@ TEST(Physics, ThrustPointsUpAndGravityDown) {
 
 TEST(Physics, PitchRateRaisesNoseAndCyclicSigns) {
   const Params p;
-  const Trim t = trim_hover(p);
+  const Trim t = trim_hover(p).value();
   State x = t.x;
   x[kQ] = 0.5;
   EXPECT_GT(f_c(x, t.u, p)[kTheta], 0.4);
@@ -88,8 +87,7 @@ TEST(Physics, PitchRateRaisesNoseAndCyclicSigns) {
 
 TEST(Trim, HoverResidualAndPlausibleAttitude) {
   const Params p;
-  const Trim t = trim_hover(p, 0.7);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_hover(p, 0.7).value();
   EXPECT_LT(t.residual, 1e-9);
   EXPECT_LT(f_c(t.x, t.u, p).lpNorm<Eigen::Infinity>(), 1e-9);
   EXPECT_NEAR(t.x[kPsi], 0.7, 0.0);
@@ -99,16 +97,29 @@ TEST(Trim, HoverResidualAndPlausibleAttitude) {
   EXPECT_NEAR(t.u[kUthetaM], 0.134, 0.01);
 }
 
+// A trim that needs more than the inputs give is refused, and says so, rather than returned
+// with inputs past their limits.
+TEST(Trim, RefusesAWindTooStrongToHoverIn) {
+  const Params p;
+  const Result<Trim> t = trim_hover(p, 0.0, Eigen::Vector3d(60.0, 0.0, 0.0));
+  ASSERT_FALSE(t);
+  EXPECT_EQ(t.error().text(),
+            "no trim at 0.0 m/s, heading 0.00 rad, wind 60.0 m/s: it needs an input outside its "
+            "limits");
+  Params heavy;
+  heavy.mass_kg *= 20;
+  EXPECT_FALSE(trim_hover(heavy));
+}
+
 TEST(Trim, LevelFlightAtFiveMetresPerSecond) {
   const Params p;
-  const Trim t = trim_level_flight(p, 5.0, 0.3);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_level_flight(p, 5.0, 0.3).value();
   State expect_rate = State::Zero();
   expect_rate.segment<3>(kX) = 5.0 * Eigen::Vector3d(std::cos(0.3), std::sin(0.3), 0.0);
   EXPECT_LT((f_c(t.x, t.u, p) - expect_rate).lpNorm<Eigen::Infinity>(), 1e-9);
   // Forward flight against drag tilts the thrust forward: nose slightly down, more collective.
   EXPECT_LT(t.x[kTheta], -0.01);
-  EXPECT_GT(t.u[kUthetaM], trim_hover(p).u[kUthetaM]);
+  EXPECT_GT(t.u[kUthetaM], trim_hover(p)->u[kUthetaM]);
 }
 
 // Eq. 3's printed moment terms beyond the flapping stiffness: the main rotor torque tilting with
@@ -116,8 +127,7 @@ TEST(Trim, LevelFlightAtFiveMetresPerSecond) {
 // tail rotor torque (-Q_T). Each is checked through the exact Jacobian or a trim balance.
 TEST(Moments, MainRotorTorqueTiltsWithTheDisc) {
   const Params p;
-  const Trim t = trim_hover(p);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_hover(p).value();
   StateMatrix a;
   InputMatrix b;
   f_c_jacobian(t.x, t.u, p, &a, &b);
@@ -135,8 +145,7 @@ TEST(Moments, MainRotorTorqueTiltsWithTheDisc) {
 
 TEST(Moments, TailRotorTorqueIsTrimmedByTheDiscTiltedBack) {
   Params p;
-  const Trim t = trim_hover(p);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_hover(p).value();
   // The tail rotor's torque pitches the nose down; hover balances it with a small a1s > 0.
   const double thrust_t = p.tail_thrust_zero + p.tail_thrust_per_collective * t.u[kUthetaM] +
                           p.gyro_gain * (t.x[kRfb] - t.x[kR]);
@@ -146,15 +155,14 @@ TEST(Moments, TailRotorTorqueIsTrimmedByTheDiscTiltedBack) {
   EXPECT_GT(t.x[kA1s], 0.0);
   EXPECT_NEAR(t.x[kA1s] * flap + q_m * t.x[kB1s], p.tail_torque_per_thrust * thrust_t, 1e-6);
   p.tail_torque_per_thrust = 0.0;
-  EXPECT_LT(std::fabs(trim_hover(p).x[kA1s] * flap + q_m * trim_hover(p).x[kB1s]), 1e-6);
+  EXPECT_LT(std::fabs(trim_hover(p)->x[kA1s] * flap + q_m * trim_hover(p)->x[kB1s]), 1e-6);
 }
 
 TEST(Moments, HubOffsetMovesTheTrimmedDiscAndCouplesYaw) {
   Params p;
   p.hub_offset_x_m = 0.02;  // hub 2 cm ahead of the CG: thrust pitches the nose up
-  const Trim t = trim_hover(p);
-  ASSERT_TRUE(t.ok);
-  EXPECT_LT(t.x[kA1s], trim_hover(Params{}).x[kA1s] - 0.01);  // disc tilted forward to balance
+  const Trim t = trim_hover(p).value();
+  EXPECT_LT(t.x[kA1s], trim_hover(Params{})->x[kA1s] - 0.01);  // disc tilted forward to balance
   StateMatrix a;
   InputMatrix b;
   f_c_jacobian(t.x, t.u, p, &a, &b);
@@ -163,14 +171,13 @@ TEST(Moments, HubOffsetMovesTheTrimmedDiscAndCouplesYaw) {
   EXPECT_NEAR(a(kR, kB1s), thrust * p.hub_offset_x_m / p.izz, 1e-9);
   p = Params{};
   p.hub_offset_y_m = 0.01;  // hub right of the CG: thrust rolls left, trimmed by b1s > 0
-  const Trim ty = trim_hover(p);
-  ASSERT_TRUE(ty.ok);
-  EXPECT_GT(ty.x[kB1s], trim_hover(Params{}).x[kB1s] + 0.005);
+  const Trim ty = trim_hover(p).value();
+  EXPECT_GT(ty.x[kB1s], trim_hover(Params{})->x[kB1s] + 0.005);
 }
 
 TEST(Linearisation, FastFlappingAndSlowTranslationalModes) {
   const Params p;
-  const Trim t = trim_hover(p);
+  const Trim t = trim_hover(p).value();
   StateMatrix a;
   InputMatrix b;
   f_c_jacobian(t.x, t.u, p, &a, &b);
@@ -199,7 +206,7 @@ TEST(Linearisation, FastFlappingAndSlowTranslationalModes) {
 
 TEST(Discretisation, Rk4ConvergesFourthOrder) {
   const Params p;
-  const Trim t = trim_hover(p);
+  const Trim t = trim_hover(p).value();
   State x = t.x;
   x[kQ] = 0.3;
   x[kU] = 2.0;
@@ -218,7 +225,7 @@ TEST(Discretisation, Rk4ConvergesFourthOrder) {
 
 TEST(Jacobian, DiscreteMapMatchesFiniteDifferences) {
   const Params p;
-  const Trim t = trim_level_flight(p, 3.0, 0.4);
+  const Trim t = trim_level_flight(p, 3.0, 0.4).value();
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> d(-0.1, 0.1);
   State x = t.x;
@@ -252,8 +259,7 @@ TEST(Jacobian, DiscreteMapMatchesFiniteDifferences) {
 TEST(Jacobian, InWindMatchesFiniteDifferences) {
   const Params p;
   const Eigen::Vector3d wind(8.0, -3.0, 1.0);
-  const Trim t = trim_hover(p, 0.4, wind);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_hover(p, 0.4, wind).value();
   StateMatrix a, a_calm;
   InputMatrix b, b_calm;
   const double dt = 0.05;
@@ -274,13 +280,12 @@ TEST(Jacobian, InWindMatchesFiniteDifferences) {
 TEST(Trim, HoverInWindHoldsStillTiltedIntoTheWind) {
   const Params p;
   const Eigen::Vector3d wind(10.0, 0.0, 0.0);  // blowing towards north, heading north
-  const Trim t = trim_hover(p, 0.0, wind);
-  ASSERT_TRUE(t.ok);
+  const Trim t = trim_hover(p, 0.0, wind).value();
   EXPECT_LT(f_c(t.x, t.u, p, wind).lpNorm<Eigen::Infinity>(), 1e-9);
   // A wind from behind pushes the vehicle north through the drag at the CG: the whole vehicle
   // pitches nose up (thrust tilted back), the disc stays near its calm-air place on the shaft.
   EXPECT_GT(t.x[kTheta], 0.05);
-  EXPECT_NEAR(t.x[kA1s], trim_hover(p).x[kA1s], 0.01);
+  EXPECT_NEAR(t.x[kA1s], trim_hover(p)->x[kA1s], 0.01);
   EXPECT_NEAR(t.x[kU], 0.0, 1e-9);  // still over the ground
 }
 
@@ -288,7 +293,7 @@ TEST(Jacobian, WeightedSecondDerivativesMatchFiniteDifferences) {
   // The exact Lagrangian Hessian block: d^2 (w' F(z)) / dz^2 against differences of the exact
   // Jacobian (z = (x, u)).
   const Params p;
-  const Trim t = trim_level_flight(p, 4.0, -0.3);
+  const Trim t = trim_level_flight(p, 4.0, -0.3).value();
   State x = t.x;
   x[kP] = 0.2;
   x[kQ] = -0.1;
@@ -327,7 +332,7 @@ TEST(Jacobian, WeightedSecondDerivativesMatchFiniteDifferences) {
 
 TEST(NoMalloc, ModelEvaluationsDoNotAllocate) {
   const Params p;
-  const Trim t = trim_hover(p);
+  const Trim t = trim_hover(p).value();
   StateMatrix a;
   InputMatrix b;
   Eigen::internal::set_is_malloc_allowed(false);

@@ -27,7 +27,7 @@ struct Log {
 // inputs (so that the wind shows in the motion as it would in a manoeuvre), 60 m up.
 Log record(const sim::WorldConfig& wc, double step_s, double seconds) {
   sim::World w(wc);
-  const model::Trim t = model::trim_hover(wc.params);
+  const model::Trim t = model::trim_hover(wc.params).value();
   State x0 = t.x;
   x0[model::kZ] = -60.0;
   w.add_vehicle(x0, t.u);
@@ -129,7 +129,7 @@ TEST(Estimator, WithoutWindTheEstimateStaysNearZero) {
 TEST(Estimator, NanMeasurementIsSkippedAndBadConfigRefused) {
   EstimatorConfig ec;
   Estimator est(ec);
-  const model::Trim t = model::trim_hover(ec.params);
+  const model::Trim t = model::trim_hover(ec.params).value();
   est.reset(t.x);
   State bad = t.x;
   bad[model::kX] = std::nan("");

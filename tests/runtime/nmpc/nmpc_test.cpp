@@ -47,7 +47,7 @@ TEST(Nmpc, IpoptDerivativeCheckerFindsNoErrors) {
   NmpcConfig c = test_config();
   c.collision_weight = 50.0;  // exercise the collision term's derivatives too
   NmpcTracker t(c);
-  State x = model::trim_level_flight(c.params, 3.0, 0.4).x;
+  State x = model::trim_level_flight(c.params, 3.0, 0.4)->x;
   x[model::kX] = 1.0;
   x[model::kZ] = -10.0;
   x[model::kP] = 0.2;
@@ -65,7 +65,7 @@ TEST(Nmpc, ExactHessianPassesSecondOrderDerivativeCheck) {
   c.hessian = HessianMode::kExact;
   c.collision_weight = 50.0;
   NmpcTracker t(c);
-  State x = model::trim_level_flight(c.params, 3.0, 0.4).x;
+  State x = model::trim_level_flight(c.params, 3.0, 0.4)->x;
   x[model::kR] = 0.3;
   x[model::kZ] = -10.0;
   const auto ref = constant_reference(c.horizon, {1.0, 0.5, -10.5, 0.2});
@@ -82,7 +82,7 @@ TEST(Nmpc, GaussNewtonHessianIsTheCostHessian) {
   NmpcConfig c = test_config();
   c.collision_weight = 50.0;
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   x[model::kZ] = -10.0;
   const auto ref = constant_reference(c.horizon, {2.0, 1.0, -10.0, 0.5});
   NeighbourPrediction nb;
@@ -94,13 +94,13 @@ TEST(Nmpc, GaussNewtonHessianIsTheCostHessian) {
 TEST(Nmpc, HoverHoldsTrimAndInputsAreInsideLimits) {
   const NmpcConfig c = test_config();
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   x[model::kZ] = -10.0;
   const auto ref = constant_reference(c.horizon, {0.0, 0.0, -10.0, 0.0});
   const TrackerOutput out = t.step(x, ref, {});
   EXPECT_EQ(out.stats.status, SolveStatus::kSolved);
   EXPECT_TRUE(input_ok(out.input, c.params));
-  EXPECT_LT((out.input - model::trim_hover(c.params).u).lpNorm<Eigen::Infinity>(), 0.01);
+  EXPECT_LT((out.input - model::trim_hover(c.params)->u).lpNorm<Eigen::Infinity>(), 0.01);
   ASSERT_EQ(out.predicted.size(), static_cast<std::size_t>(c.horizon) + 1);
   EXPECT_LT((model::position_ned(out.predicted.back()) - Eigen::Vector3d(0, 0, -10)).norm(), 0.05);
 }
@@ -108,7 +108,7 @@ TEST(Nmpc, HoverHoldsTrimAndInputsAreInsideLimits) {
 TEST(Nmpc, FarReferenceSaturatesButNeverLeavesTheLimits) {
   const NmpcConfig c = test_config();
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {0.0, 0.0, -200.0, 0.0});  // 200 m straight up
   Input max_seen = Input::Constant(-1e9);
   for (int i = 0; i < 10; ++i) {
@@ -125,7 +125,7 @@ TEST(Nmpc, FarReferenceSaturatesButNeverLeavesTheLimits) {
 TEST(Nmpc, NanStateNeverProducesNanInput) {
   const NmpcConfig c = test_config();
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {0.0, 0.0, 0.0, 0.0});
   State bad = x;
   bad[model::kU] = std::numeric_limits<double>::quiet_NaN();
@@ -150,7 +150,7 @@ TEST(Nmpc, ForcedFailureFallsBackToShiftedPlan) {
   NmpcConfig c = test_config();
   c.force_failure_every = 3;
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
   std::vector<TrackerOutput> outs;
   for (int i = 0; i < 3; ++i) {
@@ -179,7 +179,7 @@ TEST(Nmpc, ForcedFailureFallsBackToShiftedPlan) {
 TEST(Nmpc, RunsOutOfPlanAfterTheHorizon) {
   const NmpcConfig c = test_config();
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
   const TrackerOutput first = t.step(x, ref, {});
   ASSERT_EQ(first.stats.status, SolveStatus::kSolved);
@@ -195,7 +195,7 @@ TEST(Nmpc, RunsOutOfPlanAfterTheHorizon) {
   }
   const TrackerOutput out = t.step(bad, ref, {});
   EXPECT_EQ(out.stats.status, SolveStatus::kHoverFallback);
-  EXPECT_LT((out.input - model::trim_hover(c.params).u).lpNorm<Eigen::Infinity>(), 1e-12);
+  EXPECT_LT((out.input - model::trim_hover(c.params)->u).lpNorm<Eigen::Infinity>(), 1e-12);
   EXPECT_TRUE(input_ok(out.input, c.params));
   EXPECT_EQ(t.step(bad, ref, {}).stats.status, SolveStatus::kHoverFallback);
   EXPECT_EQ(t.step(x, ref, {}).stats.status, SolveStatus::kSolved);
@@ -209,7 +209,7 @@ TEST(Nmpc, ForcedDeadlineMissFliesTheShiftedPlanClosedLoop) {
   NmpcConfig c = test_config();
   c.force_deadline_miss_every = 3;
   NmpcTracker t(c), twin(c), on_plan(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
   std::vector<TrackerOutput> outs;
   for (int i = 0; i < 2; ++i) {
@@ -248,7 +248,7 @@ TEST(Nmpc, ForcedDeadlineMissFliesTheShiftedPlanClosedLoop) {
   HoverLqrConfig lc;
   lc.step_s = c.step_s;
   const HoverLqr lqr(lc);
-  EXPECT_GT((u_plan - model::trim_hover(c.params).u).norm(), 1e-3);
+  EXPECT_GT((u_plan - model::trim_hover(c.params)->u).norm(), 1e-3);
   EXPECT_GT((u_plan - lqr.input(predicted, {3.0, 0.0, 0.0, 0.0})).norm(), 1e-3);
   // Off the plan, closed loop: u_plan - K (x - x_plan) (an open-loop replay of the plan would
   // give u_plan for all three).
@@ -267,7 +267,7 @@ TEST(Nmpc, DeadlineMissesRunOutOfPlanAfterNMinusOneFallbacks) {
   c.force_deadline_miss_every = 1;
   c.force_from_solve = 2;
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {3.0, 0.0, 0.0, 0.0});
   TrackerOutput out = t.step(x, ref, {});
   ASSERT_EQ(out.stats.status, SolveStatus::kSolved);
@@ -286,7 +286,7 @@ TEST(Nmpc, DeadlineMissesRunOutOfPlanAfterNMinusOneFallbacks) {
   lc.step_s = c.step_s;
   const HoverLqr lqr(lc);
   EXPECT_LT((out.input - lqr.input(x, {3.0, 0.0, 0.0, 0.0})).norm(), 1e-12);
-  EXPECT_GT((out.input - model::trim_hover(c.params).u).norm(), 1e-3);
+  EXPECT_GT((out.input - model::trim_hover(c.params)->u).norm(), 1e-3);
 }
 
 // In a known wind the hover fallback holds about the hover trim in that wind: at that trim,
@@ -297,15 +297,14 @@ TEST(Lqr, HoverFallbackInWindHoldsAboutTheWindTrim) {
   NmpcTracker t(c);
   const Eigen::Vector3d wind(10.0, 0.0, 0.0);
   t.set_disturbance(wind);
-  const model::Trim trim = model::trim_hover(c.params, 0.0, wind);
-  ASSERT_TRUE(trim.ok);
+  const model::Trim trim = model::trim_hover(c.params, 0.0, wind).value();
   State x = trim.x;
   x[model::kZ] = -10.0;
   const auto ref = constant_reference(c.horizon, {0.0, 0.0, -10.0, 0.0});
   const TrackerOutput out = t.step(x, ref, {});
   ASSERT_EQ(out.stats.status, SolveStatus::kHoverFallback);
   EXPECT_LT((out.input - trim.u).norm(), 1e-6);
-  EXPECT_GT((out.input - model::trim_hover(c.params).u).norm(), 1e-2);
+  EXPECT_GT((out.input - model::trim_hover(c.params)->u).norm(), 1e-2);
 }
 
 // A solve that runs past the deadline is stopped at its first iteration and falls back; not
@@ -316,7 +315,7 @@ TEST(Nmpc, DeadlineStopsTheSolveAndFallsBack) {
   c.deadline_ms = 1e-3;
   ASSERT_TRUE(c.enforce_deadline);
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   const auto ref = constant_reference(c.horizon, {1.0, 0.0, 0.0, 0.0});
   for (int i = 0; i < 3; ++i) {
     const TrackerOutput out = t.step(x, ref, {});
@@ -330,7 +329,7 @@ TEST(Nmpc, DeadlineStopsTheSolveAndFallsBack) {
   NmpcConfig counted = c;
   counted.enforce_deadline = false;
   NmpcTracker t2(counted);
-  const TrackerOutput late = t2.step(model::trim_hover(c.params).x, ref, {});
+  const TrackerOutput late = t2.step(model::trim_hover(c.params)->x, ref, {});
   EXPECT_TRUE(late.stats.deadline_missed);
   EXPECT_EQ(late.stats.status, SolveStatus::kSolved);
   EXPECT_GT(late.stats.iterations, 0);
@@ -338,7 +337,7 @@ TEST(Nmpc, DeadlineStopsTheSolveAndFallsBack) {
   NmpcConfig generous = c;
   generous.deadline_ms = 1e6;
   NmpcTracker t3(generous);
-  const TrackerOutput in_time = t3.step(model::trim_hover(c.params).x, ref, {});
+  const TrackerOutput in_time = t3.step(model::trim_hover(c.params)->x, ref, {});
   EXPECT_FALSE(in_time.stats.deadline_missed);
   EXPECT_EQ(in_time.stats.status, SolveStatus::kSolved);
   EXPECT_LT(in_time.stats.solve_ms, generous.deadline_ms);
@@ -375,7 +374,7 @@ TEST(Lqr, TrackerWithoutPlanAppliesTheLqrNotTheTrim) {
   NmpcConfig c;
   c.deadline_ms = 0.0;  // no plan ever
   NmpcTracker t(c);
-  State x = model::trim_hover(c.params).x;
+  State x = model::trim_hover(c.params)->x;
   x[model::kX] = -1.0;  // a metre short of the reference
   const auto ref = constant_reference(c.horizon, {0.0, 0.0, 0.0, 0.0});
   const TrackerOutput out = t.step(x, ref, {});
@@ -384,9 +383,9 @@ TEST(Lqr, TrackerWithoutPlanAppliesTheLqrNotTheTrim) {
   lc.step_s = c.step_s;
   const HoverLqr lqr(lc);
   EXPECT_LT((out.input - lqr.input(x, {0, 0, 0, 0})).norm(), 1e-12);
-  EXPECT_GT((out.input - model::trim_hover(c.params).u).norm(), 1e-3);
+  EXPECT_GT((out.input - model::trim_hover(c.params)->u).norm(), 1e-3);
   // Disc tilted forward (a1s below trim) to close the metre.
-  EXPECT_LT(out.input[model::kUa1s], model::trim_hover(c.params).u[model::kUa1s]);
+  EXPECT_LT(out.input[model::kUa1s], model::trim_hover(c.params)->u[model::kUa1s]);
 }
 
 TEST(Nmpc, HeadingErrorIsWrapped) {
@@ -395,7 +394,7 @@ TEST(Nmpc, HeadingErrorIsWrapped) {
   const NmpcConfig c = test_config();
   NmpcTracker t(c);
   const double pi = std::numbers::pi;
-  State x = model::trim_hover(c.params, pi - 0.1).x;
+  State x = model::trim_hover(c.params, pi - 0.1)->x;
   const auto ref = constant_reference(c.horizon, {0.0, 0.0, 0.0, -pi + 0.1});
   const TrackerOutput out = t.step(x, ref, {});
   ASSERT_EQ(out.stats.status, SolveStatus::kSolved);
@@ -451,14 +450,14 @@ TEST(Avoidance, HeadOnCrossingKeepsSafetyDistance) {
   sim::World world(wc);
   auto ref_a = [&](double t) { return ReferencePoint{-start + speed * t, 0.25, -10.0, 0.0}; };
   auto ref_b = [&](double t) { return ReferencePoint{start - speed * t, -0.25, -10.0, 0.0}; };
-  State xa = model::trim_hover(c.params).x, xb = xa;
+  State xa = model::trim_hover(c.params)->x, xb = xa;
   xa[model::kX] = -start;
   xa[model::kY] = 0.25;
   xa[model::kZ] = -10.0;
   xb[model::kX] = start;
   xb[model::kY] = -0.25;
   xb[model::kZ] = -10.0;
-  const Input hold = model::trim_hover(c.params).u;
+  const Input hold = model::trim_hover(c.params)->u;
   world.add_vehicle(xa, hold);
   world.add_vehicle(xb, hold);
   NmpcTracker ta(c), tb(c);
@@ -504,13 +503,13 @@ TEST(Avoidance, WithoutTheTermTheyWouldCollide) {
   NmpcConfig c = test_config();
   const double speed = 3.0, start = 10.0;
   sim::World world(sim::WorldConfig{});
-  State xa = model::trim_hover(c.params).x, xb = xa;
+  State xa = model::trim_hover(c.params)->x, xb = xa;
   xa[model::kX] = -start;
   xa[model::kY] = 0.25;
   xb[model::kX] = start;
   xb[model::kY] = -0.25;
-  world.add_vehicle(xa, model::trim_hover(c.params).u);
-  world.add_vehicle(xb, model::trim_hover(c.params).u);
+  world.add_vehicle(xa, model::trim_hover(c.params)->u);
+  world.add_vehicle(xb, model::trim_hover(c.params)->u);
   NmpcTracker ta(c), tb(c);
   std::vector<ReferencePoint> ra(c.horizon + 1), rb(c.horizon + 1);
   double min_dist = 1e9;

@@ -105,7 +105,7 @@ TEST(OffsetFree, CrossWindWithGustsStaysClose) {
 // drag the estimate off.
 TEST(OffsetFree, OnTheGroundTheWindEstimateIsHeld) {
   const nmpc::NmpcConfig c = deterministic();
-  model::State x = model::trim_hover(c.params).x;
+  model::State x = model::trim_hover(c.params)->x;
   x[model::kZ] = 0.0;
   const std::vector<tracker::ReferencePoint> ref(static_cast<std::size_t>(c.horizon) + 1,
                                                  {0.0, 0.0, 1.0, 0.0});

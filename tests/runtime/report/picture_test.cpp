@@ -91,12 +91,10 @@ TEST(SvgDraw, TheHeadAndTheWriteAreTheReportsOwn) {
             "height=\"100%\" fill=\"white\"/>\n");
   EXPECT_NE(svg_open(10, 10, "a 'b' & c").find("<title>a &apos;b&apos; &amp; c</title>\n<rect"),
             std::string::npos);
-  try {
-    write_svg_file("/nonexistent-dir/x.svg", "<svg/>");
-    ADD_FAILURE() << "wrote into a directory that does not exist";
-  } catch (const std::runtime_error& e) {
-    EXPECT_STREQ(e.what(), "cannot write /nonexistent-dir/x.svg: No such file or directory");
-  }
+  const fms::Result<> w = write_svg_file("/nonexistent-dir/x.svg", "<svg/>");
+  ASSERT_FALSE(w) << "wrote into a directory that does not exist";
+  EXPECT_TRUE(w.error().io());
+  EXPECT_EQ(w.error().text(), "cannot write /nonexistent-dir/x.svg: No such file or directory");
 }
 
 TEST(SvgDraw, EveryVehicleHasItsOwnColourAndNoneIsTheFailureRed) {
@@ -194,7 +192,7 @@ struct Flight {
     host::VehicleSpec s;
     s.name = name;
     s.program = long_hover();
-    model::State x = model::trim_hover({}, 0.0).x;
+    model::State x = model::trim_hover({}, 0.0)->x;
     x[model::kX] = at.x();
     x[model::kY] = at.y();
     x[model::kZ] = at.z();
@@ -325,7 +323,7 @@ TEST(FlightSvg, ShowsTheFenceTheFailsafeTicksAndALegendPerVehicle) {
   Flight f;
   fly_two(f);
   const std::string path = ::testing::TempDir() + "picture_two.svg";
-  write_svg(path, f.recorder, f.summary, f.run, fenced_context());
+  ASSERT_TRUE(write_svg(path, f.recorder, f.summary, f.run, fenced_context()));
   const std::string svg = read(path);
   ASSERT_NE(svg.find("</svg>"), std::string::npos);
 
@@ -432,7 +430,7 @@ TEST(FlightSvg, CrowdedLabelsStayApartAndOnThePicture) {
   f.summary = {{"completed", true}, {"flight_time_s", t}};
   f.run.finished = {true};
   const std::string path = ::testing::TempDir() + "picture_crowd.svg";
-  write_svg(path, f.recorder, f.summary, f.run, fenced_context());
+  ASSERT_TRUE(write_svg(path, f.recorder, f.summary, f.run, fenced_context()));
   const std::string svg = read(path);
   const std::vector<SvgLabel> labels = labels_of(svg);
   EXPECT_GT(labels.size(), 30u);
@@ -456,7 +454,7 @@ TEST(FlightSvg, TheTitleFitsThePicture) {
     }
     f.summary = {{"completed", false}, {"flight_time_s", 1234.5}};
     const std::string path = ::testing::TempDir() + "picture_title.svg";
-    write_svg(path, f.recorder, f.summary, f.run, fenced_context());
+    ASSERT_TRUE(write_svg(path, f.recorder, f.summary, f.run, fenced_context()));
     const std::string svg = read(path);
     std::smatch m;
     ASSERT_TRUE(std::regex_search(svg, m, std::regex("font-weight=\"bold\">([^<]*)</text>")));
@@ -530,7 +528,7 @@ TEST(FlightSvg, AnImportedMissionsWaypointsAreLabelledWithTheirItems) {
   f.run.finished = {true};
   const FlightContext context = flight_context({plan}, profile::VehicleProfile{});
   const std::string path = ::testing::TempDir() + "picture_plan.svg";
-  write_svg(path, f.recorder, f.summary, f.run, context);
+  ASSERT_TRUE(write_svg(path, f.recorder, f.summary, f.run, context));
   const std::vector<SvgLabel> labels = labels_of(read(path));
   EXPECT_TRUE(has_label(labels, "item 1 TakeoffTo"));
   EXPECT_TRUE(has_label(labels, "item 2 FlyTo"));
@@ -578,7 +576,7 @@ TEST(GeoJson, TracksAndPointsInLonLatThroughTheHome) {
   const FlightContext context = fenced_context();
   const profile::Home& home = context.profile.home;
   const std::string path = ::testing::TempDir() + "flight.geojson";
-  write_geojson(path, f.recorder, f.summary, context);
+  ASSERT_TRUE(write_geojson(path, f.recorder, f.summary, context));
   const nlohmann::json j = nlohmann::json::parse(read(path));
   EXPECT_EQ(j, flight_geojson(f.recorder, f.summary, context));
   EXPECT_EQ(j["type"], "FeatureCollection");
@@ -632,8 +630,10 @@ TEST(GeoJson, TracksAndPointsInLonLatThroughTheHome) {
   EXPECT_EQ(features[6]["properties"]["name"], "east.vcl");
   EXPECT_EQ(features[8]["properties"]["time_s"], 40.0);
 
-  EXPECT_THROW(write_geojson("/nonexistent-dir/x.geojson", f.recorder, f.summary, context),
-               std::runtime_error);
+  const fms::Result<> w =
+      write_geojson("/nonexistent-dir/x.geojson", f.recorder, f.summary, context);
+  ASSERT_FALSE(w);
+  EXPECT_EQ(w.error().text(), "cannot write /nonexistent-dir/x.geojson: No such file or directory");
 }
 
 TEST(Kml, APlacemarkLineStringPerVehicleAtAbsoluteAltitudes) {

@@ -199,7 +199,7 @@ TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
   for (int i = 0; i < 2; ++i) {
     host::VehicleSpec s;
     s.name = i == 0 ? "north.vcl" : "south.vcl";
-    model::State x = model::trim_hover({}, 0.0).x;  // airborne: no floor failsafe
+    model::State x = model::trim_hover({}, 0.0)->x;  // airborne: no floor failsafe
     x[model::kX] = i == 0 ? 20.0 : -20.0;
     x[model::kY] = 5.0 * i;
     x[model::kZ] = -10.0;
@@ -228,9 +228,11 @@ TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
   expect_golden("summary.txt", std::string(text, size));
   std::free(text);
   const std::string svg = ::testing::TempDir() + "golden.svg";
-  write_svg(svg, rec, summary, run);
+  ASSERT_TRUE(write_svg(svg, rec, summary, run));
   expect_golden("flight.svg", read(svg));
-  EXPECT_THROW(write_svg("/nonexistent-dir/x.svg", rec, summary, run), std::runtime_error);
+  const fms::Result<> w = write_svg("/nonexistent-dir/x.svg", rec, summary, run);
+  ASSERT_FALSE(w);
+  EXPECT_EQ(w.error().text(), "cannot write /nonexistent-dir/x.svg: No such file or directory");
 }
 
 bytecode::Program land_only() {
@@ -246,7 +248,7 @@ bytecode::Program land_only() {
 host::VehicleSpec low_vehicle(double height_m) {
   host::VehicleSpec s;
   s.name = "land.vcl";
-  model::State x = model::trim_hover({}, 0.0).x;
+  model::State x = model::trim_hover({}, 0.0)->x;
   x[model::kZ] = -height_m;
   s.initial = x;
   s.program = land_only();

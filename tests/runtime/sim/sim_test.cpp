@@ -18,7 +18,7 @@ using model::State;
 TEST(World, TrimHoldsWithoutDisturbance) {
   WorldConfig cfg;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params, 0.5);
+  const model::Trim t = model::trim_hover(cfg.params, 0.5).value();
   const int id = w.add_vehicle(t.x, t.u);
   w.step(1.0);
   EXPECT_NEAR(w.time_s(), 1.0, 1e-9);
@@ -32,7 +32,7 @@ TEST(World, SameSeedSameRunDifferentSeedDifferentRun) {
     cfg.wind.gust_stddev_mps = 2.0;
     cfg.noise.position_m = 0.05;
     World w(cfg);
-    const model::Trim t = model::trim_hover(cfg.params);
+    const model::Trim t = model::trim_hover(cfg.params).value();
     w.add_vehicle(t.x, t.u);
     w.step(0.5);
     return w.observed_state(0);
@@ -47,7 +47,7 @@ TEST(World, GustsHaveConfiguredSpreadAndPushTheVehicle) {
   cfg.wind.gust_stddev_mps = 2.0;
   cfg.wind.gust_time_constant_s = 0.5;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   State x0 = t.x;
   x0[model::kZ] = -50.0;  // well clear of the ground
   w.add_vehicle(x0, t.u);
@@ -70,7 +70,7 @@ TEST(World, NoiseOnlyOnObservedState) {
   cfg.noise.position_m = 0.1;
   cfg.noise.rate_radps = 0.01;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   w.add_vehicle(t.x, t.u);
   w.step(0.1);
   EXPECT_LT((w.true_state(0) - t.x).lpNorm<Eigen::Infinity>(), 1e-6);
@@ -80,7 +80,7 @@ TEST(World, NoiseOnlyOnObservedState) {
 TEST(World, SeveralVehiclesAndClampedInputs) {
   WorldConfig cfg;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   State x1 = t.x;
   x1[model::kX] = 20.0;
   w.add_vehicle(t.x, t.u);
@@ -104,7 +104,7 @@ TEST(World, SeveralVehiclesAndClampedInputs) {
 TEST(Ground, CommandedIntoTheGroundStopsThereAsACrash) {
   WorldConfig cfg;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   State x0 = t.x;
   x0[model::kX] = 3.0;
   x0[model::kZ] = -10.0;  // 10 m up
@@ -138,7 +138,7 @@ TEST(Ground, CommandedIntoTheGroundStopsThereAsACrash) {
 TEST(Ground, GentleTouchdownRestsOnTheGroundAndCanLiftOff) {
   WorldConfig cfg;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   State x0 = t.x;
   x0[model::kZ] = -0.3;
   x0[model::kW] = 0.5;  // descending at 0.5 m/s, under the landing speed
@@ -172,7 +172,7 @@ TEST(Ground, GentleTouchdownRestsOnTheGroundAndCanLiftOff) {
 TEST(Ground, RestingOnItsSkidsItKeepsItsHeadingAttitudeAndPlace) {
   WorldConfig cfg;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params, 0.3);
+  const model::Trim t = model::trim_hover(cfg.params, 0.3).value();
   State x0 = t.x;
   x0[model::kX] = 2.0;
   x0[model::kZ] = 0.0;  // standing on the ground
@@ -218,7 +218,7 @@ TEST(Ground, SkidFrictionHoldsTheYawTorqueUpToItsLimit) {
     WorldConfig cfg;
     cfg.ground.skid_friction = friction;
     World w(cfg);
-    const model::Trim t = model::trim_hover(cfg.params);
+    const model::Trim t = model::trim_hover(cfg.params).value();
     State x0 = t.x;
     x0[model::kZ] = 0.0;
     Input u = t.u;
@@ -243,7 +243,7 @@ TEST(Ground, SkidFrictionHoldsTheYawTorqueUpToItsLimit) {
     r.stopped_radps = w.true_state(id)[model::kR];
     return r;
   };
-  const double light = 0.95 * model::trim_hover({}).u[model::kUthetaM];  // 95 % of the weight
+  const double light = 0.95 * model::trim_hover({})->u[model::kUthetaM];  // 95 % of the weight
   const Turn light_turn = turn(light, 0.5);  // light on its skids: the pedal turns it right
   EXPECT_GT(light_turn.turned_rad, 0.05);
   EXPECT_GT(light_turn.rate_radps, 0.05);
@@ -260,7 +260,7 @@ TEST(Ground, ConfiguredGroundHeightAndStartsBelowItAreRefused) {
   WorldConfig cfg;
   cfg.ground.ground_z_m = -5.0;  // ground 5 m above the NED origin
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   State x0 = t.x;
   x0[model::kZ] = -6.0;
   x0[model::kW] = 0.8;
@@ -283,7 +283,7 @@ TEST(Ground, ConfiguredGroundHeightAndStartsBelowItAreRefused) {
 TEST(Ground, FastHorizontalImpactIsACrashToo) {
   WorldConfig cfg;
   World w(cfg);
-  const model::Trim t = model::trim_hover(cfg.params);
+  const model::Trim t = model::trim_hover(cfg.params).value();
   State x0 = t.x;
   x0[model::kZ] = -0.05;
   x0[model::kU] = 5.0;  // skimming forward at 5 m/s
