@@ -326,6 +326,19 @@ std::vector<double> numbers(const std::string& list) {
   return out;
 }
 
+bool takes_stdout(const std::vector<std::pair<std::string, std::string>>& outputs, bool json) {
+  const std::string* first = nullptr;
+  for (const auto& [option, file] : outputs) {
+    if (!is_stdout(file)) continue;
+    if (json)
+      usage_error(option, "- is standard output, which --json holds for its object; name a file");
+    if (first != nullptr)
+      usage_error(*first + " and " + option + " both write standard output (-); one may");
+    first = &option;
+  }
+  return first != nullptr;
+}
+
 bool is_terminal(std::FILE* stream) {
   return ::isatty(::fileno(stream)) == 1;
 }

@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace fms::cli {
@@ -70,6 +71,11 @@ std::vector<double> numbers(const std::string& list);
 inline bool is_stdout(const std::string& path) {
   return path == "-";
 }
+// A command's output options as typed, {name, file} ({"--svg", "-"}): at most one may be "-",
+// and none when --json (`json`) holds standard output for its object; otherwise a usage error
+// naming them ("--svg and --log both write standard output (-); one may"). True when one is
+// "-": the command's own text then goes to standard error.
+bool takes_stdout(const std::vector<std::pair<std::string, std::string>>& outputs, bool json);
 // True when `stream` is a terminal (a progress line that redraws itself with '\r' goes only
 // there; a log gets plain lines or nothing).
 bool is_terminal(std::FILE* stream);

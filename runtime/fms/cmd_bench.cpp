@@ -1,6 +1,5 @@
 // fms bench TARGET [options]: benchmarks that fly in the simulator. Targets dispatch from here.
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -37,6 +36,7 @@ struct NmpcOptions {
   std::string only, telemetry_path;
   nmpc::NmpcConfig cfg;
   sim::WorldConfig world;
+  std::FILE* text = stdout;  // the tables: standard error when --telemetry is "-"
 };
 
 struct Summary {
@@ -116,17 +116,18 @@ nlohmann::json config_json(const nmpc::NmpcConfig& c, const sim::WorldConfig& w)
           {"seed", w.seed}};
 }
 
-void print_header(const char* title) {
-  std::printf("%s\n  %-13s %7s %7s %7s %8s %8s %8s %8s %6s %6s %6s\n", title, "maneuver", "rms_m",
-              "max_m", "ss_m", "med_ms", "p99_ms", "max_ms", "cpu_med", "iters", "miss", "fallb");
+void print_header(std::FILE* out, const char* title) {
+  std::fprintf(out, "%s\n  %-13s %7s %7s %7s %8s %8s %8s %8s %6s %6s %6s\n", title, "maneuver",
+               "rms_m", "max_m", "ss_m", "med_ms", "p99_ms", "max_ms", "cpu_med", "iters", "miss",
+               "fallb");
 }
 
-void print_table(const std::vector<Summary>& rows) {
+void print_table(std::FILE* out, const std::vector<Summary>& rows) {
   for (const Summary& s : rows)
-    std::printf("  %-13s %7.3f %7.3f %7.3f %8.2f %8.2f %8.2f %8.2f %6.1f %6d %6d%s\n",
-                s.name.c_str(), s.rms_m, s.max_err_m, s.steady_err_m, s.solve_ms_median,
-                s.solve_ms_p99, s.solve_ms_max, s.cpu_ms_median, s.iters_median, s.deadline_misses,
-                s.fallbacks + s.hover_fallbacks, s.inputs_valid ? "" : "  INVALID INPUT");
+    std::fprintf(out, "  %-13s %7.3f %7.3f %7.3f %8.2f %8.2f %8.2f %8.2f %6.1f %6d %6d%s\n",
+                 s.name.c_str(), s.rms_m, s.max_err_m, s.steady_err_m, s.solve_ms_median,
+                 s.solve_ms_p99, s.solve_ms_max, s.cpu_ms_median, s.iters_median, s.deadline_misses,
+                 s.fallbacks + s.hover_fallbacks, s.inputs_valid ? "" : "  INVALID INPUT");
 }
 
 double overall_median(const std::vector<host::LoopResult>& runs) {
@@ -161,16 +162,14 @@ int bench_nmpc(NmpcOptions& o) {
   if (!o.only.empty())
     std::erase_if(maneuvers, [&](const host::Maneuver& m) { return m.name != o.only; });
 
-  std::ofstream tel_file;
   std::unique_ptr<report::TelemetryObserver> tel;
   if (!o.telemetry_path.empty()) {
-    tel_file.open(o.telemetry_path);
-    if (!tel_file) {
-      std::fprintf(stderr, "fms bench nmpc: cannot write %s\n", o.telemetry_path.c_str());
+    Result<std::unique_ptr<report::TelemetryObserver>> t = report::open_telemetry(o.telemetry_path);
+    if (!t) {
+      std::fprintf(stderr, "fms bench nmpc: %s\n", t.error().text().c_str());
       return kExitUsage;
     }
-    tel = std::make_unique<report::TelemetryObserver>(
-        tel_file, report::telemetry_format_for(o.telemetry_path));
+    tel = std::move(*t);
   }
 
   // The naive configuration: what one gets by handing the NLP to Ipopt as it comes.
@@ -201,9 +200,9 @@ int bench_nmpc(NmpcOptions& o) {
     tuned_runs.push_back(host::fly_maneuver(tuned, m, world, observers));
     tuned_rows.push_back(summarise(tuned_runs.back()));
     if (!json) {
-      if (tuned_runs.size() == 1) print_header("tuned:");
-      print_table({tuned_rows.back()});
-      std::fflush(stdout);
+      if (tuned_runs.size() == 1) print_header(o.text, "tuned:");
+      print_table(o.text, {tuned_rows.back()});
+      std::fflush(o.text);
     }
     if (baseline) {
       auto untuned = [&](std::size_t, std::size_t) {
@@ -240,10 +239,10 @@ int bench_nmpc(NmpcOptions& o) {
     j["cpu_ms_median"] = host::median(tuned_cpu);
     std::printf("%s\n", j.dump(2).c_str());
   } else if (baseline) {
-    print_header("naive (cold start, L-BFGS, Ipopt defaults, no iteration cap):");
-    print_table(naive_rows);
-    std::printf("median solve: tuned %.2f ms, naive %.2f ms, speed-up %.1fx\n", tuned_median,
-                naive_median, speedup);
+    print_header(o.text, "naive (cold start, L-BFGS, Ipopt defaults, no iteration cap):");
+    print_table(o.text, naive_rows);
+    std::fprintf(o.text, "median solve: tuned %.2f ms, naive %.2f ms, speed-up %.1fx\n",
+                 tuned_median, naive_median, speedup);
   }
   for (const Summary& s : tuned_rows)
     if (!s.inputs_valid) return kExitRejected;
@@ -318,9 +317,12 @@ Runner declare_bench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--telemetry", o->telemetry_path,
                   "per-tick records of the tuned runs (CSV, or JSON lines if the name ends in "
-                  ".jsonl)")
+                  ".jsonl; - for CSV on standard output)")
       ->type_name("FILE");
-  return [o] { return bench_nmpc(*o); };
+  return [o] {
+    if (cli::takes_stdout({{"--telemetry", o->telemetry_path}}, o->json)) o->text = stderr;
+    return bench_nmpc(*o);
+  };
 }
 
 }  // namespace fms

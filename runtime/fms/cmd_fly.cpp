@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iterator>
 #include <limits>
 #include <memory>
@@ -64,6 +63,8 @@ struct Options {
   bool realtime = false, json = false, quiet = false, estimator = true;
   double max_time_s = 1800;
   std::vector<Scheduled> commands;  // --at
+  // Where the per-mode lines and the summary go: standard error when an output is "-".
+  std::FILE* text = stdout;
 };
 
 // The command line as typed, before the values are taken into Options.
@@ -137,6 +138,9 @@ void take(const Typed& typed, Options& o) {
                                    std::to_string(o.missions.size() - 1) + ")");
     }
   }
+  if (cli::takes_stdout(
+          {{"--svg", o.svg}, {"--geojson", o.geojson}, {"--kml", o.kml}, {"--log", o.log}}, o.json))
+    o.text = stderr;
   if (!o.starts.empty() && o.starts.size() != o.missions.size()) {
     cli::usage_error("--start", "given " + std::to_string(o.starts.size()) + " times for " +
                                     std::to_string(o.missions.size()) +
@@ -149,8 +153,8 @@ void take(const Typed& typed, Options& o) {
 // waits for the ones still to come.
 class Scheduler : public host::Observer {
  public:
-  Scheduler(std::vector<Scheduled> commands, bool json)
-      : commands_(std::move(commands)), json_(json) {}
+  Scheduler(std::vector<Scheduled> commands, bool json, std::FILE* text)
+      : commands_(std::move(commands)), json_(json), text_(text) {}
   void before_tick(host::VehicleHost& host, double t) override {
     for (Scheduled& c : commands_) {
       if (c.done || t < c.t) continue;
@@ -172,8 +176,8 @@ class Scheduler : public host::Observer {
   // False if its VCL was rejected (it then changes nothing, and its diagnostics are printed).
   bool run(const Scheduled& c, host::VehicleHost& host) {
     if (!json_)
-      std::printf("          --at %.2f s, vehicle %zu: %s%s%s\n", c.t, c.vehicle, c.action.c_str(),
-                  c.vcl.empty() ? "" : ": ", c.vcl.c_str());
+      std::fprintf(text_, "          --at %.2f s, vehicle %zu: %s%s%s\n", c.t, c.vehicle,
+                   c.action.c_str(), c.vcl.empty() ? "" : ": ", c.vcl.c_str());
     if (c.action == "pause") {
       host.pause(c.vehicle);
     } else if (c.action == "resume") {
@@ -201,6 +205,7 @@ class Scheduler : public host::Observer {
   std::vector<Scheduled> commands_;
   std::size_t fragments_ = 0;  // the VCL fragments handed over so far, to number them
   bool json_;
+  std::FILE* text_;
   bool rejected_ = false;
 };
 
@@ -278,20 +283,18 @@ int fly(const Options& opt) {
     }
   }
 
-  std::ofstream log_file;
   std::unique_ptr<report::TelemetryObserver> telemetry;
   if (!opt.log.empty()) {
-    log_file.open(opt.log);
-    if (!log_file) {
-      std::fprintf(stderr, "fms fly: error: cannot write %s\n", opt.log.c_str());
+    Result<std::unique_ptr<report::TelemetryObserver>> t = report::open_telemetry(opt.log);
+    if (!t) {
+      std::fprintf(stderr, "fms fly: error: %s\n", t.error().text().c_str());
       return kExitUsage;
     }
-    telemetry = std::make_unique<report::TelemetryObserver>(log_file,
-                                                            report::telemetry_format_for(opt.log));
+    telemetry = std::move(*t);
     host.add_observer(telemetry.get());
   }
-  Scheduler scheduler(opt.commands, opt.json);
-  report::EventPrinter printer(stdout, stderr, !opt.json && !opt.quiet, !opt.json,
+  Scheduler scheduler(opt.commands, opt.json, opt.text);
+  report::EventPrinter printer(opt.text, stderr, !opt.json && !opt.quiet, !opt.json,
                                specs.size() > 1);
   report::FlightRecorder recorder;
   host.add_observer(&scheduler);
@@ -315,20 +318,21 @@ int fly(const Options& opt) {
   const nlohmann::json summary = report::summarise(host, recorder, run);
   // The pictures and exports: the profile's fence and home, and each mission's items.
   const report::FlightContext context = report::flight_context(opt.missions, profile);
-  try {
-    if (!opt.svg.empty()) report::write_svg(opt.svg, recorder, summary, run, context);
-    if (!opt.geojson.empty()) report::write_geojson(opt.geojson, recorder, summary, context);
-    if (!opt.kml.empty()) report::write_kml(opt.kml, recorder, summary, context);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "fms fly: error: %s\n", e.what());
+  const auto failed = [](const Result<>& written) {
+    if (!written) std::fprintf(stderr, "fms fly: error: %s\n", written.error().text().c_str());
+    return !written;
+  };
+  if ((!opt.svg.empty() && failed(report::write_svg(opt.svg, recorder, summary, run, context))) ||
+      (!opt.geojson.empty() &&
+       failed(report::write_geojson(opt.geojson, recorder, summary, context))) ||
+      (!opt.kml.empty() && failed(report::write_kml(opt.kml, recorder, summary, context))))
     return kExitUsage;
-  }
   if (opt.json) {
     std::printf("%s\n", summary.dump(2).c_str());
   } else {
-    report::print_summary(stdout, summary, opt.max_time_s);
+    report::print_summary(opt.text, summary, opt.max_time_s);
     for (const std::string* f : {&opt.svg, &opt.geojson, &opt.kml})
-      if (!f->empty()) std::printf("wrote %s\n", f->c_str());
+      if (!f->empty() && !cli::is_stdout(*f)) std::fprintf(opt.text, "wrote %s\n", f->c_str());
   }
   // "completed" within both tolerances; deviated, rejected, aborted, a failsafe: 1.
   return summary["outcome"] == "completed" ? kExitOk : kExitRejected;
@@ -361,16 +365,19 @@ Runner declare_fly(CLI::App& app) {
       ->check(cli::number_list(2, 2, "X,Y"));
   app.add_option("--svg", o->svg,
                  "top view and altitude profile: reference, flown path, waypoints, time and "
-                 "heading ticks, geofence, failsafes")
+                 "heading ticks, geofence, failsafes (- for standard output)")
       ->type_name("OUT.svg");
   app.add_option("--geojson", o->geojson,
                  "the flown tracks, waypoints, failsafe and end points in WGS84 "
                  "latitude/longitude through the profile's home (an imported mission's own), as "
-                 "a GeoJSON FeatureCollection (QGIS, geojson.io)")
+                 "a GeoJSON FeatureCollection (QGIS, geojson.io; - for standard output)")
       ->type_name("OUT");
-  app.add_option("--kml", o->kml, "the same as KML (Google Earth; altitudes absolute, AMSL)")
+  app.add_option("--kml", o->kml,
+                 "the same as KML (Google Earth; altitudes absolute, AMSL; - for standard output)")
       ->type_name("OUT");
-  app.add_option("--log", o->log, "per-tick telemetry (CSV; JSON lines if the name ends in .jsonl)")
+  app.add_option("--log", o->log,
+                 "per-tick telemetry (CSV; JSON lines if the name ends in .jsonl; - for CSV on "
+                 "standard output)")
       ->type_name("OUT.csv");
   app.add_flag("--realtime", o->realtime,
                "fly at wall-clock speed (default: as fast as it computes)");

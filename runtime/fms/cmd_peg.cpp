@@ -31,7 +31,8 @@ struct Options {
   int T = 5;
   std::uint64_t seed = 1;
   bool seed_given = false, json = false, search = false;
-  std::string command;  // as typed, recorded in --out
+  std::string command;       // as typed, recorded in --out
+  std::FILE* text = stdout;  // search's text: standard error when --out is "-"
 };
 
 nlohmann::json stats_json(const peg::Totals& t) {
@@ -132,11 +133,12 @@ int run_search(const Options& o) {
                               {"seconds", r.seconds}};
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf(
-        "best value %.4f after %d evals (%s) in %.1f s on %d rank(s) x %d thread(s)\n"
-        "held out (%lld runs): mean %.2f std %.2f; written to %s\n",
-        r.value, r.evals, r.algorithm.c_str(), r.seconds, cluster.size(), o.threads,
-        static_cast<long long>(r.heldout.runs), r.heldout.mean(), r.heldout.std(), o.out.c_str());
+    std::fprintf(o.text,
+                 "best value %.4f after %d evals (%s) in %.1f s on %d rank(s) x %d thread(s)\n"
+                 "held out (%lld runs): mean %.2f std %.2f; written to %s\n",
+                 r.value, r.evals, r.algorithm.c_str(), r.seconds, cluster.size(), o.threads,
+                 static_cast<long long>(r.heldout.runs), r.heldout.mean(), r.heldout.std(),
+                 cli::is_stdout(o.out) ? "standard output" : o.out.c_str());
   }
   return kExitOk;
 }
@@ -213,6 +215,8 @@ int run_fly(const peg::FlightFlags& typed) {
   } catch (const peg::FlightUsageError& e) {
     cli::usage_error(e.what());
   }
+  // The text (the steps, the result) goes to standard error when --svg is "-", or with --json.
+  std::FILE* const text = cli::takes_stdout({{"--svg", a.svg}}, a.json) || a.json ? stderr : stdout;
   const peg::GameConfig& game = a.settings.game;
   warn_if_searched_on_another_game(a.params_file, game);
   const std::vector<double> prior = peg::script_prior(a.scripts, game.grid);
@@ -236,7 +240,6 @@ int run_fly(const peg::FlightFlags& typed) {
   std::stop_source over;  // the run ends with the game
   g.set_progress([&](const peg::FlightGame& fg) {
     const peg::FlightResult& r = fg.result();
-    std::FILE* out = json ? stderr : stdout;
     if (fg.finished()) {
       over.request_stop();
       return;
@@ -250,8 +253,8 @@ int run_fly(const peg::FlightFlags& typed) {
       line += b;
     }
     std::snprintf(b, sizeof b, "; evader (%d,%d)", r.evader.x, r.evader.y);
-    std::fprintf(out, "%s%s\n", line.c_str(), b);
-    std::fflush(out);
+    std::fprintf(text, "%s%s\n", line.c_str(), b);
+    std::fflush(text);
   });
   host.add_observer(&g);
   host::RunOptions run;
@@ -259,15 +262,15 @@ int run_fly(const peg::FlightFlags& typed) {
       300.0 + a.settings.max_steps * std::max(a.settings.max_leg_s, a.settings.step_period_s);
   host.run(run, over.get_token());
   if (!g.finished()) g.stop(host, "the host stopped at its time limit");
-  if (!a.svg.empty()) peg::write_flight_svg(a.svg, g.trace(), g.result());
+  if (!a.svg.empty()) peg::write_flight_svg(a.svg, g.trace(), g.result());  // throws: exit 2
   const peg::FlightResult& r = g.result();
   if (json) {
     nlohmann::json j = peg::flight_json(g);
     j["svg"] = a.svg.empty() ? nlohmann::json() : nlohmann::json(a.svg);
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("%s\n", peg::flight_text(g).c_str());
-    if (!a.svg.empty()) std::printf("wrote %s\n", a.svg.c_str());
+    std::fprintf(text, "%s\n", peg::flight_text(g).c_str());
+    if (!a.svg.empty() && !cli::is_stdout(a.svg)) std::fprintf(text, "wrote %s\n", a.svg.c_str());
   }
   const bool ok = r.phase == peg::FlightPhase::kCaptured || r.phase == peg::FlightPhase::kCapped;
   return ok ? kExitOk : kExitRejected;
@@ -368,7 +371,9 @@ Runner declare_peg(CLI::App& app) {
   add_search_options(*search, *o);
   search->add_option("--start", o->start_file, "a parameter file to start from (an earlier --out)")
       ->type_name("FILE");
-  search->add_option("--out", o->out, "the parameter file written (atomically)")
+  search
+      ->add_option("--out", o->out,
+                   "the parameter file written (atomically; - for standard output)")
       ->type_name("FILE")
       ->required();
   search->footer("");
@@ -389,7 +394,10 @@ Runner declare_peg(CLI::App& app) {
   return [=] {
     o->command = typed_command();
     if (eval->parsed()) return played("fms peg eval", [&] { return run_eval(*o); });
-    if (search->parsed()) return played("fms peg search", [&] { return run_search(*o); });
+    if (search->parsed()) {
+      if (cli::takes_stdout({{"--out", o->out}}, o->json)) o->text = stderr;
+      return played("fms peg search", [&] { return run_search(*o); });
+    }
     if (table1->parsed()) return played("fms peg table1", [&] { return run_table1(*o); });
     return played("fms peg fly", [&] { return run_fly(*typed); });
   };

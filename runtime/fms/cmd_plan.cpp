@@ -3,12 +3,11 @@
 // reference flight (vm/reference_flight.h: the sequencer and the flight modes, without the NMPC,
 // the vehicle exactly on its reference) gives each command's start and end and the path; the
 // SVG is drawn by the flight's own picture (report::write_svg). docs/operator-guide.md.
+#include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <limits>
+#include <optional>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -17,6 +16,7 @@
 #include "compiler/loader/loader.h"
 #include "fms/commands.h"
 #include "report/report.h"
+#include "report/svg_draw.h"
 #include "vm/reference_flight.h"
 
 namespace fms {
@@ -34,16 +34,11 @@ struct Options {
   std::string mission, vehicle_file, svg;
   bool json = false;
   std::optional<Eigen::Vector2d> start;
-  std::string start_text;  // --start as typed
+  std::string start_text;    // --start as typed
+  std::FILE* text = stdout;  // the text report: standard error when --svg is "-"
 };
 
-// "12.5" as the reports write numbers: 3 decimals at most, no "-0".
-std::string fixed(double v, int decimals) {
-  if (std::fabs(v) < 0.5 * std::pow(10.0, -decimals)) v = 0;
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
+using report::fixed;
 
 struct PlannedMode {
   std::uint32_t line = 0;
@@ -121,10 +116,8 @@ int plan(const Options& opt) {
     run.finished = {r.completed};
     report::FlightContext context = report::flight_context({opt.mission}, profile);
     context.title = "fms plan";
-    try {
-      report::write_svg(opt.svg, recorder, summary, run, context);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "fms plan: error: %s\n", e.what());
+    if (const Result<> w = report::write_svg(opt.svg, recorder, summary, run, context); !w) {
+      std::fprintf(stderr, "fms plan: error: %s\n", w.error().text().c_str());
       return kExitUsage;
     }
   }
@@ -153,23 +146,23 @@ int plan(const Options& opt) {
     j["modes"] = std::move(list);
     std::printf("%s\n", j.dump().c_str());
   } else {
-    std::printf("%s: %zu commands planned on the reference (no NMPC)\n", opt.mission.c_str(),
-                modes.size());
+    std::fprintf(opt.text, "%s: %zu commands planned on the reference (no NMPC)\n",
+                 opt.mission.c_str(), modes.size());
     for (const PlannedMode& pm : modes) {
       std::ostringstream goal;
       goal << "(" << fixed(pm.goal.x(), 1) << ", " << fixed(pm.goal.y(), 1) << ", "
            << fixed(pm.goal.z(), 1) << ")";
-      std::printf("  %-8s %-10s %8s s -> %8s s  %7s m  goal %s\n",
-                  source.line_label(pm.line).c_str(), pm.command.c_str(),
-                  fixed(pm.t_start, 2).c_str(), pm.t_end < 0 ? "-" : fixed(pm.t_end, 2).c_str(),
-                  fixed(pm.length_m, 1).c_str(), goal.str().c_str());
+      std::fprintf(opt.text, "  %-8s %-10s %8s s -> %8s s  %7s m  goal %s\n",
+                   source.line_label(pm.line).c_str(), pm.command.c_str(),
+                   fixed(pm.t_start, 2).c_str(), pm.t_end < 0 ? "-" : fixed(pm.t_end, 2).c_str(),
+                   fixed(pm.length_m, 1).c_str(), goal.str().c_str());
     }
-    std::printf("%s in %s s, %s m flown, up to %s m altitude and %s m/s (planned in %s s)\n",
-                r.completed ? "mission complete" : "mission NOT complete",
-                fixed(r.duration_s, 2).c_str(), fixed(distance_m, 1).c_str(),
-                fixed(max_alt_m, 1).c_str(), fixed(max_speed_mps, 1).c_str(),
-                fixed(wall_s, 3).c_str());
-    if (!r.completed) std::printf("failsafe: %s\n", r.failsafe_message.c_str());
+    std::fprintf(
+        opt.text, "%s in %s s, %s m flown, up to %s m altitude and %s m/s (planned in %s s)\n",
+        r.completed ? "mission complete" : "mission NOT complete", fixed(r.duration_s, 2).c_str(),
+        fixed(distance_m, 1).c_str(), fixed(max_alt_m, 1).c_str(), fixed(max_speed_mps, 1).c_str(),
+        fixed(wall_s, 3).c_str());
+    if (!r.completed) std::fprintf(opt.text, "failsafe: %s\n", r.failsafe_message.c_str());
   }
   return r.completed ? kExitOk : kExitRejected;
 }
@@ -188,10 +181,12 @@ Runner declare_plan(CLI::App& app) {
                  "TakeoffTo target, else the origin)")
       ->type_name("X,Y")
       ->check(cli::number_list(2, 2, "X,Y"));
-  app.add_option("--svg", o->svg, "the planned path in the picture fms fly draws")
+  app.add_option("--svg", o->svg,
+                 "the planned path in the picture fms fly draws (- for standard output)")
       ->type_name("OUT.svg");
   app.add_flag("--json", o->json, "one JSON object on standard output");
   return [o] {
+    if (cli::takes_stdout({{"--svg", o->svg}}, o->json)) o->text = stderr;
     if (!o->start_text.empty()) {
       const std::vector<double> v = cli::numbers(o->start_text);
       o->start = Eigen::Vector2d(v[0], v[1]);

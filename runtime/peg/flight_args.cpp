@@ -54,7 +54,8 @@ void add_flight_flags(CLI::App& app, FlightFlags& t, bool allow_output) {
       ->capture_default_str();
   app.get_option("--policy")->description("the Lua policy (default lua/greedy.lua)");
   if (allow_output) {
-    app.add_option("--svg", t.svg, "the game drawn: tracks, cells, the final map")
+    app.add_option("--svg", t.svg,
+                   "the game drawn: tracks, cells, the final map (- for standard output)")
         ->type_name("OUT");
     app.add_flag("--json", t.json, "one JSON object on standard output");
   }

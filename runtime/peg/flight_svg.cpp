@@ -5,6 +5,7 @@
 #include <cstring>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 
 #include "peg/flight.h"
@@ -189,7 +190,8 @@ void write_flight_svg(const std::string& path, const FlightTrace& t, const Fligh
   o << "<text x=\"" << left << "\" y=\"" << ly << "\" font-size=\"11\" fill=\"#555\">" << b
     << "</text>\n";
   o << "</svg>\n";
-  report::write_svg_file(path, o.str());
+  if (const Result<> written = report::write_svg_file(path, o.str()); !written)
+    throw std::runtime_error(written.error().text());
 }
 
 }  // namespace fms::peg

@@ -2,8 +2,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -12,6 +10,7 @@
 #include "peg/script_policy.h"
 
 #include "io/read_file.h"
+#include "io/write_file.h"
 
 namespace fms::peg {
 
@@ -178,12 +177,9 @@ void write_param_file(const std::string& path, const SearchResult& result,
       {"seconds", result.seconds},
       {"command", command},
   };
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!(f << file.dump(2) << "\n")) throw std::ios_base::failure("cannot write " + tmp);
-  }
-  std::filesystem::rename(tmp, path);
+  // Through a temporary file renamed over `path` ("-": standard output).
+  if (const Result<> w = io::write_file(path, file.dump(2) + "\n"); !w)
+    throw std::runtime_error(w.error().text());
 }
 
 }  // namespace fms::peg

@@ -4,4 +4,4 @@ add_library(fms_report STATIC geojson.cpp mission_source.cpp recorder.cpp summar
                               telemetry.cpp)
 fms_warnings(fms_report)
 fms_headers(fms_report PART report PUBLIC report.h svg_draw.h)
-target_link_libraries(fms_report PUBLIC fms_host nlohmann_json::nlohmann_json PRIVATE fms_io fms_path vcl_exchange)
+target_link_libraries(fms_report PUBLIC fms_host fms_result nlohmann_json::nlohmann_json PRIVATE fms_io fms_path vcl_exchange)

@@ -4,12 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <sstream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "io/write_file.h"
 #include "report/geodetic.h"
 #include "report/report.h"
 #include "report/svg_draw.h"
@@ -134,14 +133,6 @@ nlohmann::json position(const GeoPoint& p) {
   return {round_to(p.lon_deg, 1e7), round_to(p.lat_deg, 1e7), round_to(p.alt_m, 1e2)};
 }
 
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw std::runtime_error("cannot write " + path);
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error("cannot write " + path);
-}
-
 // KML colours are aabbggrr.
 std::string kml_colour(const std::string& rgb) {
   if (rgb.size() != 7) return "ff000000";
@@ -228,8 +219,8 @@ std::string flight_kml(const FlightRecorder& recorder, const nlohmann::json& sum
   return o.str();
 }
 
-void write_geojson(const std::string& path, const FlightRecorder& recorder,
-                   const nlohmann::json& summary, const FlightContext& context) {
+Result<> write_geojson(const std::string& path, const FlightRecorder& recorder,
+                       const nlohmann::json& summary, const FlightContext& context) {
   const nlohmann::json j = flight_geojson(recorder, summary, context);
   // One feature per line: readable, and far smaller than one number per line.
   std::string text = "{\"type\": \"FeatureCollection\", \"features\": [\n";
@@ -239,12 +230,12 @@ void write_geojson(const std::string& path, const FlightRecorder& recorder,
     text += k + 1 < features.size() ? ",\n" : "\n";
   }
   text += "]}\n";
-  write_text(path, text);
+  return io::write_file(path, text);
 }
 
-void write_kml(const std::string& path, const FlightRecorder& recorder,
-               const nlohmann::json& summary, const FlightContext& context) {
-  write_text(path, flight_kml(recorder, summary, context));
+Result<> write_kml(const std::string& path, const FlightRecorder& recorder,
+                   const nlohmann::json& summary, const FlightContext& context) {
+  return io::write_file(path, flight_kml(recorder, summary, context));
 }
 
 }  // namespace fms::report

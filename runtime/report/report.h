@@ -11,6 +11,7 @@
 #include <deque>
 #include <limits>
 #include <map>
+#include <memory>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 
 #include "host/host.h"
 #include "profile/vehicle_profile.h"
+#include "result/result.h"
 
 namespace fms::report {
 
@@ -161,6 +163,11 @@ class TelemetryObserver : public host::Observer {
   TelemetryWriter writer_;
 };
 
+// The telemetry an output option names (fms fly --log, fms bench nmpc --telemetry): its format
+// by the name (telemetry_format_for), "-" for CSV on standard output; or an I/O error "cannot
+// write PATH: REASON" when the file cannot be opened.
+Result<std::unique_ptr<TelemetryObserver>> open_telemetry(const std::string& path);
+
 // How a run ended, for the summary.
 struct RunInfo {
   bool timed_out = false;
@@ -239,11 +246,11 @@ FlightContext flight_context(const std::vector<std::string>& mission_files,
 // and heading ticks along the track, mode goals labelled with their mission lines (item
 // numbers for imported missions), the geofence, floor and ceiling, failsafe points with their
 // reasons, and a legend (docs/operator-guide.md, "Read the SVG"). Labels are placed so that
-// they neither overlap nor leave the picture. Throws std::runtime_error if the file cannot be
-// written.
-void write_svg(const std::string& path, const FlightRecorder& recorder,
-               const nlohmann::json& summary, const RunInfo& run,
-               const FlightContext& context = {});
+// they neither overlap nor leave the picture. The title states the summary's outcome. "-" is
+// standard output; a file that cannot be written is an I/O error "cannot write PATH: REASON".
+Result<> write_svg(const std::string& path, const FlightRecorder& recorder,
+                   const nlohmann::json& summary, const RunInfo& run,
+                   const FlightContext& context = {});
 
 // The flown tracks in WGS84 latitude/longitude, through each mission's origin (the profile's
 // home, or an imported file's own; the local frame as mission exchange defines it,
@@ -261,10 +268,11 @@ nlohmann::json flight_geojson(const FlightRecorder& recorder, const nlohmann::js
 // (altitudeMode absolute: metres above mean sea level) and the same points as the GeoJSON.
 std::string flight_kml(const FlightRecorder& recorder, const nlohmann::json& summary,
                        const FlightContext& context);
-// Both throw std::runtime_error if the file cannot be written.
-void write_geojson(const std::string& path, const FlightRecorder& recorder,
+// Both write "-" on standard output; a file that cannot be written is an I/O error "cannot
+// write PATH: REASON".
+Result<> write_geojson(const std::string& path, const FlightRecorder& recorder,
+                       const nlohmann::json& summary, const FlightContext& context);
+Result<> write_kml(const std::string& path, const FlightRecorder& recorder,
                    const nlohmann::json& summary, const FlightContext& context);
-void write_kml(const std::string& path, const FlightRecorder& recorder,
-               const nlohmann::json& summary, const FlightContext& context);
 
 }  // namespace fms::report

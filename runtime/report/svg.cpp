@@ -138,8 +138,9 @@ std::vector<GoalMark> goal_marks(const VehicleRecord& v, const MissionSource& so
 // --svg: a top view (north up, east right) and the altitude over time, reference dashed, flown
 // path solid, ticks along the track, each mode's goal marked with its mission line, the fence,
 // failsafes, and a legend.
-void write_svg(const std::string& path, const FlightRecorder& recorder,
-               const nlohmann::json& summary, const RunInfo& run, const FlightContext& context) {
+Result<> write_svg(const std::string& path, const FlightRecorder& recorder,
+                   const nlohmann::json& summary, const RunInfo& run,
+                   const FlightContext& context) {
   const std::vector<VehicleRecord>& vehicles = recorder.vehicles();
   const bool completed = summary.value("completed", false);
   const double flight_time_s = summary.value("flight_time_s", 0.0);
@@ -622,7 +623,7 @@ void write_svg(const std::string& path, const FlightRecorder& recorder,
   }
   const double height = ly + 18;
 
-  write_svg_file(path, svg_open(width, height) + out.str() + "</svg>\n");
+  return write_svg_file(path, svg_open(width, height) + out.str() + "</svg>\n");
 }
 
 }  // namespace fms::report

@@ -1,13 +1,12 @@
 #include "report/svg_draw.h"
 
+#include "io/write_file.h"
+
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <stdexcept>
 
 namespace fms::report {
 
@@ -71,22 +70,8 @@ std::string svg_open(double width, double height, std::string_view title) {
   return s + "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
 }
 
-void write_svg_file(const std::string& path, std::string_view svg) {
-  const std::string tmp = path + ".tmp";
-  const auto fail = [&](int err) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write " + path +
-                             (err != 0 ? std::string(": ") + std::strerror(err) : std::string()));
-  };
-  errno = 0;
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) fail(errno);
-    f.write(svg.data(), static_cast<std::streamsize>(svg.size()));
-    f.flush();
-    if (!f) fail(errno);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) fail(errno);
+Result<> write_svg_file(const std::string& path, std::string_view svg) {
+  return io::write_file(path, svg);
 }
 
 double nice_step(double at_least) {

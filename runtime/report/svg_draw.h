@@ -10,6 +10,8 @@
 #include <string_view>
 #include <vector>
 
+#include "result/result.h"
+
 namespace fms::report {
 
 // The reports' number formatter: `decimals` decimals (0..9), and a value that prints as zero
@@ -29,8 +31,9 @@ std::string svg_number(double value);
 // <title> when one is given (escaped), and a white background.
 std::string svg_open(double width, double height, std::string_view title = {});
 // Writes a whole document to `path` through a temporary file renamed over it, so that a
-// reader never sees half a picture. Throws std::runtime_error("cannot write PATH: why").
-void write_svg_file(const std::string& path, std::string_view svg);
+// reader never sees half a picture; "-" is standard output (io::write_file). An I/O error
+// "cannot write PATH: REASON" if it cannot.
+Result<> write_svg_file(const std::string& path, std::string_view svg);
 
 // The smallest of 1, 2, 5 x 10^k that is >= at_least (> 0); 1 for anything not positive.
 double nice_step(double at_least);

@@ -1,9 +1,43 @@
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <iomanip>
+#include <iostream>
 
+#include "io/write_file.h"
 #include "report/report.h"
 
 namespace fms::report {
+
+namespace {
+
+// The file a telemetry observer writes, opened before the observer that holds a reference to it.
+struct TelemetryFileHolder {
+  std::ofstream file;
+};
+
+class TelemetryFileObserver : private TelemetryFileHolder, public TelemetryObserver {
+ public:
+  TelemetryFileObserver(std::ofstream f, TelemetryFormat format)
+      : TelemetryFileHolder{std::move(f)}, TelemetryObserver(file, format) {}
+};
+
+}  // namespace
+
+Result<std::unique_ptr<TelemetryObserver>> open_telemetry(const std::string& path) {
+  const TelemetryFormat format = telemetry_format_for(path);
+  if (io::is_standard_output(path)) return std::make_unique<TelemetryObserver>(std::cout, format);
+  errno = 0;
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  if (!file) {
+    const int err = errno;
+    return fail("cannot write " + path + ": " + (err != 0 ? std::strerror(err) : "cannot open"),
+                std::nullopt, ErrorKind::kIo);
+  }
+  return std::unique_ptr<TelemetryObserver>(
+      std::make_unique<TelemetryFileObserver>(std::move(file), format));
+}
 
 TelemetryFormat telemetry_format_for(const std::string& path) {
   return path.size() > 6 && path.substr(path.size() - 6) == ".jsonl" ? TelemetryFormat::kJsonLines
