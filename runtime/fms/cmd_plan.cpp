@@ -109,9 +109,10 @@ int plan(const Options& opt) {
   const report::MissionSource source = report::describe_mission(opt.mission, profile);
 
   if (!opt.svg.empty()) {
-    nlohmann::json summary = {{"completed", r.completed}, {"flight_time_s", r.duration_s}};
-    summary["vehicles"] = nlohmann::json::array(
-        {{{"name", opt.mission}, {"outcome", r.completed ? "completed" : "failsafe"}}});
+    const char* outcome = r.completed ? "completed" : "failsafe";
+    nlohmann::json summary = {
+        {"completed", r.completed}, {"outcome", outcome}, {"flight_time_s", r.duration_s}};
+    summary["vehicles"] = nlohmann::json::array({{{"name", opt.mission}, {"outcome", outcome}}});
     report::RunInfo run;
     run.finished = {r.completed};
     report::FlightContext context = report::flight_context({opt.mission}, profile);

@@ -142,7 +142,13 @@ Result<> write_svg(const std::string& path, const FlightRecorder& recorder,
                    const nlohmann::json& summary, const RunInfo& run,
                    const FlightContext& context) {
   const std::vector<VehicleRecord>& vehicles = recorder.vehicles();
-  const bool completed = summary.value("completed", false);
+  // The verdict, in the word of the summary's outcome (--json's, and the text summary's):
+  // completed, deviated, failsafe, aborted, not finished, rejected. A summary without one (a
+  // hand-made record) says whether it completed.
+  const std::string verdict =
+      summary.contains("outcome") && summary["outcome"].is_string()
+          ? summary["outcome"].get<std::string>()
+          : (summary.value("completed", false) ? "completed" : "NOT completed");
   const double flight_time_s = summary.value("flight_time_s", 0.0);
   std::vector<MissionSource> sources;
   for (std::size_t i = 0; i < vehicles.size(); ++i) sources.push_back(context.mission(i));
@@ -217,9 +223,8 @@ Result<> write_svg(const std::string& path, const FlightRecorder& recorder,
   }
   if (names.size() > 24) names = std::to_string(vehicles.size()) + " missions";
   out << "<text x=\"" << pad << "\" y=\"22\" font-size=\"15\" font-weight=\"bold\">"
-      << xml_escape(context.title + " " + names + " \xE2\x80\x94 " +
-                    (completed ? "completed" : "NOT completed") + ", " + fixed(flight_time_s, 1) +
-                    " s")
+      << xml_escape(context.title + " " + names + " \xE2\x80\x94 " + verdict + ", " +
+                    fixed(flight_time_s, 1) + " s")
       << "</text>\n";
 
   // ---- the top view: frame, fence, grid ----

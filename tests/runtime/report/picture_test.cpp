@@ -467,6 +467,33 @@ TEST(FlightSvg, TheTitleFitsThePicture) {
   }
 }
 
+// The title states the flight's verdict in the summary's word, as --json and the text summary
+// say it: a deviated flight completed its mission but is not "completed" (it said so, from the
+// summary's "completed" flag, while the legend said "deviated").
+TEST(FlightSvg, TheTitleStatesTheSummarysOutcome) {
+  for (const std::string outcome : {"deviated", "failsafe", "not finished", "completed"}) {
+    Flight f;
+    f.add("a.vcl", {0, 0, -10});
+    f.tick(0, 0, {0, 0, -10}, 0);
+    f.mode(0, 1, "Hover", 0, 1, {0, 0, -10});
+    f.summary = {{"completed", outcome == "completed" || outcome == "deviated"},
+                 {"outcome", outcome},
+                 {"flight_time_s", 40.0},
+                 {"vehicles", {{{"outcome", outcome}}}}};
+    f.run.finished = {outcome != "not finished"};
+    const std::string path = ::testing::TempDir() + "picture_verdict.svg";
+    ASSERT_TRUE(write_svg(path, f.recorder, f.summary, f.run, fenced_context()));
+    std::smatch m;
+    const std::string svg = read(path);
+    ASSERT_TRUE(std::regex_search(svg, m, std::regex("font-weight=\"bold\">([^<]*)</text>")));
+    const std::string title = unescape(m[1]);
+    EXPECT_NE(title.find("a.vcl \xE2\x80\x94 " + outcome + ", 40.0 s"), std::string::npos) << title;
+    if (outcome != "completed") {
+      EXPECT_EQ(title.find("completed"), std::string::npos) << title;
+    }
+  }
+}
+
 const char* const kDelftPlan = R"({
   "fileType": "Plan", "groundStation": "QGroundControl", "version": 1,
   "mission": {
