@@ -217,12 +217,12 @@ int run(Args& a) {
   lo.start.airborne = a.airborne;
   lo.home = a.home;
   if (!a.vehicle.empty()) {
-    const fms::profile::ProfileResult p = fms::profile::load_profile(a.vehicle);
-    if (!p.ok) {
-      std::fprintf(stderr, "vclc: %s\n", p.error.c_str());
-      return p.io_error ? kExitUsage : kExitRejected;
+    fms::Result<fms::profile::VehicleProfile> p = fms::profile::load_profile(a.vehicle);
+    if (!p) {
+      std::fprintf(stderr, "vclc: %s\n", p.error().text().c_str());
+      return p.error().io() ? kExitUsage : kExitRejected;
     }
-    lo.profile = p.profile;
+    lo.profile = std::move(*p);
   }
   if (a.home) lo.profile.home = *a.home;
   const fms::loader::Kind kind = fms::loader::detect_kind(a.input, contents);

@@ -70,19 +70,13 @@ int repl(const Options& o) {
   std::unique_ptr<console::HostService> service;
   std::unique_ptr<console::Backend> backend;
   if (!remote) {
-    profile::VehicleProfile profile;
-    if (!vehicle_file.empty()) {
-      profile::ProfileResult p = profile::load_profile(vehicle_file);
-      if (!p.ok) {
-        std::fprintf(stderr, "%s\n", p.error.c_str());
-        return p.io_error ? kExitUsage : kExitRejected;
-      }
-      profile = p.profile;
-    }
+    int status = kExitOk;
+    const std::optional<profile::VehicleProfile> profile = vehicle_profile(vehicle_file, &status);
+    if (!profile) return status;
     host = std::make_unique<host::VehicleHost>();
     host::VehicleSpec spec;
     spec.name = "uav1";
-    spec.profile = profile;
+    spec.profile = *profile;
     host->add_vehicle(std::move(spec));
     console::ServiceOptions so;
     so.speed = speed;

@@ -61,15 +61,10 @@ int serve(const Options& o) {
     std::fprintf(stderr, "fms serve: %s\n", e.what());
     return kExitUsage;
   }
-  profile::VehicleProfile profile;
-  if (!vehicle_file.empty()) {
-    profile::ProfileResult p = profile::load_profile(vehicle_file);
-    if (!p.ok) {
-      std::fprintf(stderr, "%s\n", p.error.c_str());
-      return p.io_error ? kExitUsage : kExitRejected;
-    }
-    profile = p.profile;
-  }
+  int status = kExitOk;
+  const std::optional<profile::VehicleProfile> vehicle = vehicle_profile(vehicle_file, &status);
+  if (!vehicle) return status;
+  const profile::VehicleProfile& profile = *vehicle;
   // Every mission is checked before anything flies.
   std::vector<host::VehicleSpec> specs;
   for (const std::string& path : missions) {

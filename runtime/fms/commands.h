@@ -39,13 +39,13 @@ inline void add_vehicle_option(CLI::App& app, std::string& file) {
 inline std::optional<profile::VehicleProfile> vehicle_profile(const std::string& file,
                                                               int* exit_status) {
   if (file.empty()) return profile::VehicleProfile{};
-  profile::ProfileResult p = profile::load_profile(file);
-  if (!p.ok) {
-    std::fprintf(stderr, "%s\n", p.error.c_str());
-    *exit_status = p.io_error ? kExitUsage : kExitRejected;
+  Result<profile::VehicleProfile> p = profile::load_profile(file);
+  if (!p) {
+    std::fprintf(stderr, "%s\n", p.error().text().c_str());
+    *exit_status = p.error().io() ? kExitUsage : kExitRejected;
     return std::nullopt;
   }
-  return p.profile;
+  return std::move(*p);
 }
 
 // Each subcommand declares its options (and sub-subcommands) on `app` and returns its runner.

@@ -2,4 +2,4 @@
 add_library(fms_profile STATIC vehicle_profile.cpp)
 fms_warnings(fms_profile)
 fms_headers(fms_profile PART profile PUBLIC vehicle_profile.h)
-target_link_libraries(fms_profile PRIVATE fms_io nlohmann_json::nlohmann_json)
+target_link_libraries(fms_profile PUBLIC fms_result PRIVATE fms_io nlohmann_json::nlohmann_json)

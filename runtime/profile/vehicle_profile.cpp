@@ -88,13 +88,8 @@ const HomeField kHomeFields[] = {
 
 }  // namespace
 
-ProfileResult parse_profile(const std::string& json_text, const std::string& file_label) {
-  ProfileResult result;
-  auto fail = [&](const std::string& why) {
-    result.ok = false;
-    result.error = file_label + ": " + why;
-    return result;
-  };
+Result<VehicleProfile> parse_profile(const std::string& json_text, const std::string& file_label) {
+  auto fail = [&](const std::string& why) { return fms::fail(why, Location(file_label)); };
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(json_text);
@@ -106,12 +101,12 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
         std::count(json_text.begin(), json_text.begin() + static_cast<long>(at ? at - 1 : 0), '\n');
     const std::size_t line_start = json_text.rfind('\n', at ? at - 1 : 0);
     const std::size_t col = at - (line_start == std::string::npos ? 0 : line_start + 1);
-    result.error = file_label + ":" + std::to_string(line) + ":" +
-                   std::to_string(std::max<std::size_t>(col, 1)) + ": invalid JSON";
-    return result;
+    return fms::fail("invalid JSON",
+                     Location(file_label, static_cast<std::uint32_t>(line),
+                              static_cast<std::uint32_t>(std::max<std::size_t>(col, 1))));
   }
   if (!j.is_object()) return fail("a vehicle profile must be a JSON object");
-  VehicleProfile& p = result.profile;
+  VehicleProfile p;
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& key = it.key();
     if (key == "name") {
@@ -170,18 +165,12 @@ ProfileResult parse_profile(const std::string& json_text, const std::string& fil
   if (p.geofence.x_min_m >= p.geofence.x_max_m || p.geofence.y_min_m >= p.geofence.y_max_m) {
     return fail("the geofence box is empty (each min must be below its max)");
   }
-  result.ok = true;
-  return result;
+  return p;
 }
 
-ProfileResult load_profile(const std::string& path) {
+Result<VehicleProfile> load_profile(const std::string& path) {
   const Result<std::string> file = io::read_file(path);
-  if (!file) {
-    ProfileResult r;
-    r.io_error = true;
-    r.error = file.error().message;  // "cannot read PATH: No such file or directory", ...
-    return r;
-  }
+  if (!file) return fail(file.error());  // "cannot read PATH: No such file or directory", ...
   return parse_profile(*file, path);
 }
 

@@ -4,6 +4,8 @@
 
 #include <string>
 
+#include "result/result.h"
+
 namespace fms::profile {
 
 // A horizontal box in the local NED frame, metres; altitude limits are floor/ceiling.
@@ -69,18 +71,13 @@ struct VehicleProfile {
   double entry_blend_s(double e0_mps) const;
 };
 
-struct ProfileResult {
-  bool ok = false;
-  bool io_error = false;
-  VehicleProfile profile;
-  std::string error;  // "<file>: <what is wrong>"
-};
-
 // Parses a profile from JSON text; every key is optional and defaults as above (but
 // cross_track_tolerance_m follows the file's pass_radius_m). Unknown keys, wrong types and
 // inconsistent limits are errors.
-ProfileResult parse_profile(const std::string& json_text, const std::string& file_label);
-ProfileResult load_profile(const std::string& path);
+// A refusal's text is "<file>: <what is wrong>" ("<file>:<line>:<col>: invalid JSON"); a file
+// that cannot be read is an I/O error (ErrorKind::kIo, "cannot read PATH: REASON").
+Result<VehicleProfile> parse_profile(const std::string& json_text, const std::string& file_label);
+Result<VehicleProfile> load_profile(const std::string& path);
 
 inline constexpr double kGravityMps2 = 9.80665;
 // cross_track_tolerance_m when a profile file does not give it: pass_radius_m plus this.

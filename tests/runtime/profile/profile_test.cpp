@@ -13,29 +13,29 @@ using fms::profile::parse_profile;
 
 TEST(Profile, EmptyObjectGivesDefaults) {
   const auto r = parse_profile("{}", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, fms::profile::VehicleProfile{}.max_speed_mps);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_DOUBLE_EQ(r->max_speed_mps, fms::profile::VehicleProfile{}.max_speed_mps);
 }
 
 TEST(Profile, OverridesAndGeofence) {
   const auto r =
       parse_profile(R"({"name": "x", "max_speed_mps": 7, "geofence": {"x_max_m": 50}})", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_EQ(r.profile.name, "x");
-  EXPECT_DOUBLE_EQ(r.profile.max_speed_mps, 7);
-  EXPECT_DOUBLE_EQ(r.profile.geofence.x_max_m, 50);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_EQ(r->name, "x");
+  EXPECT_DOUBLE_EQ(r->max_speed_mps, 7);
+  EXPECT_DOUBLE_EQ(r->geofence.x_max_m, 50);
 }
 
 TEST(Profile, WindLimit) {
   EXPECT_DOUBLE_EQ(fms::profile::VehicleProfile{}.max_wind_mps, 10.0);
   const auto r = parse_profile(R"({"max_wind_mps": 14})", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_DOUBLE_EQ(r.profile.max_wind_mps, 14);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_DOUBLE_EQ(r->max_wind_mps, 14);
   for (const char* bad : {R"({"max_wind_mps": -1})", R"({"max_wind_mps": 0})",
                           R"({"max_wind_mps": "strong"})", R"({"max_wind_mps": 500})"}) {
     const auto b = parse_profile(bad, "p.json");
-    EXPECT_FALSE(b.ok) << bad;
-    EXPECT_NE(b.error.find("max_wind_mps"), std::string::npos) << b.error;
+    ASSERT_FALSE(b) << bad;
+    EXPECT_NE(b.error().text().find("max_wind_mps"), std::string::npos) << b.error().text();
   }
 }
 
@@ -64,8 +64,8 @@ TEST(Profile, EntryBlendTimeUsesItsShareOfTheAcceleration) {
 TEST(Profile, MalformedFilesAreRejectedWithTheReason) {
   auto bad = [](const char* text, const char* want) {
     const auto r = parse_profile(text, "p.json");
-    EXPECT_FALSE(r.ok) << text;
-    EXPECT_NE(r.error.find(want), std::string::npos) << r.error;
+    ASSERT_FALSE(r) << text;
+    EXPECT_NE(r.error().text().find(want), std::string::npos) << r.error().text();
   };
   bad("{", "p.json:1:");
   bad("[]", "must be a JSON object");
@@ -87,46 +87,47 @@ TEST(Profile, CrossTrackToleranceDefaultsToThePassRadiusPlusTwoMetres) {
   EXPECT_DOUBLE_EQ(
       fms::profile::VehicleProfile{}.pass_radius_m + fms::profile::kCrossTrackAllowanceM, 5.0);
   auto r = parse_profile("{}", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_DOUBLE_EQ(r.profile.cross_track_tolerance_m, 5.0);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_DOUBLE_EQ(r->cross_track_tolerance_m, 5.0);
   r = parse_profile(R"({"pass_radius_m": 8})", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_DOUBLE_EQ(r.profile.cross_track_tolerance_m, 10.0);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_DOUBLE_EQ(r->cross_track_tolerance_m, 10.0);
   r = parse_profile(R"({"pass_radius_m": 8, "cross_track_tolerance_m": 0.25})", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_DOUBLE_EQ(r.profile.cross_track_tolerance_m, 0.25);
-  EXPECT_DOUBLE_EQ(r.profile.pass_radius_m, 8.0);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_DOUBLE_EQ(r->cross_track_tolerance_m, 0.25);
+  EXPECT_DOUBLE_EQ(r->pass_radius_m, 8.0);
   for (const char* bad :
        {R"({"cross_track_tolerance_m": 0})", R"({"cross_track_tolerance_m": -1})",
         R"({"cross_track_tolerance_m": "wide"})", R"({"cross_track_tolerance_m": 5000})"}) {
     const auto b = parse_profile(bad, "p.json");
-    EXPECT_FALSE(b.ok) << bad;
-    EXPECT_NE(b.error.find("cross_track_tolerance_m"), std::string::npos) << b.error;
+    ASSERT_FALSE(b) << bad;
+    EXPECT_NE(b.error().text().find("cross_track_tolerance_m"), std::string::npos)
+        << b.error().text();
   }
 }
 
 TEST(Profile, MissingFileIsAnIoError) {
   const auto r = fms::profile::load_profile("/nonexistent/profile.json");
-  EXPECT_FALSE(r.ok);
-  EXPECT_TRUE(r.io_error);
-  EXPECT_EQ(r.error, "cannot read /nonexistent/profile.json: No such file or directory");
+  ASSERT_FALSE(r);
+  EXPECT_TRUE(r.error().io());
+  EXPECT_EQ(r.error().text(), "cannot read /nonexistent/profile.json: No such file or directory");
 }
 
 TEST(Profile, ADirectoryIsAnIoErrorThatSaysWhy) {
   // Before io::read_file the loader gave no reason ("DIR: cannot open vehicle profile").
   const std::string dir = ::testing::TempDir();
   const auto r = fms::profile::load_profile(dir);
-  EXPECT_FALSE(r.ok);
-  EXPECT_TRUE(r.io_error);
-  EXPECT_EQ(r.error, "cannot read " + dir + ": Is a directory");
+  ASSERT_FALSE(r);
+  EXPECT_TRUE(r.error().io());
+  EXPECT_EQ(r.error().text(), "cannot read " + dir + ": Is a directory");
 }
 
 TEST(Profile, DocumentedExampleIsExactlyTheDefaults) {
   const std::string path = std::string(FMS_SOURCE_DIR) + "/docs/vehicle-profile.json";
   const auto r = fms::profile::load_profile(path);
-  ASSERT_TRUE(r.ok) << r.error;
+  ASSERT_TRUE(r) << r.error().text();
   const fms::profile::VehicleProfile d;
-  const fms::profile::VehicleProfile& p = r.profile;
+  const fms::profile::VehicleProfile& p = *r;
   // Every field, so that a default changed on one side only is caught.
   EXPECT_EQ(p.name, d.name);
   EXPECT_DOUBLE_EQ(p.cruise_speed_mps, d.cruise_speed_mps);
@@ -170,7 +171,7 @@ TEST(Profile, DocumentedExampleListsEveryKey) {
     nlohmann::json one = nlohmann::json::object();
     one[it.key()] = it.value();
     const auto r = parse_profile(one.dump(), "one.json");
-    EXPECT_TRUE(r.ok) << it.key() << ": " << r.error;
+    EXPECT_TRUE(r) << it.key() << ": " << r.error().text();
     keys += it->is_object() ? it->size() : 1;
   }
   EXPECT_EQ(keys, 23u) << "a profile field was added or removed: update "
@@ -180,14 +181,14 @@ TEST(Profile, DocumentedExampleListsEveryKey) {
 TEST(Profile, HomePositionIsReadAndChecked) {
   const auto r =
       parse_profile(R"({"home": {"lat_deg": -33.5, "lon_deg": 151.25, "alt_m": 20}})", "p.json");
-  ASSERT_TRUE(r.ok) << r.error;
-  EXPECT_DOUBLE_EQ(r.profile.home.lat_deg, -33.5);
-  EXPECT_DOUBLE_EQ(r.profile.home.lon_deg, 151.25);
-  EXPECT_DOUBLE_EQ(r.profile.home.alt_m, 20);
+  ASSERT_TRUE(r) << r.error().text();
+  EXPECT_DOUBLE_EQ(r->home.lat_deg, -33.5);
+  EXPECT_DOUBLE_EQ(r->home.lon_deg, 151.25);
+  EXPECT_DOUBLE_EQ(r->home.alt_m, 20);
   auto bad = [](const char* text, const char* want) {
     const auto b = parse_profile(text, "p.json");
-    EXPECT_FALSE(b.ok) << text;
-    EXPECT_NE(b.error.find(want), std::string::npos) << b.error;
+    ASSERT_FALSE(b) << text;
+    EXPECT_NE(b.error().text().find(want), std::string::npos) << b.error().text();
   };
   bad(R"({"home": [1, 2, 3]})", "'home' must be an object");
   bad(R"({"home": {"lat_deg": 91}})", "'home.lat_deg' must be a number in [-90, 90]");
