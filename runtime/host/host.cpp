@@ -150,11 +150,7 @@ CommandResult VehicleHost::submit_vcl(std::size_t vehicle, std::string_view text
     r.error = v.name + ": flies a fixed reference and takes no commands";
     return r;
   }
-  vm::DynamicResult d = vm::submit_vcl(*v.seq, text, placement, v.profile, name);
-  r.ok = d.ok;
-  r.diagnostics = std::move(d.diagnostics);
-  r.error = std::move(d.error);
-  return r;
+  return vm::submit_vcl(*v.seq, text, placement, v.profile, name);
 }
 
 CommandResult VehicleHost::submit(std::size_t vehicle, bytecode::Program program,
@@ -165,12 +161,7 @@ CommandResult VehicleHost::submit(std::size_t vehicle, bytecode::Program program
     r.error = v.name + ": flies a fixed reference and takes no commands";
     return r;
   }
-  vm::DynamicResult d =
-      vm::submit(*v.seq, std::move(program), placement, v.profile, program_name(program));
-  r.ok = d.ok;
-  r.diagnostics = std::move(d.diagnostics);
-  r.error = std::move(d.error);
-  return r;
+  return vm::submit(*v.seq, std::move(program), placement, v.profile, program_name(program));
 }
 
 CommandResult VehicleHost::load(std::size_t vehicle, bytecode::Program program) {

@@ -37,6 +37,7 @@
 #include "profile/vehicle_profile.h"
 #include "sim/sim.h"
 #include "tracker/tracker.h"
+#include "vm/dynamic.h"
 #include "vm/events.h"
 #include "vm/sequencer.h"
 
@@ -122,12 +123,8 @@ class Observer {
   virtual bool pending() const { return false; }
 };
 
-// The result of a command that carries VCL or bytecode.
-struct CommandResult {
-  bool ok = false;
-  std::vector<compiler::Diagnostic> diagnostics;  // errors and warnings, as vclc reports them
-  std::string error;                              // a one-line reason when !ok
-};
+// The result of a command that carries VCL or bytecode: dynamic mode's, one type at both faces.
+using CommandResult = vm::DynamicResult;
 
 struct RunOptions {
   double speed = 0.0;          // 0: as fast as it computes; otherwise real time times this factor
