@@ -1,0 +1,312 @@
+// The MAVLink door without sockets (runtime/mavlink/door.h): telemetry from a service's
+// snapshot, commands into console requests, replies into COMMAND_ACK, events as STATUSTEXT.
+// The service is a fake that records what it is asked and answers as the test says.
+#include "mavlink/door.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace fms::mavlink {
+namespace {
+
+using nlohmann::json;
+
+struct FakeService : link::Service {
+  json vehicle = {{"vehicle", "uav1"},
+                  {"state", "running"},
+                  {"mode", "FlyTo"},
+                  {"position", {100.0, 0.0, -10.0}},
+                  {"velocity", {2.0, 0.0, 0.5}},
+                  {"altitude_m", 10.0},
+                  {"heading_deg", 90.0},
+                  {"t", 12.5},
+                  {"failsafe", "none"},
+                  {"failsafe_state", nullptr}};
+  std::vector<json> requests;
+  json answer = {{"ok", true}};
+  void handle(const json& request, link::Respond respond) override {
+    requests.push_back(request);
+    if (request["op"] == "home")
+      respond({{"ok", true}, {"home", {0.0, 0.0}}});
+    else
+      respond(answer);
+  }
+  bool needs_authority(const std::string& op) const override {
+    return op != "home" && op != "status";
+  }
+  json snapshot() override { return {{"kind", "status"}, {"vehicles", {vehicle}}}; }
+  std::vector<json> take_events() override { return {}; }
+  link::FailsafeReport on_command_link_lost(const std::string&, double) override { return {}; }
+  link::FailsafeReport on_failsafe_timeout() override { return {}; }
+  std::vector<json> commands() const {
+    std::vector<json> out;
+    for (const json& r : requests)
+      if (r["op"] != "home") out.push_back(r);
+    return out;
+  }
+};
+
+struct DoorTest : ::testing::Test {
+  FakeService service;
+  EndpointOptions options;
+  std::vector<Frame> sent;
+  std::unique_ptr<Door> door;
+  double now = 100;
+
+  void SetUp() override { make(); }
+  void make() {
+    door = std::make_unique<Door>(
+        service, options,
+        [this](std::vector<std::uint8_t> bytes) {
+          Parser p;
+          for (Frame& f : p.feed(bytes)) sent.push_back(std::move(f));
+          ASSERT_EQ(p.stats().bad_crc, 0u);
+        },
+        nullptr);
+  }
+  std::vector<Frame> of(std::uint32_t id) const {
+    std::vector<Frame> out;
+    for (const Frame& f : sent)
+      if (f.msgid == id) out.push_back(f);
+    return out;
+  }
+  void tick() {
+    door->tick(now);
+    now += 0.1;
+  }
+  void send_command(std::uint16_t id, std::array<float, 7> p = {}, std::uint8_t target = 1) {
+    CommandLong c;
+    c.target_system = target;
+    c.target_component = 1;
+    c.command = id;
+    c.param1 = p[0];
+    c.param2 = p[1];
+    c.param7 = p[6];
+    Parser parser;
+    for (const Frame& f : parser.feed(encode(c, 0, 255, 190))) door->receive(f);
+  }
+  CommandAck last_ack() {
+    tick();
+    const std::vector<Frame> acks = of(CommandAck::kId);
+    EXPECT_FALSE(acks.empty());
+    return acks.empty() ? CommandAck{} : unpack<CommandAck>(acks.back().payload);
+  }
+  std::vector<std::string> texts() const {
+    // Chunks of one text (the same non-zero id) are joined.
+    std::vector<std::string> out;
+    std::uint16_t last_id = 0;
+    for (const Frame& f : of(StatusText::kId)) {
+      const auto m = unpack<StatusText>(f.payload);
+      const std::string text(m.text.data(), strnlen(m.text.data(), m.text.size()));
+      if (m.id != 0 && m.id == last_id && m.chunk_seq > 0)
+        out.back() += text;
+      else
+        out.push_back(text);
+      last_id = m.id;
+    }
+    return out;
+  }
+};
+
+TEST_F(DoorTest, HeartbeatSaysHelicopterArmedAuto) {
+  tick();
+  const std::vector<Frame> hb = of(Heartbeat::kId);
+  ASSERT_EQ(hb.size(), 1u);
+  EXPECT_EQ(hb[0].sysid, 1);
+  EXPECT_EQ(hb[0].compid, kMavCompIdAutopilot1);
+  const auto m = unpack<Heartbeat>(hb[0].payload);
+  EXPECT_EQ(m.type, kMavTypeHelicopter);
+  EXPECT_EQ(m.custom_mode, 1u);  // running
+  EXPECT_TRUE(m.base_mode & kModeFlagSafetyArmed);
+  EXPECT_TRUE(m.base_mode & kModeFlagAutoEnabled);
+  EXPECT_EQ(m.system_status, static_cast<std::uint8_t>(MavState::kActive));
+  // One a second: the next ticks within the second send none.
+  for (int k = 0; k < 5; ++k) tick();
+  EXPECT_EQ(of(Heartbeat::kId).size(), 1u);
+  for (int k = 0; k < 6; ++k) tick();
+  EXPECT_EQ(of(Heartbeat::kId).size(), 2u);
+}
+
+TEST_F(DoorTest, OnTheGroundIdleIsDisarmedStandby) {
+  service.vehicle["state"] = "idle";
+  service.vehicle["mode"] = "Hold";
+  service.vehicle["altitude_m"] = 0.0;
+  service.vehicle["position"] = {0.0, 0.0, 0.0};
+  tick();
+  const auto m = unpack<Heartbeat>(of(Heartbeat::kId).at(0).payload);
+  EXPECT_FALSE(m.base_mode & kModeFlagSafetyArmed);
+  EXPECT_EQ(m.system_status, static_cast<std::uint8_t>(MavState::kStandby));
+  const auto s = unpack<ExtendedSysState>(of(ExtendedSysState::kId).at(0).payload);
+  EXPECT_EQ(s.landed_state, static_cast<std::uint8_t>(MavLandedState::kOnGround));
+}
+
+TEST_F(DoorTest, PositionsThroughTheProfilesHome) {
+  tick();
+  const auto g = unpack<GlobalPositionInt>(of(GlobalPositionInt::kId).at(0).payload);
+  // 100 m north of home: 100 / 111 200 m per degree of latitude near 47.4 deg.
+  EXPECT_NEAR(g.lat * 1e-7, options.home.lat_deg + 100 / 111200.0, 2e-6);
+  EXPECT_NEAR(g.lon * 1e-7, options.home.lon_deg, 1e-7);
+  EXPECT_EQ(g.relative_alt, 10000);
+  EXPECT_EQ(g.alt, static_cast<std::int32_t>(std::lround((options.home.alt_m + 10) * 1000)));
+  EXPECT_EQ(g.vx, 200);
+  EXPECT_EQ(g.vz, 50);
+  EXPECT_EQ(g.hdg, 9000);
+  EXPECT_EQ(g.time_boot_ms, 12500u);
+  const auto l = unpack<LocalPositionNed>(of(LocalPositionNed::kId).at(0).payload);
+  EXPECT_FLOAT_EQ(l.x, 100);
+  EXPECT_FLOAT_EQ(l.z, -10);
+  const auto h = unpack<VfrHud>(of(VfrHud::kId).at(0).payload);
+  EXPECT_FLOAT_EQ(h.groundspeed, 2);
+  EXPECT_FLOAT_EQ(h.climb, -0.5f);
+  EXPECT_EQ(h.heading, 90);
+  // The home position follows the service's `home` reply.
+  tick();
+  const auto home = unpack<HomePosition>(of(HomePosition::kId).at(0).payload);
+  EXPECT_NEAR(home.latitude * 1e-7, options.home.lat_deg, 1e-7);
+  EXPECT_EQ(home.altitude, static_cast<std::int32_t>(options.home.alt_m * 1000));
+}
+
+TEST_F(DoorTest, LandBecomesTheConsolesLandAndIsAcknowledged) {
+  tick();
+  send_command(kCmdNavLand);
+  ASSERT_EQ(service.commands().size(), 1u);
+  EXPECT_EQ(service.commands()[0], (json{{"op", "land"}, {"vehicle", "uav1"}}));
+  const CommandAck a = last_ack();
+  EXPECT_EQ(a.command, kCmdNavLand);
+  EXPECT_EQ(a.result, static_cast<std::uint8_t>(MavResult::kAccepted));
+  EXPECT_EQ(a.target_system, 255);
+  EXPECT_EQ(a.target_component, 190);
+}
+
+TEST_F(DoorTest, EachCommandMapsOntoItsRequest) {
+  tick();
+  send_command(kCmdNavReturnToLaunch);
+  send_command(kCmdMissionStart);
+  send_command(kCmdDoPauseContinue, {0});
+  send_command(kCmdDoPauseContinue, {1});
+  send_command(kCmdNavTakeoff, {0, 0, 0, 0, 0, 0, 12});
+  const std::vector<json> c = service.commands();
+  ASSERT_EQ(c.size(), 5u);
+  EXPECT_EQ(c[0]["op"], "rtl");
+  EXPECT_EQ(c[1]["op"], "run");
+  EXPECT_EQ(c[2]["op"], "pause");
+  EXPECT_EQ(c[3]["op"], "resume");
+  EXPECT_EQ(
+      c[4],
+      (json{{"op", "vcl"}, {"vehicle", "uav1"}, {"text", "TakeoffTo (100.00, 0.00, -12.00) abs"}}));
+}
+
+TEST_F(DoorTest, UnsupportedCommandIsAnsweredUnsupported) {
+  tick();
+  send_command(176);  // DO_SET_MODE
+  EXPECT_TRUE(service.commands().empty());
+  const CommandAck a = last_ack();
+  EXPECT_EQ(a.command, 176);
+  EXPECT_EQ(a.result, static_cast<std::uint8_t>(MavResult::kUnsupported));
+}
+
+TEST_F(DoorTest, ARefusalIsDeniedWithTheServicesReason) {
+  service.answer = {{"ok", false}, {"error", "uav1: on the ground already"}};
+  tick();
+  send_command(kCmdNavLand);
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kDenied));
+  ASSERT_FALSE(texts().empty());
+  EXPECT_EQ(texts().back(), "NAV_LAND refused: uav1: on the ground already");
+}
+
+TEST_F(DoorTest, BadParametersAreDeniedWithoutARequest) {
+  tick();
+  send_command(kCmdDoPauseContinue, {2});
+  send_command(kCmdNavTakeoff, {0, 0, 0, 0, 0, 0, -3});
+  EXPECT_TRUE(service.commands().empty());
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kDenied));
+  EXPECT_EQ(of(CommandAck::kId).size(), 2u);
+}
+
+TEST_F(DoorTest, AnotherCommanderMeansNotInControl) {
+  options.commander_elsewhere = [] { return std::string("link 7 commands"); };
+  make();
+  tick();
+  send_command(kCmdNavLand);
+  EXPECT_TRUE(service.commands().empty());
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kNotInControl));
+  ASSERT_FALSE(texts().empty());
+  EXPECT_EQ(texts().back(),
+            "uav1: NAV_LAND refused: link 7 commands (it must release command authority)");
+}
+
+TEST_F(DoorTest, DisarmInTheAirIsDeniedArmOnTheGroundAccepted) {
+  tick();
+  send_command(kCmdComponentArmDisarm, {0});
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kDenied));
+  service.vehicle["state"] = "idle";
+  service.vehicle["altitude_m"] = 0.0;
+  for (int k = 0; k < 11; ++k) tick();  // landed: disarmed, as a vehicle disarms after landing
+  EXPECT_FALSE(unpack<Heartbeat>(of(Heartbeat::kId).back().payload).base_mode &
+               kModeFlagSafetyArmed);
+  send_command(kCmdComponentArmDisarm, {1});
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kAccepted));
+  for (int k = 0; k < 11; ++k) tick();
+  const auto m = unpack<Heartbeat>(of(Heartbeat::kId).back().payload);
+  EXPECT_TRUE(m.base_mode & kModeFlagSafetyArmed);
+  EXPECT_TRUE(service.commands().empty());
+}
+
+TEST_F(DoorTest, OtherSystemsAndSignedFramesAreNotObeyed) {
+  tick();
+  send_command(kCmdNavLand, {}, 9);  // system 9: not ours
+  EXPECT_TRUE(service.commands().empty());
+  CommandLong c;
+  c.target_system = 1;
+  c.command = kCmdNavLand;
+  Frame f;
+  f.msgid = CommandLong::kId;
+  f.incompat_flags = kIncompatSigned;
+  f.payload = pack(c);
+  door->receive(f);
+  EXPECT_TRUE(service.commands().empty());
+  EndpointStats s;
+  door->add_to(s);
+  EXPECT_EQ(s.refused_signed, 1u);
+  EXPECT_EQ(s.ignored_other, 1u);
+}
+
+TEST_F(DoorTest, ChangesBecomeStatusTexts) {
+  tick();
+  service.vehicle["mode"] = "Land";
+  tick();
+  service.vehicle["failsafe"] = "wind";
+  service.vehicle["failsafe_state"] = {{"name", "wind"}, {"why", "the wind is 14.2 m/s"}};
+  tick();
+  service.vehicle["state"] = "idle";
+  service.vehicle["verdict"] = {{"text", "failsafe: landed"}};
+  tick();
+  const std::vector<std::string> t = texts();
+  ASSERT_EQ(t.size(), 4u);
+  EXPECT_EQ(t[0], "uav1: mode Land");
+  EXPECT_EQ(t[1], "uav1: failsafe wind: the wind is 14.2 m/s");
+  EXPECT_EQ(t[2], "uav1: idle");
+  EXPECT_EQ(t[3], "uav1: mission over: failsafe: landed");
+  const auto critical = unpack<StatusText>(of(StatusText::kId)[1].payload);
+  EXPECT_EQ(critical.severity, static_cast<std::uint8_t>(MavSeverity::kCritical));
+}
+
+TEST_F(DoorTest, LongStatusTextIsChunked) {
+  service.answer = {{"ok", false}, {"error", std::string(70, 'x')}};
+  tick();
+  send_command(kCmdNavLand);
+  tick();
+  const std::vector<Frame> f = of(StatusText::kId);
+  ASSERT_EQ(f.size(), 2u);
+  const auto a = unpack<StatusText>(f[0].payload), b = unpack<StatusText>(f[1].payload);
+  EXPECT_NE(a.id, 0);
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.chunk_seq, 0);
+  EXPECT_EQ(b.chunk_seq, 1);
+  EXPECT_EQ(std::string(a.text.data(), 50) + std::string(b.text.data()),
+            "NAV_LAND refused: " + std::string(70, 'x'));
+}
+
+}  // namespace
+}  // namespace fms::mavlink
