@@ -87,6 +87,11 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
   if (!v->reference_fn) {
     vm::SequencerOptions so = config_.sequencer;
     so.profile = spec.profile;
+    if (!so.explain_unfinished) {
+      so.explain_unfinished = [this, self = v.get()](const Eigen::Vector3d& goal) {
+        return held_off(*self, goal);
+      };
+    }
     v->seq = std::make_unique<vm::Sequencer>(so);
     if (spec.program) {
       if (const Result<> loaded = v->seq->load(std::move(*spec.program)); !loaded) {
@@ -413,6 +418,33 @@ void VehicleHost::watch(std::size_t i, double t) {
       vm::submit_vcl(*v.seq, "Land", vm::Placement::kInsertNext, v.profile, "<failsafe>");
   if (!land.ok) e.message += " (the landing was refused: " + land.error + "; holding)";
   for (Observer* o : observers_) o->on_event(*this, i, e);
+}
+
+std::string VehicleHost::held_off(const Vehicle& v, const Eigen::Vector3d& goal) const {
+  if (!v.tracker || v.world_id < 0) return {};
+  const tracker::SeparationTerm term = v.tracker->separation();
+  if (term.reach_m <= 0) return {};
+  const Eigen::Vector3d p = model::position_ned(world_.true_state(v.world_id));
+  const Eigen::Vector3d to_goal = goal - p;
+  const Vehicle* nearest = nullptr;
+  double nearest_m = term.reach_m;
+  for (const Vehicle* o : active_) {
+    if (o == &v) continue;
+    const Eigen::Vector3d to_other = model::position_ned(world_.true_state(o->world_id)) - p;
+    // Within the term's reach and on the goal's side: its push is against the goal.
+    if (to_other.norm() < nearest_m && to_other.dot(to_goal) > 0) {
+      nearest = o;
+      nearest_m = to_other.norm();
+    }
+  }
+  if (!nearest) return {};
+  char held[48];
+  std::snprintf(held, sizeof held, "held %.2f m from its goal", to_goal.norm());
+  char figures[128];
+  std::snprintf(figures, sizeof figures,
+                " (%.2f m apart; the collision term keeps %.1f m and reaches %.1f m)", nearest_m,
+                term.keep_m, term.reach_m);
+  return std::string(held) + " by the separation from vehicle " + nearest->name + figures;
 }
 
 void VehicleHost::step() {

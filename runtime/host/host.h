@@ -195,6 +195,12 @@ class VehicleHost {
   void fly();              // phases 4 and 5
   // The host's failsafes for vehicle i after its tracker step (persistent fallback, wind).
   void watch(std::size_t i, double t);
+  // Why vehicle v's mode did not reach `goal`, when another vehicle holds it off: the nearest
+  // other vehicle within the reach of v's tracker's separation term, on the goal's side, from
+  // the true positions ("held 1.56 m from its goal by the separation from vehicle b.vcl (...)").
+  // Empty otherwise, or when the tracker has no such term. Control thread (the sequencer asks,
+  // SequencerOptions::explain_unfinished).
+  std::string held_off(const Vehicle& v, const Eigen::Vector3d& goal) const;
   Vehicle& at(std::size_t vehicle) const;
 
   HostConfig config_;

@@ -170,6 +170,44 @@ TEST(TwoVehicles, HeadOnCrossingKeepsTheSafetyDistance) {
   EXPECT_NEAR(j["vehicles"][1]["final"]["x"].get<double>(), 0, 0.5);
 }
 
+// Issue 27: two vehicles, from (0, 0) and (10, 0), each sent to a stop-over at (30, 0). The
+// collision term holds them apart, neither reaches the stop-over, and each FlyTo times out:
+// the summary's failsafe, in the JSON and on stderr, names the vehicle that held it off (it
+// said only 'FlyTo did not complete by its timeout').
+TEST(TwoVehicles, AStopOverHeldOffByTheOtherSaysBy) {
+  const std::string mission =
+      "TakeoffTo (0, 0, -5) rel\nFlyTo (30, 0, -5) abs vel 3 mps stopover\nLand\n";
+  const std::string a = temp_path("a.vcl"), b = temp_path("b.vcl");
+  std::ofstream(a) << mission;
+  std::ofstream(b) << mission;
+  const std::string args = "fly " + a + " " + b + " --start 0,0 --start 10,0";
+  const ToolRun r = fms(args + " --json");
+  EXPECT_EQ(r.status, 1) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["vehicles"].size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    const auto& v = j["vehicles"][i];
+    ASSERT_TRUE(v["failsafe"].is_string()) << v.dump();
+    const std::string failsafe = v["failsafe"].get<std::string>();
+    EXPECT_EQ(failsafe.rfind("mode timeout: FlyTo did not complete by its timeout: held ", 0), 0u)
+        << failsafe;
+    EXPECT_NE(
+        failsafe.find(" m from its goal by the separation from vehicle " + (i == 0 ? b : a) + " ("),
+        std::string::npos)
+        << failsafe;
+    EXPECT_EQ(v["modes"][1]["status"], "timeout");
+  }
+  const ToolRun text = fms(args + " --quiet");
+  EXPECT_EQ(text.status, 1);
+  EXPECT_NE(text.err.find("[0] " + a +
+                          ": line 2: failsafe: mode timeout: FlyTo did not complete "
+                          "by its timeout: held "),
+            std::string::npos)
+      << text.err;
+  EXPECT_NE(text.err.find("by the separation from vehicle " + b + " ("), std::string::npos)
+      << text.err;
+}
+
 TEST(Bytecode, CorruptedFileIsRejectedAndNothingFlies) {
   fms::compiler::CompileOptions options;
   options.file_name = "demo.vcl";
