@@ -47,6 +47,13 @@ flight::Kinematics kinematics(const model::State& x) {
   return {model::position_ned(x), model::velocity_ned(x), model::heading(x)};
 }
 
+// The reference over the horizon stays on the ground (a parked vehicle's hold pressed into it,
+// the end of a Land): nothing to fly.
+bool reference_on_ground(std::span<const tracker::ReferencePoint> reference) {
+  return std::all_of(reference.begin(), reference.end(),
+                     [](const tracker::ReferencePoint& r) { return r.z >= flight::kGroundZ; });
+}
+
 std::unique_ptr<tracker::Tracker> default_tracker(const HostConfig& config) {
   nmpc::NmpcConfig nc;
   nc.params = config.world.params;
@@ -323,8 +330,13 @@ void VehicleHost::fly() {
       if (j != i) neighbours_[n++].positions = active_[j]->shifted;
     }
     const model::State& x = world_.observed_state(v.world_id);
-    v.tracker->set_on_ground(world_.on_ground(v.world_id));
-    v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(count - 1));
+    const bool on_ground = world_.on_ground(v.world_id);
+    v.tracker->set_on_ground(on_ground);
+    // A vehicle standing on the ground with nothing to fly cannot dodge: it is given no
+    // neighbours, and the others, in the air, keep the distance (its collision term made a
+    // parked vehicle under a landing one plan away, solve after solve, and fall back).
+    const std::size_t seen = on_ground && reference_on_ground(v.reference) ? 0 : count - 1;
+    v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(seen));
     if (v.seq) v.seq->report_tracker(v.output.stats, t);
     watch(i, t);
     world_.set_input(v.world_id, v.output.input);

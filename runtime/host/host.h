@@ -12,7 +12,8 @@
 //      horizon; its events go to the observers;
 //   4. every tracker solves from the observed state, the reference and the other vehicles'
 //      predictions, all taken from the previous tick (the same moment for every vehicle,
-//      whatever its place in the list), shifted one step to line up with this horizon;
+//      whatever its place in the list), shifted one step to line up with this horizon; a
+//      vehicle standing on the ground with its reference there is given none (it cannot dodge);
 //   5. observers' on_tick per vehicle, then after_tick; the world advances by the tracker step.
 //
 // Memory is sized when a vehicle joins; a tick allocates nothing that outlives it, so the host

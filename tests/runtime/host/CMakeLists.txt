@@ -5,3 +5,6 @@ fms_add_test(host_wind_test SOURCES wind_test.cpp LIBS fms_host fms_estimate fms
 fms_add_test(host_avoidance_test SOURCES avoidance_test.cpp LIBS fms_host)
 # A vehicle standing on the ground keeps its heading and place, flown with the default tracker.
 fms_add_test(host_parked_test SOURCES parked_test.cpp LIBS fms_host)
+# Two vehicles sent to one spot: a timeout says which vehicle's separation held it off; a
+# parked vehicle under a landing one does not fall back. Flown with the default tracker.
+fms_add_test(host_separation_test SOURCES separation_test.cpp LIBS fms_host)
