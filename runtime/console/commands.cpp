@@ -8,8 +8,11 @@
 #include <sstream>
 #include <utility>
 
+#include <CLI/CLI.hpp>
+
 #include "compiler/compiler.h"
 #include "io/read_file.h"
+#include "peg/flight.h"
 
 namespace fms::console {
 
@@ -36,6 +39,31 @@ constexpr std::pair<std::string_view, Command> kAliases[] = {{"exit", Command::q
 
 // The game flags that name a file (peg::file_flags()): `peg start` sends those files' contents.
 const std::vector<std::string> kPegFileFlags = {"--policy", "--params", "--reward", "--prior"};
+
+}  // namespace
+
+std::string peg_start_flags() {
+  CLI::App app;
+  peg::FlightFlags flags;  // the defaults the flags' help shows
+  peg::add_flight_flags(app, flags, false);
+  std::string out;
+  for (const CLI::Option* o : app.get_options()) {
+    if (o == app.get_help_ptr() || o->get_lnames().empty()) continue;
+    std::string flag = "--" + o->get_lnames().front();
+    if (const std::string value = o->get_type_name(); !value.empty()) flag += " " + value;
+    if (const std::string given = o->get_default_str(); !given.empty()) flag += " (" + given + ")";
+    out += (out.empty() ? "" : " ") + flag;
+  }
+  return out;
+}
+
+std::string help_text(const CommandInfo& command) {
+  std::string text = std::string(command.usage) + ": " + command.help;
+  if (command.command == Command::peg) text += " " + peg_start_flags();
+  return text;
+}
+
+namespace {
 
 // The number of edits (insert, delete, substitute, swap two neighbours) from a to b.
 std::size_t edit_distance(const std::string& a, const std::string& b) {

@@ -82,9 +82,8 @@ namespace fms::console {
   C(peg,      kService, "", "peg start [FLAGS] | status | wait | stop",                          \
     "the pursuit-evasion game flown (docs/peg.md): the first vehicles are the pursuers (missing " \
     "ones are spawned), each decision a FlyTo through the envelope gate; 'wait' until it is "    \
-    "over, 'stop' holds them. FLAGS: --grid N (10) --cell M (10) --altitude M (10) --policy "    \
-    "FILE (lua/greedy.lua) --params FILE --set NAME=VALUE --seed S (1) --max-steps K (40) "      \
-    "--step-period S --centre N,E and the game flags of 'fms peg fly --help'")                  \
+    "over, 'stop' holds them. FLAGS, those of 'fms peg fly' (its --help describes them), "       \
+    "with their defaults:") /* then peg_start_flags(), as help_text() adds them */               \
   C(log,      kConsole, "FILE", "log FILE | log off", "append every event to FILE as JSON lines") \
   C(take,     kLink, "", "take", "take command authority (over the link)")                        \
   C(release,  kLink, "", "release", "give command authority up (over the link)")                  \
@@ -171,6 +170,14 @@ bool needs_authority(std::string_view op);
 // (`wait`, `peg_wait`) lasts as long as the mission or game it waits for, and the server bounds
 // it in the host's time; any other request is answered at once or fails after 60 s.
 double reply_timeout_s(std::string_view op);
+
+// What `help NAME` prints of a command: "USAGE: HELP"; for `peg`, followed by the flags of
+// `peg start` (peg_start_flags), so that the help cannot leave out a flag or miss a default.
+std::string help_text(const CommandInfo& command);
+// The flags `peg start` takes, from their one declaration (peg::add_flight_flags, which
+// `fms peg fly` and the service's parser read): "--grid N (10) --cell M (10) ... --seed S (1)",
+// each as NAME VALUE (DEFAULT), in the order they are declared.
+std::string peg_start_flags();
 
 // " (did you mean 'status'?)" for a near miss of a command's name (one edit for short names,
 // two from five letters, or the one command the word begins), else empty.

@@ -191,8 +191,7 @@ json Console::local(Command command, const std::vector<std::string>& words) {
         if (!c)
           return fail("no command '" + words[1] + "'" + did_you_mean(words[1]) +
                       " (help lists them)");
-        return {
-            {"ok", true}, {"command", c->name}, {"text", std::string(c->usage) + ": " + c->help}};
+        return {{"ok", true}, {"command", c->name}, {"text", help_text(*c)}};
       }
       std::string names;
       for (const CommandInfo& c : command_table())

@@ -4,7 +4,7 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
   add_test(NAME console_golden
            COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/golden_test.sh $<TARGET_FILE:fms> ${PROJECT_SOURCE_DIR})
   set_tests_properties(console_golden PROPERTIES TIMEOUT 900)
-  fms_add_test(console_test SOURCES serve_test.cpp pty_test.cpp ops_test.cpp commands_test.cpp LIBS fms_console fms_link util)
+  fms_add_test(console_test SOURCES serve_test.cpp pty_test.cpp ops_test.cpp commands_test.cpp LIBS fms_console fms_link fms_peg_flight CLI11::CLI11 util)
   add_dependencies(console_test fms)
   target_compile_definitions(console_test PRIVATE FMS_EXE="$<TARGET_FILE:fms>")
   # The verdict in the console's status, on missions flown on the real vehicle host.

@@ -4,6 +4,7 @@
 // and a command missing from the table is refused everywhere: parsing, help, completion, the
 // service, the link's authority check.
 #include <gtest/gtest.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include "console/console.h"
 #include "console/service.h"
 #include "host/host.h"
+#include "peg/flight.h"
 
 using nlohmann::json;
 namespace console = fms::console;
@@ -105,14 +107,30 @@ std::map<std::string, Sample> samples(const std::string& file) {
   };
 }
 
+// A console on a RecordingBackend whose output is kept: printed() is all of it so far.
+struct PrintingConsole {
+  RecordingBackend backend;
+  std::FILE* out = std::tmpfile();
+  console::Console con{backend, [this] {
+                         console::ConsoleOptions o;
+                         o.out = out;
+                         return o;
+                       }()};
+  ~PrintingConsole() { std::fclose(out); }
+  std::string printed() {
+    std::fflush(out);
+    std::rewind(out);
+    std::string text;
+    for (int ch; (ch = std::fgetc(out)) != EOF;) text += static_cast<char>(ch);
+    return text;
+  }
+};
+
 }  // namespace
 
 TEST(ConsoleCommandTable, EveryCommandHasItsHelpAndIsCompleted) {
-  RecordingBackend backend;
-  console::ConsoleOptions o;
-  std::FILE* out = std::tmpfile();
-  o.out = out;
-  console::Console con(backend, o);
+  PrintingConsole pc;
+  console::Console& con = pc.con;
   const std::vector<std::string> first = console::complete("").words;
   const std::vector<std::string> after_help = console::complete("help ").words;
   ASSERT_FALSE(console::command_table().empty());
@@ -128,18 +146,44 @@ TEST(ConsoleCommandTable, EveryCommandHasItsHelpAndIsCompleted) {
   }
   // `help` lists them all, in the table's order.
   EXPECT_TRUE(con.execute("help"));
-  std::rewind(out);
-  std::string printed;
-  for (int ch; (ch = std::fgetc(out)) != EOF;) printed += static_cast<char>(ch);
-  std::fclose(out);
+  const std::string printed = pc.printed();
   std::string names;
   for (const console::CommandInfo& c : console::command_table())
     names += (names.empty() ? "" : " ") + std::string(c.name);
   EXPECT_NE(printed.find("commands: " + names + " ('help COMMAND' for one)\n"), std::string::npos)
       << printed;
   for (const console::CommandInfo& c : console::command_table())
-    EXPECT_NE(printed.find(std::string(c.usage) + ": " + c.help + "\n"), std::string::npos)
-        << c.name;
+    EXPECT_NE(printed.find(console::help_text(c) + "\n"), std::string::npos) << c.name;
+}
+
+// `help peg` lists every flag `peg start` takes, as the flags' one declaration has them (the
+// name, the value, the default), and none it does not take. The help used to list ten of the
+// twenty by hand and defer the rest to 'fms peg fly --help'; a flag added to
+// peg::add_flight_flags without reaching the help fails here.
+TEST(ConsoleCommandTable, HelpPegListsEveryFlagOfPegStartFromItsDeclaration) {
+  PrintingConsole pc;
+  ASSERT_TRUE(pc.con.execute("help peg"));
+  const std::string printed = pc.printed();
+  CLI::App app;
+  fms::peg::FlightFlags flags;
+  fms::peg::add_flight_flags(app, flags, false);
+  std::size_t declared = 0;
+  for (const CLI::Option* opt : app.get_options()) {
+    if (opt == app.get_help_ptr()) continue;
+    ASSERT_FALSE(opt->get_lnames().empty()) << opt->get_name();
+    std::string listed = "--" + opt->get_lnames().front();
+    if (!opt->get_type_name().empty()) listed += " " + opt->get_type_name();
+    if (!opt->get_default_str().empty()) listed += " (" + opt->get_default_str() + ")";
+    EXPECT_NE(printed.find(" " + listed), std::string::npos) << listed << " not in: " << printed;
+    ++declared;
+  }
+  EXPECT_GE(declared, 20u);
+  // A value check, not a name check only: the defaults are the flown game's.
+  EXPECT_NE(printed.find("--cell M (10)"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("--pursuers K (2)"), std::string::npos) << printed;
+  // The CLI's own output flags are not peg start's.
+  EXPECT_EQ(printed.find("--svg"), std::string::npos) << printed;
+  EXPECT_EQ(printed.find("--json"), std::string::npos) << printed;
 }
 
 TEST(ConsoleCommandTable, EveryRequestIsSentByItsCommandAndNoCommandIsWithoutOne) {
