@@ -173,6 +173,41 @@ void parse_block(Block b, Doc& doc) {
 
 }  // namespace
 
+namespace {
+
+// The options a synopsis, a usage line or a table cell names, each with whether it stands
+// outside [...]: "-o", "--emit", "--T" (a word opening with '-' and a letter, after a blank, a
+// bracket, '`' or '|').
+std::vector<std::pair<std::string, bool>> options_with_depth(const std::string& text) {
+  std::vector<std::pair<std::string, bool>> out;
+  int depth = 0;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '[') ++depth;
+    if (c == ']') depth = std::max(0, depth - 1);
+    const bool starts = c == '-' && (i == 0 || std::strchr(" \t[(|`", text[i - 1]) != nullptr);
+    if (!starts) continue;
+    std::size_t j = i;
+    while (j < text.size() && text[j] == '-') ++j;
+    if (j - i > 2 || j == text.size() || !std::isalpha(static_cast<unsigned char>(text[j])))
+      continue;
+    std::size_t k = j;
+    while (k < text.size() && (std::isalnum(static_cast<unsigned char>(text[k])) || text[k] == '-'))
+      ++k;
+    out.emplace_back(text.substr(i, k - i), depth == 0);
+    i = k - 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<std::string> options_in(const std::string& text) {
+  std::vector<std::string> out;
+  for (const auto& [o, outside] : options_with_depth(text)) out.push_back(o);
+  return out;
+}
+
 Doc parse_doc(const std::string& text, const std::string& file) {
   Doc doc;
   doc.file = file;
@@ -212,6 +247,16 @@ Doc parse_doc(const std::string& text, const std::string& file) {
       i = j;
       blank_before = true;
       continue;
+    }
+    // The options the text names: code spans opening with one ("`--wind N,E[,G]`").
+    for (std::size_t at = lines[i].find('`'); at != std::string::npos;) {
+      const std::size_t end = lines[i].find('`', at + 1);
+      if (end == std::string::npos) break;
+      const std::string span = lines[i].substr(at + 1, end - at - 1);
+      const std::vector<std::string> named = options_in(span);
+      if (span.starts_with("-") && !named.empty() && span.starts_with(named[0]))
+        doc.named_options.push_back(named[0]);
+      at = lines[i].find('`', end + 1);
     }
     // An indented code block that holds a command: it must be fenced and marked.
     if (blank_before && lines[i].starts_with("    ") && looks_like_shell(lines[i]))
@@ -547,6 +592,170 @@ std::vector<std::string> run_example(const Setup& setup, const Example& ex,
   }
   for (const Background& bg : background) stop(bg.pid);
   return failures;
+}
+
+bool Help::has(const std::string& option) const {
+  for (const std::vector<std::string>& names : options)
+    if (std::find(names.begin(), names.end(), option) != names.end()) return true;
+  return false;
+}
+
+Help parse_help(const std::string& text) {
+  Help h;
+  std::string section;
+  for (const std::string& l : split_lines(text)) {
+    if (l.starts_with("usage:")) {
+      // Its options are the command's (a hand-written usage line lists them only there);
+      // those outside [...] are required.
+      for (const auto& [o, outside] : options_with_depth(l.substr(6))) {
+        if (!h.has(o)) h.options.push_back({o});
+        if (outside) h.required.push_back(o);
+      }
+      continue;
+    }
+    if (!l.empty() && l[0] != ' ') {
+      section = rstrip(l);
+      continue;
+    }
+    // "  -h, --help            this text", "  --centre, --center N,E": the names, up to the
+    // first word that is not one. Descriptions go on at a deeper indent.
+    if (l.starts_with("  -")) {
+      std::vector<std::string> names;
+      for (std::string w : words_of(l)) {
+        if (!w.starts_with("-")) break;
+        if (w.ends_with(",")) w.pop_back();
+        names.push_back(w);
+      }
+      std::erase_if(h.options, [&](const std::vector<std::string>& o) {
+        return o.size() == 1 && std::find(names.begin(), names.end(), o[0]) != names.end();
+      });
+      h.options.push_back(names);
+    } else if (section == "commands:" && l.size() > 2 && l[2] != ' ') {
+      h.commands.push_back(words_of(l)[0]);
+    }
+  }
+  return h;
+}
+
+std::vector<Synopsis> synopses_of(const Block& usage) {
+  std::vector<Synopsis> out;
+  for (std::size_t i = 0; i < usage.body.size(); ++i) {
+    std::string l = usage.body[i];
+    const std::size_t hash = l.find(" #");
+    if (hash != std::string::npos) l = l.substr(0, hash);
+    if (trim(l).empty()) continue;
+    if ((l[0] == ' ' || l[0] == '\t') && !out.empty()) {
+      out.back().text += " " + trim(l);
+      continue;
+    }
+    Synopsis s;
+    s.file = usage.file;
+    s.line = usage.line + 1 + static_cast<int>(i);
+    s.text = trim(l);
+    out.push_back(s);
+  }
+  for (Synopsis& s : out) {
+    s.words = words_of(s.text);
+    for (const auto& [o, outside] : options_with_depth(s.text)) {
+      s.options.push_back(o);
+      if (outside) s.shown_required.push_back(o);
+    }
+  }
+  return out;
+}
+
+UsageReport check_usages(const std::vector<Doc>& docs, const std::vector<std::string>& roots,
+                         const HelpSource& help) {
+  UsageReport r;
+  std::map<std::string, std::optional<Help>> helps;
+  const auto help_of = [&](const std::string& command) -> const std::optional<Help>& {
+    auto it = helps.find(command);
+    if (it == helps.end()) {
+      const std::optional<std::string> text = help(command);
+      it = helps.emplace(command, text ? std::optional<Help>(parse_help(*text)) : std::nullopt)
+               .first;
+    }
+    return it->second;
+  };
+  const auto named = [](const std::vector<std::string>& names, const std::vector<std::string>& in) {
+    return std::any_of(names.begin(), names.end(), [&](const std::string& n) {
+      return std::find(in.begin(), in.end(), n) != in.end();
+    });
+  };
+  for (const Doc& doc : docs) {
+    // The options each command's synopses in this doc name, and where its first one is.
+    std::map<std::string, std::vector<std::string>> shown;
+    std::map<std::string, int> first_line;
+    for (const Block& b : doc.usages) {
+      ++r.blocks;
+      for (const Synopsis& s : synopses_of(b)) {
+        ++r.synopses;
+        const std::string where = s.file + ":" + std::to_string(s.line) + ": ";
+        std::string command = s.words[0];
+        const std::optional<Help>* h = &help_of(command);
+        if (!*h) {
+          r.failures.push_back(where + "`" + command + " --help` cannot be run");
+          continue;
+        }
+        for (std::size_t w = 1; w < s.words.size(); ++w) {
+          const std::vector<std::string>& subs = (**h).commands;
+          if (std::find(subs.begin(), subs.end(), s.words[w]) == subs.end()) break;
+          command += " " + s.words[w];
+          h = &help_of(command);
+          if (!*h) break;
+        }
+        if (!*h) {
+          r.failures.push_back(where + "`" + command + " --help` cannot be run");
+          continue;
+        }
+        if (!(**h).commands.empty()) {
+          r.failures.push_back(where + "`" + s.text + "`: `" + command +
+                               "` has commands; a synopsis names one of them");
+          continue;
+        }
+        r.commands.insert(command);
+        first_line.emplace(command, s.line);
+        auto& mine = shown[command];
+        mine.insert(mine.end(), s.options.begin(), s.options.end());
+        for (const std::string& o : s.options)
+          if (!(**h).has(o))
+            r.failures.push_back(where + "`" + s.text + "`: " + o + " is not an option of `" +
+                                 command + "` (its --help does not list it)");
+        for (const std::string& o : (**h).required)
+          if (std::find(s.shown_required.begin(), s.shown_required.end(), o) ==
+              s.shown_required.end())
+            r.failures.push_back(where + "`" + s.text + "`: `" + command + "` requires " + o +
+                                 " (its --help's usage line); the synopsis does not show it, "
+                                 "or shows it in [...]");
+      }
+    }
+    for (const auto& [command, options] : shown) {
+      for (const std::vector<std::string>& names : (*help_of(command)).options) {
+        if (named(names, {"--help"}) || named(names, options) || named(names, doc.named_options))
+          continue;
+        r.failures.push_back(
+            doc.file + ":" + std::to_string(first_line[command]) + ": `" + command +
+            " --help` lists " + names.back() +
+            ", which this doc names in no synopsis of it and no `--option` code span");
+      }
+    }
+  }
+  // Every command without subcommands has a synopsis somewhere.
+  std::vector<std::string> todo(roots.rbegin(), roots.rend());
+  while (!todo.empty()) {
+    const std::string command = todo.back();
+    todo.pop_back();
+    const std::optional<Help>& h = help_of(command);
+    if (!h) {
+      r.failures.push_back("`" + command + " --help` cannot be run");
+      continue;
+    }
+    for (auto it = h->commands.rbegin(); it != h->commands.rend(); ++it)
+      todo.push_back(command + " " + *it);
+    if (h->commands.empty() && !r.commands.contains(command))
+      r.failures.push_back("`" + command + "` has no ```usage synopsis in README.md or docs/*.md");
+  }
+  return r;
 }
 
 }  // namespace fms::docs

@@ -5,7 +5,8 @@
 //
 //   ```console [WORDS]   commands ("$ " lines, "\" continues one) and the output each prints
 //   ```sh [WORDS]        commands only: each must exit with its status, output not compared
-//   ```usage             a synopsis (FILE, [--opt]): not run, not an example
+//   ```usage             a synopsis (FILE, [--opt]): not run; checked against the command's
+//                        --help (check_usages: its options exist, the required ones shown)
 //   WORDS: illustration (WHY)   not run; counted and listed with its reason
 //          mask-figures         a session flown in real time: decimals, percentages and
 //                               headings compared as '#' (the console goldens' mask)
@@ -16,7 +17,10 @@
 //   run by the console on the real host in this process, prompt and answer compared
 #pragma once
 
+#include <functional>
 #include <map>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -62,7 +66,10 @@ struct Doc {
   std::vector<Example> examples;
   std::vector<Block> illustrations;
   std::vector<Block> usages;
-  int other_checked = 0;              // json link-request / link-reply / link-telemetry
+  int other_checked = 0;  // json link-request / link-reply / link-telemetry
+  // The options the text outside code blocks names: each code span that opens with one
+  // ("`--lua-dir DIR`", a table's "| `--wind N,E[,G]` |"): "--lua-dir", "--wind".
+  std::vector<std::string> named_options;
   std::vector<std::string> problems;  // "docs/x.md:12: ..."
 };
 Doc parse_doc(const std::string& text, const std::string& file);
@@ -106,5 +113,48 @@ std::vector<std::string> run_example(const Setup& setup, const Example& example,
 std::string run_console_session(const Example& example, std::string& error);
 
 std::vector<std::string> split_lines(const std::string& text);
+
+// ---- ```usage synopses against the generated --help (README.md, "Examples in the docs run")
+
+// The options a text names ("[-o OUT] [--emit plan|wpl]": "-o", "--emit").
+std::vector<std::string> options_in(const std::string& text);
+
+// What `CMD --help` prints (CLI11's format), read back.
+struct Help {
+  std::vector<std::vector<std::string>> options;  // each option's names: {"--centre", "--center"}
+  std::vector<std::string> required;  // options its "usage:" line shows outside brackets
+  std::vector<std::string> commands;  // its "commands:" section: the subcommands' names
+  bool has(const std::string& option) const;
+};
+Help parse_help(const std::string& text);
+
+// One synopsis of a ```usage block: a line starting with the program, with the indented lines
+// after it (its continuation); a "# comment" is not part of it.
+struct Synopsis {
+  std::string file;
+  int line = 0;
+  std::string text;                         // joined, comment removed
+  std::vector<std::string> words;           // split on blanks
+  std::vector<std::string> options;         // the options it names, "-o", "--emit"
+  std::vector<std::string> shown_required;  // those outside [...]
+};
+std::vector<Synopsis> synopses_of(const Block& usage);
+
+// `help("fms peg eval")`: what "fms peg eval --help" prints; nullopt when it cannot be run.
+using HelpSource = std::function<std::optional<std::string>(const std::string& command)>;
+
+struct UsageReport {
+  std::size_t blocks = 0, synopses = 0;
+  std::set<std::string> commands;     // the commands the synopses are of: "fms peg eval"
+  std::vector<std::string> failures;  // each opens with the doc's file:line (or file)
+};
+// The rule: each synopsis is of the command its leading words name (the program, then words
+// its --help lists as commands); every option it names is one that command's --help lists, and
+// every option the help's usage line requires is shown outside brackets. A doc showing a
+// command's synopsis names each of the help's options (but --help): in a synopsis of that
+// command, or a code span of its text that opens with the option (an options table's row). Every
+// command under `roots` without subcommands of its own has a synopsis in some doc.
+UsageReport check_usages(const std::vector<Doc>& docs, const std::vector<std::string>& roots,
+                         const HelpSource& help);
 
 }  // namespace fms::docs

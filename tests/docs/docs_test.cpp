@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,30 @@ TEST(DocExamplesCensus, EveryDocsExamplesAndIllustrations) {
   EXPECT_GT(examples, 0u);
   // Illustrations are few: most examples run.
   EXPECT_LT(illustrations * 2, examples) << "an illustration for every two examples run";
+}
+
+// Every ```usage synopsis against the --help its command prints (the rule: README.md, "Examples
+// in the docs run"; check_usages in doc_examples.h), and every fms and vclc command has one.
+TEST(DocUsage, EverySynopsisMatchesTheGeneratedHelp) {
+  std::vector<fd::Doc> docs;
+  for (const std::string& name : doc_files()) docs.push_back(read_doc(name));
+  fd::Setup setup;
+  setup.source_dir = FMS_SOURCE_DIR;
+  setup.binary_dir = FMS_BINARY_DIR;
+  setup.tools = {{"fms", FMS_EXE}, {"vclc", VCLC_EXE}};
+  setup.timeout_s = 20;
+  fd::make_scratch(setup, "usage");
+  const fd::HelpSource help = [&](const std::string& command) -> std::optional<std::string> {
+    const fd::Outcome o = fd::run_shell(setup, command + " --help");
+    if (o.output.find("usage:") == std::string::npos) return std::nullopt;
+    return o.output;
+  };
+  const fd::UsageReport r = fd::check_usages(docs, {"fms", "vclc"}, help);
+  fd::remove_scratch(setup);
+  for (const std::string& f : r.failures) ADD_FAILURE() << f;
+  std::cout << r.blocks << " ```usage blocks, " << r.synopses << " synopses of "
+            << r.commands.size() << " commands checked against their --help\n";
+  EXPECT_GE(r.commands.size(), 10u);  // vclc and fms's nine commands
 }
 
 }  // namespace

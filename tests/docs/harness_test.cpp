@@ -7,6 +7,8 @@
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -94,4 +96,59 @@ TEST(DocHarness, EachFailingExampleSaysWhereWhatAndHow) {
   EXPECT_TRUE(has(f, "failing.md:9: `false`", "exit status 1, the doc says 0")) << joined(f);
   EXPECT_TRUE(has(f, "failing.md:13: `printf", "  b\n- c\n")) << joined(f);
   EXPECT_TRUE(has(f, "failing.md:30: `exit 3`", "exit status 3")) << joined(f);
+}
+
+// The usage check on a doc of its own against made-up --help texts: what matches passes, and
+// each kind of staleness fails naming the doc's line.
+TEST(DocHarness, UsageSynopsesAgainstTheHelp) {
+  const std::map<std::string, std::string> helps = {
+      {"tool",
+       "usage: tool FILE --out F [options]\n\nwhat it does\n\noptions:\n"
+       "  -h, --help            this text\n  --out F               where it goes\n"
+       "  --flag                a flag, not --wrapped\n  --centre, --center N,E\n"
+       "                        the centre --also-not-an-option\n\nmore text\n"},
+      {"git",
+       "usage: git COMMAND [options]\n\ncommands:\n  add       add files\n"
+       "  log       show the log\n"},
+      {"git add", "usage: git add [options]\n\noptions:\n  --all                 all\n"},
+      {"git log", "usage: git log [options]\n\noptions:\n  --oneline             short\n"}};
+  const fd::HelpSource help = [&](const std::string& c) -> std::optional<std::string> {
+    const auto it = helps.find(c);
+    if (it == helps.end()) return std::nullopt;
+    return it->second;
+  };
+  const fd::Help h = fd::parse_help(helps.at("tool"));
+  EXPECT_EQ(h.options.size(), 4u);
+  EXPECT_TRUE(h.has("--center") && h.has("--centre") && h.has("-h") && !h.has("--wrapped"));
+  EXPECT_EQ(h.required, std::vector<std::string>{"--out"});
+  EXPECT_EQ(fd::parse_help(helps.at("git")).commands, (std::vector<std::string>{"add", "log"}));
+
+  const fd::Doc good = fd::parse_doc(
+      "```usage\ntool FILE --out F [--flag]   # a comment --not-this\n"
+      "     [--center N,E]\ngit add [--all]\n```\n\n| `--oneline` | x |\n"
+      "```usage\ngit log [--oneline]\n```\n",
+      "good.md");
+  const fd::UsageReport ok = fd::check_usages({good}, {"tool", "git"}, help);
+  EXPECT_TRUE(ok.failures.empty()) << joined(ok.failures);
+  EXPECT_EQ(ok.blocks, 2u);
+  EXPECT_EQ(ok.synopses, 3u);
+  EXPECT_EQ(ok.commands, (std::set<std::string>{"tool", "git add", "git log"}));
+
+  const fd::Doc stale = fd::parse_doc(
+      "# stale\n\n```usage\ntool FILE [--out F] --bogus\n```\n\n| `--flag` | a flag |\n\n"
+      "```usage\ngit [--all]\nnope --x\n```\n",
+      "stale.md");
+  const fd::UsageReport bad = fd::check_usages({stale}, {"tool", "git"}, help);
+  const std::vector<std::string>& f = bad.failures;
+  EXPECT_TRUE(has(f, "stale.md:4: `tool FILE [--out F] --bogus`: --bogus is not an option"))
+      << joined(f);
+  EXPECT_TRUE(has(f, "stale.md:4:", "requires --out")) << joined(f);
+  EXPECT_TRUE(has(f, "stale.md:4: `tool --help` lists --center", "no `--option` code span"))
+      << joined(f);
+  EXPECT_TRUE(has(f, "stale.md:10: `git [--all]`", "has commands")) << joined(f);
+  EXPECT_TRUE(has(f, "stale.md:11: `nope --help` cannot be run")) << joined(f);
+  EXPECT_TRUE(has(f, "`git add` has no ```usage synopsis")) << joined(f);
+  EXPECT_TRUE(has(f, "`git log` has no ```usage synopsis")) << joined(f);
+  EXPECT_EQ(f.size(), 7u) << joined(
+      f);  // --flag is in the table (a code span); --help needs no mention
 }
