@@ -154,19 +154,20 @@ int emit_exchange(const Args& a, const fms::bytecode::Program& program,
   eo.start = options.start;
   const auto out = fms::exchange::export_mission(
       program, plan ? fms::exchange::Format::kPlan : fms::exchange::Format::kWpl, eo);
-  if (!out.ok) {
-    std::fprintf(stderr, "vclc: %s: cannot export: %s\n", a.input.c_str(), out.error.c_str());
+  if (!out) {
+    std::fprintf(stderr, "vclc: %s: cannot export: %s\n", a.input.c_str(),
+                 out.error().message.c_str());
     return kExitRejected;
   }
   const std::string path =
       a.output.empty() ? default_output(a.input, plan ? ".plan" : ".waypoints") : a.output;
-  if (!write_text(path, out.text)) {
+  if (!write_text(path, out->text)) {
     std::fprintf(stderr, "vclc: %s: cannot write file: %s\n", path.c_str(), std::strerror(errno));
     return kExitUsage;
   }
   // With -o - the file is standard output, and what was written is said on stderr.
   std::fprintf(fms::cli::is_stdout(path) ? stderr : stdout, "%s: %zu mission items -> %s\n",
-               a.input.c_str(), out.items, path.c_str());
+               a.input.c_str(), out->items, path.c_str());
   return kExitOk;
 }
 

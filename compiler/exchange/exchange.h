@@ -17,6 +17,7 @@
 #include "bytecode/bytecode.h"
 #include "compiler/compiler.h"
 #include "profile/vehicle_profile.h"
+#include "result/result.h"
 
 namespace fms::exchange {
 
@@ -73,16 +74,14 @@ struct ExportOptions {
   compiler::StartState start;       // as the program was compiled with
 };
 
-struct ExportResult {
-  bool ok = false;
-  std::string text;       // the file's contents when ok
-  std::string error;      // why not, when !ok
+struct ExportedMission {
+  std::string text;       // the file's contents
   std::size_t items = 0;  // mission items written (without home)
 };
 
 // Bytecode to a file of the given format (kPlan or kWpl). The program must be verified.
-ExportResult export_mission(const bytecode::Program& program, Format format,
-                            const ExportOptions& options);
+Result<ExportedMission> export_mission(const bytecode::Program& program, Format format,
+                                       const ExportOptions& options);
 
 // Arcs are sampled at equal angles of at most this much, fewer where the chord's sagitta stays
 // within kArcSagittaM: every sampled waypoint lies on the arc, the segments within that of it.

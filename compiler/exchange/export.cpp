@@ -485,29 +485,20 @@ std::string wpl_text(const std::vector<Item>& items, const ExportOptions& opt) {
 
 }  // namespace
 
-ExportResult export_mission(const bytecode::Program& program, Format format,
-                            const ExportOptions& options) {
-  ExportResult result;
-  if (format != Format::kPlan && format != Format::kWpl) {
-    result.error = "export writes .plan or QGC WPL files only";
-    return result;
-  }
-  if (const auto v = bytecode::verify(program); !v) {
-    result.error = "the program does not verify: " + v.error().message;
-    return result;
-  }
+Result<ExportedMission> export_mission(const bytecode::Program& program, Format format,
+                                       const ExportOptions& options) {
+  if (format != Format::kPlan && format != Format::kWpl)
+    return fail("export writes .plan or QGC WPL files only");
+  if (const auto v = bytecode::verify(program); !v)
+    return fail("the program does not verify: " + v.error().message);
   if (std::none_of(program.code.begin(), program.code.end(),
                    [](const Instruction& i) { return bytecode::is_flight(i.op); })) {
     // QGroundControl's format wants at least one mission item.
-    result.error = "the mission has no flight commands: nothing to export";
-    return result;
+    return fail("the mission has no flight commands: nothing to export");
   }
   Exporter exporter(program, options);
   std::vector<OutItem> out;
-  if (!exporter.run(out)) {
-    result.error = exporter.error();
-    return result;
-  }
+  if (!exporter.run(out)) return fail(exporter.error());
   std::vector<Item> items;
   items.reserve(out.size());
   for (std::size_t i = 0; i < out.size(); ++i) {
@@ -516,10 +507,10 @@ ExportResult export_mission(const bytecode::Program& program, Format format,
     if (it.command == detail::kDoJump) it.params[0] = static_cast<double>(i + 1 - out[i].jump_back);
     items.push_back(it);
   }
-  result.items = items.size();
-  result.text = format == Format::kPlan ? plan_text(items, options) : wpl_text(items, options);
-  result.ok = true;
-  return result;
+  ExportedMission exported;
+  exported.items = items.size();
+  exported.text = format == Format::kPlan ? plan_text(items, options) : wpl_text(items, options);
+  return exported;
 }
 
 Format detect_format(std::string_view path, std::string_view text) {

@@ -10,6 +10,11 @@
 // Its members carry std::expected's (C++23) names and meanings (has_value, value, error,
 // operator*, value_or; fail() for std::unexpected), so that a move to std::expected, once the
 // project leaves C++20, is a change of this header and of fail()'s callers' spelling alone.
+//
+// Reports are the one other shape, on purpose: a call whose answer is a list of findings, with
+// warnings on success too, returns the findings and `ok` (no errors) rather than a Result, so that
+// a caller never loses the warnings of an accepted mission: compiler::CompileResult,
+// exchange::ImportResult, loader::LoadedMission, vm::DynamicResult (host::CommandResult).
 #pragma once
 
 #include <cstdint>

@@ -35,12 +35,12 @@ void check(std::string_view text, const char* name) {
     fms::exchange::ExportOptions eo;
     eo.profile.home = r.origin;
     const auto out = fms::exchange::export_mission(r.program, format, eo);
-    if (!out.ok) std::abort();
+    if (!out) std::abort();
     fms::exchange::ImportOptions again;
     again.compile.file_name =
         format == fms::exchange::Format::kPlan ? "again.plan" : "again.waypoints";
     again.compile.threads = 1;
-    if (!fms::exchange::import_mission(out.text, again).ok) std::abort();
+    if (!fms::exchange::import_mission(out->text, again).ok) std::abort();
   }
 }
 

@@ -30,7 +30,7 @@ TEST(FuzzReplay, ExchangeSeedsAndTheirPrefixesKeepTheTargetsOracles) {
     if (!c.ok) continue;
     for (const auto f : {fms::exchange::Format::kPlan, fms::exchange::Format::kWpl}) {
       const auto out = fms::exchange::export_mission(c.program, f, {});
-      if (out.ok) seeds.push_back(out.text);
+      if (out) seeds.push_back(out->text);
     }
   }
   std::sort(seeds.begin(), seeds.end());

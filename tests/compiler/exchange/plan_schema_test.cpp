@@ -147,8 +147,8 @@ TEST(PlanSchema, EveryExportedMissionConforms) {
     const auto c = fms::compiler::compile(read(e.path()), {});
     ASSERT_TRUE(c.ok);
     const auto out = fms::exchange::export_mission(c.program, fms::exchange::Format::kPlan, {});
-    ASSERT_TRUE(out.ok) << out.error;
-    const json plan = json::parse(out.text);
+    ASSERT_TRUE(out) << out.error().text();
+    const json plan = json::parse(out->text);
     for (const std::string& why : schema_violations(plan)) ADD_FAILURE() << why;
     // The profile's geofence box is the one inclusion polygon.
     EXPECT_EQ(plan["geoFence"]["polygons"].size(), 1u);
@@ -162,7 +162,7 @@ TEST(PlanSchema, TheCheckRejectsWhatStrictReadersReject) {
   const auto c = fms::compiler::compile("TakeoffTo (0,0,-10) abs\nLand\n", {});
   ASSERT_TRUE(c.ok);
   const json good =
-      json::parse(fms::exchange::export_mission(c.program, fms::exchange::Format::kPlan, {}).text);
+      json::parse(fms::exchange::export_mission(c.program, fms::exchange::Format::kPlan, {})->text);
   ASSERT_TRUE(schema_violations(good).empty());
   auto broken = [&](auto mutate) {
     json p = good;

@@ -155,12 +155,12 @@ TEST_P(RoundTrip, EveryMissionFliesTheSamePathAndExportsTheSameItems) {
     ASSERT_TRUE(compiled.ok);
     fms::exchange::ExportOptions eo;
     const auto exported = fms::exchange::export_mission(compiled.program, format, eo);
-    ASSERT_TRUE(exported.ok) << exported.error;
+    ASSERT_TRUE(exported) << exported.error().text();
 
     fms::exchange::ImportOptions io;
     io.compile.file_name =
         path.stem().string() + (format == Format::kPlan ? ".plan" : ".waypoints");
-    const auto imported = fms::exchange::import_mission(exported.text, io);
+    const auto imported = fms::exchange::import_mission(exported->text, io);
     // Not even a warning: our own .plan's fence is the profile's box.
     for (const auto& d : imported.diagnostics) ADD_FAILURE() << fms::exchange::format_diagnostic(d);
     ASSERT_TRUE(imported.ok) << imported.vcl;
@@ -168,8 +168,8 @@ TEST_P(RoundTrip, EveryMissionFliesTheSamePathAndExportsTheSameItems) {
                      oracle::flatten(imported.program, profile));
 
     const auto again = fms::exchange::export_mission(imported.program, format, eo);
-    ASSERT_TRUE(again.ok) << again.error;
-    expect_same_items(exported.text, again.text, format);
+    ASSERT_TRUE(again) << again.error().text();
+    expect_same_items(exported->text, again->text, format);
   }
 }
 
@@ -184,9 +184,9 @@ TEST(RoundTrip, RepeatsBecomeDoJumpsAndDriftingLapsAreWrittenOut) {
     const auto c = fms::compiler::compile(vcl, co);
     EXPECT_TRUE(c.ok);
     const auto e = fms::exchange::export_mission(c.program, Format::kPlan, {});
-    EXPECT_TRUE(e.ok) << e.error;
+    EXPECT_TRUE(e) << e.error().text();
     std::vector<int> commands;
-    const nlohmann::json plan = nlohmann::json::parse(e.text);
+    const nlohmann::json plan = nlohmann::json::parse(e ? e->text : std::string("{}"));
     for (const auto& it : plan["mission"]["items"]) commands.push_back(it["command"].get<int>());
     return commands;
   };
@@ -209,8 +209,8 @@ TEST(RoundTrip, AnEmptyMissionIsNotExported) {
   const auto c = fms::compiler::compile("# nothing\n", {});
   ASSERT_TRUE(c.ok);
   const auto e = fms::exchange::export_mission(c.program, Format::kPlan, {});
-  EXPECT_FALSE(e.ok);
-  EXPECT_EQ(e.error, "the mission has no flight commands: nothing to export");
+  ASSERT_FALSE(e);
+  EXPECT_EQ(e.error().text(), "the mission has no flight commands: nothing to export");
 }
 
 TEST(RoundTrip, RelCommandsNeedAKnownStart) {
@@ -221,14 +221,15 @@ TEST(RoundTrip, RelCommandsNeedAKnownStart) {
   fms::exchange::ExportOptions eo;
   eo.start = co.start;
   const auto e = fms::exchange::export_mission(c.program, Format::kWpl, eo);
-  EXPECT_FALSE(e.ok);
-  EXPECT_NE(e.error.find("FlyTo at line 1 is rel, and the vehicle starts airborne at an unknown"),
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().text().find(
+                "FlyTo at line 1 is rel, and the vehicle starts airborne at an unknown"),
             std::string::npos)
-      << e.error;
+      << e.error().text();
   // Given the start, it exports.
   eo.start.position_given = true;
   eo.start.z = -10;
-  EXPECT_TRUE(fms::exchange::export_mission(c.program, Format::kWpl, eo).ok);
+  EXPECT_TRUE(fms::exchange::export_mission(c.program, Format::kWpl, eo));
 }
 
 TEST(RoundTrip, NestedDoJumpsCountOncePerMission) {
