@@ -14,6 +14,7 @@ packages=(
   clang clang-format libclang-rt-14-dev
   libnlopt-cxx-dev libopenmpi-dev openmpi-bin
   python3
+  nodejs
 )
 
 missing=()
@@ -21,14 +22,27 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
+# npm comes with nodejs from some sources (NodeSource) and as its own package in Debian.
+command -v npm >/dev/null 2>&1 || dpkg-query -W -f='${Status}' npm 2>/dev/null |
+  grep -q "install ok installed" || missing+=(npm)
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-sudo_cmd=()
-[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
-export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get update -qq
-"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}"
+# The MAVLink peer test's independent implementation, node-mavlink (tests/mavlink/package.json,
+# versions pinned by its package-lock.json), into tests/mavlink/node_modules (not committed).
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if [ -d "$root/tests/mavlink/node_modules/node-mavlink" ]; then
+  echo "install-deps: node-mavlink present"
+else
+  echo "install-deps: npm ci in tests/mavlink (node-mavlink)"
+  npm ci --prefix "$root/tests/mavlink" --no-audit --no-fund
+fi

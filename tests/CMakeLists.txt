@@ -19,6 +19,7 @@ endfunction()
 
 # tests/ mirrors the source layout: every folder below with a CMakeLists.txt is added.
 file(GLOB_RECURSE test_lists RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*/CMakeLists.txt)
+list(FILTER test_lists EXCLUDE REGEX "node_modules/")  # npm packages of tests/mavlink
 list(SORT test_lists)
 foreach(list_file IN LISTS test_lists)
   get_filename_component(dir ${list_file} DIRECTORY)

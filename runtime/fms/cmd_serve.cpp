@@ -17,6 +17,7 @@
 #include "host/host.h"
 #include "link/key.h"
 #include "link/server.h"
+#include "mavlink/endpoint.h"
 #include "profile/vehicle_profile.h"
 
 namespace fms {
@@ -36,6 +37,7 @@ struct Options {
   std::vector<std::string> missions;
   double speed = 1.0, land_after = 30;
   bool new_key = false;
+  std::string mavlink;  // udp:HOST:PORT or tcp:HOST:PORT (docs/mavlink.md); empty: none
 };
 
 void log_line(const std::string& line) {
@@ -115,10 +117,32 @@ int serve(const Options& o) {
     return kExitUsage;
   }
   std::printf("fms serve: listening on %s:%u\n", bind.c_str(), server->port());
+  // The MAVLink door (docs/mavlink.md): the same service; a console commanding over the link
+  // keeps command authority from it.
+  std::unique_ptr<mavlink::Endpoint> mavlink_door;
+  if (!o.mavlink.empty()) {
+    mavlink::EndpointOptions mo;
+    mo.address = *mavlink::parse_address(o.mavlink);  // checked when the option was parsed
+    mo.home = profile.home;
+    mo.commander_elsewhere = [&server] {
+      return server->stats().has_commander ? std::string("a console on the link commands")
+                                           : std::string();
+    };
+    mo.log = log_line;
+    try {
+      mavlink_door = std::make_unique<mavlink::Endpoint>(service, mo);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "fms serve: %s\n", e.what());
+      return kExitUsage;
+    }
+    std::printf("fms serve: mavlink %s (local port %u)\n", o.mavlink.c_str(),
+                mavlink_door->local_port());
+  }
   std::fflush(stdout);
   int signal = 0;
   sigwait(&stop_signals, &signal);
   log_line(std::string("fms serve: stopping (") + (signal == SIGINT ? "SIGINT" : "SIGTERM") + ")");
+  if (mavlink_door) mavlink_door->stop();
   server->stop();
   return kExitOk;
 }
@@ -145,6 +169,17 @@ Runner declare_serve(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--vehicle", o->vehicle_file, "the vehicle profile (docs/vehicle-profile.md)")
       ->type_name("FILE");
+  app.add_option("--mavlink", o->mavlink,
+                 "also serve the vehicles to MAVLink ground stations: udp:HOST:PORT sends to a "
+                 "station listening there (14550), tcp:HOST:PORT listens there (5760); "
+                 "docs/mavlink.md")
+      ->type_name("ADDR")
+      ->check(CLI::Validator(
+          [](const std::string& text) {
+            const auto a = mavlink::parse_address(text);
+            return a ? std::string() : a.error().text();
+          },
+          "udp:HOST:PORT|tcp:HOST:PORT"));
   app.add_option("--failsafe-land-after", o->land_after,
                  "after the commanding console's link is lost the vehicles hover; they land "
                  "after S seconds unless a console takes command")

@@ -62,7 +62,7 @@ std::string to_string(const sockaddr_in& sa) {
 }  // namespace
 
 Result<Address> parse_address(std::string_view text) {
-  const std::string quoted = "--mavlink '" + std::string(text) + "': ";
+  const std::string quoted = "'" + std::string(text) + "': ";
   Address a;
   const std::size_t colon = text.find(':');
   const std::size_t last = text.rfind(':');

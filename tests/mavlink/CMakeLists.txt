@@ -1,0 +1,7 @@
+# fms serve --mavlink against node-mavlink, a MAVLink implementation written elsewhere
+# (docs/mavlink.md, "Tested against"): run_peer_test.sh installs it if scripts/install-deps.sh
+# has not, and skips (77) only when Node.js or the package cannot be had.
+add_test(NAME mavlink_peer
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_peer_test.sh $<TARGET_FILE:fms>
+                 ${PROJECT_SOURCE_DIR}/missions/demo.vcl)
+set_tests_properties(mavlink_peer PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 LABELS e2e)
