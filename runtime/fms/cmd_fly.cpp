@@ -3,17 +3,11 @@
 // report mode by mode. docs/operator-guide.md explains the output and the SVG.
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <cstdio>
-#include <iterator>
-#include <limits>
 #include <memory>
-#include <numbers>
 #include <optional>
-#include <sstream>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -23,6 +17,7 @@
 #include "compiler/loader/loader.h"
 #include "fms/commands.h"
 #include "host/host.h"
+#include "host/schedule.h"
 #include "report/report.h"
 
 namespace fms {
@@ -44,15 +39,6 @@ constexpr const char* kFlyDescription =
     "mission completed within both tolerances, 1 a mission was rejected, deviated, or a failsafe "
     "ended it, 2 usage or I/O error.";
 
-// --at T,[V:]ACTION: a dynamic-mode command for vehicle V (default 0) at simulated time T.
-struct Scheduled {
-  double t = 0;
-  std::size_t vehicle = 0;
-  std::string action;  // pause | resume | abort | append:VCL | next:VCL | replace:VCL
-  std::string vcl;
-  bool done = false;
-};
-
 struct Options {
   std::vector<std::string> missions;
   std::string vehicle_file, svg, log;
@@ -62,7 +48,7 @@ struct Options {
   std::vector<Eigen::Vector2d> starts;
   bool realtime = false, json = false, quiet = false, estimator = true;
   double max_time_s = 1800;
-  std::vector<Scheduled> commands;  // --at
+  std::vector<host::ScheduledCommand> commands;  // --at
   // Where the per-mode lines and the summary go: standard error when an output is "-".
   std::FILE* text = stdout;
 };
@@ -72,45 +58,6 @@ struct Typed {
   std::string wind, estimator = "on";
   std::vector<std::string> starts, at;
 };
-
-// T,[V:]ACTION, or why it is not one.
-std::optional<Scheduled> parse_at(const std::string& spec, std::string* why) {
-  const std::size_t comma = spec.find(',');
-  if (comma == std::string::npos) {
-    *why = "'" + spec + "' is not T,[V:]ACTION";
-    return std::nullopt;
-  }
-  const std::string t = spec.substr(0, comma);
-  Scheduled c;
-  std::size_t used = 0;
-  try {
-    c.t = std::stod(t, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (t.empty() || used != t.size() || !std::isfinite(c.t) || c.t < 0) {
-    *why = "T must be a time >= 0 s, not '" + t + "'";
-    return std::nullopt;
-  }
-  std::string rest = spec.substr(comma + 1);
-  if (const std::size_t colon = rest.find(':');
-      colon != std::string::npos && colon > 0 && rest.find_first_not_of("0123456789") == colon) {
-    c.vehicle = std::stoul(rest.substr(0, colon));
-    rest = rest.substr(colon + 1);
-  }
-  const std::size_t colon = rest.find(':');
-  c.action = rest.substr(0, colon);
-  if (colon != std::string::npos) c.vcl = rest.substr(colon + 1);
-  const bool vcl_action = c.action == "append" || c.action == "next" || c.action == "replace";
-  const bool plain = c.action == "pause" || c.action == "resume" || c.action == "abort";
-  if (!(vcl_action && !c.vcl.empty()) && !(plain && colon == std::string::npos)) {
-    *why =
-        "unknown action '" + rest + "' (pause, resume, abort, append:VCL, next:VCL, replace:VCL)";
-    return std::nullopt;
-  }
-  // ';' separates statements in VCL, so one argument can carry several commands.
-  return c;
-}
 
 // The values the declarations checked, into Options; what only the whole line can tell
 // (a vehicle --at names, one --start per mission) is a usage error here.
@@ -128,11 +75,9 @@ void take(const Typed& typed, Options& o) {
     const std::vector<double> v = cli::numbers(s);
     o.starts.emplace_back(v[0], v[1]);
   }
-  for (const std::string& spec : typed.at) {
-    std::string why;
-    o.commands.push_back(*parse_at(spec, &why));
-  }
-  for (const Scheduled& c : o.commands) {
+  for (const std::string& spec : typed.at)
+    o.commands.push_back(host::parse_scheduled_command(spec).value());
+  for (const host::ScheduledCommand& c : o.commands) {
     if (c.vehicle >= o.missions.size()) {
       cli::usage_error("--at", "no vehicle " + std::to_string(c.vehicle) + " (vehicles are 0.." +
                                    std::to_string(o.missions.size() - 1) + ")");
@@ -147,67 +92,6 @@ void take(const Typed& typed, Options& o) {
                                     " missions (one per mission, in order)");
   }
 }
-
-// The --at commands as a host observer: each is handed to its vehicle at the start of the
-// first tick at or after its time, as an operator's console would; a run that stops when done
-// waits for the ones still to come.
-class Scheduler : public host::Observer {
- public:
-  Scheduler(std::vector<Scheduled> commands, bool json, std::FILE* text)
-      : commands_(std::move(commands)), json_(json), text_(text) {}
-  void before_tick(host::VehicleHost& host, double t) override {
-    for (Scheduled& c : commands_) {
-      if (c.done || t < c.t) continue;
-      c.done = true;
-      if (!run(c, host)) rejected_ = true;
-    }
-  }
-  bool pending() const override {
-    return std::any_of(commands_.begin(), commands_.end(),
-                       [](const Scheduled& c) { return !c.done; });
-  }
-  bool pending_for(std::size_t vehicle) const {
-    return std::any_of(commands_.begin(), commands_.end(),
-                       [&](const Scheduled& c) { return !c.done && c.vehicle == vehicle; });
-  }
-  bool rejected() const { return rejected_; }
-
- private:
-  // False if its VCL was rejected (it then changes nothing, and its diagnostics are printed).
-  bool run(const Scheduled& c, host::VehicleHost& host) {
-    if (!json_)
-      std::fprintf(text_, "          --at %.2f s, vehicle %zu: %s%s%s\n", c.t, c.vehicle,
-                   c.action.c_str(), c.vcl.empty() ? "" : ": ", c.vcl.c_str());
-    if (c.action == "pause") {
-      host.pause(c.vehicle);
-    } else if (c.action == "resume") {
-      host.resume(c.vehicle);
-    } else if (c.action == "abort") {
-      host.abort(c.vehicle);
-    } else {
-      const vm::Placement placement = c.action == "append" ? vm::Placement::kAppend
-                                      : c.action == "next" ? vm::Placement::kInsertNext
-                                                           : vm::Placement::kReplaceRest;
-      // Named as the console names its fragments: "fragment 1 at t=30 s".
-      const std::string name = compiler::fragment_name(++fragments_, c.t);
-      const host::CommandResult r = host.submit_vcl(c.vehicle, c.vcl, placement, name);
-      for (const compiler::Diagnostic& d : r.diagnostics) {
-        std::fprintf(stderr, "%s\n", compiler::format_diagnostic(d, c.vcl).c_str());
-      }
-      if (!r.ok) {
-        std::fprintf(stderr, "fms fly: %s\n", r.error.c_str());
-        return false;
-      }
-    }
-    return true;
-  }
-
-  std::vector<Scheduled> commands_;
-  std::size_t fragments_ = 0;  // the VCL fragments handed over so far, to number them
-  bool json_;
-  std::FILE* text_;
-  bool rejected_ = false;
-};
 
 int fly(const Options& opt) {
   int status = kExitOk;
@@ -293,7 +177,7 @@ int fly(const Options& opt) {
     telemetry = std::move(*t);
     host.add_observer(telemetry.get());
   }
-  Scheduler scheduler(opt.commands, opt.json, opt.text);
+  host::CommandSchedule scheduler(opt.commands, opt.json ? nullptr : opt.text, stderr, "fms fly");
   report::EventPrinter printer(opt.text, stderr, !opt.json && !opt.quiet, !opt.json,
                                specs.size() > 1);
   report::FlightRecorder recorder;
@@ -315,27 +199,15 @@ int fly(const Options& opt) {
   for (std::size_t i = 0; i < host.vehicle_count(); ++i) {
     run.finished.push_back(host.sequencer(i)->finished() && !scheduler.pending_for(i));
   }
-  const nlohmann::json summary = report::summarise(host, recorder, run);
-  // The pictures and exports: the profile's fence and home, and each mission's items.
-  const report::FlightContext context = report::flight_context(opt.missions, profile);
-  const auto failed = [](const Result<>& written) {
-    if (!written) std::fprintf(stderr, "fms fly: error: %s\n", written.error().text().c_str());
-    return !written;
-  };
-  if ((!opt.svg.empty() && failed(report::write_svg(opt.svg, recorder, summary, run, context))) ||
-      (!opt.geojson.empty() &&
-       failed(report::write_geojson(opt.geojson, recorder, summary, context))) ||
-      (!opt.kml.empty() && failed(report::write_kml(opt.kml, recorder, summary, context))))
+  const Result<nlohmann::json> summary =
+      report::report_flight(host, recorder, run, opt.missions, profile,
+                            {opt.svg, opt.geojson, opt.kml, opt.json, opt.text, opt.max_time_s});
+  if (!summary) {
+    std::fprintf(stderr, "fms fly: error: %s\n", summary.error().text().c_str());
     return kExitUsage;
-  if (opt.json) {
-    std::printf("%s\n", summary.dump(2).c_str());
-  } else {
-    report::print_summary(opt.text, summary, opt.max_time_s);
-    for (const std::string* f : {&opt.svg, &opt.geojson, &opt.kml})
-      if (!f->empty() && !cli::is_stdout(*f)) std::fprintf(opt.text, "wrote %s\n", f->c_str());
   }
   // "completed" within both tolerances; deviated, rejected, aborted, a failsafe: 1.
-  return summary["outcome"] == "completed" ? kExitOk : kExitRejected;
+  return (*summary)["outcome"] == "completed" ? kExitOk : kExitRejected;
 }
 
 }  // namespace
@@ -398,8 +270,8 @@ Runner declare_fly(CLI::App& app) {
       ->type_name("T,[V:]ACTION")
       ->check(CLI::Validator(
           [](std::string& spec) {
-            std::string why;
-            return parse_at(spec, &why) ? std::string() : why;
+            const Result<host::ScheduledCommand> c = host::parse_scheduled_command(spec);
+            return c ? std::string() : c.error().text();
           },
           ""));
   app.add_flag("--quiet", o->quiet, "no per-mode lines");

@@ -275,4 +275,21 @@ Result<> write_geojson(const std::string& path, const FlightRecorder& recorder,
 Result<> write_kml(const std::string& path, const FlightRecorder& recorder,
                    const nlohmann::json& summary, const FlightContext& context);
 
+// Where fms fly's report goes: the pictures and exports ("" none, "-" standard output) and the
+// summary, as --json on standard output or as text.
+struct FlightOutputs {
+  std::string svg, geojson, kml;
+  bool json = false;
+  std::FILE* text = stdout;  // the text summary and its "wrote FILE" lines
+  double max_time_s = 0;     // the run's limit, which the text names when it was reached
+};
+// After a run: the summary (summarise), the pictures and exports `outputs` names (the profile's
+// fence and home, each mission's items), then the summary as JSON or as text with a "wrote
+// FILE" line per file written. The summary, or the first file that could not be written (and
+// nothing printed).
+Result<nlohmann::json> report_flight(const host::VehicleHost& host, const FlightRecorder& recorder,
+                                     const RunInfo& run, const std::vector<std::string>& missions,
+                                     const profile::VehicleProfile& profile,
+                                     const FlightOutputs& outputs);
+
 }  // namespace fms::report
