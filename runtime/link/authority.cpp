@@ -17,6 +17,17 @@ namespace {
 
 constexpr const char* kLostLink = kLostLinkFailsafe;
 
+// What the service says it did about the failsafe (`ask` calls it); an exception from it is a
+// failure said so, never lost.
+template <class Ask>
+FailsafeReport service_report(Ask&& ask) {
+  try {
+    return ask();
+  } catch (const std::exception& e) {
+    return {false, std::string("the service failed: ") + e.what()};
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -234,12 +245,8 @@ void Server::lost_command(std::uint32_t previous, const std::string& why) {
              {"why", "lost"},
              {"text", "authority: the command link of link " + std::to_string(previous) +
                           " was lost (" + why + "); no console commands"}});
-  FailsafeReport report;
-  try {
-    report = service_.on_command_link_lost(why, opt_.failsafe_land_after_s);
-  } catch (const std::exception& e) {
-    report = {false, std::string("the service failed: ") + e.what()};
-  }
+  const FailsafeReport report = service_report(
+      [&] { return service_.on_command_link_lost(why, opt_.failsafe_land_after_s); });
   if (!report.ok) log("server: failsafe: the vehicles could not all be held: " + report.text);
   nlohmann::json j = {{"kind", "failsafe"},
                       {"failsafe", kLostLink},
@@ -265,12 +272,7 @@ void Server::failsafe_time_up() {
     std::lock_guard lock(stats_mutex_);
     ++stats_.failsafe_lands;
   }
-  FailsafeReport report;
-  try {
-    report = service_.on_failsafe_timeout();
-  } catch (const std::exception& e) {
-    report = {false, std::string("the service failed: ") + e.what()};
-  }
+  const FailsafeReport report = service_report([&] { return service_.on_failsafe_timeout(); });
   // A landing that did not happen is said so, to the log and to every link.
   if (!report.ok) log("server: failsafe: the landing failed: " + report.text);
   nlohmann::json j = {{"kind", "failsafe"},
