@@ -13,6 +13,7 @@
 #include "compiler/compiler.h"
 #include "io/read_file.h"
 #include "peg/flight.h"
+#include "peg/game_flags.h"
 
 namespace fms::console {
 
@@ -36,9 +37,6 @@ const std::vector<RequestInfo> kRequests = {
 
 // Other names a command answers to.
 constexpr std::pair<std::string_view, Command> kAliases[] = {{"exit", Command::quit}};
-
-// The game flags that name a file (peg::file_flags()): `peg start` sends those files' contents.
-const std::vector<std::string> kPegFileFlags = {"--policy", "--params", "--reward", "--prior"};
 
 }  // namespace
 
@@ -306,13 +304,12 @@ ParsedLine parse_peg(const Line& l) {
   if (sub != "start") return usage(l);
   const std::vector<std::string> args(l.words.begin() + 2, l.words.end());
   json r = {{"op", "peg_start"}, {"args", args}};
-  // The files the flags name are read here and sent with the flags (the flags as
-  // runtime/peg/game_flags.h lists them, file_flags).
+  // The files the flags name (peg::file_flags) are read here and sent with the flags.
+  const std::vector<std::string>& file_flags = peg::file_flags();
   json files = json::object();
   for (std::size_t k = 0; k + 1 < args.size(); ++k) {
     const std::string& flag = args[k];
-    if (std::find(kPegFileFlags.begin(), kPegFileFlags.end(), flag) == kPegFileFlags.end())
-      continue;
+    if (std::find(file_flags.begin(), file_flags.end(), flag) == file_flags.end()) continue;
     const std::string& path = args[++k];
     const Result<std::string> text = io::read_file(path);
     if (!text || !valid_utf8(*text))
