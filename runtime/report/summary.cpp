@@ -4,6 +4,7 @@
 #include <numbers>
 #include <string>
 
+#include "compiler/compiler.h"
 #include "flight/mode.h"
 #include "flight/track_metrics.h"
 #include "report/report.h"
@@ -40,6 +41,22 @@ int outcome_rank(const std::string& outcome) {
   return static_cast<int>(std::size(kOutcomes)) - 1;
 }
 
+// The program a vehicle's record counts as its mission: the one named as the vehicle is (fms
+// fly names a vehicle after its mission file), else the first one it flew (a console's vehicle,
+// "uav1", flies what was loaded before any fragment).
+std::string mission_of(const VehicleRecord& v) {
+  for (const ModeRecord& m : v.modes)
+    if (m.source == v.name) return v.name;
+  return v.modes.empty() ? std::string() : v.modes.front().source;
+}
+
+// How the summary names a mode's line: "line 9", "item 2" (an imported mission's line table
+// holds its items), "fragment 1 at t=3 s, line 1" (another program than the vehicle's mission),
+// as the per-mode lines do (compiler::line_label).
+std::string label(const ModeRecord& m, const std::string& mission) {
+  return compiler::line_label(m.source, m.line, mission);
+}
+
 }  // namespace
 
 nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile& profile) {
@@ -61,11 +78,13 @@ nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile&
     waypoints.push_back(w);
   }
   const path::TrackMetrics metrics = path::track_metrics(track, waypoints);
+  const std::string mission = mission_of(v);
   const path::TrackVerdict verdict = path::judge_track(metrics, waypoints, profile);
   nlohmann::json wps = nlohmann::json::array();
   for (std::size_t k = 0; k < v.modes.size(); ++k) {
     const double d = metrics.waypoints[k].closest_m;
     wps.push_back({{"line", v.modes[k].line},
+                   {"label", label(v.modes[k], mission)},
                    {"command", v.modes[k].command},
                    {"x", v.modes[k].goal.x()},
                    {"y", v.modes[k].goal.y()},
@@ -78,6 +97,7 @@ nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile&
   if (verdict.worst_waypoint) {
     const ModeRecord& m = v.modes[*verdict.worst_waypoint];
     worst = {{"line", m.line},
+             {"label", label(m, mission)},
              {"command", m.command},
              {"x", m.goal.x()},
              {"y", m.goal.y()},
@@ -88,7 +108,7 @@ nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile&
              {"within", !verdict.waypoint_missed}};
     if (verdict.waypoint_missed) {
       reasons = "waypoint (" + coord(m.goal.x()) + ", " + coord(m.goal.y()) + ", " +
-                coord(m.goal.z()) + ") (line " + std::to_string(m.line) + ") missed by " +
+                coord(m.goal.z()) + ") (" + label(m, mission) + ") missed by " +
                 metres(verdict.worst_miss_m) + " m (tolerance " +
                 tolerance(verdict.waypoint_tolerance_m) + " m)";
     }
@@ -102,6 +122,7 @@ nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile&
       {"x", metrics.max_cross_track_at.x()},
       {"y", metrics.max_cross_track_at.y()},
       {"line", during ? nlohmann::json(during->line) : nlohmann::json(nullptr)},
+      {"label", during ? nlohmann::json(label(*during, mission)) : nlohmann::json(nullptr)},
       {"command", during ? nlohmann::json(during->command) : nlohmann::json(nullptr)},
       {"tolerance_m", verdict.cross_track_tolerance_m},
       {"within", !verdict.off_track}};
@@ -109,9 +130,8 @@ nlohmann::json judge_path(const VehicleRecord& v, const profile::VehicleProfile&
     if (!reasons.empty()) reasons += "; ";
     reasons += "cross-track " + metres(metrics.max_cross_track_m) + " m at (" +
                metres(metrics.max_cross_track_at.x()) + ", " +
-               metres(metrics.max_cross_track_at.y()) + ") during line " +
-               std::to_string(during->line) + " (tolerance " +
-               tolerance(verdict.cross_track_tolerance_m) + " m)";
+               metres(metrics.max_cross_track_at.y()) + ") during " + label(*during, mission) +
+               " (tolerance " + tolerance(verdict.cross_track_tolerance_m) + " m)";
   }
   return {{"waypoints", wps},
           {"max_cross_track_m", metrics.max_cross_track_m},
@@ -129,14 +149,14 @@ std::string describe_path(const nlohmann::json& path) {
   } else {
     text = "worst waypoint miss " + metres(w["miss_m"].get<double>(), 2) + " m at (" +
            coord(w["x"].get<double>()) + ", " + coord(w["y"].get<double>()) + ", " +
-           coord(w["z"].get<double>()) + ") (line " + std::to_string(w["line"].get<int>()) +
-           "), tolerance " + tolerance(w["tolerance_m"].get<double>()) + " m";
+           coord(w["z"].get<double>()) + ") (" + w["label"].get<std::string>() + "), tolerance " +
+           tolerance(w["tolerance_m"].get<double>()) + " m";
   }
   const nlohmann::json& c = path["cross_track"];
   text += "; worst cross-track " + metres(c["max_m"].get<double>(), 2) + " m";
   if (!c["line"].is_null()) {
     text += " at (" + metres(c["x"].get<double>()) + ", " + metres(c["y"].get<double>()) +
-            ") during line " + std::to_string(c["line"].get<int>());
+            ") during " + c["label"].get<std::string>();
   }
   text += ", tolerance " + tolerance(c["tolerance_m"].get<double>()) + " m";
   return text;
@@ -167,8 +187,10 @@ nlohmann::json summarise(const host::VehicleHost& host, const FlightRecorder& re
         flight_outcome(completed, finished, !v.failsafe.empty(), path["deviated"].get<bool>());
     if (outcome_rank(outcome) > outcome_rank(worst_outcome)) worst_outcome = outcome;
     nlohmann::json modes = nlohmann::json::array();
+    const std::string mission = mission_of(v);
     for (const ModeRecord& m : v.modes) {
       modes.push_back({{"line", m.line},
+                       {"label", label(m, mission)},
                        {"command", m.command},
                        {"t_start", m.t_start},
                        {"t_end", m.t_end < 0 ? nlohmann::json(nullptr) : nlohmann::json(m.t_end)},

@@ -87,6 +87,39 @@ TEST(Verdict, APushedOffTrackNamesTheWorstWaypointAndTheWorstCrossTrack) {
             "cross-track 6.00 m at (24.0, 6.0) during line 3, tolerance 5 m");
 }
 
+// A mode's line is named as the per-mode lines name it (compiler::line_label): an imported
+// mission's line table holds its items, a fragment's lines are its own. Before, the summary said
+// "(line 3)" and "during line 3" for item 3 of a .plan and for line 1 of a fragment alike.
+TEST(Verdict, ImportedItemsAndFragmentsAreNamedAsSuch) {
+  VehicleRecord v = pushed_off();
+  v.name = "survey.plan";
+  for (ModeRecord& m : v.modes) m.source = "survey.plan";
+  nlohmann::json p = judge_path(v, profile::VehicleProfile{});
+  EXPECT_EQ(p["worst_waypoint"]["label"], "item 3");
+  EXPECT_EQ(p["cross_track"]["label"], "item 3");
+  EXPECT_EQ(p["waypoints"][0]["label"], "item 2");
+  EXPECT_EQ(p["deviation"],
+            "waypoint (40, 0, -10) (item 3) missed by 6.0 m (tolerance 3 m); cross-track 6.0 m "
+            "at (24.0, 6.0) during item 3 (tolerance 5 m)");
+  EXPECT_EQ(describe_path(p),
+            "worst waypoint miss 6.00 m at (40, 0, -10) (item 3), tolerance 3 m; worst "
+            "cross-track 6.00 m at (24.0, 6.0) during item 3, tolerance 5 m");
+
+  v.name = "m.vcl";
+  for (ModeRecord& m : v.modes) m.source = "m.vcl";
+  v.modes[1].source = compiler::fragment_name(1, 3);
+  v.modes[1].line = 1;
+  p = judge_path(v, profile::VehicleProfile{});
+  EXPECT_EQ(p["worst_waypoint"]["label"], "fragment 1 at t=3 s, line 1");
+  EXPECT_EQ(p["waypoints"][0]["label"], "line 2");
+  v.name = "uav1";  // a console's vehicle: its mission is the program it flew first
+  EXPECT_EQ(judge_path(v, profile::VehicleProfile{})["waypoints"][0]["label"], "line 2");
+  EXPECT_EQ(p["deviation"],
+            "waypoint (40, 0, -10) (fragment 1 at t=3 s, line 1) missed by 6.0 m (tolerance 3 "
+            "m); cross-track 6.0 m at (24.0, 6.0) during fragment 1 at t=3 s, line 1 (tolerance "
+            "5 m)");
+}
+
 TEST(Verdict, EachToleranceAloneDecides) {
   profile::VehicleProfile p;
   p.pass_radius_m = 6.0;  // the waypoint miss is now within (equal is within)
