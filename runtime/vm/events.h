@@ -65,6 +65,9 @@ struct Status {
   const char* command = "";  // the mission instruction in progress, if any
   std::uint32_t pc = 0;
   std::uint32_t line = 0;
+  // The program that instruction came from (bytecode::Program::source_name), which says what
+  // `line` counts: an imported mission's line table holds items (compiler::line_label).
+  std::string source;
   double progress = 0;  // of the mission mode, 0..1
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();

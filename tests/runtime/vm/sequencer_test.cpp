@@ -65,6 +65,19 @@ TEST(Sequencer, FliesAMissionModeByModeWithItsLines) {
   EXPECT_EQ(seq.status().state, RunState::kIdle);
 }
 
+// The status names the program its line comes from, so that a door can say "item 2" for an
+// imported mission (compiler::line_label) rather than "line 2".
+TEST(Sequencer, TheStatusNamesTheProgramOfItsLine) {
+  Sequencer seq;
+  bytecode::Program mission = square_mission();
+  mission.source_name = "survey.plan";
+  ASSERT_EQ(verdict(seq.load(std::move(mission))), "");
+  PerfectTracking sim{seq};
+  sim.run_for(1);
+  EXPECT_EQ(seq.status().line, 1u);
+  EXPECT_EQ(seq.status().source, "survey.plan");
+}
+
 TEST(Sequencer, RejectsUnverifiedBytecode) {
   Sequencer seq;
   auto bad = square_mission();
