@@ -522,7 +522,7 @@ link::FailsafeReport HostService::on_command_link_lost(const std::string& why,
 }
 
 link::FailsafeReport HostService::on_failsafe_timeout() {
-  link::FailsafeReport report;
+  std::string failures;  // "uav1: why; uav2: why"
   for (std::size_t i = 0; i < host_.vehicle_count(); ++i) {
     const vm::Status s = host_.status(i);
     if (-s.position.z() < 0.3) continue;  // on the ground already
@@ -541,8 +541,7 @@ link::FailsafeReport HostService::on_failsafe_timeout() {
     }
     if (!cr.ok) {
       // The failsafe cannot act: said so, in the status, the events and the server's report.
-      report.ok = false;
-      report.text += (report.text.empty() ? "" : "; ") + host_.name(i) + ": " + error;
+      failures += (failures.empty() ? "" : "; ") + host_.name(i) + ": " + error;
       failsafe_event(
           i, kFailsafeFailed,
           kLostLink + ": no console took command, and the landing failed: " + error + "; hovering");
@@ -551,7 +550,8 @@ link::FailsafeReport HostService::on_failsafe_timeout() {
     if (s.state == vm::RunState::kPaused) host_.resume(i);
     failsafe_event(i, kFailsafeLanding, kLostLink + ": no console took command: landing");
   }
-  return report;
+  if (!failures.empty()) return fms::fail(failures);
+  return {};
 }
 
 void HostService::on_failsafe_called_off(const std::string& who) {

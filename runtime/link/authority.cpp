@@ -24,7 +24,7 @@ FailsafeReport service_report(Ask&& ask) {
   try {
     return ask();
   } catch (const std::exception& e) {
-    return {false, std::string("the service failed: ") + e.what()};
+    return fail(std::string("the service failed: ") + e.what());
   }
 }
 
@@ -247,19 +247,20 @@ void Server::lost_command(std::uint32_t previous, const std::string& why) {
                           " was lost (" + why + "); no console commands"}});
   const FailsafeReport report = service_report(
       [&] { return service_.on_command_link_lost(why, opt_.failsafe_land_after_s); });
-  if (!report.ok) log("server: failsafe: the vehicles could not all be held: " + report.text);
+  if (!report)
+    log("server: failsafe: the vehicles could not all be held: " + report.error().message);
   nlohmann::json j = {{"kind", "failsafe"},
                       {"failsafe", kLostLink},
                       {"action", "hover"},
                       {"why", "command link lost: " + why},
                       {"land_in_s", opt_.failsafe_land_after_s},
-                      {"ok", report.ok}};
+                      {"ok", report.has_value()}};
   std::string text = std::string("failsafe: ") + kLostLink + ": command link lost (" + why +
                      "): the vehicles hover; they land in " + land_in +
                      " unless a console takes command";
-  if (!report.ok) {
-    j["error"] = report.text;
-    text += "; FAILED: " + report.text;
+  if (!report) {
+    j["error"] = report.error().message;
+    text += "; FAILED: " + report.error().message;
   }
   j["text"] = text;
   broadcast(j);
@@ -274,18 +275,18 @@ void Server::failsafe_time_up() {
   }
   const FailsafeReport report = service_report([&] { return service_.on_failsafe_timeout(); });
   // A landing that did not happen is said so, to the log and to every link.
-  if (!report.ok) log("server: failsafe: the landing failed: " + report.text);
+  if (!report) log("server: failsafe: the landing failed: " + report.error().message);
   nlohmann::json j = {{"kind", "failsafe"},
                       {"failsafe", kLostLink},
                       {"action", "land"},
                       {"why", "no console took command"},
-                      {"ok", report.ok}};
+                      {"ok", report.has_value()}};
   std::string text =
       std::string("failsafe: ") + kLostLink + ": no console took command: the vehicles land";
-  if (!report.ok) {
-    j["error"] = report.text;
+  if (!report) {
+    j["error"] = report.error().message;
     text = std::string("failsafe: ") + kLostLink +
-           ": no console took command: the landing FAILED: " + report.text;
+           ": no console took command: the landing FAILED: " + report.error().message;
   }
   j["text"] = text;
   broadcast(j);

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "link/frame.h"
+#include "result/result.h"
 
 namespace fms::link {
 
@@ -32,13 +33,10 @@ using Respond = std::function<void(nlohmann::json reply)>;
 // events (console/failsafes.h lists it with the other failsafes).
 inline constexpr const char* kLostLinkFailsafe = "lost_link";
 
-// What the service did about a failsafe: ok when every vehicle it applies to did what the
-// failsafe does; else `text` says which could not and why. The server logs it and sends it in
+// What the service did about a failsafe: success when every vehicle it applies to did what the
+// failsafe does; else the error says which could not and why. The server logs it and sends it in
 // the failsafe telemetry (docs/link.md), so a failsafe that cannot act is never silent.
-struct FailsafeReport {
-  bool ok = true;
-  std::string text;
-};
+using FailsafeReport = Result<>;
 
 // What the server serves. handle/snapshot/take_events/failsafe run on the server's thread.
 class Service {

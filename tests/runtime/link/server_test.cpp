@@ -876,7 +876,7 @@ TEST_F(LinkServer, LosingOrTakingCommandIsAnnouncedToEveryLink) {
 TEST_F(LinkServer, AFailedFailsafeLandingIsReported) {
   {
     std::lock_guard lock(service.mutex);
-    service.landing = {false, "uav1: the Land was refused"};
+    service.landing = fms::fail("uav1: the Land was refused");
   }
   std::mutex mutex;
   std::vector<json> seen;
