@@ -96,6 +96,7 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
   st.seed = o.seed;
   st.T = o.T;
   st.heldout_cap = o.max_steps;
+  st.heldout_runs = o.runs;  // the held-out check after the search plays --runs games
   if (!o.start_file.empty()) {
     for (const auto& [k, v] : peg::read_param_file(o.start_file))
       if (const double* d = std::get_if<double>(&v)) st.start[k] = *d;

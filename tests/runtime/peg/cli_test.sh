@@ -22,6 +22,9 @@ printf '{"params": ' > "$dir/trunc.json"
 out=$("$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --out "$dir/s.json" --json 2>/dev/null) || fail "search exit $?"
 for k in theta value evals heldout ranks threads seconds; do echo "$out" | grep -q "\"$k\"" || fail "search key $k: $out"; done
 grep -q '"command": "fms peg search' "$dir/s.json" || fail "command not recorded"
+# --runs is the held-out check's games (it was accepted and ignored: always 100).
+"$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --runs 7 --out "$dir/r.json" 2>"$dir/err" >"$dir/out" || fail "search --runs exit $?"
+grep -q "held out (7 runs)" "$dir/out" "$dir/err" || fail "search --runs 7 not honoured: $(cat "$dir/out" "$dir/err")"
 "$fms" peg eval --grid 5 --policy "$src/lua/boltzmann.lua" --params "$dir/s.json" --runs 4 > /dev/null || fail "eval of a found file"
 "$fms" peg search --grid 5 --samples 6 --horizon 6 --max-evals 4 --start "$dir/s.json" --out "$dir/w.json" 2>/dev/null || fail "warm start from a found file"
 printf '{"params": {"alpha3": 2}}' > "$dir/a3.json"
