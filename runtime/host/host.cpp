@@ -443,8 +443,10 @@ std::string VehicleHost::held_off(const Vehicle& v, const Eigen::Vector3d& goal)
   for (const Vehicle* o : active_) {
     if (o == &v) continue;
     const Eigen::Vector3d to_other = model::position_ned(world_.true_state(o->world_id)) - p;
-    // Within the term's reach and on the goal's side: its push is against the goal.
-    if (to_other.norm() < nearest_m && to_other.dot(to_goal) > 0) {
+    // Within the term's reach and on the goal's side, within 60 degrees of the way there: its
+    // push is then at least half against the goal (one beside the way barely slows it).
+    if (to_other.norm() < nearest_m &&
+        to_other.dot(to_goal) > 0.5 * to_other.norm() * to_goal.norm()) {
       nearest = o;
       nearest_m = to_other.norm();
     }

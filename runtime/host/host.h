@@ -197,8 +197,9 @@ class VehicleHost {
   // The host's failsafes for vehicle i after its tracker step (persistent fallback, wind).
   void watch(std::size_t i, double t);
   // Why vehicle v's mode did not reach `goal`, when another vehicle holds it off: the nearest
-  // other vehicle within the reach of v's tracker's separation term, on the goal's side, from
-  // the true positions ("held 1.56 m from its goal by the separation from vehicle b.vcl (...)").
+  // other vehicle within the reach of v's tracker's separation term, on the goal's side (within
+  // 60 degrees of the way to it), from the true positions ("held 1.56 m from its goal by the
+  // separation from vehicle b.vcl (...)").
   // Empty otherwise, or when the tracker has no such term. Control thread (the sequencer asks,
   // SequencerOptions::explain_unfinished).
   std::string held_off(const Vehicle& v, const Eigen::Vector3d& goal) const;

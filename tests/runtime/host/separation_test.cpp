@@ -10,6 +10,7 @@
 
 #include "compiler/compiler.h"
 #include "host/host.h"
+#include "support/tracker_doubles.h"
 
 namespace fms::host {
 namespace {
@@ -133,6 +134,65 @@ TEST(HostSeparation, TwoVehiclesLandingOnOneSpot) {
   EXPECT_NE(timeouts[0].message.find(" m from its goal by the separation from vehicle a ("),
             std::string::npos)
       << timeouts[0].message;
+}
+
+// The cause is the host's reading of the real state, not a guess: with trackers that hold every
+// vehicle where it is (a take-off on the ground never completes), the vehicle is named only when
+// it is within the reach of the tracker's separation term and on the goal's side, and only when
+// the tracker has such a term.
+struct Placed {
+  Eigen::Vector3d at;  // where the other vehicle hovers (or stands, z = 0)
+  bool term = true;    // the trackers declare a separation term
+  std::string expected;
+};
+
+std::string take_off_timeout(const Placed& p) {
+  struct Separated : test::TrimTracker {
+    using TrimTracker::TrimTracker;
+    tracker::SeparationTerm separation() const override { return {3.0, 6.3}; }
+  };
+  HostConfig hc;
+  hc.make_tracker = [&p](std::size_t, std::size_t) -> std::unique_ptr<tracker::Tracker> {
+    if (p.term) return std::make_unique<Separated>(3);
+    return std::make_unique<test::TrimTracker>(3);
+  };
+  VehicleHost host(hc);
+  add(host, "a", "TakeoffTo (0, 0, -5) abs\nLand\n", {0, 0});
+  VehicleSpec other;
+  other.name = "b";
+  other.initial = model::trim_hover({}, 0.0)->x;
+  (*other.initial)[model::kX] = p.at.x();
+  (*other.initial)[model::kY] = p.at.y();
+  (*other.initial)[model::kZ] = p.at.z();
+  host.add_vehicle(std::move(other));
+  Watch watch;
+  host.add_observer(&watch);
+  RunOptions ro;
+  ro.max_time_s = 60.0;
+  host.run(ro);
+  const auto timeouts = watch.of(0, vm::EventKind::kModeTimedOut);
+  return timeouts.size() == 1 ? timeouts[0].message : "no single timeout";
+}
+
+TEST(HostSeparation, TheVehicleNamedIsWithinReachOnTheGoalsSide) {
+  const std::string plain = "TakeoffTo did not complete by its timeout";
+  const Placed cases[] = {
+      // Hovering 4 m above, where a climbs to: named, with the figures.
+      {{0, 0, -4},
+       true,
+       plain + ": held 5.00 m from its goal by the separation from vehicle b (4.00 m apart; the "
+               "collision term keeps 3.0 m and reaches 6.3 m)"},
+      // As close, but the trackers have no separation term: no cause.
+      {{0, 0, -4}, false, plain},
+      // Above, but beyond the term's reach (7 m): no cause.
+      {{0, 0, -7}, true, plain},
+      // Standing beside a on the ground, 3 m away: beside the way up, not on the goal's side.
+      {{3, 0, 0}, true, plain},
+  };
+  for (const Placed& p : cases) {
+    SCOPED_TRACE(p.expected);
+    EXPECT_EQ(take_off_timeout(p), p.expected);
+  }
 }
 
 }  // namespace
