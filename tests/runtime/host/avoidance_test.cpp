@@ -9,20 +9,13 @@
 
 #include "compiler/compiler.h"
 #include "host/host.h"
+#include "support/compile_at.h"
 
 namespace fms::host {
 namespace {
 
 bytecode::Program compile(const std::string& source, const Eigen::Vector2d& start) {
-  compiler::CompileOptions o;
-  o.file_name = "avoid.vcl";
-  o.start.x = start.x();
-  o.start.y = start.y();
-  o.start.position_given = true;
-  compiler::CompileResult r = compiler::compile(source, o);
-  EXPECT_TRUE(r.ok);
-  for (const auto& d : r.diagnostics) ADD_FAILURE() << compiler::format_diagnostic(d, source);
-  return r.program;
+  return testing::compile_at("avoid.vcl", source, start);
 }
 
 // How far vehicle 0 strays from its hover point while vehicle 1 is in the air.

@@ -10,6 +10,7 @@
 
 #include "compiler/compiler.h"
 #include "host/host.h"
+#include "support/compile_at.h"
 #include "support/tracker_doubles.h"
 
 namespace fms::host {
@@ -17,15 +18,7 @@ namespace {
 
 bytecode::Program compile(const std::string& name, const std::string& source,
                           const Eigen::Vector2d& start) {
-  compiler::CompileOptions o;
-  o.file_name = name;
-  o.start.x = start.x();
-  o.start.y = start.y();
-  o.start.position_given = true;
-  compiler::CompileResult r = compiler::compile(source, o);
-  EXPECT_TRUE(r.ok);
-  for (const auto& d : r.diagnostics) ADD_FAILURE() << compiler::format_diagnostic(d, source);
-  return r.program;
+  return testing::compile_at(name, source, start);
 }
 
 void add(VehicleHost& host, const std::string& name, const std::string& source,
