@@ -419,7 +419,8 @@ json HostService::status_json(std::size_t i) const {
   std::string text = name + ": " + state;
   if (*s.mode) text += " " + std::string(s.mode);
   if (*s.command && s.line > 0)
-    text += " (" + std::string(s.command) + " " + compiler::line_label(s.source, s.line) + ", " +
+    text += " (" + std::string(s.command) + " " +
+            compiler::line_label(s.source ? *s.source : "", s.line) + ", " +
             std::to_string(static_cast<int>(s.progress * 100 + 0.5)) + "%)";
   text += ", N " + fixed(s.position.x()) + " E " + fixed(s.position.y()) + " alt " +
           fixed(altitude_m(s.position.z())) + " m, heading " + fixed(degrees(s.heading), 0) +

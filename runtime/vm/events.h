@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include <Eigen/Core>
@@ -66,8 +67,9 @@ struct Status {
   std::uint32_t pc = 0;
   std::uint32_t line = 0;
   // The program that instruction came from (bytecode::Program::source_name), which says what
-  // `line` counts: an imported mission's line table holds items (compiler::line_label).
-  std::string source;
+  // `line` counts: an imported mission's line table holds items (compiler::line_label). Shared,
+  // so that copying a status (each tick, on the host's watch) allocates nothing; null: none yet.
+  std::shared_ptr<const std::string> source;
   double progress = 0;  // of the mission mode, 0..1
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();

@@ -446,7 +446,8 @@ void Sequencer::publish() {
   status_.command = active_ ? current_.command : "";
   status_.pc = current_.pc;
   status_.line = current_.line;
-  if (status_.source != current_.source) status_.source = current_.source;
+  if (!status_.source || *status_.source != current_.source)
+    status_.source = std::make_shared<const std::string>(current_.source);
   status_.progress = running ? active_->progress(t_) : 0.0;
   status_.position = now_.position;
   status_.velocity = now_.velocity;

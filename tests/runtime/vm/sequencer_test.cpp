@@ -75,7 +75,8 @@ TEST(Sequencer, TheStatusNamesTheProgramOfItsLine) {
   PerfectTracking sim{seq};
   sim.run_for(1);
   EXPECT_EQ(seq.status().line, 1u);
-  EXPECT_EQ(seq.status().source, "survey.plan");
+  ASSERT_TRUE(seq.status().source);
+  EXPECT_EQ(*seq.status().source, "survey.plan");
 }
 
 TEST(Sequencer, RejectsUnverifiedBytecode) {
