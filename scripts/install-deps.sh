@@ -15,6 +15,7 @@ packages=(
   libnlopt-cxx-dev libopenmpi-dev openmpi-bin
   python3
   nodejs
+  chromium
 )
 
 missing=()
@@ -45,4 +46,13 @@ if [ -d "$root/tests/mavlink/node_modules/node-mavlink" ]; then
 else
   echo "install-deps: npm ci in tests/mavlink (node-mavlink)"
   npm ci --prefix "$root/tests/mavlink" --no-audit --no-fund
+fi
+
+# The web station's browser tests drive Debian's chromium (above) with puppeteer-core
+# (tests/station/browser/package.json, pinned by its package-lock.json; it downloads no browser).
+if [ -d "$root/tests/station/browser/node_modules/puppeteer-core" ]; then
+  echo "install-deps: puppeteer-core present"
+else
+  echo "install-deps: npm ci in tests/station/browser (puppeteer-core)"
+  npm ci --prefix "$root/tests/station/browser" --no-audit --no-fund
 fi
