@@ -49,6 +49,7 @@
   let nextId = 1;
   let dirty = {map: true, panels: true, plots: true};
   let pingTimer = null;
+  let refusedSaid = false;
   const pings = new Map();  // id -> performance.now() when sent
 
   // ---- the connection --------------------------------------------------------------------
@@ -57,17 +58,29 @@
     ws = new WebSocket(scheme + '//' + location.host + '/ws');
     ws.onopen = () => {
       state.connected = true;
+      refusedSaid = false;
       setConn('connected', 'good');
       ping();
       pingTimer = setInterval(ping, PING_PERIOD_MS);
     };
+    let opened = false;
+    ws.addEventListener('open', () => { opened = true; });
     ws.onclose = (e) => {
+      const was = state.connected;
       state.connected = false;
       clearInterval(pingTimer);
       pingTimer = null;
       setConn('disconnected' + (e.reason ? ': ' + e.reason : ''), 'bad');
-      logLine({text: 'station: the connection to fms serve closed (code ' + e.code + ')' +
-               ' -- reconnecting'}, 'refused');
+      // Said once per loss, not at every retry; a WebSocket refused before it opened is most
+      // likely a session the server no longer knows (it restarted, or forgot the log-in).
+      if (was) {
+        logLine({text: 'station: the connection to fms serve closed (code ' + e.code + ')' +
+                 ' -- reconnecting'}, 'refused');
+      } else if (!opened && !refusedSaid) {
+        refusedSaid = true;
+        logLine({text: 'station: fms serve refused the WebSocket -- if it restarted, log in ' +
+                 'again with the URL it printed'}, 'refused');
+      }
       setTimeout(connect, RECONNECT_MS);
     };
     ws.onmessage = (e) => {
@@ -678,6 +691,7 @@
     const half = g.grid * cell / 2;
     const nw = Array.isArray(g.north_west_m) ? g.north_west_m : [half, -half];
     const map = Array.isArray(g.map) && g.map.length === g.grid * g.grid ? g.map : null;
+    const fresh = !state.game;
     let sum = 0, max = 0;
     if (map) for (const p of map) { sum += p; if (p > max) max = p; }
     state.game = {
@@ -691,6 +705,7 @@
       views: Array.isArray(g.views) ? g.views : [],
       draws: (state.game ? state.game.draws : 0),
     };
+    if (fresh) fit();  // a game begins: frame its grid with the vehicles
     box.hidden = false;
     box.classList.toggle('captured', !!g.captured);
     const who = g.captured_by ? ' by ' + g.captured_by : '';
