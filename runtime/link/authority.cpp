@@ -148,29 +148,24 @@ bool Server::commands(const Connection& c) const {
   return authority_->commands(c.link_id);
 }
 
-void Server::on_authority(const AuthorityEvent& event, const std::string& why) {
-  // The commander before the step, by its connection (a closed one is still listed until the
-  // end of the loop iteration).
-  Connection* const previous = connection(authority_->commander());
+AuthorityStep Server::on_authority(const AuthorityEvent& event, const std::string& why) {
   const AuthorityStep s = authority_->step(event);
   switch (s.transition) {
     case AuthorityTransition::kTook:
     case AuthorityTransition::kTookOver:
     case AuthorityTransition::kCalledOff:
-      took_command(*connection(event.link),
-                   s.transition == AuthorityTransition::kTookOver ? previous : nullptr,
+      took_command(event.link, s.transition == AuthorityTransition::kTookOver ? s.previous : 0,
                    s.transition == AuthorityTransition::kCalledOff);
       break;
     case AuthorityTransition::kReleased:
-      released_command(*previous);
+      released_command(s.previous);
       break;
     case AuthorityTransition::kLostClosed:
       lost_command(s.previous, why);
       break;
     case AuthorityTransition::kLostSilent:
-      lost_command(s.previous,
-                   (previous ? previous->name() : "link " + std::to_string(s.previous)) +
-                       ": silent for more than " + seconds(opt_.command_silence_s));
+      lost_command(s.previous, log_name(s.previous) + ": silent for more than " +
+                                   seconds(opt_.command_silence_s));
       break;
     case AuthorityTransition::kLanded:
       failsafe_time_up();
@@ -181,51 +176,53 @@ void Server::on_authority(const AuthorityEvent& event, const std::string& why) {
     case AuthorityTransition::kNothingDue:
       break;
   }
+  publish_commander();
+  return s;
 }
 
-// `c` took command authority (from `previous`, if another link held it); `called_off`: a pending
-// failsafe landing is called off.
-void Server::took_command(Connection& c, Connection* previous, bool called_off) {
+// `id` (a link or a party) took command authority (from `previous`, if another held it: 0
+// none); `called_off`: a pending failsafe landing is called off.
+void Server::took_command(std::uint32_t id, std::uint32_t previous, bool called_off) {
   const char* how = "took";
-  std::string text = "link " + std::to_string(c.link_id) + " " + how + " command authority";
-  if (previous) text += " from link " + std::to_string(previous->link_id);
-  std::string line = "server: " + c.name() + " " + how + " command authority";
-  if (previous) line += " from " + previous->name();
+  std::string text = who(id) + " " + how + " command authority";
+  if (previous != 0) text += " from " + who(previous);
+  std::string line = "server: " + log_name(id) + " " + how + " command authority";
+  if (previous != 0) line += " from " + log_name(previous);
   if (called_off) {
     line += "; the failsafe landing is called off, vehicles hold";
     text += "; the failsafe landing is called off, the vehicles hold";
   }
   log(line);
   broadcast({{"kind", "authority"},
-             {"commander", c.link_id},
-             {"previous", previous ? nlohmann::json(previous->link_id) : nlohmann::json()},
+             {"commander", id},
+             {"commander_name", who(id)},
+             {"previous", previous != 0 ? nlohmann::json(previous) : nlohmann::json()},
              {"why", how},
              {"text", "authority: " + text}});
   if (called_off) {
-    const std::string who = "link " + std::to_string(c.link_id) + " took command";
+    const std::string by = who(id) + " took command";
     try {
-      service_.on_failsafe_called_off(who);
+      service_.on_failsafe_called_off(by);
     } catch (const std::exception& e) {
       log(std::string("server: calling the failsafe off failed inside the service: ") + e.what());
     }
     broadcast({{"kind", "failsafe"},
                {"failsafe", kLostLink},
                {"action", "called off"},
-               {"why", who},
+               {"why", by},
                {"ok", true},
-               {"text", std::string("failsafe: ") + kLostLink + ": called off: " + who +
+               {"text", std::string("failsafe: ") + kLostLink + ": called off: " + by +
                             "; the vehicles hold until 'resume'"}});
   }
 }
 
-void Server::released_command(Connection& c) {
-  log("server: " + c.name() + " released command authority");
+void Server::released_command(std::uint32_t id) {
+  log("server: " + log_name(id) + " released command authority");
   broadcast({{"kind", "authority"},
              {"commander", nullptr},
-             {"previous", c.link_id},
+             {"previous", id},
              {"why", "released"},
-             {"text", "authority: link " + std::to_string(c.link_id) +
-                          " released command authority; no console commands"}});
+             {"text", "authority: " + who(id) + " released command authority; nobody commands"}});
 }
 
 // The commander (link `previous`) is gone: every link is told (authority), the failsafe begins
@@ -243,8 +240,8 @@ void Server::lost_command(std::uint32_t previous, const std::string& why) {
              {"commander", nullptr},
              {"previous", previous},
              {"why", "lost"},
-             {"text", "authority: the command link of link " + std::to_string(previous) +
-                          " was lost (" + why + "); no console commands"}});
+             {"text", "authority: the command link of " + who(previous) + " was lost (" + why +
+                          "); nobody commands"}});
   const FailsafeReport report = service_report(
       [&] { return service_.on_command_link_lost(why, opt_.failsafe_land_after_s); });
   if (!report)
@@ -296,8 +293,15 @@ void Server::failsafe_time_up() {
 // (both in one call when the failsafe's time is 0, as before).
 void Server::check_authority(double t) {
   for (;;) {
-    const Connection* c = connection(authority_->commander());
-    const double last = c ? c->last_frame_at : -std::numeric_limits<double>::infinity();
+    const std::uint32_t id = authority_->commander();
+    double last = -std::numeric_limits<double>::infinity();
+    if (const Connection* c = connection(id)) {
+      last = c->last_frame_at;
+    } else {
+      std::lock_guard lock(party_mutex_);
+      for (const Party& p : parties_)
+        if (p.id == id) last = p.last_heard;
+    }
     const AuthorityState before = authority_->state();
     on_authority({AuthorityEvent::Kind::kTick, 0, t, last});
     if (authority_->state() == before) return;

@@ -89,6 +89,7 @@ void Server::stop() {
     std::lock_guard lock(answers_->mutex);
     answers_->wake_fd = -1;
   }
+  stop_parties();
   for (auto& c : connections_) ::close(c->fd);
   connections_.clear();
   ::close(listen_fd_);
@@ -183,12 +184,13 @@ void Server::run() {
     if (fds[0].revents & POLLIN) accept_all(t);
 
     send_replies();
+    do_party_calls(t);
     for (nlohmann::json& e : service_.take_events()) broadcast(e);
     if (t >= next_telemetry_) {
       next_telemetry_ = t + opt_.telemetry_period_s;
       const bool anyone = std::any_of(connections_.begin(), connections_.end(),
                                       [](const auto& c) { return c->authenticated && !c->dead; });
-      if (anyone) broadcast(service_.snapshot());
+      if (anyone) broadcast(service_.snapshot(), false);
     }
     check_timers(t);
     // Queued output goes out now rather than after the next poll.
@@ -282,14 +284,11 @@ void Server::accept_all(double t) {
     set_nonblocking(fd);
     const int one = 1;
     ::setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-    std::uint32_t id = 0;
-    while (id == 0 || std::any_of(connections_.begin(), connections_.end(),
-                                  [id](const auto& c) { return c->link_id == id; })) {
-      if (RAND_bytes(reinterpret_cast<unsigned char*>(&id), sizeof id) != 1) {
-        ::close(fd);
-        log("server: cannot draw a link id (RAND_bytes failed); closed " + who);
-        return;
-      }
+    const std::uint32_t id = new_id();
+    if (id == 0) {
+      ::close(fd);
+      log("server: cannot draw a link id (RAND_bytes failed); closed " + who);
+      return;
     }
     connections_.push_back(std::make_unique<Connection>(fd, id, who, opt_.key, t));
     // Counted at once, as turned_away is, so the figures agree whenever they are read.
@@ -413,8 +412,7 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
     if (wants) on_authority({AuthorityEvent::Kind::kAttachAsCommander, c.link_id, t});
     nlohmann::json j = authority(commands(c));
     if (wants && !commands(c))
-      j["note"] = "link " + std::to_string(authority_->commander()) +
-                  " commands; 'take' takes command authority";
+      j["note"] = who(authority_->commander()) + " commands; 'take' takes command authority";
     reply(j);
   } else if (op == "take") {
     on_authority({AuthorityEvent::Kind::kTake, c.link_id, t});
@@ -426,7 +424,7 @@ void Server::handle_frame(Connection& c, const Frame& frame, double t) {
     reply({{"ok", false},
            {"error", "'" + op + "' refused: this console has telemetry only" +
                          (authority_->state() == AuthorityState::kHeld
-                              ? "; link " + std::to_string(authority_->commander()) +
+                              ? "; " + who(authority_->commander()) +
                                     " commands ('take' takes command authority)"
                               : std::string("; 'take' takes command authority"))}});
   } else {
@@ -517,7 +515,7 @@ void Server::send_text(Connection& c, FrameType type, const std::string& payload
   c.out.append(reinterpret_cast<const char*>(bytes.data()), bytes.size());
 }
 
-void Server::broadcast(const nlohmann::json& telemetry) {
+void Server::broadcast(const nlohmann::json& telemetry, bool to_listeners) {
   nlohmann::json j = telemetry;
   j["seq"] = ++telemetry_seq_;
   const std::string text = dump_payload(j);
@@ -527,8 +525,17 @@ void Server::broadcast(const nlohmann::json& telemetry) {
     send_text(*c, FrameType::kTelemetry, text, true);
     ++sent;
   }
-  std::lock_guard lock(stats_mutex_);
-  stats_.telemetry_frames += sent;
+  {
+    std::lock_guard lock(stats_mutex_);
+    stats_.telemetry_frames += sent;
+  }
+  if (!to_listeners) return;
+  std::vector<Listener> listeners;
+  {
+    std::lock_guard lock(party_mutex_);
+    listeners = listeners_;
+  }
+  for (const Listener& l : listeners) l(j);
 }
 
 void Server::write_to(Connection& c) {

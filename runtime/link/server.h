@@ -23,6 +23,7 @@ namespace fms::link {
 
 class Authority;  // command authority's state machine (authority.h, private to fms_link)
 struct AuthorityEvent;
+struct AuthorityStep;
 
 // How a service answers one request: with the reply object, {"ok": true, ...} or
 // {"ok": false, "error": "..."}, exactly once, from any thread, at once or later (a request
@@ -125,6 +126,29 @@ class Server {
   // Wakes the poll loop (any thread, async-signal-safe).
   void wake();
 
+  // Parties (docs/link.md, "Other doors"): a commander from another door (a MAVLink ground
+  // station, a web-station session) is one more party to the one command authority, beside the
+  // links, with an id from the links' id space. `label` names it in log lines, telemetry and
+  // refusals ("mavlink 255/190", "station session 2"). 0 once the server has stopped.
+  std::uint32_t open_party(const std::string& label);
+  // As a link closing: if it commanded, the lost-link failsafe begins.
+  void close_party(std::uint32_t party);
+  // As a link's `take` (it takes over from whoever commands) and `release`; the answer is the
+  // text the log line says ("station session 2 took command authority from link 7").
+  std::string take(std::uint32_t party);
+  std::string release(std::uint32_t party);
+  // A message came from the party: a commander silent for command_silence_s is lost, as a
+  // silent link is.
+  void heard_from(std::uint32_t party);
+  bool commands(std::uint32_t party) const;
+  // Who commands now: "" (nobody), "link N" or a party's label.
+  std::string commander() const;
+  // Every telemetry object broadcast to the links but the periodic status (the service's
+  // events, authority changes, failsafe notices) also goes to each listener, in order, on the
+  // server's thread: keep it short. Added at any time; kept until the server is destroyed.
+  using Listener = std::function<void(const nlohmann::json& telemetry)>;
+  void add_listener(Listener listener);
+
  private:
   struct Connection;
   void run();
@@ -138,7 +162,8 @@ class Server {
   void refuse(Connection& c, std::uint64_t re, const std::string& why);
   void send(Connection& c, FrameType type, const nlohmann::json& payload);
   void send_text(Connection& c, FrameType type, const std::string& payload, bool droppable);
-  void broadcast(const nlohmann::json& telemetry);
+  // `to_listeners`: false for the periodic status only.
+  void broadcast(const nlohmann::json& telemetry, bool to_listeners = true);
   void write_to(Connection& c);
   void close(Connection& c, const std::string& why);
   void reap_closed();  // drops closed connections and publishes the open counts
@@ -147,9 +172,12 @@ class Server {
   // (authority.h), and each transition does what on_authority says.
   Connection* connection(std::uint32_t link_id);  // the listed connection of this id, or null
   bool commands(const Connection& c) const;
-  void on_authority(const AuthorityEvent& event, const std::string& why = {});
-  void took_command(Connection& c, Connection* previous, bool called_off);
-  void released_command(Connection& c);
+  // "link N" or the party's label (log lines say more of a link: connection name()).
+  std::string who(std::uint32_t id) const;
+  std::string log_name(std::uint32_t id) const;
+  AuthorityStep on_authority(const AuthorityEvent& event, const std::string& why = {});
+  void took_command(std::uint32_t id, std::uint32_t previous, bool called_off);
+  void released_command(std::uint32_t id);
   void lost_command(std::uint32_t previous, const std::string& why);
   void failsafe_time_up();
   void check_authority(double now);
@@ -161,6 +189,10 @@ class Server {
   void roll_unauthenticated_log(double now);  // the summary, once the second is over
   double now() const;
   void send_replies();
+  std::uint32_t new_id();  // unused by any link or party; 0 if no random bytes
+  void do_party_calls(double now);
+  void stop_parties();       // answers the calls left: the server has stopped
+  void publish_commander();  // the commander into commander_id_ / commander_label_
 
   Service& service_;
   ServerOptions opt_;
@@ -189,6 +221,26 @@ class Server {
     int wake_fd = -1;  // -1 once the server has stopped
   };
   std::shared_ptr<Answers> answers_ = std::make_shared<Answers>();
+  // Parties: their calls come from any thread and are made on the server's thread, in order.
+  struct Party {
+    std::uint32_t id;
+    std::string label;
+    double last_heard;
+  };
+  struct PartyCall;
+  struct PartyAnswer {
+    std::uint32_t party;
+    std::string text;
+  };
+  // Queues a call for the server's thread and waits for its answer (never from that thread).
+  PartyAnswer call_party(std::shared_ptr<PartyCall> call);
+  mutable std::mutex party_mutex_;  // guards the members below
+  std::vector<Party> parties_;      // open ones (last_heard is written by heard_from)
+  std::vector<std::shared_ptr<PartyCall>> party_calls_;
+  bool parties_stopped_ = false;
+  std::vector<Listener> listeners_;
+  std::uint32_t commander_id_ = 0;
+  std::string commander_label_;
   std::atomic<bool> stopping_{false};
   std::thread thread_;
 };

@@ -901,3 +901,114 @@ TEST_F(LinkServer, AFailedFailsafeLandingIsReported) {
   EXPECT_TRUE(log.has("the landing failed: uav1: the Land was refused"));
   watcher.close(true);
 }
+
+// Other doors (docs/link.md, "Other doors"): a party shares the links' one command authority.
+TEST_F(LinkServer, APartyAndALinkShareOneCommander) {
+  const std::uint32_t station = server->open_party("station session 1");
+  ASSERT_NE(station, 0u);
+  EXPECT_EQ(server->commander(), "");
+  EXPECT_EQ(server->take(station), "station session 1 took command authority");
+  EXPECT_TRUE(server->commands(station));
+  EXPECT_EQ(server->commander(), "station session 1");
+  EXPECT_EQ(server->take(station), "station session 1 commands already");
+  fl::Client console(client_options(port()));  // asks to command: the party does
+  EXPECT_FALSE(console.commander());
+  EXPECT_NE(console.attach_note().find("station session 1 commands"), std::string::npos);
+  const json r = console.call({{"op", "set"}, {"value", 3}});
+  EXPECT_EQ(r["ok"], false);
+  EXPECT_NE(r["error"].get<std::string>().find("station session 1 commands ('take'"),
+            std::string::npos)
+      << r.dump();
+  EXPECT_EQ(console.call({{"op", "take"}})["commander"], true);
+  EXPECT_FALSE(server->commands(station));
+  EXPECT_EQ(server->commander(), "link " + std::to_string(console.link_id()));
+  EXPECT_EQ(server->release(station), "station session 1 does not command; link " +
+                                          std::to_string(console.link_id()) + " commands");
+  EXPECT_EQ(server->take(station), "station session 1 took command authority from link " +
+                                       std::to_string(console.link_id()));
+  EXPECT_TRUE(eventually([&] { return !console.commander(); }));
+  EXPECT_EQ(server->release(station),
+            "station session 1 released command authority; nobody commands");
+  EXPECT_EQ(server->commander(), "");
+  EXPECT_EQ(service.count(service.lost), 0);  // takes and releases are no lost link
+  EXPECT_TRUE(log.has("station session 1 joined the command authority"));
+  server->close_party(station);
+  EXPECT_TRUE(log.has("station session 1 left"));
+  EXPECT_EQ(server->take(station),
+            "link " + std::to_string(station) + " is not a party of the command authority");
+  console.close(true);
+}
+
+TEST_F(LinkServer, ASilentCommandingPartyIsLostAndTheFailsafeFollows) {
+  const std::uint32_t quiet = server->open_party("mavlink 255/190");
+  const std::uint32_t talker = server->open_party("station session 2");
+  ASSERT_EQ(server->take(quiet), "mavlink 255/190 took command authority");
+  // Says nothing more: lost after command_silence_s (0.5 s), as a silent link is.
+  EXPECT_TRUE(eventually([&] { return service.count(service.lost) == 1; }));
+  EXPECT_NE(service.lost_why.find("mavlink 255/190: silent for more than 0.5 s"), std::string::npos)
+      << service.lost_why;
+  EXPECT_FALSE(server->commands(quiet));
+  EXPECT_EQ(server->take(talker),
+            "station session 2 took command authority; the failsafe landing is called off, the "
+            "vehicles hold");
+  EXPECT_EQ(service.called_off_by, "station session 2 took command");
+  // One that is heard from stays in command.
+  for (int i = 0; i < 15; ++i) {
+    server->heard_from(talker);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(server->commands(talker));
+  EXPECT_EQ(service.count(service.lost), 1);
+  EXPECT_EQ(service.count(service.landed), 0);
+  // Its door closing is a lost link too; a viewer closing is nothing.
+  const std::uint32_t viewer = server->open_party("station session 3");
+  server->close_party(viewer);
+  EXPECT_EQ(service.count(service.lost), 1);
+  server->close_party(talker);
+  EXPECT_TRUE(eventually([&] { return service.count(service.lost) == 2; }));
+  EXPECT_EQ(service.lost_why, "station session 2: closed");
+  EXPECT_TRUE(eventually([&] { return service.count(service.landed) == 1; }));
+  server->close_party(quiet);
+}
+
+TEST_F(LinkServer, ListenersHearEventsAndAuthorityButNotTheStatus) {
+  std::mutex mutex;
+  std::vector<json> heard;
+  server->add_listener([&](const json& j) {
+    std::lock_guard lock(mutex);
+    heard.push_back(j);
+  });
+  const auto kinds = [&] {
+    std::lock_guard lock(mutex);
+    std::vector<std::string> k;
+    for (const json& j : heard) k.push_back(j.value("kind", ""));
+    return k;
+  };
+  fl::Client watcher(client_options(port(), false));  // status goes out to links meanwhile
+  service.push_event({{"kind", "event"}, {"text", "uav1: mission complete"}});
+  EXPECT_TRUE(eventually([&] { return kinds().size() == 1; }));
+  const std::uint32_t p = server->open_party("station session 4");
+  server->take(p);
+  EXPECT_TRUE(eventually([&] { return kinds().size() == 2; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // five status periods
+  EXPECT_EQ(kinds(), (std::vector<std::string>{"event", "authority"}));
+  {
+    std::lock_guard lock(mutex);
+    EXPECT_EQ(heard[0]["text"], "uav1: mission complete");
+    EXPECT_EQ(heard[1]["commander_name"], "station session 4");
+    EXPECT_EQ(heard[1]["text"], "authority: station session 4 took command authority");
+    EXPECT_LT(heard[0]["seq"].get<std::uint64_t>(), heard[1]["seq"].get<std::uint64_t>());
+  }
+  server->release(p);
+  server->close_party(p);
+  watcher.close(true);
+}
+
+TEST_F(LinkServer, PartyCallsAfterStopAnswerAtOnce) {
+  const std::uint32_t p = server->open_party("station session 5");
+  server->stop();
+  EXPECT_EQ(server->take(p), "the server has stopped");
+  EXPECT_EQ(server->open_party("late"), 0u);
+  EXPECT_FALSE(server->commands(p));
+  EXPECT_EQ(server->commander(), "");
+}
