@@ -842,9 +842,11 @@
       ctx.globalAlpha = 0.55;
       ctx.beginPath();
       let lx = NaN, ly = NaN;
+      const {north: vn, east: ve, scale} = state.view;  // toScreen, inlined: 12000 points a frame
+      const cx = mapW / 2, cy = mapH / 2;
       for (let k = 0; k < tr.len; k++) {
         const i = (tr.head - tr.len + k + TRAIL_LEN) % TRAIL_LEN;
-        const [x, y] = toScreen(tr.n[i], tr.e[i]);
+        const x = cx + (tr.e[i] - ve) * scale, y = cy - (tr.n[i] - vn) * scale;
         if (k === 0) ctx.moveTo(x, y);
         else if (Math.abs(x - lx) + Math.abs(y - ly) >= 1) ctx.lineTo(x, y);
         else continue;
