@@ -9,6 +9,8 @@
 #include <thread>
 
 #include "flight/mode.h"
+#include "host/lanes.h"
+#include "host/solver_guard.h"
 #include "nmpc/nmpc.h"
 #include "nmpc/offset_free.h"
 #include "vm/dynamic.h"
@@ -28,6 +30,8 @@ struct VehicleHost::Vehicle {
   std::vector<tracker::ReferencePoint> reference;
   std::vector<Eigen::Vector3d> predicted;  // the last plan's positions, for the others
   std::vector<Eigen::Vector3d> shifted;    // the previous tick's plan, one step on
+  // The others' shifted plans, this vehicle's own copy (its tracker may run on any lane).
+  std::vector<tracker::NeighbourPrediction> neighbours;
   tracker::TrackerOutput output;
   double sequencer_us = 0;
   // The host's failsafes.
@@ -74,7 +78,11 @@ std::unique_ptr<tracker::Tracker> default_tracker(const HostConfig& config) {
 
 }  // namespace
 
-VehicleHost::VehicleHost(HostConfig config) : config_(std::move(config)), world_(config_.world) {}
+VehicleHost::VehicleHost(HostConfig config)
+    : config_(std::move(config)),
+      world_(config_.world),
+      threads_(config_.threads > 0 ? config_.threads
+                                   : std::max(1u, std::thread::hardware_concurrency())) {}
 
 VehicleHost::~VehicleHost() = default;
 
@@ -220,6 +228,18 @@ double VehicleHost::step_s() const {
   return step_s_;
 }
 
+unsigned VehicleHost::threads() const {
+  return threads_;
+}
+
+double VehicleHost::tick_ms() const {
+  return tick_ms_;
+}
+
+unsigned solver_copies() {
+  return detail::solver_copies();
+}
+
 const sim::World& VehicleHost::world() const {
   return world_;
 }
@@ -279,7 +299,16 @@ void VehicleHost::join_pending() {
     v.predicted.assign(n, v.initial.segment<3>(model::kX));
     v.shifted = v.predicted;
   }
-  neighbours_.resize(count > 0 ? count - 1 : 0);
+  for (Vehicle* v : active_) {
+    v->neighbours.resize(count - 1);
+    for (tracker::NeighbourPrediction& n : v->neighbours) n.positions.resize(v->shifted.size());
+  }
+  // One lane per vehicle up to threads_; made anew when more vehicles could use more lanes.
+  const auto lanes = static_cast<unsigned>(std::min<std::size_t>(threads_, count));
+  if (lanes > 1 && (!lanes_ || lanes_->size() < lanes)) {
+    lanes_.reset();
+    lanes_ = std::make_unique<detail::Lanes>(lanes);
+  }
 }
 
 bool VehicleHost::tick_sequencers() {
@@ -324,19 +353,17 @@ void VehicleHost::fly() {
     const auto& p = v->predicted;
     for (std::size_t k = 0; k < p.size(); ++k) v->shifted[k] = p[std::min(k + 1, p.size() - 1)];
   }
+  // The trackers solve, on the lanes when there are several: each reads the world as it
+  // stands and the others' shifted plans, and writes only its own vehicle.
+  if (lanes_) {
+    lanes_->run(count, [this](std::size_t i) { solve(i); });
+  } else {
+    for (std::size_t i = 0; i < count; ++i) solve(i);
+  }
+  // Back on the control thread, in vehicle order: the failsafes, the input, the observers.
   for (std::size_t i = 0; i < count; ++i) {
     Vehicle& v = *active_[i];
-    for (std::size_t j = 0, n = 0; j < count; ++j) {
-      if (j != i) neighbours_[n++].positions = active_[j]->shifted;
-    }
     const model::State& x = world_.observed_state(v.world_id);
-    const bool on_ground = world_.on_ground(v.world_id);
-    v.tracker->set_on_ground(on_ground);
-    // A vehicle standing on the ground with nothing to fly cannot dodge: it is given no
-    // neighbours, and the others, in the air, keep the distance (its collision term made a
-    // parked vehicle under a landing one plan away, solve after solve, and fall back).
-    const std::size_t seen = on_ground && reference_on_ground(v.reference) ? 0 : count - 1;
-    v.output = v.tracker->step(x, v.reference, std::span(neighbours_).first(seen));
     if (v.seq) v.seq->report_tracker(v.output.stats, t);
     watch(i, t);
     world_.set_input(v.world_id, v.output.input);
@@ -379,6 +406,22 @@ void VehicleHost::fly() {
       for (Observer* o : observers_) o->on_event(*this, i, e);
     }
   }
+}
+
+void VehicleHost::solve(std::size_t i) {
+  Vehicle& v = *active_[i];
+  const std::size_t count = active_.size();
+  for (std::size_t j = 0, n = 0; j < count; ++j) {
+    if (j != i) v.neighbours[n++].positions = active_[j]->shifted;
+  }
+  const model::State& x = world_.observed_state(v.world_id);
+  const bool on_ground = world_.on_ground(v.world_id);
+  v.tracker->set_on_ground(on_ground);
+  // A vehicle standing on the ground with nothing to fly cannot dodge: it is given no
+  // neighbours, and the others, in the air, keep the distance (its collision term made a
+  // parked vehicle under a landing one plan away, solve after solve, and fall back).
+  const std::size_t seen = on_ground && reference_on_ground(v.reference) ? 0 : count - 1;
+  v.output = v.tracker->step(x, v.reference, std::span(v.neighbours).first(seen));
 }
 
 void VehicleHost::watch(std::size_t i, double t) {
@@ -461,11 +504,21 @@ std::string VehicleHost::held_off(const Vehicle& v, const Eigen::Vector3d& goal)
   return std::string(held) + " by the separation from vehicle " + nearest->name + figures;
 }
 
+namespace {
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
 void VehicleHost::step() {
+  const auto t0 = std::chrono::steady_clock::now();
   for (Observer* o : observers_) o->before_tick(*this, world_.time_s());
   join_pending();
   tick_sequencers();
   fly();
+  tick_ms_ = ms_since(t0);
 }
 
 RunEnd VehicleHost::run(const RunOptions& options, std::stop_token stop) {
@@ -473,6 +526,7 @@ RunEnd VehicleHost::run(const RunOptions& options, std::stop_token stop) {
   const double sim0 = world_.time_s();
   for (;;) {
     if (stop.stop_requested()) return RunEnd::kStopped;
+    const auto tick0 = std::chrono::steady_clock::now();
     const double t = world_.time_s();
     for (Observer* o : observers_) o->before_tick(*this, t);
     join_pending();
@@ -480,6 +534,7 @@ RunEnd VehicleHost::run(const RunOptions& options, std::stop_token stop) {
     if (options.stop_when_done && all_done()) return RunEnd::kDone;
     if (t >= options.max_time_s) return RunEnd::kMaxTime;
     fly();
+    tick_ms_ = ms_since(tick0);
     if (options.speed > 0) {
       const double wall_s = (world_.time_s() - sim0) / options.speed;
       std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::nanoseconds>(

@@ -13,8 +13,12 @@
 //   4. every tracker solves from the observed state, the reference and the other vehicles'
 //      predictions, all taken from the previous tick (the same moment for every vehicle,
 //      whatever its place in the list), shifted one step to line up with this horizon; a
-//      vehicle standing on the ground with its reference there is given none (it cannot dodge);
-//   5. observers' on_tick per vehicle, then after_tick; the world advances by the tracker step.
+//      vehicle standing on the ground with its reference there is given none (it cannot dodge).
+//      The trackers are independent, so they solve in parallel on HostConfig::threads lanes
+//      (vehicle i on lane i % lanes; lane 0 is the control thread), each touching only its own
+//      vehicle; the result is the same whatever the number of threads;
+//   5. on the control thread, in vehicle order: the host's failsafes and observers' on_tick per
+//      vehicle, then after_tick; the world advances by the tracker step.
 //
 // Memory is sized when a vehicle joins; a tick allocates nothing that outlives it, so the host
 // runs for hours with bounded memory.
@@ -94,6 +98,10 @@ struct HostConfig {
   double wind_persist_s = 3.0;
   // Sequencer settings other than the profile (which comes with each vehicle).
   vm::SequencerOptions sequencer;
+  // Threads that solve the trackers of a tick (docs/host.md, "Threads"): 0, the machine's
+  // cores; 1, every tracker on the control thread. The flight is bit-identical whatever the
+  // number: every tracker works from the previous tick's data and its own vehicle's.
+  unsigned threads = 0;
 };
 
 // One vehicle's tick, as observers see it (valid during the call only).
@@ -110,6 +118,10 @@ struct TickSample {
 
 class VehicleHost;
 
+namespace detail {
+class Lanes;
+}
+
 // Called on the control thread. Observers must not block: a printer or a recorder copies what
 // it needs; a server hands it to another thread.
 class Observer {
@@ -123,6 +135,11 @@ class Observer {
   // True while this observer still has commands to give (a run that stops when done waits).
   virtual bool pending() const { return false; }
 };
+
+// How many copies of the sparse solver under the NMPC's Ipopt (MUMPS, not thread-safe) the
+// process has loaded for the host's lanes (docs/host.md, "Threads"): one per lane up to 8, so
+// the lanes factorise in parallel; lanes beyond share the first, one call at a time.
+unsigned solver_copies();
 
 // The result of a command that carries VCL or bytecode: dynamic mode's, one type at both faces.
 using CommandResult = vm::DynamicResult;
@@ -173,6 +190,11 @@ class VehicleHost {
   void step();  // one control tick for every vehicle
   double time_s() const;
   double step_s() const;  // the control tick
+  // The threads the trackers of a tick are solved on (HostConfig::threads resolved: at least 1).
+  unsigned threads() const;
+  // The wall time the last tick took to compute (observers, sequencers, trackers, the world's
+  // step; not run()'s pacing), ms: above step_s() a run at real time falls behind.
+  double tick_ms() const;
   // Every vehicle's sequencer is finished (or it flies a reference) and nothing is queued.
   bool all_done() const;
   const sim::World& world() const;
@@ -192,8 +214,9 @@ class VehicleHost {
  private:
   struct Vehicle;
   void join_pending();
-  bool tick_sequencers();  // phase 3; true when every vehicle is done
-  void fly();              // phases 4 and 5
+  bool tick_sequencers();     // phase 3; true when every vehicle is done
+  void fly();                 // phases 4 and 5
+  void solve(std::size_t i);  // phase 4 for vehicle i: touches only vehicle i (any lane)
   // The host's failsafes for vehicle i after its tracker step (persistent fallback, wind).
   void watch(std::size_t i, double t);
   // Why vehicle v's mode did not reach `goal`, when another vehicle holds it off: the nearest
@@ -213,7 +236,9 @@ class VehicleHost {
   std::vector<std::unique_ptr<Vehicle>> vehicles_;
   std::size_t joined_ = 0;        // vehicles_[0, joined_) are in the world
   std::vector<Vehicle*> active_;  // the joined ones, for the control thread without the lock
-  std::vector<tracker::NeighbourPrediction> neighbours_;
+  unsigned threads_ = 1;
+  double tick_ms_ = 0;
+  std::unique_ptr<detail::Lanes> lanes_;  // made when a second vehicle joins, if threads_ > 1
 };
 
 }  // namespace fms::host
