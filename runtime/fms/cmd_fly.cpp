@@ -48,6 +48,7 @@ struct Options {
   std::vector<Eigen::Vector2d> starts;
   bool realtime = false, json = false, quiet = false, estimator = true;
   double max_time_s = 1800;
+  unsigned threads = 0;                          // --threads: 0, the machine's cores
   std::vector<host::ScheduledCommand> commands;  // --at
   // Where the per-mode lines and the summary go: standard error when an output is "-".
   std::FILE* text = stdout;
@@ -147,6 +148,7 @@ int fly(const Options& opt) {
   hc.world.wind = opt.wind;
   hc.enforce_deadline = opt.realtime;
   hc.estimator = opt.estimator;  // the host's default tracker; no factory holding references
+  hc.threads = opt.threads;
   const double wind_mps = opt.wind.steady_ned.norm() + opt.wind.gust_stddev_mps;
   if (wind_mps > profile.max_wind_mps) {
     std::fprintf(stderr,
@@ -262,6 +264,12 @@ Runner declare_fly(CLI::App& app) {
   app.add_option("--max-time", o->max_time_s, "give up after S simulated seconds")
       ->type_name("S")
       ->check(cli::kPositive)
+      ->capture_default_str();
+  app.add_option("--threads", o->threads,
+                 "threads that solve the vehicles' trackers each tick (default 0: the machine's "
+                 "cores); the flight is the same whatever the number")
+      ->type_name("N")
+      ->transform(cli::integer_in(0, 256))
       ->capture_default_str();
   app.add_option("--at", typed->at,
                  "dynamic mode: at simulated time T, for vehicle V (default 0): pause, resume, "
