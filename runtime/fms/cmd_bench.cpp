@@ -1,14 +1,19 @@
 // fms bench TARGET [options]: benchmarks that fly in the simulator. Targets dispatch from here.
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "compiler/loader/loader.h"
 #include "fms/commands.h"
+#include "host/host.h"
 #include "host/maneuvers.h"
 #include "nmpc/nmpc.h"
 #include "nmpc/offset_free.h"
@@ -249,6 +254,239 @@ int bench_nmpc(NmpcOptions& o) {
   return kExitOk;
 }
 
+constexpr const char* kHostDescription =
+    "Flies N copies of one mission (default missions/relative.vcl) together on the vehicle host, "
+    "the vehicles standing --spacing m apart in a line towards east, with the host's default "
+    "tracker (the estimator and the NMPC with its collision term), once per vehicle count and "
+    "thread count, as fast as it computes; then once at real time (--realtime-vehicles at "
+    "--realtime-threads). Reports per run how many times faster than real time it flew "
+    "(simulated time over wall time), the worst and median control tick (the host's tick_ms: "
+    "observers, sequencers, trackers and the world's step) and the ticks over the control "
+    "period, and per vehicle count the speed-up of each thread count over the first. Progress "
+    "goes to standard error.";
+
+// fms bench host's options, as declared.
+struct HostOptions {
+  bool json = false;
+  std::string mission = "missions/relative.vcl";
+  std::vector<int> vehicles = {1, 2, 4, 8, 16};
+  std::vector<int> threads = {1, 2};
+  double spacing_m = 40.0;
+  int realtime_vehicles = 16;
+  int realtime_threads = 2;
+  double max_time_s = 600.0;
+  std::uint64_t seed = 1;
+};
+
+// The host's tick times and the solves' outcomes, as a run goes.
+struct TickWatch : host::Observer {
+  std::vector<double> tick_ms;
+  int failsafes = 0, fallbacks = 0;
+  bool started = false;
+  void before_tick(host::VehicleHost& host, double) override {
+    if (started) tick_ms.push_back(host.tick_ms());  // the tick before this one
+    started = true;
+  }
+  void on_event(const host::VehicleHost&, std::size_t, const vm::Event& e) override {
+    failsafes += e.kind == vm::EventKind::kFailsafe;
+  }
+  void on_tick(const host::TickSample& s) override {
+    fallbacks += s.output->stats.status != tracker::SolveStatus::kSolved;
+  }
+};
+
+struct HostRun {
+  int vehicles = 0, threads = 0;
+  double speed = 0;  // 0: as fast as it computes
+  double sim_s = 0, wall_s = 0, times_real_time = 0;
+  double worst_tick_ms = 0, median_tick_ms = 0, p99_tick_ms = 0;
+  int ticks = 0, ticks_over_period = 0, failsafes = 0, fallbacks = 0;
+  bool completed = false;  // every vehicle's mission finished, no failsafe, before max time
+};
+
+nlohmann::json to_json(const HostRun& r) {
+  return {{"vehicles", r.vehicles},
+          {"threads", r.threads},
+          {"speed", r.speed},
+          {"sim_s", r.sim_s},
+          {"wall_s", r.wall_s},
+          {"times_real_time", r.times_real_time},
+          {"worst_tick_ms", r.worst_tick_ms},
+          {"median_tick_ms", r.median_tick_ms},
+          {"p99_tick_ms", r.p99_tick_ms},
+          {"ticks", r.ticks},
+          {"ticks_over_period", r.ticks_over_period},
+          {"failsafes", r.failsafes},
+          {"fallbacks", r.fallbacks},
+          {"completed", r.completed}};
+}
+
+// One flight of `vehicles` copies of the mission on `threads` threads, at `speed`.
+Result<HostRun> fly_copies(const HostOptions& o, int vehicles, int threads, double speed) {
+  host::HostConfig hc;
+  hc.world.seed = o.seed;
+  hc.threads = static_cast<unsigned>(threads);
+  hc.enforce_deadline = speed > 0;  // as fms fly --realtime
+  host::VehicleHost host(hc);
+  for (int i = 0; i < vehicles; ++i) {
+    loader::LoadOptions lo;
+    lo.start.x = 0.0;
+    lo.start.y = o.spacing_m * i;
+    lo.start.position_given = true;
+    loader::LoadedMission m = loader::load_mission_file(o.mission, lo);
+    if (!m.ok) {
+      std::string why = m.error;
+      for (const std::string& line : m.messages()) why += (why.empty() ? "" : "\n") + line;
+      return fail(why.empty() ? o.mission + ": rejected" : why);
+    }
+    host::VehicleSpec spec;
+    spec.name = o.mission + "#" + std::to_string(i + 1);
+    spec.start = {lo.start.x, lo.start.y};
+    spec.program = std::move(m.program);
+    host.add_vehicle(std::move(spec));
+  }
+  TickWatch watch;
+  host.add_observer(&watch);
+  host::RunOptions ro;
+  ro.speed = speed;
+  ro.max_time_s = o.max_time_s;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const host::RunEnd end = host.run(ro);
+  HostRun r;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  watch.tick_ms.push_back(host.tick_ms());
+  r.vehicles = vehicles;
+  r.threads = static_cast<int>(host.threads());
+  r.speed = speed;
+  r.sim_s = host.time_s();
+  r.times_real_time = r.wall_s > 0 ? r.sim_s / r.wall_s : 0.0;
+  r.ticks = static_cast<int>(watch.tick_ms.size());
+  for (double ms : watch.tick_ms) {
+    r.worst_tick_ms = std::max(r.worst_tick_ms, ms);
+    r.ticks_over_period += ms > 1000.0 * host.step_s();
+  }
+  r.median_tick_ms = host::median(watch.tick_ms);
+  r.p99_tick_ms = host::percentile(watch.tick_ms, 0.99);
+  r.failsafes = watch.failsafes;
+  r.fallbacks = watch.fallbacks;
+  r.completed = end == host::RunEnd::kDone && watch.failsafes == 0;
+  return r;
+}
+
+void print_progress(const HostRun& r) {
+  std::fprintf(stderr,
+               "fms bench host: %2d vehicles, %d threads%s: %5.2fx real time (%.1f s simulated in "
+               "%.1f s), tick median %.1f ms, worst %.1f ms, %d over the period%s\n",
+               r.vehicles, r.threads, r.speed > 0 ? ", at real time" : "", r.times_real_time,
+               r.sim_s, r.wall_s, r.median_tick_ms, r.worst_tick_ms, r.ticks_over_period,
+               r.completed ? "" : " (NOT COMPLETED)");
+}
+
+int bench_host(const HostOptions& o) {
+  nlohmann::json j;
+  j["config"] = {{"mission", o.mission},
+                 {"spacing_m", o.spacing_m},
+                 {"seed", o.seed},
+                 {"cores", std::thread::hardware_concurrency()},
+                 {"max_time_s", o.max_time_s}};
+  j["runs"] = nlohmann::json::array();
+  bool all_completed = true;
+  nlohmann::json speedup = nlohmann::json::object();
+  for (const int n : o.vehicles) {
+    double first = 0.0;
+    for (const int t : o.threads) {
+      Result<HostRun> r = fly_copies(o, n, t, 0.0);
+      if (!r) {
+        std::fprintf(stderr, "fms bench host: %s\n", r.error().text().c_str());
+        return kExitUsage;
+      }
+      print_progress(*r);
+      all_completed = all_completed && r->completed;
+      j["runs"].push_back(to_json(*r));
+      if (t == o.threads.front()) {
+        first = r->times_real_time;
+      } else if (first > 0) {
+        speedup[std::to_string(n)][std::to_string(t)] = r->times_real_time / first;
+      }
+    }
+  }
+  j["speedup"] = speedup;
+  if (o.realtime_vehicles > 0) {
+    Result<HostRun> r = fly_copies(o, o.realtime_vehicles, o.realtime_threads, 1.0);
+    if (!r) {
+      std::fprintf(stderr, "fms bench host: %s\n", r.error().text().c_str());
+      return kExitUsage;
+    }
+    print_progress(*r);
+    all_completed = all_completed && r->completed;
+    j["realtime"] = to_json(*r);
+  }
+  j["solver_copies"] = host::solver_copies();
+  j["completed"] = all_completed;
+  if (o.json) std::printf("%s\n", j.dump(2).c_str());
+  return all_completed ? kExitOk : kExitRejected;
+}
+
+// A comma-separated list of whole numbers in 1..hi, for OPTION.
+std::vector<int> counts(const std::string& option, const std::string& list, int hi) {
+  std::vector<int> out;
+  for (const double v : cli::numbers(list)) {
+    if (v != std::floor(v) || v < 1 || v > hi)
+      cli::usage_error(option, "each must be a whole number from 1 to " + std::to_string(hi));
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
+}
+
+// Declares `fms bench host` under `app`; its runner, for when it was the one parsed.
+Runner declare_bench_host(CLI::App& app, CLI::App** sub_out) {
+  CLI::App* sub = app.add_subcommand(
+      "host", "many vehicles on the vehicle host: times real time by vehicles and threads");
+  sub->footer(kHostDescription);
+  auto o = std::make_shared<HostOptions>();
+  auto vehicles = std::make_shared<std::string>("1,2,4,8,16");
+  auto threads = std::make_shared<std::string>("1,2");
+  sub->add_flag("--json", o->json, "one JSON object on stdout");
+  sub->add_option("--mission", o->mission, "the mission every vehicle flies")
+      ->type_name("FILE")
+      ->capture_default_str();
+  sub->add_option("--vehicles", *vehicles, "the vehicle counts to fly")
+      ->type_name("N,...")
+      ->check(cli::number_list(1, 32, "N,..."))
+      ->capture_default_str();
+  sub->add_option("--threads", *threads, "the thread counts to fly each vehicle count on")
+      ->type_name("T,...")
+      ->check(cli::number_list(1, 32, "T,..."))
+      ->capture_default_str();
+  sub->add_option("--spacing", o->spacing_m, "metres between the vehicles' starts")
+      ->type_name("M")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  sub->add_option("--realtime-vehicles", o->realtime_vehicles,
+                  "vehicles of the run at real time (0: none)")
+      ->type_name("N")
+      ->transform(cli::integer_in(0, 64))
+      ->capture_default_str();
+  sub->add_option("--realtime-threads", o->realtime_threads, "threads of the run at real time")
+      ->type_name("T")
+      ->transform(cli::integer_in(1, 256))
+      ->capture_default_str();
+  sub->add_option("--max-time", o->max_time_s, "give up a flight after S simulated seconds")
+      ->type_name("S")
+      ->check(cli::kPositive)
+      ->capture_default_str();
+  sub->add_option("--seed", o->seed, "simulator seed")
+      ->type_name("N")
+      ->transform(cli::kNonNegativeInteger)
+      ->capture_default_str();
+  *sub_out = sub;
+  return [o, vehicles, threads] {
+    o->vehicles = counts("--vehicles", *vehicles, 64);
+    o->threads = counts("--threads", *threads, 256);
+    return bench_host(*o);
+  };
+}
+
 }  // namespace
 
 Runner declare_bench(CLI::App& app) {
@@ -319,7 +557,10 @@ Runner declare_bench(CLI::App& app) {
                   "per-tick records of the tuned runs (CSV, or JSON lines if the name ends in "
                   ".jsonl; - for CSV on standard output)")
       ->type_name("FILE");
-  return [o] {
+  CLI::App* host_sub = nullptr;
+  Runner host = declare_bench_host(app, &host_sub);
+  return [o, host, host_sub] {
+    if (host_sub->parsed()) return host();
     if (cli::takes_stdout({{"--telemetry", o->telemetry_path}}, o->json)) o->text = stderr;
     return bench_nmpc(*o);
   };
