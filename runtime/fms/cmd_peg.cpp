@@ -4,9 +4,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <stop_token>
 #include <string>
-#include <variant>
 #include <vector>
 
 #include "fms/commands.h"
@@ -27,8 +25,8 @@ using UsageError = peg::FlagError;
 struct Options {
   peg::GameFlags flags;  // the game, the scripts, --params and --set
   std::string start_file, out, lua_dir = FMS_LUA_DIR;
-  int runs = 100, max_steps = 1000, threads = 1, samples = 1000, horizon = 40, max_evals = 300;
-  int T = 5;
+  int runs = 100, max_steps = 1000, threads = 1;
+  peg::SearchSettings tuning;  // --samples --horizon --max-evals --T; search() sets the rest
   std::uint64_t seed = 1;
   bool seed_given = false, json = false, search = false;
   std::string command;       // as typed, recorded in --out
@@ -89,31 +87,24 @@ peg::SearchResult search(const Options& o, const peg::GameConfig& game, const st
   s.policy_file = o.lua_dir + "/boltzmann.lua";
   s.overrides = peg::parameter_overrides(o.flags.params_file, o.flags.sets);
   peg::Evaluator ev(game, peg::script_factory(s), o.threads, peg::script_prior(s, game.grid));
-  peg::SearchSettings st;
-  st.samples = o.samples;
-  st.horizon = o.horizon;
-  st.max_evals = o.max_evals;
+  peg::SearchSettings st = o.tuning;
   st.seed = o.seed;
-  st.T = o.T;
   st.heldout_cap = o.max_steps;
   st.heldout_runs = o.runs;  // the held-out check after the search plays --runs games
   if (!o.start_file.empty()) {
-    for (const auto& [k, v] : peg::read_param_file(o.start_file))
-      if (const double* d = std::get_if<double>(&v)) st.start[k] = *d;
+    st.start = peg::start_point(o.start_file);
     if (cluster.rank() == 0) warn_if_searched_on_another_game(o.start_file, game);
   }
   // The progress line redraws itself with '\r': on a terminal only, so a log gets none of it.
-  const bool progress = cluster.rank() == 0 && cli::is_terminal(stderr);
-  if (progress)
+  if (cluster.rank() == 0 && cli::is_terminal(stderr))
     st.progress = [&](int evals, double best, double elapsed) {
-      const double left = elapsed / evals * (o.max_evals - evals);
-      std::fprintf(stderr,
-                   "\rpeg search %dx%d: %d/%d evals, best %.3f, %.0f s elapsed, ~%.0f s left  ",
-                   game.grid, game.grid, evals, o.max_evals, best, elapsed, std::max(0.0, left));
+      const std::string line =
+          peg::search_progress_text(game.grid, evals, st.max_evals, best, elapsed);
+      std::fprintf(stderr, "\r%s  ", line.c_str());
       std::fflush(stderr);
     };
   const peg::SearchResult r = peg::pegasus_search(ev, st, &cluster);
-  if (progress) std::fprintf(stderr, "\n");
+  if (st.progress) std::fprintf(stderr, "\n");
   if (cluster.rank() == 0) {
     peg::write_param_file(out, r, st, game, cluster.size(), o.threads, o.command);
   }
@@ -218,54 +209,15 @@ int run_fly(const peg::FlightFlags& typed) {
   }
   // The text (the steps, the result) goes to standard error when --svg is "-", or with --json.
   std::FILE* const text = cli::takes_stdout({{"--svg", a.svg}}, a.json) || a.json ? stderr : stdout;
-  const peg::GameConfig& game = a.settings.game;
-  warn_if_searched_on_another_game(a.params_file, game);
-  const std::vector<double> prior = peg::script_prior(a.scripts, game.grid);
-  const peg::DeciderFactory factory = peg::script_factory(a.scripts);
-  // The pursuers stand on their start cells as `fms peg eval` draws them for this seed (two
-  // on one cell stand a third of a cell apart).
-  const std::vector<peg::Cell> start = peg::FlightGame::start_cells(game, a.settings.seed, prior);
-  std::vector<std::size_t> vehicles;
-  for (std::size_t k = 0; k < start.size(); ++k) vehicles.push_back(k);
-  peg::FlightGame g(a.settings, factory(), vehicles, prior, start);
-  host::VehicleHost host;
-  for (std::size_t k = 0; k < start.size(); ++k) {
-    host::VehicleSpec spec;
-    spec.name = "pursuer" + std::to_string(k + 1);
-    spec.start = g.centre_of(start[k]);
-    for (std::size_t j = 0; j < k; ++j)
-      if (start[j] == start[k]) spec.start.y() += game.cell / 3.0;
-    if (host.add_vehicle(std::move(spec)) != k) throw std::logic_error("vehicle index");
-  }
-  const bool json = a.json;
-  std::stop_source over;  // the run ends with the game
-  g.set_progress([&](const peg::FlightGame& fg) {
-    const peg::FlightResult& r = fg.result();
-    if (fg.finished()) {
-      over.request_stop();
-      return;
-    }
-    char b[256];
-    std::snprintf(b, sizeof b, "step %d at %.1f s:", r.step, host.time_s());
-    std::string line = b;
-    for (std::size_t k = 0; k < r.names.size(); ++k) {
-      std::snprintf(b, sizeof b, " %s (%d,%d) -> (%d,%d)", r.names[k].c_str(), r.pursuer_cells[k].x,
-                    r.pursuer_cells[k].y, fg.targets()[k].x, fg.targets()[k].y);
-      line += b;
-    }
-    std::snprintf(b, sizeof b, "; evader (%d,%d)", r.evader.x, r.evader.y);
-    std::fprintf(text, "%s%s\n", line.c_str(), b);
+  warn_if_searched_on_another_game(a.params_file, a.settings.game);
+  const peg::FlownGame flown = peg::fly_alone(a, [text](const std::string& line) {
+    std::fprintf(text, "%s\n", line.c_str());
     std::fflush(text);
   });
-  host.add_observer(&g);
-  host::RunOptions run;
-  run.max_time_s =
-      300.0 + a.settings.max_steps * std::max(a.settings.max_leg_s, a.settings.step_period_s);
-  host.run(run, over.get_token());
-  if (!g.finished()) g.stop(host, "the host stopped at its time limit");
+  const peg::FlightGame& g = *flown.game;
   if (!a.svg.empty()) peg::write_flight_svg(a.svg, g.trace(), g.result());  // throws: exit 2
   const peg::FlightResult& r = g.result();
-  if (json) {
+  if (a.json) {
     nlohmann::json j = peg::flight_json(g);
     j["svg"] = a.svg.empty() ? nlohmann::json() : nlohmann::json(a.svg);
     std::printf("%s\n", j.dump().c_str());
@@ -328,19 +280,19 @@ void add_play_options(CLI::App& app, Options& o) {
 // search's own options (table1 --search takes them too).
 void add_search_options(CLI::App& app, Options& o) {
   const CLI::Validator integer = cli::integer_in(-1'000'000'000, 1'000'000'000);
-  app.add_option("--samples", o.samples, "scenarios M")
+  app.add_option("--samples", o.tuning.samples, "scenarios M")
       ->type_name("M")
       ->transform(integer)
       ->capture_default_str();
-  app.add_option("--horizon", o.horizon, "steps H of a scenario")
+  app.add_option("--horizon", o.tuning.horizon, "steps H of a scenario")
       ->type_name("H")
       ->transform(integer)
       ->capture_default_str();
-  app.add_option("--max-evals", o.max_evals, "evaluations of the value")
+  app.add_option("--max-evals", o.tuning.max_evals, "evaluations of the value")
       ->type_name("E")
       ->transform(integer)
       ->capture_default_str();
-  app.add_option("--T", o.T, "the features' lookahead")
+  app.add_option("--T", o.tuning.T, "the features' lookahead")
       ->type_name("LOOKAHEAD")
       ->transform(cli::integer_in(0, 50))
       ->capture_default_str();

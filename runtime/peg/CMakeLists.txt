@@ -22,7 +22,7 @@ fms_headers(fms_peg_script PART peg PUBLIC script_policy.h game_flags.h)
 target_link_libraries(fms_peg_script PUBLIC fms_peg fms_script PRIVATE fms_cli fms_io nlohmann_json::nlohmann_json)
 
 # fms_peg_flight: the game flown on the vehicle host (fms peg fly, the console's peg commands).
-add_library(fms_peg_flight STATIC flight.cpp flight_args.cpp flight_svg.cpp)
+add_library(fms_peg_flight STATIC flight.cpp flight_args.cpp flight_run.cpp flight_svg.cpp)
 fms_warnings(fms_peg_flight)
 fms_headers(fms_peg_flight PART peg PUBLIC flight.h ONLY flight.h require.h)
 target_link_libraries(fms_peg_flight PUBLIC fms_peg_script fms_host nlohmann_json::nlohmann_json PRIVATE fms_cli fms_report)

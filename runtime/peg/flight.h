@@ -191,6 +191,21 @@ nlohmann::json flight_json(const FlightGame& game);
 // One line: the phase, the step, time flown, where everyone is, separation, distances.
 std::string flight_text(const FlightGame& game);
 
+// The progress line of a decision at host time `time_s`: "step 3 at 22.8 s: pursuer1 (3,5) ->
+// (3,4) pursuer2 (3,2) -> (3,3); evader (6,4)" (the cells below, the cells chosen).
+std::string flight_step_text(const FlightGame& game, double time_s);
+
+// `fms peg fly`'s game on a host of its own: one vehicle per pursuer ("pursuer1", ...) spawned
+// on its start cell as `fms peg eval` draws it for the seed (two on one cell stand a third of a
+// cell apart), flown until the game ends or the host's time limit (300 s + max_steps legs; the
+// game is then stopped, "the host stopped at its time limit"). `on_step` gets each decision's
+// flight_step_text. Throws as script_prior and script_factory do (a script, a parameter file).
+struct FlownGame {
+  std::unique_ptr<FlightGame> game;
+  std::unique_ptr<host::VehicleHost> host;  // destroyed first: it holds the game as an observer
+};
+FlownGame fly_alone(const FlightArgs& args, const std::function<void(const std::string&)>& on_step);
+
 // The SVG of a flown game: a title (how it ended, at which step, by whom), the cell grid
 // numbered along its edges and shaded by the final map, each pursuer's track with its start
 // (hollow square) and end (dot), the evader's cells with its start (hollow diamond) and end

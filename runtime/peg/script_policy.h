@@ -32,6 +32,9 @@ std::vector<double> script_prior(const ScriptSetup& setup, int n);
 script::Params read_param_file(const std::string& path);
 // The same, of a parameter file's text (`name` for the messages).
 script::Params read_param_text(const std::string& name, const std::string& text);
+// A search's start point from a parameter file (an earlier --out): its numeric params. Throws
+// as read_param_file does.
+ParamSet start_point(const std::string& path);
 // How the game a parameter file was searched on (the "game" member `fms peg search --out`
 // writes) differs from `game`, as flags: "--p-false 0.05 (here 0.1)". Capture is compared in
 // cells (the flown game scales it with the cell). Empty when they agree, or when the file

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <mutex>
@@ -179,6 +180,16 @@ ParamSet theta_from(const std::vector<double>& x, int horizon_T) {
   t["alpha3"] = 1.0;
   t["T"] = horizon_T;
   return t;
+}
+
+std::string search_progress_text(int grid, int evals, int max_evals, double best,
+                                 double elapsed_s) {
+  const double left = elapsed_s / evals * (max_evals - evals);
+  char b[160];
+  std::snprintf(b, sizeof b,
+                "peg search %dx%d: %d/%d evals, best %.3f, %.0f s elapsed, ~%.0f s left", grid,
+                grid, evals, max_evals, best, elapsed_s, std::max(0.0, left));
+  return b;
 }
 
 SearchResult pegasus_search(Evaluator& ev, const SearchSettings& s, const Cluster* cluster) {

@@ -81,6 +81,9 @@ struct SearchResult {
   double seconds = 0.0;
   std::string algorithm;
 };
+// The search's progress line: "peg search 20x20: 120/300 evals, best 11.203, 95 s elapsed, ~142 s
+// left" (the time left extrapolated from the time per evaluation so far).
+std::string search_progress_text(int grid, int evals, int max_evals, double best, double elapsed_s);
 // Global CRS2 (GN_CRS2_LM) for most of the budget, then a local Sbplx polish from the best.
 SearchResult pegasus_search(Evaluator& evaluator, const SearchSettings& s, const Cluster* cluster);
 
