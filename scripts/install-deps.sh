@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libreadline-dev libssl-dev libcli11-dev
   libgeographiclib-dev
+  libcivetweb-dev
   clang clang-format libclang-rt-14-dev
   libnlopt-cxx-dev libopenmpi-dev openmpi-bin
   python3
