@@ -38,6 +38,15 @@ void set_options(Ipopt::IpoptApplication& app, const NmpcConfig& c) {
   o.SetStringValue("check_derivatives_for_naninf", "no");
   // MUMPS's default reserves 10x its workspace estimate, allocated afresh per factorisation.
   o.SetIntegerValue("mumps_mem_percent", c.mumps_mem_percent);
+  // The KKT matrix is small and banded: plain AMD orders it as well as the automatic choice
+  // (AMF) at less cost, and the maximum-weight matching and scaling MUMPS would compute from the
+  // values at every analysis buy nothing on a matrix this well scaled.
+  o.SetIntegerValue("mumps_pivot_order", 0);
+  o.SetIntegerValue("mumps_permuting_scaling", 0);
+  o.SetIntegerValue("mumps_scaling", 0);
+  // Ipopt refines every solution of the KKT system at least once by default; it still refines
+  // when the residual is above residual_ratio_max, so the unconditional one is dropped.
+  o.SetIntegerValue("min_refinement_steps", 0);
   if (c.skip_multiplier_init) {
     // The least-squares estimate of the initial constraint multipliers costs one extra KKT
     // factorisation per solve; the multipliers start at zero instead.
@@ -199,6 +208,15 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
         reuse ? m.app->ReOptimizeTNLP(m.nlp) : m.app->OptimizeTNLP(m.nlp);
     m.optimized_once = true;
     out.stats.iterations = nlp.iterations();
+    // Once Ipopt has set up its structures (a solve that computed a step has factorised the
+    // KKT matrix), the next re-optimisations keep them instead of rebuilding them: the
+    // problem's dimensions, sparsity and bounds' pattern never change. The restoration phase
+    // builds its own system when it is first entered, so it keeps building.
+    if (c.tuned_options && !m.same_structure && out.stats.iterations > 0) {
+      m.app->Options()->SetStringValue("warm_start_same_structure", "yes");
+      m.app->Options()->SetStringValue("resto.warm_start_same_structure", "no");
+      m.same_structure = true;
+    }
     const bool usable_status = st == Ipopt::Solve_Succeeded ||
                                st == Ipopt::Solved_To_Acceptable_Level ||
                                st == Ipopt::Maximum_Iterations_Exceeded;

@@ -21,6 +21,7 @@ struct NmpcTracker::Impl {
   int plan_age = 0;
   int solves = 0;
   bool optimized_once = false;
+  bool same_structure = false;  // Ipopt told to keep its structures between solves
   // The fallback that flies when there is no plan at all.
   std::unique_ptr<HoverLqr> lqr;
 };
