@@ -256,7 +256,8 @@ int bench_nmpc(NmpcOptions& o) {
 
 constexpr const char* kHostDescription =
     "Flies N copies of one mission (default missions/relative.vcl) together on the vehicle host, "
-    "the vehicles standing --spacing m apart in a line towards east, with the host's default "
+    "the vehicles standing --spacing m apart in a line towards east centred on the origin, with "
+    "the host's default "
     "tracker (the estimator and the NMPC with its collision term), once per vehicle count and "
     "thread count, as fast as it computes; then once at real time (--realtime-vehicles at "
     "--realtime-threads). Reports per run how many times faster than real time it flew "
@@ -331,7 +332,8 @@ Result<HostRun> fly_copies(const HostOptions& o, int vehicles, int threads, doub
   for (int i = 0; i < vehicles; ++i) {
     loader::LoadOptions lo;
     lo.start.x = 0.0;
-    lo.start.y = o.spacing_m * i;
+    // A line towards east centred on the origin: 16 vehicles 40 m apart lie within +-300 m.
+    lo.start.y = o.spacing_m * (i - 0.5 * (vehicles - 1));
     lo.start.position_given = true;
     loader::LoadedMission m = loader::load_mission_file(o.mission, lo);
     if (!m.ok) {
