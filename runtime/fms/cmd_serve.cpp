@@ -38,6 +38,7 @@ struct Options {
   double speed = 1.0, land_after = 30;
   bool new_key = false;
   std::string mavlink;  // udp:HOST:PORT or tcp:HOST:PORT (docs/mavlink.md); empty: none
+  std::string mavlink_signing = "off";  // off, sign or require (docs/mavlink.md, "Signing")
 };
 
 void log_line(const std::string& line) {
@@ -129,6 +130,8 @@ int serve(const Options& o) {
                                            : std::string();
     };
     mo.log = log_line;
+    mo.signing = *mavlink::parse_signing_mode(o.mavlink_signing);  // checked when parsed
+    mo.signing_key = mavlink::signing_key_for(so.key);
     try {
       mavlink_door = std::make_unique<mavlink::Endpoint>(service, mo);
     } catch (const std::exception& e) {
@@ -137,14 +140,43 @@ int serve(const Options& o) {
     }
     std::printf("fms serve: mavlink %s (local port %u)\n", o.mavlink.c_str(),
                 mavlink_door->local_port());
+    if (mo.signing != mavlink::SigningMode::kOff)
+      log_line("fms serve: mavlink signing " + std::string(mavlink::signing_mode_name(mo.signing)) +
+               ": the key is SHA-256 of the key file's 64 hex digits (a ground station's "
+               "passphrase; docs/mavlink.md, \"Signing\")");
+    const bool loopback = mo.address.host.starts_with("127.") || mo.address.host == "localhost";
+    if (mo.signing != mavlink::SigningMode::kRequire && !loopback)
+      log_line("fms serve: warning: --mavlink " + o.mavlink +
+               " is not a loopback address and signing is not required: anyone who can reach "
+               "it can command the vehicles (--mavlink-signing require)");
   }
   std::fflush(stdout);
   int signal = 0;
   sigwait(&stop_signals, &signal);
   log_line(std::string("fms serve: stopping (") + (signal == SIGINT ? "SIGINT" : "SIGTERM") + ")");
-  if (mavlink_door) mavlink_door->stop();
+  if (mavlink_door) {
+    mavlink_door->stop();
+    const mavlink::EndpointStats m = mavlink_door->stats();
+    log_line("fms serve: mavlink: " + std::to_string(m.frames_sent) + " frames sent (" +
+             std::to_string(m.frames_signed) + " signed), " + std::to_string(m.signed_accepted) +
+             " signed frames verified; refused: unsigned " + std::to_string(m.refused_unsigned) +
+             ", bad signature " + std::to_string(m.refused_bad_signature) + ", replayed " +
+             std::to_string(m.refused_replayed) + ", signed with signing off " +
+             std::to_string(m.refused_signed));
+  }
   server->stop();
   return kExitOk;
+}
+
+// An option's check: the parser's error text, or none.
+template <class Parse>
+CLI::Validator parsed_by(Parse parse, const std::string& name) {
+  return CLI::Validator(
+      [parse](const std::string& text) {
+        const auto r = parse(text);
+        return r ? std::string() : r.error().text();
+      },
+      name);
 }
 
 }  // namespace
@@ -174,12 +206,14 @@ Runner declare_serve(CLI::App& app) {
                  "station listening there (14550), tcp:HOST:PORT listens there (5760); "
                  "docs/mavlink.md")
       ->type_name("ADDR")
-      ->check(CLI::Validator(
-          [](const std::string& text) {
-            const auto a = mavlink::parse_address(text);
-            return a ? std::string() : a.error().text();
-          },
-          "udp:HOST:PORT|tcp:HOST:PORT"));
+      ->check(parsed_by(mavlink::parse_address, "udp:HOST:PORT|tcp:HOST:PORT"));
+  app.add_option("--mavlink-signing", o->mavlink_signing,
+                 "MAVLink 2 message signing, the key made from the link key's: off; sign (every "
+                 "frame sent signed, signed frames checked, unsigned ones taken); require "
+                 "(unsigned frames refused too); docs/mavlink.md")
+      ->type_name("off|sign|require")
+      ->check(parsed_by(mavlink::parse_signing_mode, "off|sign|require"))
+      ->capture_default_str();
   app.add_option("--failsafe-land-after", o->land_after,
                  "after the commanding console's link is lost the vehicles hover; they land "
                  "after S seconds unless a console takes command")

@@ -99,8 +99,10 @@ struct Endpoint::Impl {
 
   Impl(link::Service& service, EndpointOptions options)
       : opt(std::move(options)),
+        signing(opt.signing, opt.signing_key, opt.signing_link_id),
         door(
-            service, opt, [this](std::vector<std::uint8_t> f) { send_all(f); },
+            service, opt,
+            [this](std::vector<std::uint8_t> f) { send_all(signing.outgoing(std::move(f))); },
             [this] { wake(); }) {
     if (::pipe(wake_pipe) != 0) throw std::runtime_error(sys_error("mavlink: pipe"));
     set_nonblocking(wake_pipe[0]);
@@ -172,8 +174,39 @@ struct Endpoint::Impl {
     }
   }
 
+  // Every frame the parser accepts passes signing first; the door gets only frames it may obey,
+  // a verified signed frame with its signature taken off (the door refuses signed frames: it
+  // cannot check them).
   void received(Parser& parser, std::span<const std::uint8_t> bytes) {
-    for (const Frame& f : parser.feed(bytes)) door.receive(f);
+    for (Frame& f : parser.feed(bytes)) {
+      const Verdict v = signing.incoming(f);
+      if (!accepted(v)) {
+        refused(f, v);
+        continue;
+      }
+      if (v == Verdict::kSigned) {
+        f.incompat_flags = static_cast<std::uint8_t>(f.incompat_flags & ~kIncompatSigned);
+        f.signature.fill(0);
+      }
+      door.receive(f);
+    }
+  }
+
+  void refused(const Frame& f, Verdict v) {
+    const SigningStats& s = signing.stats();
+    const std::uint64_t n = v == Verdict::kRefusedUnsigned ? s.refused_unsigned
+                            : v == Verdict::kRefusedSigned ? s.refused_signed
+                            : v == Verdict::kBadSignature  ? s.refused_bad_signature
+                                                           : s.refused_replayed;
+    if (n > 10 && n % 100 != 0) return;
+    const MessageInfo* info = find_message(f.msgid);
+    log("mavlink: refused " + std::string(info ? info->name : "a frame") + " from system " +
+        std::to_string(f.sysid) + " component " + std::to_string(f.compid) + ": " +
+        std::string(describe(v)) + " (signing " + std::string(signing_mode_name(signing.mode())) +
+        "; refused so far: unsigned " + std::to_string(s.refused_unsigned) + ", bad signature " +
+        std::to_string(s.refused_bad_signature) + ", replayed " +
+        std::to_string(s.refused_replayed) + ", signed with signing off " +
+        std::to_string(s.refused_signed) + ")");
   }
 
   void read_udp() {
@@ -295,6 +328,13 @@ struct Endpoint::Impl {
     door.add_to(s);
     std::lock_guard lock(stats_mutex);
     s.tcp_clients = tcp_clients;
+    const SigningStats& g = signing.stats();
+    s.refused_signed += g.refused_signed;
+    s.refused_unsigned = g.refused_unsigned;
+    s.refused_bad_signature = g.refused_bad_signature;
+    s.refused_replayed = g.refused_replayed;
+    s.signed_accepted = g.signed_accepted;
+    s.frames_signed = g.frames_signed;
     s.parser = closed_parser_stats;
     add_parser(s.parser, udp_parser_stats);
     for (const Client& c : clients) add_parser(s.parser, c.parser.stats());
@@ -302,6 +342,7 @@ struct Endpoint::Impl {
   }
 
   EndpointOptions opt;
+  Signing signing;  // the loop's thread only (received, send_all, publish)
   Door door;
   int fd = -1;
   int wake_pipe[2] = {-1, -1};

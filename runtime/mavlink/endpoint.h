@@ -14,6 +14,7 @@
 
 #include "link/server.h"
 #include "mavlink/frame.h"
+#include "mavlink/signing.h"
 #include "profile/vehicle_profile.h"
 #include "result/result.h"
 
@@ -53,16 +54,27 @@ struct EndpointOptions {
   // so. Empty function: nobody else ever commands.
   std::function<std::string()> commander_elsewhere;
   std::function<void(const std::string&)> log;  // connections, refusals
+  // Message signing (docs/mavlink.md, "Signing"; mavlink/signing.h): off, sign (every frame
+  // sent signed, signed frames checked, unsigned ones taken) or require (unsigned refused too).
+  SigningMode signing = SigningMode::kOff;
+  SigningKey signing_key{};          // signing_key_for(the link key) in fms serve
+  std::uint8_t signing_link_id = 0;  // the link id of the frames this endpoint signs
 };
 
 struct EndpointStats {
-  ParserStats parser;                // every connection's parsers together
-  std::uint64_t frames_sent = 0;     // frames written (to every peer)
-  std::uint64_t commands = 0;        // COMMAND_LONG / COMMAND_INT for one of our systems
-  std::uint64_t unsupported = 0;     // of which answered MAV_RESULT_UNSUPPORTED
-  std::uint64_t refused_signed = 0;  // signed frames refused (signing is not implemented)
-  std::uint64_t ignored_other = 0;   // frames for another system or of a message not handled
-  std::uint64_t tcp_clients = 0;     // accepted so far
+  ParserStats parser;             // every connection's parsers together
+  std::uint64_t frames_sent = 0;  // frames written (to every peer)
+  std::uint64_t commands = 0;     // COMMAND_LONG / COMMAND_INT for one of our systems
+  std::uint64_t unsupported = 0;  // of which answered MAV_RESULT_UNSUPPORTED
+  // Frames refused by signing (each logged, the first ten of a kind and then every hundredth):
+  std::uint64_t refused_signed = 0;         // signed, with signing off: they cannot be checked
+  std::uint64_t refused_unsigned = 0;       // unsigned, with signing required
+  std::uint64_t refused_bad_signature = 0;  // the signature does not verify under our key
+  std::uint64_t refused_replayed = 0;       // timestamp not after its stream's last, or too old
+  std::uint64_t signed_accepted = 0;        // signed frames that verified
+  std::uint64_t frames_signed = 0;          // frames sent signed (of frames_sent)
+  std::uint64_t ignored_other = 0;          // frames for another system or of a message not handled
+  std::uint64_t tcp_clients = 0;            // accepted so far
 };
 
 class Endpoint {

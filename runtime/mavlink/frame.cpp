@@ -87,6 +87,10 @@ int Parser::try_frame(Frame& out) {
   }
   f.payload.assign(buffer_.begin() + static_cast<std::ptrdiff_t>(header),
                    buffer_.begin() + static_cast<std::ptrdiff_t>(header + len));
+  f.checksum = got;
+  if (f.is_signed())
+    std::copy_n(buffer_.begin() + static_cast<std::ptrdiff_t>(header + len + 2), kSignatureLength,
+                f.signature.begin());
   buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(total));
   ++stats_.frames;
   if (!v2) ++stats_.v1_frames;

@@ -8,6 +8,7 @@
 //   crc: X.25 over every byte after the magic up to the payload's end, then CRC_EXTRA.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -44,6 +45,10 @@ struct Frame {
   std::uint8_t seq = 0, sysid = 0, compid = 0;
   std::uint32_t msgid = 0;
   std::vector<std::uint8_t> payload;  // as received (zero-extend with unpack)
+  std::uint16_t checksum = 0;         // as received (it checked)
+  // When is_signed(): the 13 bytes after the checksum, as received and not yet checked (link
+  // id, timestamp, signature: mavlink/signing.h reads and checks them).
+  std::array<std::uint8_t, kSignatureLength> signature{};
   bool is_signed() const { return (incompat_flags & kIncompatSigned) != 0; }
 };
 
@@ -69,7 +74,8 @@ struct ParserStats {
 };
 
 // Feed it bytes as they arrive (any split, any garbage in between); it returns the frames that
-// are whole and check, in order. A bad checksum, an unknown message or a bad length costs one
+// are whole and check, in order (a signed frame's checksum checked, its signature not: the
+// endpoint's Signing does that). A bad checksum, an unknown message or a bad length costs one
 // byte: the parser looks for the next magic after the one that failed, so a frame hidden behind
 // a corrupted one is still found. A frame not yet whole waits for more bytes (at most one
 // frame's worth, 280 bytes, is kept).

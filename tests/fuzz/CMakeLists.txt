@@ -44,3 +44,26 @@ if(FMS_FUZZ)
 else()
   fms_add_test(fuzz_link_frame_replay SOURCES fuzz_link_frame.cpp link_replay_test.cpp LIBS fms_link INTERNALS fms_link)
 endif()
+
+# fuzz_mavlink_frame: the MAVLink frame parser and message signing on arbitrary bytes
+# (docs/mavlink.md), seeded from mavlink_corpus/ (the frames written by hand in the doc's
+# "Frames", a signed one, signing-mode inputs); replayed on that corpus, its prefixes and
+# mutants otherwise.
+#   build-fuzz/tests/fuzz/fuzz_mavlink_frame -max_total_time=60 CORPUS_DIR tests/fuzz/mavlink_corpus
+# The fuzz build compiles only the three sources the target reaches (the door and the endpoint
+# would pull the console, the host and the compiler into the instrumented build).
+if(FMS_FUZZ)
+  find_package(OpenSSL 3 REQUIRED COMPONENTS Crypto)
+  add_executable(fuzz_mavlink_frame fuzz_mavlink_frame.cpp
+                 ${PROJECT_SOURCE_DIR}/runtime/mavlink/messages.cpp
+                 ${PROJECT_SOURCE_DIR}/runtime/mavlink/frame.cpp
+                 ${PROJECT_SOURCE_DIR}/runtime/mavlink/signing.cpp)
+  fms_warnings(fuzz_mavlink_frame)
+  target_link_options(fuzz_mavlink_frame PRIVATE -fsanitize=fuzzer)
+  target_include_directories(fuzz_mavlink_frame PRIVATE ${CMAKE_BINARY_DIR}/include/fms_mavlink)
+  fms_internals(fuzz_mavlink_frame fms_mavlink)
+  target_link_libraries(fuzz_mavlink_frame PRIVATE fms_link fms_result OpenSSL::Crypto)
+else()
+  fms_add_test(fuzz_mavlink_frame_replay SOURCES fuzz_mavlink_frame.cpp mavlink_replay_test.cpp
+               LIBS fms_mavlink)
+endif()

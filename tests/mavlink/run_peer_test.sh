@@ -16,4 +16,5 @@ if [ ! -d "$here/node_modules/node-mavlink" ]; then
     exit 77
   fi
 fi
-exec node "$here/peer_test.mjs" "$@"
+# FMS_NODE_TEST picks another script of this folder (CTest mavlink_signing: signing_test.mjs).
+exec node "$here/${FMS_NODE_TEST:-peer_test.mjs}" "$@"
