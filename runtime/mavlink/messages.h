@@ -76,6 +76,34 @@ namespace fms::mavlink {
   F(std::int16_t,  "int16_t",  vz, 0)                                                            \
   F(std::uint16_t, "uint16_t", hdg, 0)
 
+#define FMS_MAVLINK_MISSION_ITEM(F, A)                                                            \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint16_t, "uint16_t", seq, 0)                                                           \
+  F(std::uint8_t,  "uint8_t",  frame, 0)                                                         \
+  F(std::uint16_t, "uint16_t", command, 0)                                                       \
+  F(std::uint8_t,  "uint8_t",  current, 0)                                                       \
+  F(std::uint8_t,  "uint8_t",  autocontinue, 0)                                                  \
+  F(float, "float", param1, 0)                                                                   \
+  F(float, "float", param2, 0)                                                                   \
+  F(float, "float", param3, 0)                                                                   \
+  F(float, "float", param4, 0)                                                                   \
+  F(float, "float", x, 0)                                                                        \
+  F(float, "float", y, 0)                                                                        \
+  F(float, "float", z, 0)                                                                        \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)
+
+#define FMS_MAVLINK_MISSION_REQUEST(F, A)                                                         \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint16_t, "uint16_t", seq, 0)                                                           \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)
+
+#define FMS_MAVLINK_MISSION_SET_CURRENT(F, A)                                                     \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint16_t, "uint16_t", seq, 0)
+
 #define FMS_MAVLINK_MISSION_CURRENT(F, A)                                                         \
   F(std::uint16_t, "uint16_t", seq, 0)                                                           \
   F(std::uint16_t, "uint16_t", total, 1)                                                         \
@@ -85,8 +113,55 @@ namespace fms::mavlink {
   F(std::uint32_t, "uint32_t", fence_id, 1)                                                      \
   F(std::uint32_t, "uint32_t", rally_points_id, 1)
 
+#define FMS_MAVLINK_MISSION_REQUEST_LIST(F, A)                                                    \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)
+
+#define FMS_MAVLINK_MISSION_COUNT(F, A)                                                           \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint16_t, "uint16_t", count, 0)                                                         \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)                                                  \
+  F(std::uint32_t, "uint32_t", opaque_id, 1)
+
+#define FMS_MAVLINK_MISSION_CLEAR_ALL(F, A)                                                       \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)
+
 #define FMS_MAVLINK_MISSION_ITEM_REACHED(F, A)                                                    \
   F(std::uint16_t, "uint16_t", seq, 0)
+
+#define FMS_MAVLINK_MISSION_ACK(F, A)                                                             \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint8_t,  "uint8_t",  type, 0)                                                          \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)                                                  \
+  F(std::uint32_t, "uint32_t", opaque_id, 1)
+
+#define FMS_MAVLINK_MISSION_REQUEST_INT(F, A)                                                     \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint16_t, "uint16_t", seq, 0)                                                           \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)
+
+#define FMS_MAVLINK_MISSION_ITEM_INT(F, A)                                                        \
+  F(std::uint8_t,  "uint8_t",  target_system, 0)                                                 \
+  F(std::uint8_t,  "uint8_t",  target_component, 0)                                              \
+  F(std::uint16_t, "uint16_t", seq, 0)                                                           \
+  F(std::uint8_t,  "uint8_t",  frame, 0)                                                         \
+  F(std::uint16_t, "uint16_t", command, 0)                                                       \
+  F(std::uint8_t,  "uint8_t",  current, 0)                                                       \
+  F(std::uint8_t,  "uint8_t",  autocontinue, 0)                                                  \
+  F(float, "float", param1, 0)                                                                   \
+  F(float, "float", param2, 0)                                                                   \
+  F(float, "float", param3, 0)                                                                   \
+  F(float, "float", param4, 0)                                                                   \
+  F(std::int32_t, "int32_t", x, 0)                                                               \
+  F(std::int32_t, "int32_t", y, 0)                                                               \
+  F(float, "float", z, 0)                                                                        \
+  F(std::uint8_t,  "uint8_t",  mission_type, 1)
 
 #define FMS_MAVLINK_VFR_HUD(F, A)                                                                 \
   F(float, "float", airspeed, 0)                                                                 \
@@ -161,8 +236,17 @@ namespace fms::mavlink {
   M(30,  ATTITUDE,             Attitude,           FMS_MAVLINK_ATTITUDE)                         \
   M(32,  LOCAL_POSITION_NED,   LocalPositionNed,   FMS_MAVLINK_LOCAL_POSITION_NED)               \
   M(33,  GLOBAL_POSITION_INT,  GlobalPositionInt,  FMS_MAVLINK_GLOBAL_POSITION_INT)              \
+  M(39,  MISSION_ITEM,         MissionItem,        FMS_MAVLINK_MISSION_ITEM)                     \
+  M(40,  MISSION_REQUEST,      MissionRequest,     FMS_MAVLINK_MISSION_REQUEST)                  \
+  M(41,  MISSION_SET_CURRENT,  MissionSetCurrent,  FMS_MAVLINK_MISSION_SET_CURRENT)              \
   M(42,  MISSION_CURRENT,      MissionCurrent,     FMS_MAVLINK_MISSION_CURRENT)                  \
+  M(43,  MISSION_REQUEST_LIST, MissionRequestList, FMS_MAVLINK_MISSION_REQUEST_LIST)             \
+  M(44,  MISSION_COUNT,        MissionCount,       FMS_MAVLINK_MISSION_COUNT)                    \
+  M(45,  MISSION_CLEAR_ALL,    MissionClearAll,    FMS_MAVLINK_MISSION_CLEAR_ALL)                \
   M(46,  MISSION_ITEM_REACHED, MissionItemReached, FMS_MAVLINK_MISSION_ITEM_REACHED)             \
+  M(47,  MISSION_ACK,          MissionAck,         FMS_MAVLINK_MISSION_ACK)                      \
+  M(51,  MISSION_REQUEST_INT,  MissionRequestInt,  FMS_MAVLINK_MISSION_REQUEST_INT)              \
+  M(73,  MISSION_ITEM_INT,     MissionItemInt,     FMS_MAVLINK_MISSION_ITEM_INT)                 \
   M(74,  VFR_HUD,              VfrHud,             FMS_MAVLINK_VFR_HUD)                          \
   M(75,  COMMAND_INT,          CommandInt,         FMS_MAVLINK_COMMAND_INT)                      \
   M(76,  COMMAND_LONG,         CommandLong,        FMS_MAVLINK_COMMAND_LONG)                     \
@@ -284,8 +368,42 @@ enum MavCmd : std::uint16_t {
   kCmdNavLand = 21,
   kCmdNavTakeoff = 22,
   kCmdDoPauseContinue = 193,
+  kCmdDoJump = 177,  // a mission item: param1 is the sequence number jumped to
   kCmdMissionStart = 300,
   kCmdComponentArmDisarm = 400,
+  kCmdSetMessageInterval = 511,
+  kCmdRequestMessage = 512,
 };
+// MAV_MISSION_RESULT: MISSION_ACK.type.
+enum class MavMissionResult : std::uint8_t {
+  kAccepted = 0,
+  kError = 1,
+  kUnsupportedFrame = 2,
+  kUnsupported = 3,
+  kNoSpace = 4,
+  kInvalid = 5,
+  kInvalidParam1 = 6,  // kInvalidParam1 + k - 1: param k has an invalid value
+  kInvalidParam5X = 10,
+  kInvalidParam6Y = 11,
+  kInvalidParam7 = 12,
+  kInvalidSequence = 13,
+  kDenied = 14,
+  kOperationCancelled = 15,
+};
+// MAV_MISSION_TYPE: which plan a mission message is about.
+enum class MavMissionType : std::uint8_t { kMission = 0, kFence = 1, kRally = 2, kAll = 255 };
+// MISSION_STATE: MISSION_CURRENT.mission_state.
+enum class MissionState : std::uint8_t {
+  kUnknown = 0,
+  kNoMission,
+  kNotStarted,
+  kActive,
+  kPaused,
+  kComplete
+};
+// MAV_FRAME values whose x and y are latitude and longitude (in MISSION_ITEM_INT, degrees * 1e7).
+inline constexpr bool is_global_frame(std::uint8_t frame) {
+  return frame == 0 || frame == 3 || frame == 5 || frame == 6 || frame == 10 || frame == 11;
+}
 
 }  // namespace fms::mavlink

@@ -135,8 +135,8 @@ TEST(MavlinkParser, TruncatedFrameWaitsAndCompletes) {
 }
 
 TEST(MavlinkParser, UnknownMessageIsCountedAndSkipped) {
-  // MISSION_COUNT (44) is not spoken: no CRC_EXTRA to check it with.
-  Bytes unknown = {0xfd, 0x04, 0x00, 0x00, 0x00, 0xff, 0xbe, 44,
+  // MESSAGE_INTERVAL (244) is not spoken: no CRC_EXTRA to check it with.
+  Bytes unknown = {0xfd, 0x04, 0x00, 0x00, 0x00, 0xff, 0xbe, 244,
                    0x00, 0x00, 0x05, 0x00, 0x01, 0x01, 0x12, 0x34};
   Parser p;
   Bytes stream = unknown;

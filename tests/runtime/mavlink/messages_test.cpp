@@ -33,8 +33,17 @@ TEST(MavlinkMessages, CrcExtraIsComputedFromTheDefinitions) {
       {30, "ATTITUDE", 39, 28, 28},
       {32, "LOCAL_POSITION_NED", 185, 28, 28},
       {33, "GLOBAL_POSITION_INT", 104, 28, 28},
+      {39, "MISSION_ITEM", 254, 37, 38},
+      {40, "MISSION_REQUEST", 230, 4, 5},
+      {41, "MISSION_SET_CURRENT", 28, 4, 4},
       {42, "MISSION_CURRENT", 28, 2, 18},
+      {43, "MISSION_REQUEST_LIST", 132, 2, 3},
+      {44, "MISSION_COUNT", 221, 4, 9},
+      {45, "MISSION_CLEAR_ALL", 232, 2, 3},
       {46, "MISSION_ITEM_REACHED", 11, 2, 2},
+      {47, "MISSION_ACK", 153, 3, 8},
+      {51, "MISSION_REQUEST_INT", 196, 4, 5},
+      {73, "MISSION_ITEM_INT", 38, 37, 38},
       {74, "VFR_HUD", 20, 20, 20},
       {75, "COMMAND_INT", 158, 35, 35},
       {76, "COMMAND_LONG", 152, 33, 33},
@@ -52,7 +61,7 @@ TEST(MavlinkMessages, CrcExtraIsComputedFromTheDefinitions) {
     EXPECT_EQ(m->base_length, k.base) << k.name;
     EXPECT_EQ(m->max_length, k.max) << k.name;
   }
-  EXPECT_EQ(find_message(44), nullptr);  // MISSION_COUNT: not spoken yet
+  EXPECT_EQ(find_message(244), nullptr);  // MESSAGE_INTERVAL: not spoken
 }
 
 TEST(MavlinkMessages, CrcExtraChangesWithAnyBaseFieldButNotWithExtensions) {
