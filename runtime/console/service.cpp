@@ -1002,11 +1002,9 @@ template <class Script>
 json load_script(std::unique_ptr<Script>& into, const json& request, const std::string& vehicle,
                  const std::string& kind) {
   const fs::Source source = script_source(request);
-  try {
-    into = Script::load(source, {}, {}, script_hooks());
-  } catch (const fs::ScriptError& e) {
-    return fail(e.location());
-  }
+  Result<std::unique_ptr<Script>> loaded = Script::load(source, {}, {}, script_hooks());
+  if (!loaded) return fail(loaded.error().text());
+  into = std::move(*loaded);
   return {{"ok", true},
           {"vehicle", vehicle},
           {kind, into->name()},
@@ -1019,40 +1017,36 @@ json HostService::serve_policy(Call& c) {
   Slot& sl = slot(c.i);
   const std::string& name = c.name;
   const std::string action = c.request.value("action", std::string());
-  try {
-    if (!sl.policy) sl.policy = std::make_unique<fs::PolicySlot>(fs::Limits{}, script_hooks());
-    const std::string running = sl.policy->running_name();
-    if (action == "load" || action == "swap") {
-      if (action == "load" && !running.empty())
-        return fail(name + ": policy '" + running +
-                    "' is running ('policy swap FILE' replaces it)");
-      if (action == "swap" && running.empty())
-        return fail(name + ": no policy is running ('policy load FILE' first)");
-      sl.policy->swap(script_source(c.request));
-    } else if (action == "rollback") {
-      if (!sl.policy->rollback()) return fail(name + ": no previous policy to roll back to");
-    } else if (action != "show") {
-      return fail("policy: unknown action '" + action + "'");
-    }
-    const std::string now = sl.policy->running_name(), before = sl.policy->previous_name();
-    std::string text = name + ": policy " + (now.empty() ? "none" : "'" + now + "'");
-    if (!before.empty()) text += ", previous '" + before + "'";
-    text += ", generation " + std::to_string(sl.policy->generation());
-    if (action == "show") {
-      text += "; reward " + (sl.reward ? "'" + sl.reward->name() + "'" : std::string("none"));
-      text += ", prior " + (sl.prior ? "'" + sl.prior->name() + "'" : std::string("none"));
-    }
-    return {{"ok", true},
-            {"vehicle", name},
-            {"policy", now.empty() ? json() : json(now)},
-            {"previous", before.empty() ? json() : json(before)},
-            {"generation", sl.policy->generation()},
-            {"reward", sl.reward ? json(sl.reward->name()) : json()},
-            {"prior", sl.prior ? json(sl.prior->name()) : json()},
-            {"text", text}};
-  } catch (const fs::ScriptError& e) {
-    return fail(e.location());
+  if (!sl.policy) sl.policy = std::make_unique<fs::PolicySlot>(fs::Limits{}, script_hooks());
+  const std::string running = sl.policy->running_name();
+  if (action == "load" || action == "swap") {
+    if (action == "load" && !running.empty())
+      return fail(name + ": policy '" + running + "' is running ('policy swap FILE' replaces it)");
+    if (action == "swap" && running.empty())
+      return fail(name + ": no policy is running ('policy load FILE' first)");
+    if (const Result<> swapped = sl.policy->swap(script_source(c.request)); !swapped)
+      return fail(swapped.error().text());
+  } else if (action == "rollback") {
+    if (!sl.policy->rollback()) return fail(name + ": no previous policy to roll back to");
+  } else if (action != "show") {
+    return fail("policy: unknown action '" + action + "'");
   }
+  const std::string now = sl.policy->running_name(), before = sl.policy->previous_name();
+  std::string text = name + ": policy " + (now.empty() ? "none" : "'" + now + "'");
+  if (!before.empty()) text += ", previous '" + before + "'";
+  text += ", generation " + std::to_string(sl.policy->generation());
+  if (action == "show") {
+    text += "; reward " + (sl.reward ? "'" + sl.reward->name() + "'" : std::string("none"));
+    text += ", prior " + (sl.prior ? "'" + sl.prior->name() + "'" : std::string("none"));
+  }
+  return {{"ok", true},
+          {"vehicle", name},
+          {"policy", now.empty() ? json() : json(now)},
+          {"previous", before.empty() ? json() : json(before)},
+          {"generation", sl.policy->generation()},
+          {"reward", sl.reward ? json(sl.reward->name()) : json()},
+          {"prior", sl.prior ? json(sl.prior->name()) : json()},
+          {"text", text}};
 }
 
 json HostService::serve_reward(Call& c) {

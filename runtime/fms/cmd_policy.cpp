@@ -26,24 +26,6 @@ constexpr const char* kCheckDescription =
     "(10x10 grid, uniform belief, pursuers at (1,1) and (10,10)), exactly as a swap would. Exit "
     "status: 0 valid, 1 invalid (FILE:LINE: message), 2 usage or I/O error.";
 
-const char* kind_name(fs::ScriptError::Kind k) {
-  switch (k) {
-    case fs::ScriptError::Kind::kSyntax:
-      return "syntax";
-    case fs::ScriptError::Kind::kApi:
-      return "api";
-    case fs::ScriptError::Kind::kRuntime:
-      return "runtime";
-    case fs::ScriptError::Kind::kInstructionBudget:
-      return "instruction_budget";
-    case fs::ScriptError::Kind::kMemoryBudget:
-      return "memory_budget";
-    case fs::ScriptError::Kind::kDisabled:
-      return "disabled";
-  }
-  return "unknown";
-}
-
 nlohmann::json params_json(const fs::Params& params) {
   nlohmann::json j = nlohmann::json::object();
   for (const auto& [key, value] : params) {
@@ -84,35 +66,45 @@ struct Options {
 // (nothing is shared or sent); a kind is ruled out only by the loader's own complaint that its
 // entry is nil, so a syntax error or a bad field of the one kind present is reported as such.
 struct Detected {
-  std::string kind;                      // empty when none or several
-  std::vector<std::string> present;      // entries found
-  std::optional<fs::ScriptError> error;  // the loader's error when no entry decides
+  std::string kind;                  // empty when none or several
+  std::vector<std::string> present;  // entries found
+  std::optional<fms::Error> error;   // the loader's error when no entry decides
 };
+
+template <class T>
+fms::Result<> loaded(const fms::Result<T>& r) {
+  if (!r) return fms::Failure{r.error()};
+  return {};
+}
+
+// The line of a script error (0: none).
+unsigned line_of(const fms::Error& e) {
+  return e.where ? e.where->line : 0;
+}
 
 Detected detect_kind(const fs::Source& source, const fs::Params& overrides) {
   struct Candidate {
     const char* kind;
     const char* entry;
-    std::function<void()> load;
+    std::function<fms::Result<>()> load;
   };
   const Candidate candidates[] = {
-      {"policy", "act", [&] { (void)fs::Policy::load(source, overrides); }},
-      {"reward", "weight", [&] { (void)fs::RewardScript::load(source, overrides); }},
-      {"prior", "regions", [&] { (void)fs::PriorScript::load(source, overrides); }},
+      {"policy", "act", [&] { return loaded(fs::Policy::load(source, overrides)); }},
+      {"reward", "weight", [&] { return loaded(fs::RewardScript::load(source, overrides)); }},
+      {"prior", "regions", [&] { return loaded(fs::PriorScript::load(source, overrides)); }},
   };
   Detected d;
   std::vector<std::string> kinds, messages;
   for (const Candidate& c : candidates) {
-    try {
-      c.load();
+    if (const fms::Result<> r = c.load()) {
       messages.emplace_back();
-    } catch (const fs::ScriptError& e) {
+    } else {
       const std::string absent = std::string("needs a function '") + c.entry + "' (it is nil)";
-      if (e.message().find(absent) != std::string::npos) continue;
+      if (r.error().message.find(absent) != std::string::npos) continue;
       // Another complaint: about this kind's entry, or about the chunk itself (then every
       // kind fails alike, below).
-      if (!d.error) d.error = e;
-      messages.push_back(e.location());
+      if (!d.error) d.error = r.error();
+      messages.push_back(r.error().text());
     }
     kinds.push_back(c.kind);
     d.present.push_back(c.entry);
@@ -131,13 +123,21 @@ Detected detect_kind(const fs::Source& source, const fs::Params& overrides) {
 int check(Options opt) {
   fs::Source source;
   fs::Params overrides;
-  try {
-    source = fs::read_source(opt.file);
-    if (!opt.params_file.empty())
-      overrides = fs::parse_params_json(fs::read_source(opt.params_file).text);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "fms policy: %s\n", e.what());
-    return kExitUsage;
+  {
+    fms::Result<fs::Source> read = fs::read_source(opt.file);
+    fms::Result<fs::Params> params = fs::Params{};
+    if (read && !opt.params_file.empty()) {
+      const fms::Result<fs::Source> file = fs::read_source(opt.params_file);
+      params = file ? fs::parse_params_json(file->text)
+                    : fms::Result<fs::Params>(fms::Failure{file.error()});
+    }
+    const fms::Error* bad = !read ? &read.error() : !params ? &params.error() : nullptr;
+    if (bad) {
+      std::fprintf(stderr, "fms policy: %s\n", bad->text().c_str());
+      return kExitUsage;
+    }
+    source = std::move(*read);
+    overrides = std::move(*params);
   }
 
   bool detected = false;
@@ -146,8 +146,8 @@ int check(Options opt) {
     if (d.kind.empty()) {
       std::string why;
       if (d.present.empty() && d.error) {
-        why = opt.file + (d.error->line() > 0 ? ":" + std::to_string(d.error->line()) : "") + ": " +
-              d.error->message();
+        why = opt.file + (line_of(*d.error) > 0 ? ":" + std::to_string(line_of(*d.error)) : "") +
+              ": " + d.error->message;
       } else if (d.present.empty()) {
         why = opt.file +
               ": cannot tell the script's kind: the returned table has no function 'act' "
@@ -160,9 +160,9 @@ int check(Options opt) {
       }
       if (opt.json) {
         nlohmann::json out = {{"file", opt.file}, {"kind", nullptr}, {"valid", false}};
-        out["error"] = {{"kind", d.error ? kind_name(d.error->kind()) : "api"},
-                        {"line", d.error ? d.error->line() : 0},
-                        {"message", d.error ? d.error->message() : why},
+        out["error"] = {{"kind", d.error ? d.error->code : std::string("api")},
+                        {"line", d.error ? line_of(*d.error) : 0},
+                        {"message", d.error ? d.error->message : why},
                         {"text", why}};
         out["log"] = nlohmann::json::array();
         std::printf("%s\n", out.dump().c_str());
@@ -202,7 +202,9 @@ int check(Options opt) {
   std::string summary;
   try {
     if (opt.kind == "policy") {
-      const fs::CheckResult r = fs::check_policy(source, overrides, {}, hooks);
+      fms::Result<fs::CheckResult> checked = fs::check_policy(source, overrides, {}, hooks);
+      if (!checked) fs::ScriptError::raise(checked.error());
+      const fs::CheckResult& r = *checked;
       const fs::Decision& d = r.probe_decision;
       out["name"] = r.name;
       out["params"] = params_json(r.params);
@@ -227,7 +229,9 @@ int check(Options opt) {
       for (const std::string& v : r.probe_vcl)
         summary += "\n  probe VCL (compiled and checked, not sent): " + v;
     } else if (opt.kind == "reward") {
-      auto r = fs::RewardScript::load(source, overrides, {}, hooks);
+      auto loaded_reward = fs::RewardScript::load(source, overrides, {}, hooks);
+      if (!loaded_reward) fs::ScriptError::raise(loaded_reward.error());
+      const auto& r = *loaded_reward;
       const std::vector<double> w = r->weights(10, 10, 0);
       double lo = w[0], hi = w[0];
       for (double v : w) lo = std::min(lo, v), hi = std::max(hi, v);
@@ -236,7 +240,9 @@ int check(Options opt) {
       summary = "reward '" + r->name() + "'\n  probe weights (10x10, t=0): " + std::to_string(lo) +
                 " .. " + std::to_string(hi);
     } else {
-      auto q = fs::PriorScript::load(source, overrides, {}, hooks);
+      auto loaded_prior = fs::PriorScript::load(source, overrides, {}, hooks);
+      if (!loaded_prior) fs::ScriptError::raise(loaded_prior.error());
+      const auto& q = *loaded_prior;
       const std::vector<double> b = q->apply(fs::probe_view().belief, 10, 10);
       out["name"] = q->name();
       out["probe"] = {{"max_probability", *std::max_element(b.begin(), b.end())}};
@@ -249,7 +255,7 @@ int check(Options opt) {
                               ": " + e.message();
     if (opt.json) {
       out["valid"] = false;
-      out["error"] = {{"kind", kind_name(e.kind())},
+      out["error"] = {{"kind", fs::ScriptError::kind_name(e.kind())},
                       {"line", e.line()},
                       {"message", e.message()},
                       {"text", where}};

@@ -35,7 +35,18 @@ nlohmann::json parse_json_text(const std::string& name, const std::string& text)
 
 // A script from its text when the caller has it, else from its file.
 fs::Source script_source(const std::string& file, const std::optional<std::string>& text) {
-  return text ? fs::Source{file, *text} : fs::read_source(file);
+  if (text) return fs::Source{file, *text};
+  Result<fs::Source> read = fs::read_source(file);
+  if (!read) throw std::runtime_error(read.error().text());
+  return std::move(*read);
+}
+
+// The game reports a script's failure by exception (ScriptError), whether it is found when
+// the script loads or while it plays.
+template <class T>
+T loaded(Result<T> r) {
+  if (!r) fs::ScriptError::raise(r.error());
+  return std::move(*r);
 }
 
 std::string shortest(double v) {
@@ -49,14 +60,14 @@ class ScriptDecider : public Decider {
   ScriptDecider(std::shared_ptr<const fs::Source> policy, fs::Params overrides,
                 std::shared_ptr<const fs::Source> reward)
       : source_(std::move(policy)), overrides_(std::move(overrides)) {
-    policy_ = fs::Policy::load(*source_, overrides_);
-    if (reward) reward_ = fs::RewardScript::load(*reward);
+    policy_ = loaded(fs::Policy::load(*source_, overrides_));
+    if (reward) reward_ = loaded(fs::RewardScript::load(*reward));
   }
   void configure(const ParamSet& theta) override {
     if (theta.empty()) return;
     fs::Params p = overrides_;
     for (const auto& [k, v] : theta) p[k] = v;
-    policy_ = fs::Policy::load(*source_, p);
+    policy_ = loaded(fs::Policy::load(*source_, p));
   }
   void start() override { policy_->reset(); }
   Action decide(const PlannerView& view, const Uniform01& uniform) override {
@@ -81,12 +92,12 @@ class ScriptDecider : public Decider {
 DeciderFactory script_factory(const ScriptSetup& setup) {
   auto policy =
       std::make_shared<const fs::Source>(script_source(setup.policy_file, setup.policy_text));
-  fs::check_policy(*policy, setup.overrides);
+  loaded(fs::check_policy(*policy, setup.overrides));
   std::shared_ptr<const fs::Source> reward;
   if (!setup.reward_file.empty()) {
     reward =
         std::make_shared<const fs::Source>(script_source(setup.reward_file, setup.reward_text));
-    fs::RewardScript::load(*reward)->weights(2, 2, 0);
+    loaded(fs::RewardScript::load(*reward))->weights(2, 2, 0);
   }
   return [policy, reward, overrides = setup.overrides] {
     return std::make_unique<ScriptDecider>(policy, overrides, reward);
@@ -95,7 +106,8 @@ DeciderFactory script_factory(const ScriptSetup& setup) {
 
 std::vector<double> script_prior(const ScriptSetup& setup, int n) {
   if (setup.prior_file.empty()) return {};
-  const auto prior = fs::PriorScript::load(script_source(setup.prior_file, setup.prior_text));
+  const auto prior =
+      loaded(fs::PriorScript::load(script_source(setup.prior_file, setup.prior_text)));
   const auto cells = static_cast<std::size_t>(n) * static_cast<std::size_t>(n);
   const std::vector<double> uniform(cells, 1.0 / static_cast<double>(cells));
   return prior->apply(uniform, n, n);
@@ -107,11 +119,9 @@ fs::Params read_param_file(const std::string& path) {
 
 fs::Params read_param_text(const std::string& name, const std::string& text) {
   parse_json_text(name, text);  // malformed JSON: the message names the file as before
-  try {
-    return fs::parse_params_json(text);
-  } catch (const std::invalid_argument& e) {
-    throw std::invalid_argument(name + ": " + e.what());
-  }
+  Result<fs::Params> params = fs::parse_params_json(text);
+  if (!params) throw std::invalid_argument(name + ": " + params.error().text());
+  return std::move(*params);
 }
 
 ParamSet start_point(const std::string& path) {

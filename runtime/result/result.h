@@ -50,6 +50,9 @@ struct Error {
   std::string message;
   std::optional<Location> where;
   ErrorKind kind = ErrorKind::kRejected;
+  // What failed, as a word callers may branch on or print (a script error's "syntax",
+  // "instruction_budget", ...); empty where the message says all.
+  std::string code;
 
   // "file:line:col: message", "file:line: message", "file: message" or "message".
   std::string text() const {

@@ -2,4 +2,4 @@
 add_library(fms_script STATIC host.cpp sandbox.cpp bindings.cpp)
 fms_warnings(fms_script)
 fms_headers(fms_script PART script PUBLIC script_host.h)
-target_link_libraries(fms_script PUBLIC fms_peg PkgConfig::LUA Threads::Threads PRIVATE fms_io nlohmann_json::nlohmann_json)
+target_link_libraries(fms_script PUBLIC fms_result fms_peg PkgConfig::LUA Threads::Threads PRIVATE fms_io nlohmann_json::nlohmann_json)

@@ -31,14 +31,48 @@ std::string ScriptError::location() const {
   return file_ + (line_ > 0 ? ":" + std::to_string(line_) : std::string()) + ": " + message_;
 }
 
-Params parse_params_json(std::string_view text) {
+Error ScriptError::to_error() const {
+  Error e(message_, Location(file_, line_ > 0 ? static_cast<std::uint32_t>(line_) : 0));
+  e.code = kind_name(kind_);
+  return e;
+}
+
+const char* ScriptError::kind_name(Kind k) {
+  switch (k) {
+    case Kind::kSyntax:
+      return "syntax";
+    case Kind::kApi:
+      return "api";
+    case Kind::kRuntime:
+      return "runtime";
+    case Kind::kInstructionBudget:
+      return "instruction_budget";
+    case Kind::kMemoryBudget:
+      return "memory_budget";
+    case Kind::kDisabled:
+      return "disabled";
+  }
+  return "unknown";
+}
+
+void ScriptError::raise(const Error& error) {
+  Kind kind = Kind::kRuntime;
+  for (Kind k : {Kind::kSyntax, Kind::kApi, Kind::kRuntime, Kind::kInstructionBudget,
+                 Kind::kMemoryBudget, Kind::kDisabled})
+    if (error.code == kind_name(k)) kind = k;
+  const std::string file = error.where ? error.where->file : std::string();
+  throw ScriptError(kind, file, file, error.where ? static_cast<int>(error.where->line) : 0,
+                    error.message);
+}
+
+Result<Params> parse_params_json(std::string_view text) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
-    throw std::invalid_argument(std::string("parameter file: ") + e.what());
+    return fail(std::string("parameter file: ") + e.what());
   }
-  if (!j.is_object()) throw std::invalid_argument("parameter file: expected a JSON object");
+  if (!j.is_object()) return fail("parameter file: expected a JSON object");
   // The file `fms peg search --out` writes: the params are its "params" object, the rest (the
   // game, the search's settings and value) describes where they came from.
   if (const auto wrapped = j.find("params"); wrapped != j.end() && wrapped->is_object()) {
@@ -54,16 +88,15 @@ Params parse_params_json(std::string_view text) {
     } else if (value.is_string()) {
       out[key] = value.get<std::string>();
     } else {
-      throw std::invalid_argument("parameter file: '" + key +
-                                  "' must be a number, boolean or string");
+      return fail("parameter file: '" + key + "' must be a number, boolean or string");
     }
   }
   return out;
 }
 
-Source read_source(const std::string& path) {
+Result<Source> read_source(const std::string& path) {
   Result<std::string> file = io::read_file(path);
-  if (!file) throw std::runtime_error(file.error().text());  // "cannot read PATH: Is a directory"
+  if (!file) return Failure{file.error()};  // "cannot read PATH: Is a directory"
   return Source{path, std::move(*file)};
 }
 
@@ -401,8 +434,27 @@ struct CallScope {
 // ---------------------------------------------------------------------------------------------
 // Policy
 
-std::unique_ptr<Policy> Policy::load(const Source& source, const Params& overrides, Limits limits,
-                                     HostHooks hooks) {
+namespace {
+
+// The loaders' one way from a ScriptError to a Result.
+template <class Make>
+auto script_result(Make&& make) -> Result<decltype(make())> {
+  try {
+    return make();
+  } catch (const ScriptError& e) {
+    return fail(e.to_error());
+  }
+}
+
+}  // namespace
+
+Result<std::unique_ptr<Policy>> Policy::load(const Source& source, const Params& overrides,
+                                             Limits limits, HostHooks hooks) {
+  return script_result([&] { return load_unchecked(source, overrides, limits, std::move(hooks)); });
+}
+
+std::unique_ptr<Policy> Policy::load_unchecked(const Source& source, const Params& overrides,
+                                               Limits limits, HostHooks hooks) {
   LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "act", true);
   const LoadArgs& a = loaded.args;
   std::unique_ptr<Policy> p(new Policy);
@@ -497,22 +549,24 @@ Uniform01 probe_uniform(std::uint64_t seed) {
   return [state = seed]() mutable { return peg::unit_uniform(peg::splitmix64(state)); };
 }
 
-CheckResult check_policy(const Source& source, const Params& overrides, Limits limits,
-                         HostHooks hooks) {
-  CheckResult r;
-  // The dry run must never command the vehicle: fms.vcl only checks and records.
-  HostHooks dry;
-  dry.log = std::move(hooks.log);
-  dry.vcl = [&r, check = std::move(hooks.vcl_check)](std::string_view text) {
-    if (check) check(text);
-    r.probe_vcl.emplace_back(text);
-  };
-  std::unique_ptr<Policy> p = Policy::load(source, overrides, limits, std::move(dry));
-  r.name = p->name();
-  r.params = p->params();
-  r.probe_decision = p->act(probe_view(), probe_uniform());
-  r.stats = p->stats();
-  return r;
+Result<CheckResult> check_policy(const Source& source, const Params& overrides, Limits limits,
+                                 HostHooks hooks) {
+  return script_result([&] {
+    CheckResult r;
+    // The dry run must never command the vehicle: fms.vcl only checks and records.
+    HostHooks dry;
+    dry.log = std::move(hooks.log);
+    dry.vcl = [&r, check = std::move(hooks.vcl_check)](std::string_view text) {
+      if (check) check(text);
+      r.probe_vcl.emplace_back(text);
+    };
+    std::unique_ptr<Policy> p = Policy::load_unchecked(source, overrides, limits, std::move(dry));
+    r.name = p->name();
+    r.params = p->params();
+    r.probe_decision = p->act(probe_view(), probe_uniform());
+    r.stats = p->stats();
+    return r;
+  });
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -523,12 +577,15 @@ PolicySlot::PolicySlot(Limits limits, HostHooks hooks)
 
 PolicySlot::~PolicySlot() = default;
 
-void PolicySlot::swap(const Source& source, const Params& overrides) {
+Result<> PolicySlot::swap(const Source& source, const Params& overrides) {
   // Validation and loading use their own states, so decisions go on meanwhile. The dry run
   // happens in a throw-away instance: the probe context never leaves state in the policy
   // that will fly.
-  check_policy(source, overrides, limits_, hooks_);
-  std::shared_ptr<Policy> fresh = Policy::load(source, overrides, limits_, hooks_);
+  if (Result<CheckResult> checked = check_policy(source, overrides, limits_, hooks_); !checked)
+    return Failure{checked.error()};
+  Result<std::unique_ptr<Policy>> loaded = Policy::load(source, overrides, limits_, hooks_);
+  if (!loaded) return Failure{loaded.error()};
+  std::shared_ptr<Policy> fresh = std::move(*loaded);
   std::shared_ptr<Policy> retired;
   {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -537,7 +594,7 @@ void PolicySlot::swap(const Source& source, const Params& overrides) {
     running_ = std::move(fresh);
     ++generation_;
   }
-  // `retired` is closed here, outside the lock.
+  return {};  // `retired` is closed here, outside the lock
 }
 
 bool PolicySlot::rollback() {
@@ -608,14 +665,17 @@ int weights_tramp(lua_State* L) {
 
 }  // namespace
 
-std::unique_ptr<RewardScript> RewardScript::load(const Source& source, const Params& overrides,
-                                                 Limits limits, HostHooks hooks) {
-  LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "weight", false);
-  std::unique_ptr<RewardScript> r(new RewardScript);
-  r->box_ = std::move(loaded.box);
-  r->name_ = r->box_->name();
-  r->weight_ref_ = loaded.args.entry_ref;
-  return r;
+Result<std::unique_ptr<RewardScript>> RewardScript::load(const Source& source,
+                                                         const Params& overrides, Limits limits,
+                                                         HostHooks hooks) {
+  return script_result([&] {
+    LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "weight", false);
+    std::unique_ptr<RewardScript> r(new RewardScript);
+    r->box_ = std::move(loaded.box);
+    r->name_ = r->box_->name();
+    r->weight_ref_ = loaded.args.entry_ref;
+    return r;
+  });
 }
 
 RewardScript::~RewardScript() = default;
@@ -749,14 +809,18 @@ int prior_tramp(lua_State* L) {
 
 }  // namespace
 
-std::unique_ptr<PriorScript> PriorScript::load(const Source& source, const Params& overrides,
-                                               Limits limits, HostHooks hooks) {
-  LoadedScript loaded = load_script(source, overrides, limits, std::move(hooks), "regions", false);
-  std::unique_ptr<PriorScript> p(new PriorScript);
-  p->box_ = std::move(loaded.box);
-  p->name_ = p->box_->name();
-  p->regions_ref_ = loaded.args.entry_ref;
-  return p;
+Result<std::unique_ptr<PriorScript>> PriorScript::load(const Source& source,
+                                                       const Params& overrides, Limits limits,
+                                                       HostHooks hooks) {
+  return script_result([&] {
+    LoadedScript loaded =
+        load_script(source, overrides, limits, std::move(hooks), "regions", false);
+    std::unique_ptr<PriorScript> p(new PriorScript);
+    p->box_ = std::move(loaded.box);
+    p->name_ = p->box_->name();
+    p->regions_ref_ = loaded.args.entry_ref;
+    return p;
+  });
 }
 
 PriorScript::~PriorScript() = default;

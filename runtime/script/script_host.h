@@ -20,6 +20,7 @@
 
 #include "peg/features.h"
 #include "peg/grid.h"
+#include "result/result.h"
 
 namespace fms::script {
 
@@ -60,6 +61,9 @@ inline constexpr int kInstructionGranularity = 1000;
 
 // A failure of a script, never of the host. what() is "script 'NAME': FILE:LINE: message"
 // (":LINE" is left out when the error has no position, e.g. memory exhaustion).
+// Loading a script (and the dry run of a swap) returns it as a Result's Error (to_error());
+// a script that fails later, inside act/weights/apply (deep in a game, a search or a flight),
+// throws it, and the game's boundary (peg::ScriptPolicy, the console's service) reports it.
 class ScriptError : public std::runtime_error {
  public:
   enum class Kind { kSyntax, kApi, kRuntime, kInstructionBudget, kMemoryBudget, kDisabled };
@@ -70,6 +74,14 @@ class ScriptError : public std::runtime_error {
   int line() const { return line_; }  // 0 when unknown
   const std::string& message() const { return message_; }
   std::string location() const;  // "FILE:LINE: message" as the check tool prints it
+  // As the one result type carries it: the message at FILE:LINE, `code` kind_name(kind()).
+  Error to_error() const;
+  // "syntax", "api", "runtime", "instruction_budget", "memory_budget", "disabled".
+  static const char* kind_name(Kind kind);
+  // A loader's error thrown again, for code that reports scripts by exception (the game's
+  // boundary): what() as the loader's ScriptError said it (a failed load's script is named
+  // after its file).
+  [[noreturn]] static void raise(const Error& error);
 
  private:
   Kind kind_;
@@ -84,16 +96,16 @@ using ParamValue = std::variant<double, bool, std::string>;
 using Params = std::map<std::string, ParamValue>;
 // Parses a parameter file: a JSON object of numbers, booleans and strings, or an object whose
 // "params" member is one (the file `fms peg search --out` writes; its other members are not
-// parameters). Every command that takes --params reads it here. Throws std::invalid_argument.
-Params parse_params_json(std::string_view text);
+// parameters). Every command that takes --params reads it here. The error says what is wrong.
+Result<Params> parse_params_json(std::string_view text);
 
 // The script's text and the file name used in its messages (the chunk name).
 struct Source {
   std::string file;
   std::string text;
 };
-// Reads a file; throws std::runtime_error on I/O failure.
-Source read_source(const std::string& path);
+// Reads a file (an I/O error: "cannot read PATH: why").
+Result<Source> read_source(const std::string& path);
 
 // Services the embedding code offers to scripts. With no vcl handler, fms.vcl raises
 // "fms.vcl: no vehicle link in this context". The vcl handler reports a rejected command by
@@ -119,13 +131,14 @@ struct ScriptStats {
 };
 
 class Sandbox;
+struct CheckResult;
 
 // A policy script loaded into its own lua_State. Not thread-safe: one thread at a time (the
 // PolicySlot serialises). A policy that exhausts a budget is disabled: every later act throws.
 class Policy {
  public:
-  static std::unique_ptr<Policy> load(const Source& source, const Params& overrides = {},
-                                      Limits limits = {}, HostHooks hooks = {});
+  static Result<std::unique_ptr<Policy>> load(const Source& source, const Params& overrides = {},
+                                              Limits limits = {}, HostHooks hooks = {});
   ~Policy();
   Policy(const Policy&) = delete;
   Policy& operator=(const Policy&) = delete;
@@ -141,6 +154,10 @@ class Policy {
 
  private:
   Policy() = default;
+  // load() and the dry run's, throwing ScriptError.
+  static std::unique_ptr<Policy> load_unchecked(const Source& source, const Params& overrides,
+                                                Limits limits, HostHooks hooks);
+  friend Result<CheckResult> check_policy(const Source&, const Params&, Limits, HostHooks);
   std::unique_ptr<Sandbox> box_;
   std::string name_;
   Params params_;
@@ -154,7 +171,7 @@ const PlannerView& probe_view();
 Uniform01 probe_uniform(std::uint64_t seed = 1);
 
 // The validation every swap performs: load, check the API, init + act on the probe context
-// within budget. Returns the probe decision; throws ScriptError.
+// within budget. Returns the probe decision, or the script's error (ScriptError::to_error).
 struct CheckResult {
   std::string name;
   Params params;
@@ -162,8 +179,8 @@ struct CheckResult {
   ScriptStats stats;
   std::vector<std::string> probe_vcl;  // what the dry run passed to fms.vcl (not sent)
 };
-CheckResult check_policy(const Source& source, const Params& overrides = {}, Limits limits = {},
-                         HostHooks hooks = {});
+Result<CheckResult> check_policy(const Source& source, const Params& overrides = {},
+                                 Limits limits = {}, HostHooks hooks = {});
 
 // The running policy of one vehicle (or one planner worker). act() and swap()/rollback() may be
 // called from different threads: a swap validates the new script without blocking decisions,
@@ -172,8 +189,8 @@ class PolicySlot {
  public:
   explicit PolicySlot(Limits limits = {}, HostHooks hooks = {});
   ~PolicySlot();
-  // On failure throws ScriptError and the running policy stays.
-  void swap(const Source& source, const Params& overrides = {});
+  // On failure the script's error, and the running policy stays.
+  Result<> swap(const Source& source, const Params& overrides = {});
   // Makes the previous policy the running one again (and the running one the previous).
   // Returns false if there is no previous policy.
   bool rollback();
@@ -195,8 +212,9 @@ class PolicySlot {
 // { name, params, weight = function(x, y, t) -> number >= 0 }.
 class RewardScript {
  public:
-  static std::unique_ptr<RewardScript> load(const Source& source, const Params& overrides = {},
-                                            Limits limits = {}, HostHooks hooks = {});
+  static Result<std::unique_ptr<RewardScript>> load(const Source& source,
+                                                    const Params& overrides = {},
+                                                    Limits limits = {}, HostHooks hooks = {});
   ~RewardScript();
   const std::string& name() const { return name_; }
   // Row-major weights for every cell at time step t (one budget for the whole map).
@@ -215,8 +233,9 @@ class RewardScript {
 // the rest of the grid holds 1 - sum(p), keeping the shape of the belief inside each part.
 class PriorScript {
  public:
-  static std::unique_ptr<PriorScript> load(const Source& source, const Params& overrides = {},
-                                           Limits limits = {}, HostHooks hooks = {});
+  static Result<std::unique_ptr<PriorScript>> load(const Source& source,
+                                                   const Params& overrides = {}, Limits limits = {},
+                                                   HostHooks hooks = {});
   ~PriorScript();
   const std::string& name() const { return name_; }
   std::vector<double> apply(std::span<const double> belief, int width, int height);

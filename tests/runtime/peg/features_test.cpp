@@ -214,11 +214,14 @@ TEST(Phi, Equation6) {
 TEST(Features, GreedySettingOfTheClassIsGreedyLua) {
   namespace fs = fms::script;
   const std::string lua = std::string(FMS_SOURCE_DIR) + "/lua/";
-  auto greedy = fs::Policy::load(fs::read_source(lua + "greedy.lua"),
-                                 fs::parse_params_json(R"({"beta": 40})"));
-  auto cls = fs::Policy::load(fs::read_source(lua + "boltzmann.lua"),
+  auto greedy = fs::Policy::load(fs::read_source(lua + "greedy.lua").value(),
+                                 fs::parse_params_json(R"({"beta": 40})").value())
+                    .value();
+  auto cls = fs::Policy::load(fs::read_source(lua + "boltzmann.lua").value(),
                               fs::parse_params_json(R"({"beta": 40, "alpha2": 0, "alpha4": 0,
-                                   "alpha5": 0, "alpha6": 0, "gamma2": 0, "T": 0})"));
+                                   "alpha5": 0, "alpha6": 0, "gamma2": 0, "T": 0})")
+                                  .value())
+                 .value();
   Board b(8);
   for (std::size_t i = 0; i < b.belief.size(); ++i)
     b.belief[i] = 1.0 + static_cast<double>((i * 5) % 7);

@@ -18,13 +18,13 @@ Source acting(const std::string& body) {
 
 // The host is unharmed: a fresh policy still loads and decides.
 void expect_host_unharmed() {
-  auto p = Policy::load(src("return {name='ok', act=function(ctx) return 'E' end}"));
+  auto p = Policy::load(src("return {name='ok', act=function(ctx) return 'E' end}")).value();
   EXPECT_EQ(p->act(probe_view(), probe_uniform()).action, Action::kE);
 }
 
 ScriptError act_error(const std::string& body, K kind, const std::string& needle,
                       Limits limits = {}) {
-  auto p = Policy::load(acting(body), {}, limits);
+  auto p = Policy::load(acting(body), {}, limits).value();
   const ScriptError e =
       expect_script_error([&] { p->act(probe_view(), probe_uniform()); }, kind, needle);
   expect_host_unharmed();
@@ -51,7 +51,8 @@ TEST(Abuse, NoIoOsDebugPackageRequire) {
                           "assert(string.format('%d', 3) == '3' and utf8.char(72) == 'H')\n"
                           "assert(table.concat({1, 2}, ',') == '1,2' and math.floor(2.5) == 2)\n"
                           "assert(coroutine.wrap(function() coroutine.yield(5) end)() == 5)\n"
-                          "assert(select('#', 1, 2) == 2 and type(_G) == 'table')"));
+                          "assert(select('#', 1, 2) == 2 and type(_G) == 'table')"))
+          .value();
   EXPECT_EQ(p->act(probe_view(), probe_uniform()).action, Action::kStay);
 }
 
@@ -59,12 +60,12 @@ TEST(Abuse, BinaryChunksAreRefused) {
   act_error("local f, err = load('\\27Lua\\x54\\0', 'bin', 'b')\nerror(err, 0)", K::kRuntime,
             "attempt to load a binary chunk (mode is 't')");
   // Text chunks load, in the sandbox's own environment.
-  auto p =
-      Policy::load(acting("assert(load('return io')() == nil)\n"
-                          "assert(load('return 1 + 1')() == 2)\n"
-                          "assert(load('return x', 'c', 't', {x = 4})() == 4)"));
+  auto p = Policy::load(acting("assert(load('return io')() == nil)\n"
+                               "assert(load('return 1 + 1')() == 2)\n"
+                               "assert(load('return x', 'c', 't', {x = 4})() == 4)"))
+               .value();
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
-  expect_script_error([] { Policy::load(src("\x1bLua\x54\x00 junk")); }, K::kSyntax,
+  expect_script_error([] { return Policy::load(src("\x1bLua\x54\x00 junk")); }, K::kSyntax,
                       "attempt to load a binary chunk");
 }
 
@@ -85,9 +86,10 @@ TEST(Abuse, MemoryBombsHitTheBudget) {
   Limits small;
   small.memory_bytes = 256 * 1024;
   auto p = Policy::load(
-      acting("local t = {}\nlocal f = function() t[#t + 1] = string.rep('y', 4096) end\n"
-             "while true do pcall(f) end"),
-      {}, small);
+               acting("local t = {}\nlocal f = function() t[#t + 1] = string.rep('y', 4096) end\n"
+                      "while true do pcall(f) end"),
+               {}, small)
+               .value();
   try {
     p->act(probe_view(), probe_uniform());
     ADD_FAILURE() << "the memory-catching loop returned";
@@ -127,24 +129,27 @@ TEST(Abuse, LoopsHitTheInstructionBudget) {
   auto many = Policy::load(acting("local n = 0\nwhile true do\n"
                                   " coroutine.wrap(function() for i = 1, 900 do end end)()\n"
                                   " n = n + 1\n if n % 10 == 0 then print(n) end\nend"),
-                           {}, fifty_ticks, hooks);
+                           {}, fifty_ticks, hooks)
+                  .value();
   expect_script_error([&] { many->act(probe_view(), probe_uniform()); }, K::kInstructionBudget,
                       "t.lua:4: instruction budget exceeded (50000 instructions)");
   ASSERT_FALSE(lines.empty());
   EXPECT_LE(std::stoi(lines.back()), 50);
   // Deeply nested to-be-closed variables closing coroutines are cut off by Lua's C-stack
   // limit instead of overflowing the C stack.
-  auto nest = Policy::load(acting(
-      "local function mk(n)\n return coroutine.create(function()\n"
-      "  local x <close> = setmetatable({}, {__close = function()\n"
-      "   if n > 0 then local co = mk(n - 1); coroutine.resume(co); coroutine.close(co) end end})\n"
-      "  coroutine.yield() end) end\n"
-      "local co = mk(100000); coroutine.resume(co); coroutine.close(co)"));
+  auto nest =
+      Policy::load(acting("local function mk(n)\n return coroutine.create(function()\n"
+                          "  local x <close> = setmetatable({}, {__close = function()\n"
+                          "   if n > 0 then local co = mk(n - 1); coroutine.resume(co); "
+                          "coroutine.close(co) end end})\n"
+                          "  coroutine.yield() end) end\n"
+                          "local co = mk(100000); coroutine.resume(co); coroutine.close(co)"))
+          .value();
   EXPECT_NO_THROW(nest->act(probe_view(), probe_uniform()));
   // Loops inside C functions that the count hook cannot see are closed off.
-  auto p =
-      Policy::load(acting("assert(string.rep('', 1 << 62) == '')\n"
-                          "assert(string.rep('', 1 << 62, '') == '')"));
+  auto p = Policy::load(acting("assert(string.rep('', 1 << 62) == '')\n"
+                               "assert(string.rep('', 1 << 62, '') == '')"))
+               .value();
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
   act_error("table.move({}, 1, 1 << 60, 2)", K::kRuntime, "table.move: range too large");
   act_error("string.gsub(string.rep('a', 30), '.-.-.-.-.-b', '')", K::kRuntime, "field 'gsub'");
@@ -152,10 +157,10 @@ TEST(Abuse, LoopsHitTheInstructionBudget) {
 }
 
 TEST(Abuse, ABudgetFailureDisablesThePolicy) {
-  auto p =
-      Policy::load(src("local calls = 0\nreturn {name='once', act=function()\n"
-                       "calls = calls + 1\nif calls == 2 then while true do end end\n"
-                       "return 0 end}"));
+  auto p = Policy::load(src("local calls = 0\nreturn {name='once', act=function()\n"
+                            "calls = calls + 1\nif calls == 2 then while true do end end\n"
+                            "return 0 end}"))
+               .value();
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
   expect_script_error([&] { p->act(probe_view(), probe_uniform()); }, K::kInstructionBudget,
                       "t.lua:4: instruction budget exceeded");
@@ -167,15 +172,18 @@ TEST(Abuse, ABudgetFailureDisablesThePolicy) {
 TEST(Abuse, BudgetAppliesToLoadAndIsConfigurable) {
   Limits small;
   small.instructions = 5000;
-  expect_script_error([&] { Policy::load(src("for i = 1, 1e7 do end\nreturn {}"), {}, small); },
-                      K::kInstructionBudget, "instruction budget exceeded (5000 instructions)");
+  expect_script_error(
+      [&] { return Policy::load(src("for i = 1, 1e7 do end\nreturn {}"), {}, small); },
+      K::kInstructionBudget, "instruction budget exceeded (5000 instructions)");
   small.memory_bytes = 200 * 1024;
   expect_script_error(
-      [&] { Policy::load(src("local t = string.rep('z', 300 * 1024)\nreturn {}"), {}, small); },
+      [&] {
+        return Policy::load(src("local t = string.rep('z', 300 * 1024)\nreturn {}"), {}, small);
+      },
       K::kMemoryBudget, "memory budget exceeded (204800 bytes)");
   Limits tiny;
   tiny.memory_bytes = 1024;
-  expect_script_error([&] { Policy::load(src("return {}"), {}, tiny); }, K::kMemoryBudget,
+  expect_script_error([&] { return Policy::load(src("return {}"), {}, tiny); }, K::kMemoryBudget,
                       "memory budget");
   expect_host_unharmed();
 }
@@ -212,9 +220,9 @@ TEST(Abuse, FinalizersAreRefused) {
   act_error("setmetatable({}, {__gc = function() error('boom') end})", K::kRuntime,
             "__gc metamethods are not allowed");
   // Adding __gc after setmetatable does not mark the object: closing the state stays quick.
-  auto p =
-      Policy::load(acting("local mt = {}\nlocal keep = setmetatable({}, mt)\n"
-                          "mt.__gc = function() while true do end end\n_G.keep = keep"));
+  auto p = Policy::load(acting("local mt = {}\nlocal keep = setmetatable({}, mt)\n"
+                               "mt.__gc = function() while true do end end\n_G.keep = keep"))
+               .value();
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
   const auto start = std::chrono::steady_clock::now();
   p.reset();
@@ -237,7 +245,7 @@ TEST(Abuse, NonStringErrorsAndErrorsInErrorHandlers) {
       K::kRuntime, "error in error handling");
   act_error("error(string.rep('long ', 100000))", K::kRuntime, "long long");
   // A long message is cut, not copied whole.
-  auto p = Policy::load(acting("error(string.rep('x', 100000))"));
+  auto p = Policy::load(acting("error(string.rep('x', 100000))")).value();
   try {
     p->act(probe_view(), probe_uniform());
     ADD_FAILURE();
@@ -247,12 +255,15 @@ TEST(Abuse, NonStringErrorsAndErrorsInErrorHandlers) {
 }
 
 TEST(Abuse, GlobalTricksStayInsideTheScript) {
-  auto p = Policy::load(acting(
-      "setmetatable(_G, {__index = function(t, k) return k end, __newindex = function() end})\n"
-      "assert(rawget(_G, 'io') == nil and io == 'io')\n"
-      "assert(getmetatable('') == false, 'string metatable hidden')\n"
-      "local ok = pcall(function() getmetatable('').__index = {} end)\nassert(not ok)\n"
-      "assert(getmetatable(ctx) == 'ctx')"));
+  auto p =
+      Policy::load(
+          acting("setmetatable(_G, {__index = function(t, k) return k end, __newindex = function() "
+                 "end})\n"
+                 "assert(rawget(_G, 'io') == nil and io == 'io')\n"
+                 "assert(getmetatable('') == false, 'string metatable hidden')\n"
+                 "local ok = pcall(function() getmetatable('').__index = {} end)\nassert(not ok)\n"
+                 "assert(getmetatable(ctx) == 'ctx')"))
+          .value();
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
   act_error("local s = io.open('x')", K::kRuntime, "global 'io'");
@@ -267,10 +278,11 @@ TEST(Abuse, GlobalTricksStayInsideTheScript) {
 
 TEST(Abuse, ScriptsCannotSeeEachOthersGlobals) {
   auto a =
-      Policy::load(src("SECRET = 42\nreturn {name='a', act=function() SHARED = 1 return 0 end}"));
-  auto b =
-      Policy::load(src("return {name='b', act=function()"
-                       " return (SECRET == nil and SHARED == nil) and 'N' or 'S' end}"));
+      Policy::load(src("SECRET = 42\nreturn {name='a', act=function() SHARED = 1 return 0 end}"))
+          .value();
+  auto b = Policy::load(src("return {name='b', act=function()"
+                            " return (SECRET == nil and SHARED == nil) and 'N' or 'S' end}"))
+               .value();
   a->act(probe_view(), probe_uniform());
   EXPECT_EQ(b->act(probe_view(), probe_uniform()).action, Action::kN);
 }
@@ -280,20 +292,22 @@ TEST(Abuse, CtxIsOneObjectAcrossCallsAndCoroutines) {
       Policy::load(src("local saved\nreturn {name='c', act=function(ctx)\n"
                        "if saved then return saved.belief(1, 1) > 0 and 0 or 1 end\n"
                        "saved = ctx\nreturn coroutine.wrap(function() return ctx.belief(1, 1) > 0 "
-                       "and 2 or 3 end)()\nend}"));
+                       "and 2 or 3 end)()\nend}"))
+          .value();
   EXPECT_EQ(p->act(probe_view(), probe_uniform()).action, Action::kNE);
   EXPECT_EQ(p->act(probe_view(), probe_uniform()).action, Action::kStay);  // same ctx, next call
   auto r =
-      RewardScript::load(src("return {name='r', weight=function() return fms.vcl('Land') end}"));
+      RewardScript::load(src("return {name='r', weight=function() return fms.vcl('Land') end}"))
+          .value();
   expect_script_error([&] { r->weights(2, 2, 0); }, K::kRuntime, "fms.vcl: no vehicle link");
 }
 
 TEST(Abuse, FailingHostCallbacksAreContained) {
   HostHooks hooks;
   hooks.log = [](std::string_view) { throw std::runtime_error("sink full"); };
-  auto p = Policy::load(acting("print('hello')"), {}, {}, hooks);
+  auto p = Policy::load(acting("print('hello')"), {}, {}, hooks).value();
   EXPECT_NO_THROW(p->act(probe_view(), probe_uniform()));
-  auto q = Policy::load(acting("ctx.random()"));
+  auto q = Policy::load(acting("ctx.random()")).value();
   Uniform01 broken = []() -> double { throw std::runtime_error("no entropy"); };
   expect_script_error([&] { q->act(probe_view(), broken); }, K::kRuntime,
                       "ctx.random: the host's stream failed");

@@ -90,7 +90,8 @@ TEST(PlannerView, HeadingMassMatchesALuaReference) {
           assert(math.abs(want - got) < 1e-12, 'action ' .. a .. ': ' .. want .. ' vs ' .. got)
         end
       end
-      return 0 end })"));
+      return 0 end })"))
+               .value();
   EXPECT_NO_THROW(p->act(g.view(), probe_uniform()));
 }
 
@@ -110,7 +111,8 @@ TEST(PlannerView, HeadingMassFromFarOffTheGrid) {
     return { name = 'far', act = function(ctx)
       local v = ctx.heading_mass(1 << 29, 1 << 29, 'NW', 0.5)
       assert(v >= 0 and v < 1, tostring(v))
-      return 0 end })"));
+      return 0 end })"))
+               .value();
   EXPECT_NO_THROW(p->act(v, probe_uniform()));
 }
 
@@ -129,14 +131,17 @@ TEST(PlannerView, ValidateRejectsInconsistentViews) {
 TEST(Policy, ReturnsActionsAsIntegersNamesOrDistributions) {
   auto uniform = probe_uniform();
   EXPECT_EQ(Policy::load(src("return {name='a', act=function() return 3 end}"))
+                .value()
                 ->act(probe_view(), uniform)
                 .action,
             Action::kE);
   EXPECT_EQ(Policy::load(src("return {name='a', act=function() return 'NW' end}"))
+                .value()
                 ->act(probe_view(), uniform)
                 .action,
             Action::kNW);
-  auto p = Policy::load(src("return {name='d', act=function() return {[fms.STAY]=1, E=3} end}"));
+  auto p =
+      Policy::load(src("return {name='d', act=function() return {[fms.STAY]=1, E=3} end}")).value();
   double u = 0.2;
   Uniform01 fixed = [&u] { return u; };
   Decision d = p->act(probe_view(), fixed);
@@ -163,7 +168,7 @@ TEST(Policy, RejectsBadResultsWithTheActLine) {
       "return {name='b',\n act=function() return {N=0/0} end}",
   };
   for (const char* text : bad) {
-    auto p = Policy::load(src(text));
+    auto p = Policy::load(src(text)).value();
     const ScriptError e = expect_script_error([&] { p->act(probe_view(), uniform); }, K::kRuntime,
                                               "t.lua:2: act returned");
     EXPECT_EQ(e.line(), 2);
@@ -200,47 +205,50 @@ TEST(Policy, ContextFieldsAndHelpers) {
         return fms.N
       end }
   )";
-  auto p = Policy::load(src(text));
+  auto p = Policy::load(src(text)).value();
   const PlannerView v = g.view(1, 11);
   EXPECT_EQ(p->act(v, probe_uniform()).action, Action::kN);
 }
 
 TEST(Policy, HelperArgumentErrorsArePositioned) {
-  auto p =
-      Policy::load(src("return {name='h', act=function(ctx)\n return ctx.belief('x', 1) end}"));
+  auto p = Policy::load(src("return {name='h', act=function(ctx)\n return ctx.belief('x', 1) end}"))
+               .value();
   expect_script_error([&] { p->act(probe_view(), probe_uniform()); }, K::kRuntime,
                       "t.lua:2: bad argument #1 to 'belief'");
-  auto q = Policy::load(src("return {name='h', act=function(ctx)\n return ctx.pursuer(3) end}"));
+  auto q =
+      Policy::load(src("return {name='h', act=function(ctx)\n return ctx.pursuer(3) end}")).value();
   expect_script_error([&] { q->act(probe_view(), probe_uniform()); }, K::kRuntime,
                       "ctx.pursuer: index 3 out of range 1..2");
 }
 
 TEST(Policy, LoadErrorsNameTheFileAndLine) {
   ScriptError e = expect_script_error(
-      [] { Policy::load(src("return {\n name='x',\n act = function(\n")); }, K::kSyntax, "t.lua:");
+      [] { return Policy::load(src("return {\n name='x',\n act = function(\n")); }, K::kSyntax,
+      "t.lua:");
   EXPECT_GT(e.line(), 0);
-  e = expect_script_error([] { Policy::load(src("local x = 1\nreturn 42\n\n")); }, K::kApi,
+  e = expect_script_error([] { return Policy::load(src("local x = 1\nreturn 42\n\n")); }, K::kApi,
                           "must return a table (it returned number)");
   EXPECT_EQ(e.line(), 2);  // the last non-blank line
-  expect_script_error([] { Policy::load(src("return {act=function() end}")); }, K::kApi,
+  expect_script_error([] { return Policy::load(src("return {act=function() end}")); }, K::kApi,
                       "needs a non-empty string 'name'");
   // The table's fields are read raw: metamethods cannot feed the host.
   expect_script_error(
       [] {
-        Policy::load(
+        return Policy::load(
             src("return setmetatable({act=print}, {__index=function(t, k)"
                 " return k == 'name' and string.rep('n', 64) or nil end})"));
       },
       K::kApi, "needs a non-empty string 'name'");
-  expect_script_error([] { Policy::load(src("return {name='n'}")); }, K::kApi,
+  expect_script_error([] { return Policy::load(src("return {name='n'}")); }, K::kApi,
                       "needs a function 'act' (it is nil)");
-  expect_script_error([] { Policy::load(src("return {name='n', act=print, init=3}")); }, K::kApi,
-                      "'init' must be a function");
-  expect_script_error([] { Policy::load(src("return {name='n', act=print, params={x={}}}")); },
-                      K::kApi, "params.x must be a number, boolean or string");
+  expect_script_error([] { return Policy::load(src("return {name='n', act=print, init=3}")); },
+                      K::kApi, "'init' must be a function");
+  expect_script_error(
+      [] { return Policy::load(src("return {name='n', act=print, params={x={}}}")); }, K::kApi,
+      "params.x must be a number, boolean or string");
   e = expect_script_error(
-      [] { Policy::load(src("local a = nil\nlocal b = a.field\n", "dir/f.lua")); }, K::kRuntime,
-      "script 'f.lua': f.lua:2: attempt to index a nil value");
+      [] { return Policy::load(src("local a = nil\nlocal b = a.field\n", "dir/f.lua")); },
+      K::kRuntime, "script 'f.lua': f.lua:2: attempt to index a nil value");
   EXPECT_EQ(e.location(), "f.lua:2: attempt to index a nil value (local 'a')");
 }
 
@@ -248,31 +256,28 @@ TEST(Policy, ReadSourceSaysWhyAFileCannotBeRead) {
   // Before io::read_file a directory read as an empty script and a missing file said only
   // "cannot open PATH".
   const std::string dir = ::testing::TempDir();
-  try {
-    read_source(dir);
-    FAIL() << "a directory was read";
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot read " + dir + ": Is a directory");
-  }
-  try {
-    read_source("/nonexistent/p.lua");
-    FAIL() << "a missing file was read";
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "cannot read /nonexistent/p.lua: No such file or directory");
-  }
+  const Result<Source> directory = read_source(dir);
+  ASSERT_FALSE(directory) << "a directory was read";
+  EXPECT_EQ(directory.error().text(), "cannot read " + dir + ": Is a directory");
+  EXPECT_TRUE(directory.error().io());
+  const Result<Source> missing = read_source("/nonexistent/p.lua");
+  ASSERT_FALSE(missing) << "a missing file was read";
+  EXPECT_EQ(missing.error().text(), "cannot read /nonexistent/p.lua: No such file or directory");
 }
 
 TEST(Policy, InitRunsBeforeTheFirstActAndErrorsAreReported) {
   auto p = Policy::load(src(R"(
     local started
     return { name = 'i', init = function(ctx) started = ctx.t end,
-             act = function(ctx) return started == 4 and 'N' or 'S' end })"));
+             act = function(ctx) return started == 4 and 'N' or 'S' end })"))
+               .value();
   Grid g(3, 3);
   EXPECT_EQ(p->act(g.view(0, 4), probe_uniform()).action, Action::kN);
   EXPECT_EQ(p->act(g.view(0, 5), probe_uniform()).action, Action::kN);  // init ran once
   p->reset();
   EXPECT_EQ(p->act(g.view(0, 5), probe_uniform()).action, Action::kS);
-  auto q = Policy::load(src("return {name='i', init=function() error('no map') end, act=print}"));
+  auto q = Policy::load(src("return {name='i', init=function() error('no map') end, act=print}"))
+               .value();
   expect_script_error([&] { q->act(probe_view(), probe_uniform()); }, K::kRuntime,
                       "t.lua:1: no map");
 }
@@ -281,38 +286,44 @@ TEST(Policy, ParamsAreOverriddenOnlyWhenDeclaredWithTheSameType) {
   const auto text =
       src("return {name='p', params={beta=2, on=true, tag='a'}, act=function(ctx)"
           " return ctx.params.beta > 5 and 'E' or 'W' end}");
-  EXPECT_EQ(Policy::load(text)->act(probe_view(), probe_uniform()).action, Action::kW);
-  auto p = Policy::load(text, parse_params_json(R"({"beta": 7.5, "on": false, "tag": "b"})"));
+  EXPECT_EQ(Policy::load(text).value()->act(probe_view(), probe_uniform()).action, Action::kW);
+  auto p =
+      Policy::load(text, parse_params_json(R"({"beta": 7.5, "on": false, "tag": "b"})").value())
+          .value();
   EXPECT_EQ(p->act(probe_view(), probe_uniform()).action, Action::kE);
   EXPECT_EQ(std::get<double>(p->params().at("beta")), 7.5);
   EXPECT_EQ(std::get<bool>(p->params().at("on")), false);
   EXPECT_EQ(std::get<std::string>(p->params().at("tag")), "b");
-  expect_script_error([&] { Policy::load(text, parse_params_json(R"({"gamma": 1})")); }, K::kApi,
-                      "declares no parameter 'gamma'");
-  expect_script_error([&] { Policy::load(text, parse_params_json(R"({"beta": "hot"})")); }, K::kApi,
-                      "'beta' must be a number");
-  EXPECT_THROW(parse_params_json("[1, 2]"), std::invalid_argument);
-  EXPECT_THROW(parse_params_json(R"({"a": [1]})"), std::invalid_argument);
-  EXPECT_THROW(parse_params_json("{"), std::invalid_argument);
+  expect_script_error(
+      [&] { return Policy::load(text, parse_params_json(R"({"gamma": 1})").value()); }, K::kApi,
+      "declares no parameter 'gamma'");
+  expect_script_error(
+      [&] { return Policy::load(text, parse_params_json(R"({"beta": "hot"})").value()); }, K::kApi,
+      "'beta' must be a number");
+  EXPECT_FALSE(parse_params_json("[1, 2]"));
+  EXPECT_FALSE(parse_params_json(R"({"a": [1]})"));
+  EXPECT_FALSE(parse_params_json("{"));
 }
 
 TEST(Params, ASearchFileIsAParameterFile) {
   // What fms peg search --out writes: the params under "params", the rest about the search.
-  const Params p = parse_params_json(
-      R"({"game": {"grid": 10}, "params": {"beta": 2.5, "T": 3}, "value": 4.1, "policy": "b"})");
+  const Params p =
+      parse_params_json(
+          R"({"game": {"grid": 10}, "params": {"beta": 2.5, "T": 3}, "value": 4.1, "policy": "b"})")
+          .value();
   ASSERT_EQ(p.size(), 2u);
   EXPECT_EQ(std::get<double>(p.at("beta")), 2.5);
   EXPECT_EQ(std::get<double>(p.at("T")), 3.0);
-  EXPECT_EQ(parse_params_json(R"({"beta": 1, "name": "x"})").size(), 2u);  // the plain form
-  EXPECT_THROW(parse_params_json(R"({"params": {"bad": [1]}})"), std::invalid_argument);
-  EXPECT_THROW(parse_params_json(R"({"game": {"grid": 10}})"), std::invalid_argument);
+  EXPECT_EQ(parse_params_json(R"({"beta": 1, "name": "x"})").value().size(), 2u);  // the plain form
+  EXPECT_FALSE(parse_params_json(R"({"params": {"bad": [1]}})"));
+  EXPECT_FALSE(parse_params_json(R"({"game": {"grid": 10}})"));
 }
 
 TEST(Policy, VclGoesThroughTheHostHandler) {
   const auto text =
       src("return {name='v', act=function(ctx)\n fms.vcl(ctx.t == 0 and "
           "'Hover (0,0,-5) abs 2 sec' or 'Jump') return 0 end}");
-  auto unlinked = Policy::load(text);
+  auto unlinked = Policy::load(text).value();
   expect_script_error([&] { unlinked->act(probe_view(), probe_uniform()); }, K::kRuntime,
                       "t.lua:2: fms.vcl: no vehicle link in this context");
   std::vector<std::string> sent;
@@ -322,7 +333,7 @@ TEST(Policy, VclGoesThroughTheHostHandler) {
       throw std::runtime_error("1:1: error: unknown command 'Jump'");
     sent.emplace_back(text_in);
   };
-  auto linked = Policy::load(text, {}, {}, hooks);
+  auto linked = Policy::load(text, {}, {}, hooks).value();
   EXPECT_EQ(linked->act(probe_view(), probe_uniform()).action, Action::kStay);
   ASSERT_EQ(sent.size(), 1u);
   EXPECT_EQ(sent[0], "Hover (0,0,-5) abs 2 sec");
@@ -337,7 +348,8 @@ TEST(Policy, PrintAndLogGoToTheSink) {
   hooks.log = [&lines](std::string_view s) { lines.emplace_back(s); };
   auto p = Policy::load(src("print('loaded', 1, nil)\nreturn {name='l', act=function(ctx)"
                             " fms.log('t=' .. ctx.t) return 0 end}"),
-                        {}, {}, hooks);
+                        {}, {}, hooks)
+               .value();
   p->act(probe_view(), probe_uniform());
   ASSERT_EQ(lines.size(), 2u);
   EXPECT_EQ(lines[0], "loaded\t1\tnil");
@@ -346,7 +358,9 @@ TEST(Policy, PrintAndLogGoToTheSink) {
 
 TEST(Examples, GreedyHeadsForTheMass) {
   // Stochastic greedy: Boltzmann over the next view mass; a large beta makes it near argmax.
-  auto p = Policy::load(test::lua_file("greedy.lua"), parse_params_json(R"({"beta": 1000})"));
+  auto p =
+      Policy::load(test::lua_file("greedy.lua"), parse_params_json(R"({"beta": 1000})").value())
+          .value();
   EXPECT_EQ(p->name(), "greedy");
   Grid g(10, 10);
   g.pursuers = {{5, 5}};
@@ -375,7 +389,9 @@ TEST(Examples, GreedyHeadsForTheMass) {
 // The same scenario (random stream) gives the same decisions; a different one differs.
 TEST(Examples, BoltzmannIsDeterministicForAFixedStream) {
   auto run = [](std::uint64_t seed) {
-    auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 3})"));
+    auto p =
+        Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 3})").value())
+            .value();
     Grid g(10, 10);
     g.pursuers = {{3, 3}, {8, 8}};
     auto uniform = probe_uniform(seed);
@@ -397,11 +413,11 @@ TEST(Examples, BoltzmannIsDeterministicForAFixedStream) {
 // docs/lua-api.md, Randomness: the ctx.random() calls act makes, in call order, then one
 // draw to sample the distribution act returned, by inverse CDF in action order.
 TEST(Randomness, DrawOrderIsTheDocumentedOne) {
-  auto p =
-      Policy::load(src("return {name='order', act=function(ctx)\n"
-                       " local a, b = ctx.random(), ctx.random()\n"
-                       " assert(a == 0.25 and b == 0.75, 'act saw ' .. a .. ', ' .. b)\n"
-                       " return {N = 1, S = 1} end}"));
+  auto p = Policy::load(src("return {name='order', act=function(ctx)\n"
+                            " local a, b = ctx.random(), ctx.random()\n"
+                            " assert(a == 0.25 and b == 0.75, 'act saw ' .. a .. ', ' .. b)\n"
+                            " return {N = 1, S = 1} end}"))
+               .value();
   auto scripted = [](std::vector<double> values, int* calls) -> Uniform01 {
     return [values, calls] { return values.at(static_cast<std::size_t>((*calls)++)); };
   };
@@ -419,8 +435,10 @@ TEST(Randomness, DrawOrderIsTheDocumentedOne) {
   d = p->act(probe_view(), scripted({0.25, 0.75, 0.5}, &calls));
   EXPECT_EQ(d.action, Action::kS);  // the CDF's steps are closed on the right: [0, 0.5), [0.5, 1)
   // A plain action takes no draw of its own.
-  auto plain = Policy::load(
-      src("return {name='plain', act=function(ctx) local a = ctx.random() return 'E' end}"));
+  auto plain =
+      Policy::load(
+          src("return {name='plain', act=function(ctx) local a = ctx.random() return 'E' end}"))
+          .value();
   calls = 0;
   d = plain->act(probe_view(), scripted({0.9}, &calls));
   EXPECT_EQ(calls, 1);
@@ -431,7 +449,9 @@ TEST(Randomness, DrawOrderIsTheDocumentedOne) {
 // The shipped Boltzmann policy draws nothing itself: each decision is exactly one draw of the
 // host's stream, turned into an action by the inverse CDF of the distribution, in action order.
 TEST(Randomness, BoltzmannTakesOneDrawPerDecisionByInverseCdf) {
-  auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 3})"));
+  auto p =
+      Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 3})").value())
+          .value();
   Grid g(10, 10);
   g.pursuers = {{3, 3}, {8, 8}};
   g.concentrate({6, 2});
@@ -458,7 +478,9 @@ TEST(Randomness, BoltzmannTakesOneDrawPerDecisionByInverseCdf) {
 }
 
 TEST(Examples, BoltzmannPrefersTheMassAtHighBeta) {
-  auto p = Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 200})"));
+  auto p =
+      Policy::load(test::lua_file("boltzmann.lua"), parse_params_json(R"({"beta": 200})").value())
+          .value();
   Grid g(10, 10);
   g.pursuers = {{5, 5}, {1, 10}};
   g.concentrate({5, 1});
@@ -468,7 +490,7 @@ TEST(Examples, BoltzmannPrefersTheMassAtHighBeta) {
 }
 
 TEST(Reward, WeightsPerCellAndTime) {
-  auto r = RewardScript::load(test::lua_file("reward_protect_area.lua"));
+  auto r = RewardScript::load(test::lua_file("reward_protect_area.lua")).value();
   EXPECT_EQ(r->name(), "protect-area");
   std::vector<double> w0 = r->weights(6, 6, 0), w10 = r->weights(6, 6, 10);
   EXPECT_DOUBLE_EQ(w0[0], 1.0);
@@ -476,15 +498,16 @@ TEST(Reward, WeightsPerCellAndTime) {
   EXPECT_DOUBLE_EQ(w10[3 * 6 + 3], 5.0);  // (4,4) inside
   EXPECT_DOUBLE_EQ(w10[4 * 6 + 4], 1.0);  // (5,5) outside
   auto bad = RewardScript::load(
-      src("return {name='r',\n weight=function(x) return x == 2 and -1 or 1 end}"));
+                 src("return {name='r',\n weight=function(x) return x == 2 and -1 or 1 end}"))
+                 .value();
   expect_script_error([&] { bad->weights(3, 3, 0); }, K::kRuntime,
                       "t.lua:2: weight(2, 1, 0) returned -1");
-  expect_script_error([] { RewardScript::load(src("return {name='r'}")); }, K::kApi,
+  expect_script_error([] { return RewardScript::load(src("return {name='r'}")); }, K::kApi,
                       "needs a function 'weight'");
 }
 
 TEST(Prior, RegionsGetTheirStatedProbability) {
-  auto q = PriorScript::load(test::lua_file("prior_last_seen.lua"));
+  auto q = PriorScript::load(test::lua_file("prior_last_seen.lua")).value();
   const std::vector<double> uniform(100, 0.01);
   const std::vector<double> b = q->apply(uniform, 10, 10);
   EXPECT_NEAR(std::accumulate(b.begin(), b.end(), 0.0), 1.0, 1e-12);
@@ -504,32 +527,36 @@ TEST(Prior, RegionsGetTheirStatedProbability) {
 
 TEST(Prior, RejectsOverlapsAndImpossibleStatements) {
   const std::vector<double> uniform(16, 1.0 / 16);
-  auto overlap =
-      PriorScript::load(src("return {name='q', regions=function(g)\n return {{p=0.5, "
-                            "rect={1,1,2,2}}, {p=0.1, cell={2,2}}} end}"));
+  auto overlap = PriorScript::load(src("return {name='q', regions=function(g)\n return {{p=0.5, "
+                                       "rect={1,1,2,2}}, {p=0.1, cell={2,2}}} end}"))
+                     .value();
   expect_script_error([&] { overlap->apply(uniform, 4, 4); }, K::kRuntime,
                       "t.lua:1: regions: entries 1 and 2 overlap at cell (2, 2)");
   auto too_much =
       PriorScript::load(src("return {name='q', regions=function(g) return {{p=0.7, cell={1,1}}, "
-                            "{p=0.7, cell={2,2}}} end}"));
+                            "{p=0.7, cell={2,2}}} end}"))
+          .value();
   expect_script_error([&] { too_much->apply(uniform, 4, 4); }, K::kApi, "sum to 1.4");
-  auto whole = PriorScript::load(src(
-      "return {name='q', regions=function(g) return {{p=0.5, rect={1,1,g.width,g.height}}} end}"));
+  auto whole = PriorScript::load(src("return {name='q', regions=function(g) return {{p=0.5, "
+                                     "rect={1,1,g.width,g.height}}} end}"))
+                   .value();
   expect_script_error([&] { whole->apply(uniform, 4, 4); }, K::kApi, "cover the whole grid");
-  auto shape = PriorScript::load(src("return {name='q', regions=function() return {{p=1}} end}"));
+  auto shape =
+      PriorScript::load(src("return {name='q', regions=function() return {{p=1}} end}")).value();
   expect_script_error([&] { shape->apply(uniform, 4, 4); }, K::kRuntime,
                       "exactly one of rect, disc, cell");
   auto outside = PriorScript::load(
-      src("return {name='q', regions=function() return {{p=0.3, cell={9,9}}} end}"));
+                     src("return {name='q', regions=function() return {{p=0.3, cell={9,9}}} end}"))
+                     .value();
   expect_script_error([&] { outside->apply(uniform, 4, 4); }, K::kApi, "lies outside the grid");
 }
 
 TEST(Check, ProbeRunReportsTheDecision) {
-  const CheckResult r = check_policy(test::lua_file("greedy.lua"));
+  const CheckResult r = check_policy(test::lua_file("greedy.lua")).value();
   EXPECT_EQ(r.name, "greedy");
   EXPECT_EQ(std::get<bool>(r.params.at("use_reward")), true);
   EXPECT_GT(r.stats.memory_bytes, 0u);
-  const CheckResult b = check_policy(test::lua_file("boltzmann.lua"));
+  const CheckResult b = check_policy(test::lua_file("boltzmann.lua")).value();
   EXPECT_TRUE(b.probe_decision.sampled);
   EXPECT_LT(b.stats.last_call_instructions * kInstructionGranularity, Limits{}.instructions);
 }

@@ -20,7 +20,7 @@ Source constant(const std::string& name, const std::string& action) {
 TEST(PolicySlot, SwapValidatesFirstAndKeepsTheRunningPolicyOnFailure) {
   PolicySlot slot;
   EXPECT_THROW(slot.act(probe_view(), probe_uniform()), std::logic_error);
-  slot.swap(constant("north", "N"));
+  ASSERT_TRUE(slot.swap(constant("north", "N")));
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);
   const std::uint64_t generation = slot.generation();
 
@@ -42,13 +42,14 @@ TEST(PolicySlot, SwapValidatesFirstAndKeepsTheRunningPolicyOnFailure) {
        K::kMemoryBudget, "memory budget exceeded"},
   };
   for (const Bad& b : bad) {
-    expect_script_error([&] { slot.swap(src(b.text, "bad.lua")); }, b.kind, b.needle);
+    expect_script_error([&] { return slot.swap(src(b.text, "bad.lua")); }, b.kind, b.needle);
     EXPECT_EQ(slot.running_name(), "north");
     EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);
   }
   EXPECT_EQ(slot.generation(), generation);
-  expect_script_error([&] { slot.swap(constant("p", "N"), parse_params_json(R"({"z": 1})")); },
-                      K::kApi, "declares no parameter 'z'");
+  expect_script_error(
+      [&] { return slot.swap(constant("p", "N"), parse_params_json(R"({"z": 1})").value()); },
+      K::kApi, "declares no parameter 'z'");
 }
 
 TEST(PolicySlot, TheDryRunChecksVclButNeverSendsIt) {
@@ -61,19 +62,20 @@ TEST(PolicySlot, TheDryRunChecksVclButNeverSendsIt) {
     checked.emplace_back(t);
   };
   PolicySlot slot({}, hooks);
-  slot.swap(src("return {name='lander', act=function() fms.vcl('Land') return 0 end}"));
+  ASSERT_TRUE(
+      slot.swap(src("return {name='lander', act=function() fms.vcl('Land') return 0 end}")));
   EXPECT_TRUE(sent.empty());  // validation did not reach the vehicle
   EXPECT_EQ(checked.size(), 1u);
   slot.act(probe_view(), probe_uniform());
   ASSERT_EQ(sent.size(), 1u);
   EXPECT_EQ(sent[0], "Land");
   expect_script_error(
-      [&] { slot.swap(src("return {name='x', act=function()\n fms.vcl('Jump') end}")); },
+      [&] { return slot.swap(src("return {name='x', act=function()\n fms.vcl('Jump') end}")); },
       K::kRuntime, "t.lua:2: fms.vcl: 1:1: error: expected a command");
   EXPECT_EQ(slot.running_name(), "lander");
   EXPECT_EQ(sent.size(), 1u);
   const CheckResult r =
-      check_policy(src("return {name='v', act=function() fms.vcl('Hover') return 0 end}"));
+      check_policy(src("return {name='v', act=function() fms.vcl('Hover') return 0 end}")).value();
   ASSERT_EQ(r.probe_vcl.size(), 1u);  // no checker: accepted, recorded, not sent
   EXPECT_EQ(r.probe_vcl[0], "Hover");
 }
@@ -81,9 +83,9 @@ TEST(PolicySlot, TheDryRunChecksVclButNeverSendsIt) {
 TEST(PolicySlot, RollbackRestoresThePreviousPolicy) {
   PolicySlot slot;
   EXPECT_FALSE(slot.rollback());
-  slot.swap(constant("north", "N"));
+  ASSERT_TRUE(slot.swap(constant("north", "N")));
   EXPECT_FALSE(slot.rollback());  // nothing before it
-  slot.swap(constant("south", "S"));
+  ASSERT_TRUE(slot.swap(constant("south", "S")));
   EXPECT_EQ(slot.running_name(), "south");
   EXPECT_EQ(slot.previous_name(), "north");
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kS);
@@ -97,13 +99,13 @@ TEST(PolicySlot, RollbackRestoresThePreviousPolicy) {
 // rolled back to. The policy returns how many times its init ran, as an action number.
 TEST(PolicySlot, RollbackRunsInitAgain) {
   PolicySlot slot;
-  slot.swap(
+  ASSERT_TRUE(slot.swap(
       src("local inits = 0\nreturn {name='counted', init=function() inits = inits + 1 end,"
           " act=function() return inits end}",
-          "counted.lua"));
+          "counted.lua")));
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);  // init ran once
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);  // and not again
-  slot.swap(constant("south", "S"));
+  ASSERT_TRUE(slot.swap(constant("south", "S")));
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kS);
   ASSERT_TRUE(slot.rollback());
   EXPECT_EQ(slot.running_name(), "counted");
@@ -118,8 +120,8 @@ TEST(PolicySlot, RollbackRunsInitAgain) {
 // A failed swap changes nothing: neither the running policy nor the one rollback returns to.
 TEST(PolicySlot, PreviousSurvivesFailedSwaps) {
   PolicySlot slot;
-  slot.swap(constant("north", "N"));
-  slot.swap(constant("south", "S"));
+  ASSERT_TRUE(slot.swap(constant("north", "N")));
+  ASSERT_TRUE(slot.swap(constant("south", "S")));
   const std::uint64_t generation = slot.generation();
   const char* bad[] = {
       "return {name='x', act=function( end}",
@@ -128,7 +130,7 @@ TEST(PolicySlot, PreviousSurvivesFailedSwaps) {
       "return {name='x', init=function() while true do end end, act=print}",
   };
   for (const char* text : bad) {
-    EXPECT_THROW(slot.swap(src(text, "bad.lua")), ScriptError) << text;
+    EXPECT_FALSE(slot.swap(src(text, "bad.lua"))) << text;
     EXPECT_EQ(slot.running_name(), "south") << text;
     EXPECT_EQ(slot.previous_name(), "north") << text;
   }
@@ -140,21 +142,21 @@ TEST(PolicySlot, PreviousSurvivesFailedSwaps) {
 
 TEST(PolicySlot, TheProbeRunLeavesNoStateAndInitRunsOnSwapIn) {
   PolicySlot slot;
-  slot.swap(src(R"(
+  ASSERT_TRUE(slot.swap(src(R"(
     local calls, inits = 0, 0
     return { name = 'counter', init = function() inits = inits + 1 end,
              act = function() calls = calls + 1
-               return (calls == 1 and inits == 1) and 'N' or 'S' end })"));
+               return (calls == 1 and inits == 1) and 'N' or 'S' end })")));
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kN);  // probe ran elsewhere
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kS);
 }
 
 TEST(PolicySlot, ADisabledPolicyCanBeRolledBackFrom) {
   PolicySlot slot;
-  slot.swap(constant("north", "N"));
-  slot.swap(
-      src("local n = 0\nreturn {name='late', act=function()\n n = n + 1\n"
-          " if n > 1 then while true do end end return 'E' end}"));
+  ASSERT_TRUE(slot.swap(constant("north", "N")));
+  ASSERT_TRUE(
+      slot.swap(src("local n = 0\nreturn {name='late', act=function()\n n = n + 1\n"
+                    " if n > 1 then while true do end end return 'E' end}")));
   EXPECT_EQ(slot.act(probe_view(), probe_uniform()).action, Action::kE);
   expect_script_error([&] { slot.act(probe_view(), probe_uniform()); }, K::kInstructionBudget,
                       "instruction budget exceeded");
@@ -176,7 +178,7 @@ TEST(PolicySlot, SwapUnderLoadFromAnotherThread) {
                    " for i = 1, 50 do s = s + ctx.belief(1 + i % 10, 1) end\n return mine end}",
                name + ".lua");
   };
-  slot.swap(policy("a", "N"));
+  ASSERT_TRUE(slot.swap(policy("a", "N")));
   std::atomic<bool> stop{false};
   std::atomic<long> decisions{0}, errors{0}, seen_n{0}, seen_s{0}, seen_other{0};
   std::thread decider([&] {
@@ -197,12 +199,12 @@ TEST(PolicySlot, SwapUnderLoadFromAnotherThread) {
     }
   });
   for (int i = 0; i < 40; ++i) {
-    slot.swap(policy(i % 2 ? "a" : "b", i % 2 ? "N" : "S"));
+    ASSERT_TRUE(slot.swap(policy(i % 2 ? "a" : "b", i % 2 ? "N" : "S")));
     if (i % 5 == 0) {
       EXPECT_TRUE(slot.rollback());
     }
-    expect_script_error([&] { slot.swap(src("return {name='x', act=3}", "x.lua")); }, K::kApi,
-                        "needs a function 'act'");
+    expect_script_error([&] { return slot.swap(src("return {name='x', act=3}", "x.lua")); },
+                        K::kApi, "needs a function 'act'");
     // Let some decisions happen on this generation; a decider that stopped deciding (hung in
     // the slot's lock, or died) fails here instead of spinning until CTest's timeout.
     const long before = decisions.load();
@@ -231,7 +233,7 @@ TEST(PolicySlot, IndependentSlotsRunInParallel) {
   for (int w = 0; w < 4; ++w) {
     workers.emplace_back([w, &failures] {
       PolicySlot slot;
-      slot.swap(test::lua_file("boltzmann.lua"));
+      ASSERT_TRUE(slot.swap(test::lua_file("boltzmann.lua")));
       auto uniform = probe_uniform(static_cast<std::uint64_t>(w + 1));
       for (int t = 0; t < 20; ++t) {
         const Decision d = slot.act(probe_view(), uniform);

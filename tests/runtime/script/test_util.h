@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "script/script_host.h"
@@ -15,7 +16,7 @@ inline Source src(std::string text, std::string file = "t.lua") {
 }
 
 inline Source lua_file(const std::string& name) {
-  return read_source(std::string(FMS_SOURCE_DIR) + "/lua/" + name);
+  return read_source(std::string(FMS_SOURCE_DIR) + "/lua/" + name).value();
 }
 
 // A small grid with an owned belief, for tests that need something other than the probe.
@@ -45,15 +46,24 @@ struct Grid {
   }
 };
 
-// Expects a ScriptError of the given kind whose what() contains `needle`.
+// Expects a script error of the given kind whose what() contains `needle`: the failed Result
+// `f` returns (a loader's), or the ScriptError it throws (a script failing as it runs).
 template <typename F>
 ScriptError expect_script_error(F&& f, ScriptError::Kind kind, const std::string& needle) {
-  try {
-    f();
-  } catch (const ScriptError& e) {
+  const auto check = [&](const ScriptError& e) {
     EXPECT_EQ(static_cast<int>(e.kind()), static_cast<int>(kind)) << e.what();
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     return e;
+  };
+  try {
+    if constexpr (std::is_void_v<decltype(f())>) {
+      f();
+    } else {
+      const auto r = f();
+      if (!r) ScriptError::raise(r.error());
+    }
+  } catch (const ScriptError& e) {
+    return check(e);
   }
   ADD_FAILURE() << "expected a ScriptError containing '" << needle << "'";
   return ScriptError(ScriptError::Kind::kRuntime, "", "", 0, "none");
