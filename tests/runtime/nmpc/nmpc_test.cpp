@@ -2,6 +2,7 @@
 // Closed loops are a few simulated seconds each; speed is measured by `fms bench nmpc`, not here.
 #include "nmpc/nmpc.h"
 #include "nmpc/lqr.h"
+#include "nmpc/mumps_analysis.h"
 
 #include <cmath>
 #include <limits>
@@ -103,6 +104,26 @@ TEST(Nmpc, HoverHoldsTrimAndInputsAreInsideLimits) {
   EXPECT_LT((out.input - model::trim_hover(c.params)->u).lpNorm<Eigen::Infinity>(), 0.01);
   ASSERT_EQ(out.predicted.size(), static_cast<std::size_t>(c.horizon) + 1);
   EXPECT_LT((model::position_ned(out.predicted.back()) - Eigen::Vector3d(0, 0, -10)).norm(), 0.05);
+}
+
+// As the programs that fly link it (with the host): Ipopt's analysis of the KKT matrix is made on
+// the first solve and reused after (nmpc/mumps_analysis.h), whoever binds dmumps_c.
+TEST(Nmpc, TheKktIsAnalysedOnceAFlight) {
+  const NmpcConfig c = test_config();
+  NmpcTracker t(c);
+  State x = model::trim_hover(c.params)->x;
+  x[model::kZ] = -10.0;
+  const MumpsAnalyses before = mumps_analyses();
+  for (int k = 0; k < 10; ++k) {
+    const auto ref = constant_reference(c.horizon, {0.3 * k, 0.0, -10.0, 0.0});
+    const TrackerOutput out = t.step(x, ref, {});
+    ASSERT_EQ(out.stats.status, SolveStatus::kSolved) << "solve " << k;
+    x = out.predicted[1];
+  }
+  const MumpsAnalyses after = mumps_analyses();
+  EXPECT_EQ(after.run - before.run, 1)
+      << "analyses made (0: call_mumps is not on the way to MUMPS)";
+  EXPECT_EQ(after.reused - before.reused, 9);
 }
 
 TEST(Nmpc, FarReferenceSaturatesButNeverLeavesTheLimits) {
