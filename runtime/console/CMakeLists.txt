@@ -8,7 +8,7 @@ fms_headers(fms_console PART console PUBLIC commands.h console.h failsafes.h ser
 target_link_libraries(fms_console PUBLIC fms_link nlohmann_json::nlohmann_json Threads::Threads
                                   PRIVATE PkgConfig::READLINE CLI11::CLI11 fms_io vcl_compiler)
 if(EXISTS ${PROJECT_SOURCE_DIR}/runtime/host/CMakeLists.txt)
-  target_sources(fms_console PRIVATE service.cpp)
+  target_sources(fms_console PRIVATE service.cpp game_view.cpp)
   target_link_libraries(fms_console PUBLIC fms_host PRIVATE fms_peg_flight fms_report fms_script vcl_compiler vcl_loader)
   target_compile_definitions(fms_console PRIVATE FMS_LUA_DIR="${PROJECT_SOURCE_DIR}/lua")
 endif()

@@ -151,6 +151,7 @@ struct Line {
   const CommandInfo& command;
   const std::vector<std::string>& words;  // words[0] is the command's name
   const std::string& rest;                // the line after the name
+  const FileReader& read_file;            // where the files it names are read
   std::size_t args() const { return words.size() - 1; }
 };
 
@@ -173,7 +174,7 @@ ParsedLine bare(const Line& l) {
 }
 // A request with one file's text (and its name).
 ParsedLine with_file(const Line& l, const std::string& path, json r) {
-  const Result<std::string> text = io::read_file(path);
+  const Result<std::string> text = l.read_file(path);
   if (!text) return refuse(l, text.error().message);
   r["file"] = path;
   r["text"] = *text;
@@ -244,7 +245,7 @@ ParsedLine parse_spawn(const Line& l) {
 ParsedLine parse_load(const Line& l) {
   if (l.args() != 1) return usage(l);
   const std::string& path = l.words[1];
-  const Result<std::string> bytes = io::read_file(path);
+  const Result<std::string> bytes = l.read_file(path);
   if (!bytes) return refuse(l, bytes.error().message);
   // The vehicle host's loader (the one every door uses) tells from the name and the bytes what
   // they are. Text goes as it is, anything else (bytecode, bytes that are not UTF-8) in hex.
@@ -311,7 +312,7 @@ ParsedLine parse_peg(const Line& l) {
     const std::string& flag = args[k];
     if (std::find(file_flags.begin(), file_flags.end(), flag) == file_flags.end()) continue;
     const std::string& path = args[++k];
-    const Result<std::string> text = io::read_file(path);
+    const Result<std::string> text = l.read_file(path);
     if (!text || !valid_utf8(*text))
       return refuse(l, "peg start: " + (text ? path + " is not UTF-8 text" : text.error().message));
     files[flag.substr(2)] = {{"file", path}, {"text", *text}};
@@ -422,15 +423,33 @@ Completion complete(std::string_view before) {
   return out;
 }
 
+LineWords split_line(const std::string& line) {
+  std::istringstream in(line);
+  LineWords out{{std::istream_iterator<std::string>(in), std::istream_iterator<std::string>()}, {}};
+  if (out.words.empty()) return out;
+  const std::size_t after = line.find(out.words[0]) + out.words[0].size();
+  const std::size_t b = line.find_first_not_of(" \t\r\n", after);
+  if (b != std::string::npos) out.rest = line.substr(b, line.find_last_not_of(" \t\r\n") - b + 1);
+  return out;
+}
+
 ParsedLine parse_line(const std::vector<std::string>& words, const std::string& rest,
                       const std::string& vehicle) {
+  static const FileReader kOperatorsFiles = [](const std::string& path) {
+    return io::read_file(path);
+  };
+  return parse_line(words, rest, vehicle, kOperatorsFiles);
+}
+
+ParsedLine parse_line(const std::vector<std::string>& words, const std::string& rest,
+                      const std::string& vehicle, const FileReader& read_file) {
   if (words.empty()) return {};
   const CommandInfo* c = find_command(words[0]);
   if (!c)
     return {nullptr, nullptr,
             "unknown command '" + words[0] + "'" + did_you_mean(words[0]) +
                 " (help lists the commands)"};
-  ParsedLine p = kParsers[static_cast<std::size_t>(c->command)](Line{*c, words, rest});
+  ParsedLine p = kParsers[static_cast<std::size_t>(c->command)](Line{*c, words, rest, read_file});
   if (p.request.is_null()) return p;
   const RequestInfo* r = find_request(p.request.value("op", std::string()));
   if (!r || r->command != c->command)

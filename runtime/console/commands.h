@@ -29,10 +29,13 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "result/result.h"
 
 namespace fms::console {
 
@@ -207,5 +210,18 @@ struct ParsedLine {
 };
 ParsedLine parse_line(const std::vector<std::string>& words, const std::string& rest,
                       const std::string& vehicle);
+// A line as typed, split as parse_line takes it: its words (at white space) and the rest of the
+// line after the first word, both trimmed.
+struct LineWords {
+  std::vector<std::string> words;
+  std::string rest;
+};
+LineWords split_line(const std::string& line);
+// Where the parsers read the files a line names: the console reads the operator's own
+// (io::read_file); a door whose operator is elsewhere (the web station) gives a reader that
+// hands over the bytes the operator sent, or refuses, so the host opens no path a line names.
+using FileReader = std::function<Result<std::string>(const std::string& path)>;
+ParsedLine parse_line(const std::vector<std::string>& words, const std::string& rest,
+                      const std::string& vehicle, const FileReader& read_file);
 
 }  // namespace fms::console

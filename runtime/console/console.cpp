@@ -25,11 +25,6 @@ namespace {
 
 using nlohmann::json;
 
-std::vector<std::string> split_words(const std::string& s) {
-  std::istringstream in(s);
-  return {std::istream_iterator<std::string>(in), std::istream_iterator<std::string>()};
-}
-
 std::string trim(const std::string& s) {
   const auto b = s.find_first_not_of(" \t\r\n");
   if (b == std::string::npos) return {};
@@ -311,8 +306,9 @@ bool Console::run_watch(double seconds, bool interactive) {
 bool Console::execute(const std::string& raw) {
   const std::string line = trim(raw);
   if (line.empty() || line[0] == '#') return true;
-  const std::vector<std::string> words = split_words(line);
-  const ParsedLine parsed = parse_line(words, trim(line.substr(words[0].size())), selected_);
+  const LineWords split = split_line(line);
+  const std::vector<std::string>& words = split.words;
+  const ParsedLine parsed = parse_line(words, split.rest, selected_);
   if (!parsed.error.empty() || !parsed.command) {
     print(fail(parsed.error));
     return false;

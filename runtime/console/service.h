@@ -80,6 +80,12 @@ class HostService : public link::Service, private host::Observer {
   // the doc to this list); any other op is answered "unknown command 'OP'".
   static const std::vector<std::string>& ops();
   std::uint64_t ticks() const { return ticks_.load(); }
+  // The pursuit-evasion game for a live display (the web station's status, docs/station.md,
+  // "The game in the status"): the `peg` object of a peg_status reply plus the evader map
+  // (`map`, null before the first reading), the grid's corner (`north_west_m`), each
+  // pursuer's view (`views`, `view`) and whether the evader is in one (`seen`); null before
+  // any game. Any thread (game_view.cpp).
+  nlohmann::json game_view();
 
  private:
   struct Slot;  // what the service keeps per vehicle: the loaded mission, the scripts
