@@ -13,6 +13,8 @@
 
 #include <dmumps_c.h>
 
+#include "nmpc/mumps_analysis.h"
+
 namespace fms::host::detail {
 
 namespace {
@@ -110,7 +112,7 @@ extern "C" void dmumps_c(DMUMPS_STRUC_C* id) {
   Copy& c = g.copies[copy];
   {
     std::lock_guard lock(c.mutex);
-    c.entry.load()(id);
+    fms::nmpc::call_mumps(id, c.entry.load());  // the NMPC's reuse of the analysis, then MUMPS
   }
   if (id->job == -2) {  // the instance is gone
     std::lock_guard lock(g.instances_mutex);

@@ -4,7 +4,9 @@
 // a mutex round its MUMPS calls; the 3.11 we link has none. This file gives the process one:
 // solver_guard.cpp defines dmumps_c, the only MUMPS entry Ipopt calls, which the dynamic linker
 // binds Ipopt to in place of the library's, and forwards each call to a copy of MUMPS under that
-// copy's mutex. Copy 0 is the one the program linked; lanes 1..n-1 of the host's pool get their
+// copy's mutex, through the NMPC's nmpc::call_mumps (which skips an analysis that would repeat
+// the instance's last one exactly; fms_nmpc's own weak dmumps_c does the same without the
+// guard). Copy 0 is the one the program linked; lanes 1..n-1 of the host's pool get their
 // own copies, each loaded in its own link-map namespace (dlmopen) with its own module variables,
 // so the lanes factorise in parallel. A MUMPS instance stays with the copy it was made in (its
 // state lives there): the copy of the lane of the thread that made it. If a copy cannot be
