@@ -12,12 +12,14 @@
 //    signed one is not.
 // 3. `--mavlink-signing off`: fms sends unsigned frames; a signed command is refused (it cannot
 //    be checked).
+// 4. Over TCP (fms listening, each connection its own parser): `require` as in 1, briefly.
 //
 // node tests/mavlink/signing_test.mjs FMS_BINARY
 // Exit status 0: every check passed; 1: one failed (it says which); 2: usage.
 import { spawn } from 'node:child_process';
 import dgram from 'node:dgram';
 import fs from 'node:fs';
+import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
 import {
@@ -54,10 +56,13 @@ function check(ok, what) {
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const nowTimestamp = () => (Date.now() - MavLinkProtocolV2.SIGNATURE_START_TIME) * TEN_US_PER_MS;
 
-// One fms serve with the MAVLink door in `mode`, and this ground station's view of it.
-async function start(mode, key) {
-  socket = dgram.createSocket('udp4');
-  await new Promise((resolve) => socket.bind(0, '127.0.0.1', resolve));
+// One fms serve with the MAVLink door in `mode`, and this ground station's view of it: over UDP
+// (fms sends to the station's port), or over TCP (fms listens, the station connects).
+async function start(mode, key, transport = 'udp') {
+  if (transport === 'udp') {
+    socket = dgram.createSocket('udp4');
+    await new Promise((resolve) => socket.bind(0, '127.0.0.1', resolve));
+  }
   const station = {
     vehicle: null, frames: [], acks: [], waiters: [], seq: 0,
     splitter: new MavLinkPacketSplitter(),
@@ -75,16 +80,32 @@ async function start(mode, key) {
       }
     }
   });
-  socket.on('message', (msg, rinfo) => {
-    station.vehicle = { address: rinfo.address, port: rinfo.port };
-    station.splitter.write(msg);
-  });
-  const args = ['serve', '--key', keyFile, '--mavlink', `udp:127.0.0.1:${socket.address().port}`,
-                '--mavlink-signing', mode];
+  const address = transport === 'udp' ? `udp:127.0.0.1:${socket.address().port}` : 'tcp:127.0.0.1:0';
+  const args = ['serve', '--key', keyFile, '--mavlink', address, '--mavlink-signing', mode];
   if (!fs.existsSync(keyFile)) args.splice(1, 0, '--new-key');
   stderr = '';
-  fms = spawn(fmsBinary, args, { stdio: ['ignore', 'inherit', 'pipe'] });
+  fms = spawn(fmsBinary, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   fms.stderr.on('data', (d) => { stderr += d; process.stderr.write(d); });
+  let stdout = '';
+  const listening = new Promise((resolve) => fms.stdout.on('data', (d) => {
+    stdout += d;
+    process.stdout.write(d);
+    const m = /fms serve: mavlink \S+ \(local port (\d+)\)/.exec(stdout);
+    if (m) resolve(+m[1]);
+  }));
+  if (transport === 'udp') {
+    socket.on('message', (msg, rinfo) => {
+      station.vehicle = { address: rinfo.address, port: rinfo.port };
+      station.splitter.write(msg);
+    });
+    station.send = (bytes) => socket.send(bytes, station.vehicle.port, station.vehicle.address);
+  } else {
+    const port = await listening;
+    socket = net.createConnection({ host: '127.0.0.1', port });
+    socket.close = () => socket.destroy();
+    socket.on('data', (d) => station.splitter.write(d));
+    station.send = (bytes) => socket.write(bytes);
+  }
   station.exited = new Promise((resolve) => fms.on('exit', (code, signal) => resolve({ code, signal })));
   station.waitFor = (what, seconds, test) => new Promise((resolve, reject) => {
     const w = { test, resolve };
@@ -116,14 +137,10 @@ function command(station, { key = null, linkId = GCS_LINK, timestampMs = Date.no
   return key ? protocol.sign(buffer, linkId, key, timestampMs) : buffer;
 }
 
-function send(station, bytes) {
-  socket.send(bytes, station.vehicle.port, station.vehicle.address);
-}
-
 // Sends the bytes; true when fms answers them with a COMMAND_ACK within `ms`.
 async function answered(station, bytes, ms = 1500) {
   const before = station.acks.length;
-  send(station, bytes);
+  station.send(bytes);
   await sleep(ms);
   return station.acks.length > before;
 }
@@ -216,6 +233,20 @@ async function off(key) {
   console.log('signing_test: off: unsigned frames both ways, a signed command refused');
 }
 
+// Over TCP (each connection its own parser, one signing state): signed both ways, unsigned refused.
+async function overTcp(key) {
+  const st = await start('require', key, 'tcp');
+  await sleep(1500);
+  check(st.frames.length > 0 && st.frames.every(({ packet }) => packet.signature && packet.signature.matches(key)),
+        'tcp: a frame from fms is not signed with the key');
+  check(await answered(st, command(st, { key })), 'tcp: a signed command got no COMMAND_ACK');
+  check(!(await answered(st, command(st))), 'tcp: an unsigned command was answered');
+  const counts = await stop(st);
+  check(counts.unsigned === 1 && counts.bad === 0 && counts.replayed === 0,
+        `tcp: fms counted ${JSON.stringify(counts)}, not unsigned 1`);
+  console.log(`signing_test: tcp require: ${st.frames.length} signed frames, a signed command answered, an unsigned one refused`);
+}
+
 async function main() {
   // The first run writes the key file; a ground station's passphrase is the file's text.
   await stop(await start('require', null));
@@ -223,6 +254,7 @@ async function main() {
   await required(key);
   await signOnly(key);
   await off(key);
+  await overTcp(key);
   finish(0, 'signing_test: passed');
 }
 
