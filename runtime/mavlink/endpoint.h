@@ -42,6 +42,7 @@ struct Rates {
   double global_position_hz = 5;
   double local_position_hz = 5;
   double vfr_hud_hz = 4;
+  double mission_current_hz = 1;
 };
 
 struct EndpointOptions {
@@ -53,6 +54,15 @@ struct EndpointOptions {
   // command that needs command authority with MAV_RESULT_NOT_IN_CONTROL and a STATUSTEXT saying
   // so. Empty function: nobody else ever commands.
   std::function<std::string()> commander_elsewhere;
+  // The one command authority (docs/link.md, "Command authority"): each ground station that
+  // sends a command needing it becomes a party (link::Server::open_party), takes command when
+  // nobody commands, and is refused NOT_IN_CONTROL while another commands; its frames keep it
+  // heard (a silent commander is lost, as a link is). Its listener's events become STATUSTEXT.
+  // Null: commander_elsewhere decides.
+  link::Server* authority = nullptr;
+  // The vehicles' profile: an uploaded mission is exported with it for a download, as
+  // `vclc --emit plan` does (its home is `home`).
+  profile::VehicleProfile profile;
   std::function<void(const std::string&)> log;  // connections, refusals
   // Message signing (docs/mavlink.md, "Signing"; mavlink/signing.h): off, sign (every frame
   // sent signed, signed frames checked, unsigned ones taken) or require (unsigned refused too).

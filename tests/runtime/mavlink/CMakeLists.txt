@@ -1,2 +1,2 @@
-fms_add_test(mavlink_test SOURCES messages_test.cpp frame_test.cpp door_test.cpp
+fms_add_test(mavlink_test SOURCES messages_test.cpp frame_test.cpp door_test.cpp mission_test.cpp
              LIBS fms_mavlink INTERNALS fms_mavlink)

@@ -5,7 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
+#include <utility>
 
 namespace fms::mavlink {
 namespace {
@@ -25,10 +28,13 @@ struct FakeService : link::Service {
                   {"failsafe_state", nullptr}};
   std::vector<json> requests;
   json answer = {{"ok", true}};
+  json load_answer = {{"ok", true}};
   void handle(const json& request, link::Respond respond) override {
     requests.push_back(request);
     if (request["op"] == "home")
       respond({{"ok", true}, {"home", {0.0, 0.0}}});
+    else if (request["op"] == "load")
+      respond(load_answer);
     else
       respond(answer);
   }
@@ -36,7 +42,12 @@ struct FakeService : link::Service {
     return op != "home" && op != "status";
   }
   json snapshot() override { return {{"kind", "status"}, {"vehicles", {vehicle}}}; }
-  std::vector<json> take_events() override { return {}; }
+  std::mutex events_mutex;  // take_events runs on a link server's thread
+  std::vector<json> events;
+  std::vector<json> take_events() override {
+    std::lock_guard lock(events_mutex);
+    return std::exchange(events, {});
+  }
   link::FailsafeReport on_command_link_lost(const std::string&, double) override { return {}; }
   link::FailsafeReport on_failsafe_timeout() override { return {}; }
   std::vector<json> commands() const {
@@ -83,8 +94,47 @@ struct DoorTest : ::testing::Test {
     c.param1 = p[0];
     c.param2 = p[1];
     c.param7 = p[6];
+    send(c);
+  }
+  template <class T>
+  void send(const T& m) {
     Parser parser;
-    for (const Frame& f : parser.feed(encode(c, 0, 255, 190))) door->receive(f);
+    for (const Frame& f : parser.feed(encode(m, 0, 255, 190))) door->receive(f);
+  }
+  template <class T>
+  std::vector<T> all() const {
+    std::vector<T> out;
+    for (const Frame& f : of(T::kId)) out.push_back(unpack<T>(f.payload));
+    return out;
+  }
+  // A ground station's upload of `items` (seq in order), answered as the door requests them.
+  void upload(const std::vector<MissionItemInt>& items) {
+    MissionCount c;
+    c.target_system = 1;
+    c.target_component = 1;
+    c.count = static_cast<std::uint16_t>(items.size());
+    send(c);
+    for (std::size_t k = 0; k < items.size(); ++k) {
+      const auto requests = all<MissionRequestInt>();
+      ASSERT_FALSE(requests.empty());
+      ASSERT_EQ(requests.back().seq, k);
+      MissionItemInt m = items[k];
+      m.target_system = 1;
+      m.target_component = 1;
+      m.seq = static_cast<std::uint16_t>(k);
+      send(m);
+    }
+    tick();  // the load's reply
+  }
+  static MissionItemInt item(std::uint16_t command, double north_deg, float z) {
+    MissionItemInt m;
+    m.command = command;
+    m.frame = 3;  // MAV_FRAME_GLOBAL_RELATIVE_ALT
+    m.autocontinue = 1;
+    m.x = static_cast<std::int32_t>(std::lround((47.397742 + north_deg) * 1e7));
+    m.y = 85455940;
+    m.z = z;
+    return m;
   }
   CommandAck last_ack() {
     tick();
@@ -306,6 +356,223 @@ TEST_F(DoorTest, LongStatusTextIsChunked) {
   EXPECT_EQ(b.chunk_seq, 1);
   EXPECT_EQ(std::string(a.text.data(), 50) + std::string(b.text.data()),
             "NAV_LAND refused: " + std::string(70, 'x'));
+}
+
+TEST_F(DoorTest, AnUploadIsTheConsolesLoadOfAPlanAndDownloadsAsItExports) {
+  options.home = {47.397742, 8.545594, 488};
+  make();
+  service.vehicle["state"] = "idle";
+  service.vehicle["altitude_m"] = 0.0;
+  service.vehicle["position"] = {0.0, 0.0, 0.0};
+  tick();
+  upload({item(22, 0, 10), item(16, 0.0002, 10), item(21, 0.0002, 0)});
+  const std::vector<json> loads = [&] {
+    std::vector<json> out;
+    for (const json& r : service.requests)
+      if (r["op"] == "load") out.push_back(r);
+    return out;
+  }();
+  ASSERT_EQ(loads.size(), 1u);
+  EXPECT_EQ(loads[0]["vehicle"], "uav1");
+  EXPECT_EQ(loads[0]["file"], "uav1-mavlink.plan");
+  const json plan = json::parse(loads[0]["vcl"].get<std::string>());
+  ASSERT_EQ(plan["mission"]["items"].size(), 3u);
+  EXPECT_EQ(plan["mission"]["items"][1]["command"], 16);
+  const auto acks = all<MissionAck>();
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].type, static_cast<std::uint8_t>(MavMissionResult::kAccepted));
+  EXPECT_EQ(acks[0].target_system, 255);
+  EXPECT_EQ(texts().back(), "uav1: mission of 3 items loaded; MISSION_START flies it");
+  // The download is what `vclc --emit plan` writes for the loaded mission: takeoff, the
+  // cruise speed (DO_CHANGE_SPEED), waypoint, land, at the uploaded places (to 1e-7 deg).
+  MissionRequestList list;
+  list.target_system = 1;
+  send(list);
+  ASSERT_EQ(all<MissionCount>().size(), 1u);
+  const std::uint16_t n = all<MissionCount>()[0].count;
+  ASSERT_EQ(n, 4);
+  for (std::uint16_t k = 0; k < n; ++k) {
+    MissionRequestInt r;
+    r.target_system = 1;
+    r.seq = k;
+    send(r);
+  }
+  const auto items = all<MissionItemInt>();
+  ASSERT_EQ(items.size(), 4u);
+  EXPECT_EQ(items[0].command, 22);
+  EXPECT_EQ(items[1].command, 178);
+  EXPECT_EQ(items[2].command, 16);
+  EXPECT_EQ(items[3].command, 21);
+  EXPECT_NEAR(items[2].x, item(16, 0.0002, 10).x, 1);
+  EXPECT_EQ(items[2].y, 85455940);
+  EXPECT_FLOAT_EQ(items[2].z, 10);
+  EXPECT_NEAR(items[3].x, item(16, 0.0002, 10).x, 1);
+}
+
+TEST_F(DoorTest, ARefusedUploadAnswersTheResultOfItsItemAndSaysWhy) {
+  tick();
+  service.load_answer = {
+      {"ok", false},
+      {"error", "uav1-mavlink.plan: item 2 (command 16): error: latitude 95 ..."},
+      {"diagnostics",
+       {{{"severity", "warning"}, {"message", "the takeoff yaw is ignored"}, {"item", 1}},
+        {{"severity", "error"},
+         {"message", "latitude 95, longitude 8 is not a position on the Earth"},
+         {"item", 2}}}}};
+  upload({item(22, 0, 10), item(16, 47.6, 10)});
+  const auto acks = all<MissionAck>();
+  ASSERT_EQ(acks.size(), 1u);
+  EXPECT_EQ(acks[0].type, static_cast<std::uint8_t>(MavMissionResult::kInvalidParam5X));
+  EXPECT_EQ(texts().back(),
+            "uav1: mission refused (MAV_MISSION_INVALID_PARAM5_X): item 1 (NAV_WAYPOINT): "
+            "latitude 95, longitude 8 is not a position on the Earth");
+  // Nothing to download: the refused upload changed nothing.
+  MissionRequestList list;
+  list.target_system = 1;
+  send(list);
+  EXPECT_EQ(all<MissionCount>().at(0).count, 0);
+}
+
+TEST_F(DoorTest, AnUploadNeedsCommandAuthority) {
+  options.commander_elsewhere = [] { return std::string("link 7 commands"); };
+  make();
+  tick();
+  MissionCount c;
+  c.target_system = 1;
+  c.count = 2;
+  send(c);
+  EXPECT_TRUE(all<MissionRequestInt>().empty());
+  ASSERT_EQ(all<MissionAck>().size(), 1u);
+  EXPECT_EQ(all<MissionAck>()[0].type, static_cast<std::uint8_t>(MavMissionResult::kDenied));
+  EXPECT_EQ(texts().back(),
+            "uav1: mission upload refused: link 7 commands (it must release command authority)");
+}
+
+TEST_F(DoorTest, TheFlownUploadIsReportedItemByItem) {
+  tick();
+  upload({item(22, 0, 10), item(16, 0.0002, 10), item(21, 0.0002, 0)});
+  send_command(kCmdMissionStart);
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kAccepted));
+  service.vehicle["line"] = 1;
+  for (int k = 0; k < 11; ++k) tick();
+  EXPECT_EQ(all<MissionCurrent>().back().seq, 0);
+  EXPECT_EQ(all<MissionCurrent>().back().total, 3);
+  EXPECT_EQ(all<MissionCurrent>().back().mission_state,
+            static_cast<std::uint8_t>(MissionState::kActive));
+  EXPECT_TRUE(all<MissionItemReached>().empty());
+  service.vehicle["line"] = 3;  // item 1 was short: it fell between two snapshots
+  tick();
+  EXPECT_EQ(all<MissionCurrent>().back().seq, 2);  // at once on the change
+  ASSERT_EQ(all<MissionItemReached>().size(), 2u);
+  EXPECT_EQ(all<MissionItemReached>()[0].seq, 0);
+  EXPECT_EQ(all<MissionItemReached>()[1].seq, 1);
+  service.vehicle["state"] = "idle";
+  tick();
+  ASSERT_EQ(all<MissionItemReached>().size(), 3u);
+  EXPECT_EQ(all<MissionItemReached>()[2].seq, 2);
+  EXPECT_EQ(all<MissionCurrent>().back().seq, 3);  // on the last item, seq == total
+  EXPECT_EQ(all<MissionCurrent>().back().mission_state,
+            static_cast<std::uint8_t>(MissionState::kComplete));
+  for (int k = 0; k < 11; ++k) tick();
+  EXPECT_EQ(all<MissionItemReached>().size(), 3u);  // once
+}
+
+TEST_F(DoorTest, AClearedMissionIsNotStarted) {
+  tick();
+  upload({item(22, 0, 10)});
+  MissionClearAll c;
+  c.target_system = 1;
+  send(c);
+  EXPECT_EQ(all<MissionAck>().back().type, static_cast<std::uint8_t>(MavMissionResult::kAccepted));
+  send_command(kCmdMissionStart);
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kDenied));
+  EXPECT_EQ(texts().back(),
+            "uav1: MISSION_START refused: no mission: it was cleared (MISSION_CLEAR_ALL)");
+  for (const json& r : service.commands()) EXPECT_NE(r["op"], "run");
+}
+
+TEST_F(DoorTest, SetMessageIntervalSetsAStreamsRate) {
+  tick();
+  const std::size_t before = of(GlobalPositionInt::kId).size();
+  send_command(kCmdSetMessageInterval, {GlobalPositionInt::kId, 1e6});  // 1 Hz
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kAccepted));
+  for (int k = 0; k < 20; ++k) tick();  // 2 s more
+  const std::size_t at_1hz = of(GlobalPositionInt::kId).size() - before;
+  EXPECT_GE(at_1hz, 2u);
+  EXPECT_LE(at_1hz, 3u);
+  send_command(kCmdSetMessageInterval, {GlobalPositionInt::kId, -1});  // off
+  tick();
+  const std::size_t off = of(GlobalPositionInt::kId).size();
+  for (int k = 0; k < 20; ++k) tick();
+  EXPECT_EQ(of(GlobalPositionInt::kId).size(), off);
+  send_command(kCmdRequestMessage, {GlobalPositionInt::kId});  // once, even when off
+  tick();
+  EXPECT_EQ(of(GlobalPositionInt::kId).size(), off + 1);
+  for (int k = 0; k < 20; ++k) tick();
+  EXPECT_EQ(of(GlobalPositionInt::kId).size(), off + 1);
+  send_command(kCmdSetMessageInterval, {GlobalPositionInt::kId, 0});  // the default, 5 Hz
+  for (int k = 0; k < 10; ++k) tick();
+  EXPECT_GE(of(GlobalPositionInt::kId).size(), off + 5);
+  send_command(kCmdSetMessageInterval, {12345, 1e6});
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kDenied));
+  EXPECT_EQ(texts().back(),
+            "uav1: SET_MESSAGE_INTERVAL refused: param1: message 12345 is not one this vehicle "
+            "streams");
+  EXPECT_TRUE(service.commands().empty());
+}
+
+// With the link server's authority (EndpointOptions::authority): a ground station is a party,
+// takes command when nobody commands, is refused while another party commands, and the
+// server's notices and the service's events become STATUSTEXT (the snapshot's diffs do not).
+TEST_F(DoorTest, AGroundStationIsAPartyOfTheOneCommandAuthority) {
+  link::ServerOptions so;
+  so.key.fill(7);
+  link::Server server(service, so);
+  options.authority = &server;
+  make();
+  // The notices arrive on the server's thread; the door says them at its next tick.
+  auto said = [&](const std::string& t) {
+    const std::vector<std::string> all = texts();
+    return std::find(all.begin(), all.end(), t) != all.end();
+  };
+  tick();
+  send_command(kCmdNavLand);
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kAccepted));
+  EXPECT_EQ(server.commander(), "mavlink 255/190");
+  // Another door takes over: the ground station is refused, told who commands.
+  const std::uint32_t station = server.open_party("station session 1");
+  server.take(station);
+  send_command(kCmdNavReturnToLaunch);
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kNotInControl));
+  EXPECT_TRUE(
+      said("uav1: NAV_RETURN_TO_LAUNCH refused: station session 1 commands (it must release "
+           "command authority)"));
+  server.release(station);
+  {
+    std::lock_guard lock(service.events_mutex);
+    service.events.push_back({{"kind", "event"},
+                              {"vehicle", "uav1"},
+                              {"event", "failsafe"},
+                              {"text", "[uav1] 3.00 s  failsafe: wind"}});
+  }
+  server.wake();
+  for (int k = 0; k < 200 && !said("[uav1] 3.00 s  failsafe: wind"); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    tick();
+  }
+  EXPECT_TRUE(said("authority: station session 1 took command authority from mavlink 255/190"));
+  EXPECT_TRUE(said("[uav1] 3.00 s  failsafe: wind"));
+  // The snapshot's own diffs are not said besides: a mode change is no STATUSTEXT of its own.
+  service.vehicle["mode"] = "Land";
+  const std::size_t before = texts().size();
+  for (int k = 0; k < 3; ++k) tick();
+  EXPECT_EQ(texts().size(), before);
+  // Its next command takes command again (nobody commands).
+  send_command(kCmdNavLand);
+  EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kAccepted));
+  EXPECT_EQ(server.commander(), "mavlink 255/190");
+  door.reset();  // closes the party (it commanded: as a link closing, the failsafe begins)
+  server.stop();
 }
 
 }  // namespace
