@@ -746,12 +746,9 @@ json HostService::serve_spawn(Call& c) {
                   " m from the others");
   }
   const Eigen::Vector2d home = spec.start;
-  std::size_t index = 0;
-  try {
-    index = host_.add_vehicle(std::move(spec));
-  } catch (const std::invalid_argument& e) {
-    return fail(std::string("spawn: ") + e.what());
-  }
+  const Result<std::size_t> added = host_.add_vehicle(std::move(spec));
+  if (!added) return fail("spawn: " + added.error().text());
+  const std::size_t index = *added;
   {
     Slot& sl = slot(index);
     std::lock_guard lock(mutex_);
@@ -1199,7 +1196,9 @@ json HostService::serve_peg_start(Call& call) {
       spec.name = name;
       spec.start = peg::cell_centre(fa.settings, cell);
       const Eigen::Vector2d at = spec.start;
-      vehicles.push_back(host_.add_vehicle(std::move(spec)));
+      const Result<std::size_t> added = host_.add_vehicle(std::move(spec));
+      if (!added) return fail("peg start: " + added.error().text());
+      vehicles.push_back(*added);
       spawned +=
           (spawned.empty() ? "" : ", ") + name + " at " + fixed(at.x()) + "," + fixed(at.y());
     }

@@ -345,7 +345,8 @@ Result<HostRun> fly_copies(const HostOptions& o, int vehicles, int threads, doub
     spec.name = o.mission + "#" + std::to_string(i + 1);
     spec.start = {lo.start.x, lo.start.y};
     spec.program = std::move(m.program);
-    host.add_vehicle(std::move(spec));
+    if (const Result<std::size_t> added = host.add_vehicle(std::move(spec)); !added)
+      return fail(added.error().text());
   }
   TickWatch watch;
   host.add_observer(&watch);

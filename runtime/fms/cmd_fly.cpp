@@ -160,11 +160,8 @@ int fly(const Options& opt) {
   }
   host::VehicleHost host(hc);
   for (host::VehicleSpec& s : specs) {
-    const std::string name = s.name;
-    try {
-      host.add_vehicle(std::move(s));
-    } catch (const std::invalid_argument& e) {
-      std::fprintf(stderr, "%s\n", e.what());
+    if (const Result<std::size_t> added = host.add_vehicle(std::move(s)); !added) {
+      std::fprintf(stderr, "%s\n", added.error().text().c_str());
       return kExitRejected;
     }
   }

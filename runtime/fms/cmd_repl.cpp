@@ -77,7 +77,10 @@ int repl(const Options& o) {
     host::VehicleSpec spec;
     spec.name = "uav1";
     spec.profile = *profile;
-    host->add_vehicle(std::move(spec));
+    if (const Result<std::size_t> added = host->add_vehicle(std::move(spec)); !added) {
+      std::fprintf(stderr, "fms repl: %s\n", added.error().text().c_str());
+      return kExitRejected;
+    }
     console::ServiceOptions so;
     so.speed = speed;
     service = std::make_unique<console::HostService>(*host, so);

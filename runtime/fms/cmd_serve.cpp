@@ -102,7 +102,12 @@ int serve(const Options& o) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   host::VehicleHost host;
-  for (host::VehicleSpec& s : specs) host.add_vehicle(std::move(s));
+  for (host::VehicleSpec& s : specs) {
+    if (const Result<std::size_t> added = host.add_vehicle(std::move(s)); !added) {
+      std::fprintf(stderr, "fms serve: %s\n", added.error().text().c_str());
+      return kExitRejected;
+    }
+  }
   console::ServiceOptions service_options;
   service_options.speed = speed;
   console::HostService service(host, service_options);

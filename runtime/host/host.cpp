@@ -86,7 +86,7 @@ VehicleHost::VehicleHost(HostConfig config)
 
 VehicleHost::~VehicleHost() = default;
 
-std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
+Result<std::size_t> VehicleHost::add_vehicle(VehicleSpec spec) {
   auto v = std::make_unique<Vehicle>();
   v->name = std::move(spec.name);
   v->profile = spec.profile;
@@ -94,7 +94,10 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
   if (spec.initial) {
     v->initial = *spec.initial;
   } else {
-    v->initial = model::trim_hover(config_.world.params, spec.start_heading_rad)->x;
+    const Result<model::Trim> trim =
+        model::trim_hover(config_.world.params, spec.start_heading_rad);
+    if (!trim) return fail(v->name + ": " + trim.error().text());
+    v->initial = trim->x;
     v->initial[model::kX] = spec.start.x();
     v->initial[model::kY] = spec.start.y();
     v->initial[model::kZ] = flight::kGroundZ;
@@ -110,14 +113,14 @@ std::size_t VehicleHost::add_vehicle(VehicleSpec spec) {
     v->seq = std::make_unique<vm::Sequencer>(so);
     if (spec.program) {
       if (const Result<> loaded = v->seq->load(std::move(*spec.program)); !loaded) {
-        throw std::invalid_argument(v->name + ": bad bytecode (" + loaded.error().text() + ")");
+        return fail(v->name + ": bad bytecode (" + loaded.error().text() + ")");
       }
     }
   }
   std::lock_guard lock(vehicles_mutex_);
   for (const auto& other : vehicles_) {
     if (!v->name.empty() && other->name == v->name) {
-      throw std::invalid_argument("a vehicle named '" + v->name + "' exists already");
+      return fail("a vehicle named '" + v->name + "' exists already");
     }
   }
   vehicles_.push_back(std::move(v));

@@ -40,6 +40,7 @@
 #include "compiler/compiler.h"
 #include "model/model.h"
 #include "profile/vehicle_profile.h"
+#include "result/result.h"
 #include "sim/sim.h"
 #include "tracker/tracker.h"
 #include "vm/dynamic.h"
@@ -159,9 +160,9 @@ class VehicleHost {
   VehicleHost(const VehicleHost&) = delete;
   VehicleHost& operator=(const VehicleHost&) = delete;
 
-  // Any thread. The vehicle joins the world at the next tick; returns its index. Throws
-  // std::invalid_argument if the program fails the verifier or the name is taken.
-  std::size_t add_vehicle(VehicleSpec spec);
+  // Any thread. The vehicle joins the world at the next tick; returns its index, or why not:
+  // the program fails the verifier, the name is taken, or there is no hover trim for it.
+  Result<std::size_t> add_vehicle(VehicleSpec spec);
   std::size_t vehicle_count() const;
   // The index of the vehicle with this name, if any. Any thread.
   std::optional<std::size_t> find(std::string_view name) const;

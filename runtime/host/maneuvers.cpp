@@ -160,7 +160,7 @@ LoopResult fly_maneuver(const TrackerFactory& make_tracker, const Maneuver& m,
   spec.name = m.name;
   spec.reference = m.reference;
   spec.initial = m.start;
-  host.add_vehicle(std::move(spec));
+  host.add_vehicle(std::move(spec)).value();  // one vehicle, its start given: it cannot fail
 
   LoopResult r;
   r.name = m.name;

@@ -45,7 +45,9 @@ FlownGame fly_alone(const FlightArgs& args,
     spec.start = g.centre_of(start[k]);
     for (std::size_t j = 0; j < k; ++j)
       if (start[j] == start[k]) spec.start.y() += game.cell / 3.0;
-    if (host.add_vehicle(std::move(spec)) != k) throw std::logic_error("vehicle index");
+    const Result<std::size_t> added = host.add_vehicle(std::move(spec));
+    if (!added) throw std::invalid_argument(added.error().text());
+    if (*added != k) throw std::logic_error("vehicle index");
   }
   std::stop_source over;  // the run ends with the game
   g.set_progress([&](const FlightGame& fg) {

@@ -24,7 +24,7 @@ struct World {
   explicit World(double speed) {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
     fms::console::ServiceOptions so;
     so.speed = speed;
     service = std::make_unique<fms::console::HostService>(host, so);

@@ -33,7 +33,7 @@ TEST(HostFly, DemoInProcessMatchesTheBinary) {
   spec.name = mission;
   spec.start = fms::loader::default_start(m.program);
   spec.program = std::move(m.program);
-  host.add_vehicle(std::move(spec));
+  host.add_vehicle(std::move(spec)).value();
   fms::report::FlightRecorder recorder;
   host.add_observer(&recorder);
   ASSERT_EQ(host.run({}), fms::host::RunEnd::kDone);

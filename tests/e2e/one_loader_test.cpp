@@ -119,7 +119,7 @@ struct World {
   World() : host(config()) {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
     fms::console::ServiceOptions so;
     so.speed = 10;
     service = std::make_unique<fms::console::HostService>(host, so);

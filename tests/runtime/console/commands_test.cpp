@@ -227,7 +227,7 @@ TEST(ConsoleCommandTable, TheServiceAnswersEveryRequestOfTheTableWithItsAuthorit
   fms::host::VehicleHost host;
   fms::host::VehicleSpec spec;
   spec.name = "uav1";
-  host.add_vehicle(std::move(spec));
+  host.add_vehicle(std::move(spec)).value();
   console::ServiceOptions so;
   so.speed = 0;
   console::HostService service(host, so);
@@ -270,7 +270,7 @@ TEST(ConsoleCommandTable, ACommandMissingFromTheTableIsRefusedEverywhere) {
   fms::host::VehicleHost host;
   fms::host::VehicleSpec spec;
   spec.name = "uav1";
-  host.add_vehicle(std::move(spec));
+  host.add_vehicle(std::move(spec)).value();
   console::HostService service(host, {});
   for (const char* op : {"frobnicate", "help", "use", "watch", "log", "quit", "peg", "ping"}) {
     EXPECT_EQ(service.call({{"op", op}, {"vehicle", "uav1"}}).value("error", ""),

@@ -180,7 +180,7 @@ struct Served {
   Served() {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
     fms::console::ServiceOptions so;
     so.speed = 5;
     service = std::make_unique<fms::console::HostService>(host, so);

@@ -29,7 +29,7 @@ struct World {
   explicit World(double speed = 0) {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
     fms::console::ServiceOptions so;
     so.speed = speed;  // 0: as fast as it computes
     service = std::make_unique<fms::console::HostService>(host, so);

@@ -34,7 +34,7 @@ struct World {
   World() : host(config()) {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
     fms::console::ServiceOptions so;
     so.speed = 20;
     service = std::make_unique<fms::console::HostService>(host, so);

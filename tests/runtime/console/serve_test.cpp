@@ -44,7 +44,7 @@ struct Served {
                   std::function<fms::host::CommandResult(std::size_t)> failsafe_land = {}) {
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
     fms::console::ServiceOptions so;
     so.speed = 10;
     so.failsafe_land = std::move(failsafe_land);

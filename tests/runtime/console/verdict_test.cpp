@@ -28,8 +28,8 @@ TEST(ConsoleVerdict, StatusJudgesAFinishedMissionAgainstItsProfile) {
   tight.name = "tight";
   tight.start = {0, 50};
   tight.profile.cross_track_tolerance_m = 0.05;
-  host.add_vehicle(std::move(plain));
-  host.add_vehicle(std::move(tight));
+  host.add_vehicle(std::move(plain)).value();
+  host.add_vehicle(std::move(tight)).value();
   fms::console::ServiceOptions so;
   so.speed = 0;  // as fast as it computes
   so.max_wait_s = 300;

@@ -39,7 +39,7 @@ TEST(HostAvoidance, AVehicleThatFlewAloneAvoidsOneThatJoinsLater) {
   VehicleSpec first;
   first.name = "first";
   first.program = compile("TakeoffTo (0, 0, -8) abs\nHover (0, 0, -8) abs 45 sec\nLand\n", {0, 0});
-  host.add_vehicle(std::move(first));
+  host.add_vehicle(std::move(first)).value();
   Stray stray;
   host.add_observer(&stray);
   while (host.time_s() < 12.0) host.step();  // up and hovering, alone
@@ -49,7 +49,7 @@ TEST(HostAvoidance, AVehicleThatFlewAloneAvoidsOneThatJoinsLater) {
   second.start = {-14.0, 0.0};
   second.program = compile(
       "TakeoffTo (-14, 0, -8) abs\nFlyTo (14, 0, -8) abs vel 2 mps stopover\nLand\n", second.start);
-  host.add_vehicle(std::move(second));
+  host.add_vehicle(std::move(second)).value();
   RunOptions ro;
   ro.max_time_s = 120.0;
   EXPECT_EQ(host.run(ro), RunEnd::kDone);

@@ -93,7 +93,7 @@ TEST(VehicleHost, RunsAMissionToTheEndAndCallsObserversInOrder) {
   s.name = "a";
   s.program = hover_program(1.0);
   s.initial = airborne(0, 0);
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   Counting c;
   host.add_observer(&c);
   EXPECT_EQ(host.run({}), RunEnd::kDone);
@@ -118,7 +118,7 @@ TEST(VehicleHost, EveryVehicleSeesTheOthersPlansFromThePreviousTick) {
     s.name = "v" + std::to_string(i);
     s.initial = airborne(10.0 * i, 0);
     s.program = hover_program(5.0);
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
   }
   for (int n = 0; n < 5; ++n) host.step();
   // At tick n >= 1 each vehicle is given the others' plans of tick n-1 shifted one step:
@@ -142,14 +142,19 @@ TEST(VehicleHost, RejectsABadProgramAndATakenName) {
   bad.name = "x";
   bad.program = hover_program(1.0);
   bad.program->code[0].duration = -1;  // the verifier's range
-  EXPECT_THROW(host.add_vehicle(std::move(bad)), std::invalid_argument);
+  const Result<std::size_t> unverified = host.add_vehicle(std::move(bad));
+  ASSERT_FALSE(unverified);
+  EXPECT_NE(unverified.error().text().find("bad bytecode"), std::string::npos)
+      << unverified.error().text();
   EXPECT_EQ(host.vehicle_count(), 0u);
   VehicleSpec a;
   a.name = "x";
-  host.add_vehicle(std::move(a));
+  host.add_vehicle(std::move(a)).value();
   VehicleSpec b;
   b.name = "x";
-  EXPECT_THROW(host.add_vehicle(std::move(b)), std::invalid_argument);
+  const Result<std::size_t> taken = host.add_vehicle(std::move(b));
+  ASSERT_FALSE(taken);
+  EXPECT_EQ(taken.error().text(), "a vehicle named 'x' exists already");
   EXPECT_EQ(host.find("x"), std::optional<std::size_t>(0));
   EXPECT_FALSE(host.find("y"));
   EXPECT_THROW(host.status(3), std::out_of_range);
@@ -159,7 +164,7 @@ TEST(VehicleHost, CommandsFromAnotherThreadReachTheVehicle) {
   VehicleHost host(trim_config());
   VehicleSpec s;
   s.name = "a";  // no program: waits on the ground for commands
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   std::stop_source stop;
   std::atomic<bool> queued{false};
   struct Watch : Observer {
@@ -201,7 +206,7 @@ TEST(VehicleHost, StopsAtTheMaxTimeAndPacesRealTime) {
   VehicleHost host(trim_config());
   VehicleSpec s;
   s.name = "a";
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   RunOptions ro;
   ro.stop_when_done = false;
   ro.max_time_s = 1.0;
@@ -218,7 +223,7 @@ TEST(VehicleHost, ReferenceVehiclesTakeNoCommands) {
   VehicleSpec s;
   s.name = "ref";
   s.reference = [](double) { return tracker::ReferencePoint{0, 0, -10, 0}; };
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   EXPECT_FALSE(host.submit_vcl(0, "Land", vm::Placement::kAppend).ok);
   EXPECT_EQ(host.sequencer(0), nullptr);
   host.step();
@@ -229,7 +234,7 @@ TEST(VehicleHost, BytecodeCommandsPassTheGate) {
   VehicleHost host(trim_config());
   VehicleSpec s;
   s.name = "a";
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   bytecode::Program p = hover_program(1.0);  // on the ground: must take off first
   const CommandResult r = host.submit(0, p, vm::Placement::kAppend);
   EXPECT_FALSE(r.ok);
@@ -261,7 +266,7 @@ TEST(VehicleHost, AVehicleFlownIntoTheGroundCrashesAndStopsThere) {
   s.name = "diver";
   s.initial = airborne(5, 0);
   s.program = hover_program(30.0);
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   struct Failsafes : Observer {
     std::vector<std::string> messages;
     void on_event(const VehicleHost&, std::size_t, const vm::Event& e) override {
@@ -301,7 +306,7 @@ TEST(VehicleHost, TellsTheTrackerWhenTheVehicleStandsOnTheGround) {
     s.name = "v";
     if (told == &flying) s.initial = airborne(0, 0);  // else: standing at the origin
     s.program = hover_program(10.0);
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
     for (int k = 0; k < 3; ++k) host.step();
   }
   EXPECT_EQ(grounded, std::vector<bool>(3, true));
@@ -330,7 +335,7 @@ TEST(VehicleHost, ThePersistentTrackerFallbackIsTheHostsFailsafeAlone) {
     s.name = "v";
     s.initial = airborne(0, 0);
     s.program = hover_program(30.0);
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
     struct Failsafes : Observer {
       std::vector<vm::Event> seen;
       void on_event(const VehicleHost&, std::size_t, const vm::Event& e) override {

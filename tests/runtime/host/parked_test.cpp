@@ -54,7 +54,7 @@ TEST(Parked, ASpawnedVehicleKeepsItsHeadingForAMinute) {
   VehicleHost host;
   VehicleSpec s;
   s.name = "parked";
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   host.step();  // joins
   ASSERT_TRUE(host.on_ground(0));
   const Parked p = stand(&host, 60.0);
@@ -72,7 +72,7 @@ TEST(Parked, ALandedVehicleKeepsItsHeadingForAMinute) {
   VehicleSpec s;
   s.name = "hop";
   s.program = compile("TakeoffTo (0, 0, -3) abs\nLand\n");
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   RunOptions ro;
   ro.max_time_s = 60.0;
   ASSERT_EQ(host.run(ro), RunEnd::kDone);

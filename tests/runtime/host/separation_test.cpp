@@ -27,7 +27,7 @@ void add(VehicleHost& host, const std::string& name, const std::string& source,
   s.name = name;
   s.start = start;
   s.program = compile(name + ".vcl", source, start);
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
 }
 
 // Every event, and vehicle 0's solves while it stands on the ground after its mission.
@@ -157,7 +157,7 @@ std::string take_off_timeout(const Placed& p) {
   (*other.initial)[model::kX] = p.at.x();
   (*other.initial)[model::kY] = p.at.y();
   (*other.initial)[model::kZ] = p.at.z();
-  host.add_vehicle(std::move(other));
+  host.add_vehicle(std::move(other)).value();
   Watch watch;
   host.add_observer(&watch);
   RunOptions ro;

@@ -87,7 +87,7 @@ Flight fly_crossing(unsigned threads) {
                   "TakeoffTo (%g, %g, -6) abs\nFlyTo (%g, %g, -6) abs vel 3 mps stopover\nLand\n",
                   leg.start.x(), leg.start.y(), leg.goal.x(), leg.goal.y());
     s.program = testing::compile_at(std::string(leg.name) + ".vcl", source, leg.start);
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
   }
   Flight f;
   f.threads = host.threads();
@@ -172,7 +172,7 @@ TEST(HostThreads, TrackersRunOnTheLanesAndObserversOnTheControlThreadInVehicleOr
   ThreadsSeen seen;
   seen.solved_on.resize(kVehicles);
   VehicleHost host(doubles(2, &seen));
-  for (std::size_t i = 0; i < kVehicles; ++i) host.add_vehicle(still(i));
+  for (std::size_t i = 0; i < kVehicles; ++i) host.add_vehicle(still(i)).value();
   struct Order : Observer {
     std::thread::id control = std::this_thread::get_id();
     std::vector<std::size_t> vehicles;
@@ -207,7 +207,7 @@ TEST(HostThreads, ATrackersExceptionOnALaneReachesTheCaller) {
   ThreadsSeen seen;
   seen.solved_on.resize(4);
   VehicleHost host(doubles(2, &seen, 1));
-  for (std::size_t i = 0; i < 4; ++i) host.add_vehicle(still(i));
+  for (std::size_t i = 0; i < 4; ++i) host.add_vehicle(still(i)).value();
   host.step();
   host.step();
   try {
@@ -224,7 +224,7 @@ TEST(HostThreads, OneThreadOrOneVehicleStaysOnTheControlThread) {
     ThreadsSeen seen;
     seen.solved_on.resize(vehicles);
     VehicleHost host(doubles(threads, &seen));
-    for (std::size_t i = 0; i < vehicles; ++i) host.add_vehicle(still(i));
+    for (std::size_t i = 0; i < vehicles; ++i) host.add_vehicle(still(i)).value();
     for (int k = 0; k < 3; ++k) host.step();
     for (const auto& ids : seen.solved_on) {
       ASSERT_EQ(ids.size(), 1u);

@@ -67,7 +67,7 @@ TEST(HostWind, PersistentFallbackLandsUnderTheLqrInWind) {
   VehicleSpec s;
   s.name = "wind.vcl";
   s.program = compile(kHoverMission);
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   Watch watch;
   host.add_observer(&watch);
   RunOptions ro;
@@ -104,7 +104,7 @@ TEST(HostWind, WindAboveTheLimitLands) {
   VehicleSpec s;
   s.name = "wind.vcl";
   s.program = compile(kHoverMission);
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   Watch watch;
   host.add_observer(&watch);
   RunOptions ro;

@@ -83,7 +83,7 @@ Flown fly(FlightGame& game, const std::vector<Cell>& start, double max_time_s = 
     host::VehicleSpec spec;
     spec.name = "p" + std::to_string(k + 1);
     spec.start = game.centre_of(start[k]);
-    host.add_vehicle(std::move(spec));
+    host.add_vehicle(std::move(spec)).value();
   }
   struct East : host::Observer {
     double max_east = -1e9;

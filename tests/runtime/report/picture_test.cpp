@@ -197,7 +197,7 @@ struct Flight {
     x[model::kY] = at.y();
     x[model::kZ] = at.z();
     s.initial = x;
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
   }
   void tick(std::size_t vehicle, double t, const Eigen::Vector3d& p, double psi) {
     model::State x = model::State::Zero();

@@ -84,7 +84,7 @@ TEST(FlightRecorder, KeepsTheLatestModes) {
   host::VehicleHost host;
   host::VehicleSpec s;
   s.name = "v";
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   vm::Event e;
   for (std::size_t k = 0; k < FlightRecorder::kMaxModes + 10; ++k) {
     e.kind = vm::EventKind::kModeStarted;
@@ -205,7 +205,7 @@ TEST(Reports, SummaryTextAndSvgOfAFlightMatchTheGoldenFiles) {
     x[model::kZ] = -10.0;
     s.initial = x;
     s.program = hovers(1.0 + i, 0.5);
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
   }
   FlightRecorder rec;
   host.add_observer(&rec);
@@ -261,7 +261,7 @@ TEST(Summary, ALandThatCannotReachTheGroundIsNotLanded) {
   host::HostConfig hc;
   hc.make_tracker = [](std::size_t, std::size_t) { return std::make_unique<test::TrimTracker>(3); };
   host::VehicleHost host(hc);
-  host.add_vehicle(low_vehicle(0.1));
+  host.add_vehicle(low_vehicle(0.1)).value();
   FlightRecorder recorder;
   host.add_observer(&recorder);
   host::RunOptions ro;
@@ -291,7 +291,7 @@ TEST(Summary, LandedMeansGroundContactNowNotHeight) {
         });
   };
   host::VehicleHost host(hc);
-  host.add_vehicle(low_vehicle(0.3));
+  host.add_vehicle(low_vehicle(0.3)).value();
   FlightRecorder recorder;
   host.add_observer(&recorder);
   for (int k = 0; k < 400 && !host.sequencer(0)->completed(); ++k) host.step();

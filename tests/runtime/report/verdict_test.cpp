@@ -238,7 +238,7 @@ nlohmann::json fly_pushed(double offset_m) {
       "FlyTo (40, 0, -10) abs vel 4 mps passby\n"
       "FlyTo (40, 30, -10) abs vel 4 mps stopover\n"
       "Land\n");
-  host.add_vehicle(std::move(s));
+  host.add_vehicle(std::move(s)).value();
   FlightRecorder recorder;
   host.add_observer(&recorder);
   host::RunOptions ro;
