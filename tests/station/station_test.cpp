@@ -40,7 +40,7 @@ struct StationWorld : ::testing::Test {
     for (std::size_t i = 0; i < key.size(); ++i) key[i] = static_cast<std::uint8_t>(i * 7 + 3);
     fms::host::VehicleSpec spec;
     spec.name = "uav1";
-    host.add_vehicle(std::move(spec));
+    static_cast<void>(host.add_vehicle(std::move(spec)));  // one vehicle, a good name
     fms::console::ServiceOptions service_options;
     service_options.speed = speed;
     service = std::make_unique<fms::console::HostService>(host, service_options);
