@@ -588,7 +588,10 @@ TEST_F(LinkServer, AKeyedConsoleGetsInWhileSocketsKeepArriving) {
       took_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       console_link = console.link_id();
       EXPECT_TRUE(console.commander());
-    } catch (const fl::LinkError& e) {
+    } catch (const std::exception& e) {
+      // LinkError, or whatever else the client throws (out of descriptors in the flood, say):
+      // a failure reported here, never an exception that skips the join below (which made
+      // std::thread's destructor terminate the whole test binary once, under load).
       locked_out = e.what();
     }
   }
