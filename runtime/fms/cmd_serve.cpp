@@ -216,7 +216,7 @@ Runner declare_serve(CLI::App& app) {
                  "MAVLink 2 message signing, the key made from the link key's: off; sign (every "
                  "frame sent signed, signed frames checked, unsigned ones taken); require "
                  "(unsigned frames refused too); docs/mavlink.md")
-      ->type_name("off|sign|require")
+      ->type_name("MODE")
       ->check(parsed_by(mavlink::parse_signing_mode, "off|sign|require"))
       ->capture_default_str();
   app.add_option("--failsafe-land-after", o->land_after,
