@@ -1,7 +1,9 @@
 // fms peg eval|search|table1: the pursuit-evasion game of the paper's Section 4 (docs/peg.md).
 // This file only parses options and prints; the game and the search are runtime/peg.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -26,6 +28,7 @@ struct Options {
   peg::GameFlags flags;  // the game, the scripts, --params and --set
   std::string start_file, out, lua_dir = FMS_LUA_DIR;
   int runs = 100, max_steps = 1000, threads = 1;
+  int planner_sims = -1;       // table1's planner: simulations per decision (-1: planner.lua's)
   peg::SearchSettings tuning;  // --samples --horizon --max-evals --T; search() sets the rest
   std::uint64_t seed = 1;
   bool seed_given = false, json = false, search = false;
@@ -162,10 +165,24 @@ int run_table1(Options o) {
     ps.overrides = peg::read_param_file(params);
     if (cluster.rank() == 0) warn_if_searched_on_another_game(params, game);
     const peg::Totals s = evaluate(o, game, ps);
+    // The planner, and its CPU time per decision (both pursuers): the process's CPU time over
+    // the decisions made (one per step of every run).
+    peg::ScriptSetup pl = o.flags.scripts;
+    pl.policy_file = o.lua_dir + "/planner.lua";
+    if (o.planner_sims >= 0) pl.overrides["sims"] = static_cast<double>(o.planner_sims);
+    const std::clock_t cpu = std::clock();
+    const peg::Totals pt = evaluate(o, game, pl);
+    const double decision_ms = 1000.0 * static_cast<double>(std::clock() - cpu) / CLOCKS_PER_SEC /
+                               static_cast<double>(std::max<std::int64_t>(1, pt.sum));
     rows.push_back(
         {{"grid", p.grid},
          {"greedy", {{"mean", g.mean()}, {"std", g.std()}, {"capped", g.runs - g.captured}}},
          {"policy_search", {{"mean", s.mean()}, {"std", s.std()}, {"capped", s.runs - s.captured}}},
+         {"planner",
+          {{"mean", pt.mean()},
+           {"std", pt.std()},
+           {"capped", pt.runs - pt.captured},
+           {"decision_ms", decision_ms}}},
          {"paper",
           {{"greedy", {{"mean", p.greedy_mean}, {"std", p.greedy_std}}},
            {"policy_search", {{"mean", p.ps_mean}, {"std", p.ps_std}}}}},
@@ -179,8 +196,8 @@ int run_table1(Options o) {
   }
   std::printf("Table 1: capture time, mean (std) over %d runs, n_p = %d (seed %llu)\n", o.runs,
               o.flags.game.pursuers, static_cast<unsigned long long>(o.seed));
-  std::printf("%-6s | %-14s %-14s | %-14s %-14s\n", "grid", "greedy (ours)", "greedy (paper)",
-              "search (ours)", "search (paper)");
+  std::printf("%-6s | %-14s %-14s | %-14s %-14s | %-14s %s\n", "grid", "greedy (ours)",
+              "greedy (paper)", "search (ours)", "search (paper)", "planner (ours)", "ms/decision");
   for (const auto& r : rows) {
     auto cell = [](const nlohmann::json& j) {
       char b[32];
@@ -188,9 +205,10 @@ int run_table1(Options o) {
       return std::string(b);
     };
     const std::string g = std::to_string(r["grid"].get<int>());
-    std::printf("%-6s | %-14s %-14s | %-14s %-14s\n", (g + "x" + g).c_str(),
+    std::printf("%-6s | %-14s %-14s | %-14s %-14s | %-14s %.2f\n", (g + "x" + g).c_str(),
                 cell(r["greedy"]).c_str(), cell(r["paper"]["greedy"]).c_str(),
-                cell(r["policy_search"]).c_str(), cell(r["paper"]["policy_search"]).c_str());
+                cell(r["policy_search"]).c_str(), cell(r["paper"]["policy_search"]).c_str(),
+                cell(r["planner"]).c_str(), r["planner"]["decision_ms"].get<double>());
   }
   return kExitOk;
 }
@@ -331,12 +349,17 @@ Runner declare_peg(CLI::App& app) {
       ->required();
   search->footer("");
 
-  CLI::App* table1 =
-      app.add_subcommand("table1", "the paper's Table 1: greedy and searched, 10x10 and 20x20");
+  CLI::App* table1 = app.add_subcommand(
+      "table1", "the paper's Table 1: greedy, searched and our planner, 10x10 and 20x20");
   add_play_options(*table1, *o);
   add_search_options(*table1, *o);
   table1->add_flag("--search", o->search,
                    "search afresh first (seed 1), writing the parameter files in --lua-dir");
+  table1
+      ->add_option("--planner-sims", o->planner_sims,
+                   "the planner's simulations per decision (default: lua/planner.lua's sims)")
+      ->type_name("S")
+      ->transform(cli::integer_in(0, 10'000'000));
   table1->footer("");
 
   CLI::App* fly = app.add_subcommand("fly", "the game flown by simulated helicopters");

@@ -89,6 +89,11 @@ void EvaderMap::reset(std::span<const double> prior) {
   predict(config_.grid, config_.evader_stay, posterior_, predicted_);
 }
 
+void EvaderMap::assume_predicted(std::span<const double> predicted) {
+  require(predicted.size() == predicted_.size(), "evader map: the map does not match the grid");
+  std::copy(predicted.begin(), predicted.end(), predicted_.begin());
+}
+
 void EvaderMap::update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected,
                        std::span<const std::uint8_t> cleared) {
   const int n = config_.grid;

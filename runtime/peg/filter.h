@@ -43,6 +43,9 @@ class EvaderMap {
   // empty: the flown game (flight.h) clears what the flown positions would have captured.
   void update(std::span<const Cell> pursuers, std::span<const std::uint8_t> detected,
               std::span<const std::uint8_t> cleared = {});
+  // Continues from `predicted` as the map of the next step (the planner's simulations start
+  // from the game's map). Throws std::invalid_argument if it does not match the grid.
+  void assume_predicted(std::span<const double> predicted);
   std::span<const double> posterior() const { return posterior_; }
   std::span<const double> predicted() const { return predicted_; }
 

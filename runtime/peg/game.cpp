@@ -33,6 +33,7 @@ PlannerView decision_view(const GameConfig& g, int t, std::span<const Cell> purs
   view.visibility_shape = VisibilityShape::kSquare;
   view.evader_stay = g.evader_stay;
   view.forecast = &forecast;
+  view.game = &g;
   return view;
 }
 

@@ -10,7 +10,8 @@
 
 namespace fms::peg {
 
-class Forecast;  // filter.h: the predicted maps p_e(. , t+1+tau | Z^t)
+class Forecast;     // filter.h: the predicted maps p_e(. , t+1+tau | Z^t)
+struct GameConfig;  // rules.h: every number of the game
 
 // A grid cell, 1-based as Lua counts: x is the column (growing east), y the row (growing
 // south; row 1 is the north edge). The belief map is row-major: index (y-1)*width + (x-1).
@@ -59,6 +60,8 @@ struct PlannerView {
   // the features predict from belief themselves).
   double evader_stay = 0.2;
   Forecast* forecast = nullptr;
+  // The game's numbers (null: not given, as in a dry run); the planner simulates by them.
+  const GameConfig* game = nullptr;
 };
 
 bool inside(const PlannerView& view, Cell c);

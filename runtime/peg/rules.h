@@ -22,6 +22,7 @@ struct GameConfig {
   double evader_stay = 0.2;  // probability that the evader stays; else a uniform 8-neighbour
   double p_miss = 0.2;       // false-negative rate q of a visible cell holding the evader
   double p_false = 0.1;      // false-positive rate p of a visible empty cell
+  friend bool operator==(const GameConfig&, const GameConfig&) = default;
 };
 // Throws std::invalid_argument naming the flag ("--p-miss must be in [0, 1)").
 void validate(const GameConfig& config);

@@ -7,9 +7,11 @@
 #include <cstring>
 #include <exception>
 #include <optional>
+#include <stdexcept>
 #include <string_view>
 
 #include "peg/features.h"
+#include "peg/planner.h"
 #include "script/sandbox.h"
 
 namespace fms::script {
@@ -153,6 +155,61 @@ int ctx_features(lua_State* L) {
   return 1;
 }
 
+// Runs f, which may throw; returns false with box.scratch holding the exception's message (or
+// `otherwise` for one that is no std::exception) if it did.
+template <class F>
+bool into_scratch(Sandbox& box, const char* otherwise, F&& f) noexcept {
+  try {
+    f();
+    return true;
+  } catch (const std::exception& e) {
+    try {
+      box.scratch = e.what();
+    } catch (...) {
+      box.scratch.clear();
+    }
+  } catch (...) {
+    box.scratch = otherwise;
+  }
+  return false;
+}
+
+// peg::plan_action validates and may throw: the exception stays in this frame.
+bool plan_noexcept(Sandbox& box, const PlannerView& view, const peg::PlannerSettings& s,
+                   int* out) noexcept {
+  const Uniform01* uniform = box.call.uniform;
+  if (!uniform || !*uniform)
+    return into_scratch(box, "", [] { throw std::runtime_error("no random stream in this call"); });
+  return into_scratch(box, "failed",
+                      [&] { *out = static_cast<int>(peg::plan_action(view, s, *uniform)); });
+}
+
+lua_Integer check_range(lua_State* L, int index, lua_Integer def, lua_Integer lo, lua_Integer hi,
+                        const char* what) {
+  const lua_Integer v = luaL_optinteger(L, index, def);
+  if (v < lo || v > hi) luaL_argerror(L, index, what);
+  return v;
+}
+
+// ctx.plan(simulations [, ms [, depth [, candidates]]]) -> the acting pursuer's action from the
+// planner's joint action for this decision (runtime/peg/planner.h; docs/peg.md, "The planner").
+int ctx_plan(lua_State* L) {
+  const PlannerView& view = view_of(L);
+  peg::PlannerSettings s;
+  s.simulations = static_cast<int>(
+      check_range(L, 1, s.simulations, 0, 10'000'000, "simulations must be in 0..10000000"));
+  s.wall_ms = luaL_optnumber(L, 2, 0.0);
+  if (!(s.wall_ms >= 0.0) || !std::isfinite(s.wall_ms)) luaL_argerror(L, 2, "ms must be >= 0");
+  s.depth = static_cast<int>(check_range(L, 3, 0, 0, 1000, "depth must be in 0..1000"));
+  s.candidates =
+      static_cast<int>(check_range(L, 4, s.candidates, 1, 1000, "candidates must be in 1..1000"));
+  int a = 0;
+  if (!plan_noexcept(box_of(L), view, s, &a))
+    return luaL_error(L, "ctx.plan: %s", box_of(L).scratch.c_str());
+  lua_pushinteger(L, a);
+  return 1;
+}
+
 // ctx.step(x, y, a): the cell one move away, not clamped (ctx.inside tells if it is offered).
 int ctx_step(lua_State* L) {
   const Cell to = step(check_cell(L, 1), check_action(L, 3));
@@ -262,19 +319,7 @@ int ctx_read_only(lua_State* L) {
 
 // Returns false with box.scratch holding the diagnostic when the handler rejects the text.
 bool send_vcl(Sandbox& box, const char* text, std::size_t len) noexcept {
-  try {
-    box.hooks.vcl(std::string_view(text, len));
-    return true;
-  } catch (const std::exception& e) {
-    try {
-      box.scratch = e.what();
-    } catch (...) {
-      box.scratch.clear();
-    }
-  } catch (...) {
-    box.scratch = "rejected";
-  }
-  return false;
+  return into_scratch(box, "rejected", [&] { box.hooks.vcl(std::string_view(text, len)); });
 }
 
 int fms_vcl(lua_State* L) {
@@ -355,6 +400,7 @@ void push_ctx(lua_State* L, Sandbox* box) {
       {"frontier_mass", ctx_frontier_mass},
       {"heading_mass", ctx_heading_mass},
       {"features", ctx_features},
+      {"plan", ctx_plan},
       {"step", ctx_step},
       {"visible", ctx_visible},
       {"visible_cells", ctx_visible_cells},

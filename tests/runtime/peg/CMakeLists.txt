@@ -1,4 +1,4 @@
-fms_add_test(peg_test SOURCES map_test.cpp features_test.cpp game_test.cpp search_test.cpp
+fms_add_test(peg_test SOURCES map_test.cpp features_test.cpp game_test.cpp planner_test.cpp search_test.cpp
              LIBS fms_peg_script)
 # PEGASUS across MPI ranks: 1 rank and 2 ranks (mpirun, loopback only) give the same bits.
 find_program(FMS_MPIRUN NAMES mpirun mpiexec)

@@ -55,4 +55,12 @@ grep -q "warning: .*boltzmann_10x10.json was searched on another game: --grid 10
 printf '{"params": {"beta": 5}, "game": "not an object"}' > "$dir/g.json"
 "$fms" peg eval --grid 12 --policy "$src/lua/boltzmann.lua" --params "$dir/g.json" --runs 1 >/dev/null 2>"$dir/err" || fail "a file with a malformed game record still plays"
 [ ! -s "$dir/err" ] || fail "no warning without a game record: $(cat "$dir/err")"
+# The planner (lua/planner.lua) with a tiny budget: its table1 row, and an eval that replays.
+out=$("$fms" peg table1 --runs 4 --planner-sims 24 --json) || fail "table1 exit $?"
+for k in planner decision_ms; do echo "$out" | grep -q "\"$k\"" || fail "table1 key $k: $out"; done
+a=$("$fms" peg eval --grid 8 --policy "$src/lua/planner.lua" --set sims=24 --runs 3 --seed 9 --json) || fail "planner eval exit $?"
+b=$("$fms" peg eval --grid 8 --policy "$src/lua/planner.lua" --set sims=24 --runs 3 --seed 9 --threads 2 --json) || fail "planner eval (2 threads) exit $?"
+[ "$a" = "$b" ] || fail "the planner does not replay: $a / $b"
+"$fms" peg eval --grid 8 --policy "$src/lua/planner.lua" --set sims=-1 --runs 1 2>"$dir/err"; [ $? -eq 1 ] || fail "planner sims -1 must exit 1"
+grep -q "simulations must be in" "$dir/err" || fail "planner budget message: $(cat "$dir/err")"
 echo ok
