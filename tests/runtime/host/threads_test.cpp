@@ -2,6 +2,9 @@
 // vehicles whose collision terms push them apart is bit-identical on 1, 2 and 3 threads; the
 // observers are called on the control thread in vehicle order; a tracker's exception reaches
 // the caller of step().
+#include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <set>
@@ -24,6 +27,7 @@ namespace {
 struct Record : Observer {
   std::vector<double> numbers;
   std::vector<std::string> lines;
+  std::vector<std::size_t> sample_at;  // where each sample begins in numbers
   double min_separation_m = 1e9;
 
   void on_event(const VehicleHost&, std::size_t vehicle, const vm::Event& e) override {
@@ -32,6 +36,7 @@ struct Record : Observer {
     lines.push_back(head + e.message);
   }
   void on_tick(const TickSample& s) override {
+    sample_at.push_back(numbers.size());
     numbers.push_back(s.t_s);
     numbers.push_back(static_cast<double>(s.vehicle));
     auto add = [&](const auto& v) { numbers.insert(numbers.end(), v.data(), v.data() + v.size()); };
@@ -130,9 +135,14 @@ TEST(HostThreads, ACrossingFlightIsBitIdenticalOnOneTwoAndThreeThreads) {
     // "PB allocation in DMUMPS_LOAD_INIT").
     EXPECT_GE(solver_copies(), threads);
     std::size_t first = 0;
-    EXPECT_TRUE(same_bits(one.record.numbers, many.record.numbers, &first))
-        << "the flights part at number " << first << " of " << one.record.numbers.size() << " / "
-        << many.record.numbers.size();
+    const bool same = same_bits(one.record.numbers, many.record.numbers, &first);
+    const auto& at = one.record.sample_at;
+    const std::size_t sample =
+        static_cast<std::size_t>(std::upper_bound(at.begin(), at.end(), first) - at.begin()) - 1;
+    EXPECT_TRUE(same) << "the flights part at number " << first << " of "
+                      << one.record.numbers.size() << " / " << many.record.numbers.size()
+                      << ": t = " << one.record.numbers[at[sample]] << " s, vehicle "
+                      << one.record.numbers[at[sample] + 1] << ", field " << first - at[sample];
     EXPECT_EQ(one.record.lines, many.record.lines);
     EXPECT_EQ(one.status, many.status);
     EXPECT_EQ(one.end, many.end);
@@ -167,6 +177,38 @@ VehicleSpec still(std::size_t i) {
   return s;
 }
 
+// Two trackers that each wait (up to 10 s) for the other to begin: the tick completes at once
+// only if they run at the same time, on the control thread and on the pool's.
+TEST(HostThreads, TheTrackersOfATickRunAtTheSameTime) {
+  std::atomic<int> begun[2] = {0, 0};
+  std::thread::id ran_on[2];
+  bool waited_out = false;
+  HostConfig hc;
+  hc.threads = 2;
+  hc.make_tracker = [&](std::size_t i, std::size_t) {
+    return std::make_unique<test::TrimTracker>(
+        4, [&, i](tracker::TrackerOutput&, int tick, auto, auto) {
+          if (tick > 0) return;
+          ran_on[i] = std::this_thread::get_id();
+          begun[i] = 1;
+          const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+          while (begun[1 - i] == 0) {
+            if (std::chrono::steady_clock::now() > until) {
+              waited_out = true;
+              return;
+            }
+            std::this_thread::yield();
+          }
+        });
+  };
+  VehicleHost host(hc);
+  for (std::size_t i = 0; i < 2; ++i) host.add_vehicle(still(i)).value();
+  host.step();
+  EXPECT_FALSE(waited_out) << "the two trackers did not run at the same time";
+  EXPECT_NE(ran_on[0], ran_on[1]);
+  EXPECT_TRUE(ran_on[0] == std::this_thread::get_id() || ran_on[1] == std::this_thread::get_id());
+}
+
 TEST(HostThreads, TrackersRunOnTheLanesAndObserversOnTheControlThreadInVehicleOrder) {
   constexpr std::size_t kVehicles = 5;
   ThreadsSeen seen;
@@ -193,7 +235,10 @@ TEST(HostThreads, TrackersRunOnTheLanesAndObserversOnTheControlThreadInVehicleOr
   for (int k = 0; k < 3; ++k)
     for (std::size_t i = 0; i < kVehicles; ++i) expected.push_back(i);
   EXPECT_EQ(order.vehicles, expected);
-  // Vehicle i on lane i % 2, always the same thread: the even ones on the control thread.
+  // Vehicle i on lane i % 2, always the same thread: the even ones on the control thread. (It
+  // must: Ipopt 3.11 tags its objects from a thread-local counter, so an Ipopt instance moved
+  // to another thread can take a changed object for an unchanged one; with lanes taking each
+  // other's vehicles the crossing flight parted from one thread's at t = 3.55 s.)
   for (std::size_t i = 0; i < kVehicles; ++i) {
     SCOPED_TRACE(i);
     ASSERT_EQ(seen.solved_on[i].size(), 1u);
