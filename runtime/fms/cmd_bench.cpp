@@ -1,4 +1,5 @@
 // fms bench TARGET [options]: benchmarks that fly in the simulator. Targets dispatch from here.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +9,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <sys/resource.h>
 
 #include <nlohmann/json.hpp>
 
@@ -280,26 +283,53 @@ struct HostOptions {
 };
 
 // The host's tick times and the solves' outcomes, as a run goes.
+// The host's tick times and the solves' outcomes, as a run goes; and the run's critical path
+// in CPU time: per tick the busiest lane's solves (thread CPU time, which other processes on
+// the machine do not inflate; vehicle i solves on lane i % lanes, docs/host.md) plus the
+// sequencers, which run on the control thread.
 struct TickWatch : host::Observer {
+  explicit TickWatch(std::size_t lanes) : lane_cpu_ms(lanes, 0.0) {}
   std::vector<double> tick_ms;
   int failsafes = 0, fallbacks = 0;
   bool started = false;
+  std::vector<double> lane_cpu_ms;  // this tick's, per lane
+  double serial_ms = 0.0;           // this tick's sequencers
+  double path_ms = 0.0;             // the critical path so far
+  void end_tick() {
+    path_ms += *std::max_element(lane_cpu_ms.begin(), lane_cpu_ms.end()) + serial_ms;
+    std::fill(lane_cpu_ms.begin(), lane_cpu_ms.end(), 0.0);
+    serial_ms = 0.0;
+  }
   void before_tick(host::VehicleHost& host, double) override {
     if (started) tick_ms.push_back(host.tick_ms());  // the tick before this one
     started = true;
   }
+  void after_tick(const host::VehicleHost&) override { end_tick(); }
   void on_event(const host::VehicleHost&, std::size_t, const vm::Event& e) override {
     failsafes += e.kind == vm::EventKind::kFailsafe;
   }
   void on_tick(const host::TickSample& s) override {
     fallbacks += s.output->stats.status != tracker::SolveStatus::kSolved;
+    lane_cpu_ms[s.vehicle % lane_cpu_ms.size()] += s.output->stats.cpu_ms;
+    serial_ms += s.sequencer_us / 1000.0;
   }
 };
+
+double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * t.tv_usec; };
+  return s(u.ru_utime) + s(u.ru_stime);
+}
 
 struct HostRun {
   int vehicles = 0, threads = 0;
   double speed = 0;  // 0: as fast as it computes
   double sim_s = 0, wall_s = 0, times_real_time = 0;
+  // What the machine gave: the process's CPU time over the wall time (cores used); and the
+  // critical path in CPU time (TickWatch), with the times real time it makes: the speed with
+  // each lane on a core of its own, whatever else the machine runs.
+  double cpu_s = 0, cores_used = 0, path_cpu_s = 0, times_real_time_cpu = 0;
   double worst_tick_ms = 0, median_tick_ms = 0, p99_tick_ms = 0;
   int ticks = 0, ticks_over_period = 0, failsafes = 0, fallbacks = 0;
   bool completed = false;  // every vehicle's mission finished, no failsafe, before max time
@@ -312,6 +342,10 @@ nlohmann::json to_json(const HostRun& r) {
           {"sim_s", r.sim_s},
           {"wall_s", r.wall_s},
           {"times_real_time", r.times_real_time},
+          {"cpu_s", r.cpu_s},
+          {"cores_used", r.cores_used},
+          {"path_cpu_s", r.path_cpu_s},
+          {"times_real_time_cpu", r.times_real_time_cpu},
           {"worst_tick_ms", r.worst_tick_ms},
           {"median_tick_ms", r.median_tick_ms},
           {"p99_tick_ms", r.p99_tick_ms},
@@ -348,21 +382,26 @@ Result<HostRun> fly_copies(const HostOptions& o, int vehicles, int threads, doub
     if (const Result<std::size_t> added = host.add_vehicle(std::move(spec)); !added)
       return fail(added.error().text());
   }
-  TickWatch watch;
+  TickWatch watch(std::min<std::size_t>(host.threads(), static_cast<std::size_t>(vehicles)));
   host.add_observer(&watch);
   host::RunOptions ro;
   ro.speed = speed;
   ro.max_time_s = o.max_time_s;
+  const double cpu0 = process_cpu_s();
   const auto wall0 = std::chrono::steady_clock::now();
   const host::RunEnd end = host.run(ro);
   HostRun r;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  r.cpu_s = process_cpu_s() - cpu0;
+  r.cores_used = r.wall_s > 0 ? r.cpu_s / r.wall_s : 0.0;
   watch.tick_ms.push_back(host.tick_ms());
   r.vehicles = vehicles;
   r.threads = static_cast<int>(host.threads());
   r.speed = speed;
   r.sim_s = host.time_s();
   r.times_real_time = r.wall_s > 0 ? r.sim_s / r.wall_s : 0.0;
+  r.path_cpu_s = watch.path_ms / 1000.0;
+  r.times_real_time_cpu = r.path_cpu_s > 0 ? r.sim_s / r.path_cpu_s : 0.0;
   r.ticks = static_cast<int>(watch.tick_ms.size());
   for (double ms : watch.tick_ms) {
     r.worst_tick_ms = std::max(r.worst_tick_ms, ms);
@@ -379,10 +418,11 @@ Result<HostRun> fly_copies(const HostOptions& o, int vehicles, int threads, doub
 void print_progress(const HostRun& r) {
   std::fprintf(stderr,
                "fms bench host: %2d vehicles, %d threads%s: %5.2fx real time (%.1f s simulated in "
-               "%.1f s), tick median %.1f ms, worst %.1f ms, %d over the period%s\n",
+               "%.1f s, %.2f cores used; %.2fx on the CPU-time critical path), tick median %.1f "
+               "ms, worst %.1f ms, %d over the period%s\n",
                r.vehicles, r.threads, r.speed > 0 ? ", at real time" : "", r.times_real_time,
-               r.sim_s, r.wall_s, r.median_tick_ms, r.worst_tick_ms, r.ticks_over_period,
-               r.completed ? "" : " (NOT COMPLETED)");
+               r.sim_s, r.wall_s, r.cores_used, r.times_real_time_cpu, r.median_tick_ms,
+               r.worst_tick_ms, r.ticks_over_period, r.completed ? "" : " (NOT COMPLETED)");
 }
 
 int bench_host(const HostOptions& o) {
@@ -394,9 +434,9 @@ int bench_host(const HostOptions& o) {
                  {"max_time_s", o.max_time_s}};
   j["runs"] = nlohmann::json::array();
   bool all_completed = true;
-  nlohmann::json speedup = nlohmann::json::object();
+  nlohmann::json speedup = nlohmann::json::object(), speedup_cpu = nlohmann::json::object();
   for (const int n : o.vehicles) {
-    double first = 0.0;
+    double first = 0.0, first_cpu = 0.0;
     for (const int t : o.threads) {
       Result<HostRun> r = fly_copies(o, n, t, 0.0);
       if (!r) {
@@ -408,12 +448,16 @@ int bench_host(const HostOptions& o) {
       j["runs"].push_back(to_json(*r));
       if (t == o.threads.front()) {
         first = r->times_real_time;
-      } else if (first > 0) {
-        speedup[std::to_string(n)][std::to_string(t)] = r->times_real_time / first;
+        first_cpu = r->times_real_time_cpu;
+      } else {
+        const std::string vn = std::to_string(n), tn = std::to_string(t);
+        if (first > 0) speedup[vn][tn] = r->times_real_time / first;
+        if (first_cpu > 0) speedup_cpu[vn][tn] = r->times_real_time_cpu / first_cpu;
       }
     }
   }
   j["speedup"] = speedup;
+  j["speedup_cpu"] = speedup_cpu;
   if (o.realtime_vehicles > 0) {
     Result<HostRun> r = fly_copies(o, o.realtime_vehicles, o.realtime_threads, 1.0);
     if (!r) {
