@@ -14,6 +14,13 @@
 //     NMPC solve, observers) and the pacing lateness (how late the tick started against real
 //     time: the loop's jitter); p50, p99 and max of each, and the ticks that overran the 50 ms
 //     control period.
+//  4. With --station: the web station's variant of 3 (runtime/station, docs/station.md): N
+//     vehicles (--vehicles, 8) each fly the mission (default missions/relative.vcl, a relative
+//     one) from its own spot 40 m apart, telemetry at 10 Hz, first with the station serving no
+//     page, then with P pages (--pages, 20) logged in and reading every status and event over
+//     WebSockets (the tests' raw client, tests/station/ws_client.h). Only this part runs.
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -31,6 +38,8 @@
 #include "host/host.h"
 #include "link/client.h"
 #include "link/server.h"
+#include "station/station.h"
+#include "station/ws_client.h"
 
 namespace fl = fms::link;
 using nlohmann::json;
@@ -116,6 +125,14 @@ json percentiles(std::vector<double> ms) {
           {"max_ms", ms.back()}};
 }
 
+// The CPU time this process has used, user and system, every thread.
+double cpu_seconds() {
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) / 1e6;
+}
+
 // Times every host tick on the control thread: compute from before_tick to after_tick, and
 // the tick's start against the real-time schedule set by the first tick.
 class TickTimer : public fms::host::Observer {
@@ -155,27 +172,85 @@ class TickTimer : public fms::host::Observer {
   std::vector<double> compute_ms_, lateness_ms_;
 };
 
-// One flight of the mission at real time behind a server, with `clients` telemetry consoles.
-json control_loop(const std::string& mission, double fly_s, int clients, const fl::Key& key) {
-  const fms::profile::VehicleProfile profile;
-  fms::loader::LoadedMission m =
-      fms::loader::load_mission_file(mission, fms::loader::LoadOptions(profile));
-  if (!m.ok) {
-    std::fprintf(
-        stderr, "link_bench: %s: %s\n", mission.c_str(),
-        m.error.empty() ? "rejected (see `fms fly` for the diagnostics)" : m.error.c_str());
-    std::exit(1);
+// Pages of the web station, each reading every message on a thread of its own.
+class Pages {
+ public:
+  Pages(fms::station::Station& station, const fl::Key& key, int pages) {
+    namespace st = fms::station::test;
+    for (int i = 0; i < pages; ++i) {
+      const st::HttpAnswer login =
+          st::http_get(station.port(), "/?token=" + fms::station::login_token(key));
+      auto ws =
+          std::make_unique<st::WsClient>(station.port(), st::cookie_of(login),
+                                         "http://127.0.0.1:" + std::to_string(station.port()));
+      if (ws->status() != 101) {
+        std::fprintf(stderr, "link_bench: a station page was refused (HTTP %d)\n", ws->status());
+        std::exit(1);
+      }
+      statuses_.push_back(std::make_unique<std::atomic<std::uint64_t>>(0));
+      readers_.emplace_back([this, ws = std::move(ws), n = statuses_.back().get()] {
+        int k = 0;
+        while (!done_) {
+          const auto f = ws->next_frame(0.2);
+          if (f && f->opcode == 1 && f->payload.find("\"type\":\"status\"") != std::string::npos)
+            ++*n;
+          // A ping each second, as the page sends.
+          if (++k % 5 == 0) ws->send_json({{"type", "ping"}, {"id", k}, {"t", k}});
+        }
+      });
+    }
   }
+  ~Pages() {
+    done_ = true;
+    for (std::thread& t : readers_) t.join();
+  }
+  std::uint64_t min_statuses() const {
+    std::uint64_t m = ~0ull;
+    for (const auto& n : statuses_) m = std::min<std::uint64_t>(m, n->load());
+    return statuses_.empty() ? 0 : m;
+  }
+
+ private:
+  std::atomic<bool> done_{false};
+  std::vector<std::unique_ptr<std::atomic<std::uint64_t>>> statuses_;
+  std::vector<std::thread> readers_;
+};
+
+// One flight of the mission at real time behind a server, with `clients` telemetry consoles.
+// With `vehicles` > 1, vehicle i flies it from (0, 40 i) (a relative mission); with `pages` >= 0
+// the web station serves too, with that many pages reading it.
+json control_loop(const std::string& mission, double fly_s, int clients, const fl::Key& key,
+                  int vehicles = 1, int pages = -1) {
+  const fms::profile::VehicleProfile profile;
   fms::host::VehicleHost host;
-  fms::host::VehicleSpec spec;
-  spec.name = "bench";
-  spec.start = fms::loader::default_start(m.program);
-  spec.program = std::move(m.program);
-  spec.profile = profile;
-  host.add_vehicle(std::move(spec));
+  for (int i = 0; i < vehicles; ++i) {
+    fms::loader::LoadOptions options(profile);
+    if (vehicles > 1) {
+      options.start.y = 40.0 * i;
+      options.start.position_given = true;
+    }
+    fms::loader::LoadedMission m = fms::loader::load_mission_file(mission, options);
+    if (!m.ok) {
+      std::fprintf(
+          stderr, "link_bench: %s: %s\n", mission.c_str(),
+          m.error.empty() ? "rejected (see `fms fly` for the diagnostics)" : m.error.c_str());
+      std::exit(1);
+    }
+    fms::host::VehicleSpec spec;
+    spec.name = vehicles > 1 ? "bench" + std::to_string(i + 1) : "bench";
+    spec.start =
+        vehicles > 1 ? Eigen::Vector2d(0, 40.0 * i) : fms::loader::default_start(m.program);
+    spec.program = std::move(m.program);
+    spec.profile = profile;
+    if (const fms::Result<std::size_t> added = host.add_vehicle(std::move(spec)); !added) {
+      std::fprintf(stderr, "link_bench: %s\n", added.error().text().c_str());
+      std::exit(1);
+    }
+  }
   TickTimer timer;
   host.add_observer(&timer);  // before the service starts the host's thread
-  std::uint64_t min_msgs = ~0ull, skipped = 0;
+  std::uint64_t min_msgs = ~0ull, skipped = 0, page_statuses = 0, station_skipped = 0;
+  double cpu_s = 0;
   {
     fms::console::ServiceOptions so;
     so.speed = 1.0;
@@ -183,6 +258,15 @@ json control_loop(const std::string& mission, double fly_s, int clients, const f
     fl::ServerOptions sv;
     sv.key = key;
     fl::Server server(service, sv);
+    std::unique_ptr<fms::station::Station> station;
+    std::unique_ptr<Pages> readers;
+    if (pages >= 0) {
+      fms::station::StationOptions wo;
+      wo.key = key;
+      wo.game = [&service] { return service.game_view(); };
+      station = std::make_unique<fms::station::Station>(service, server, wo);
+      readers = std::make_unique<Pages>(*station, key, pages);
+    }
     std::vector<std::unique_ptr<std::atomic<std::uint64_t>>> seen;
     std::vector<std::unique_ptr<fl::Client>> watchers;
     for (int i = 0; i < clients; ++i) {
@@ -194,10 +278,19 @@ json control_loop(const std::string& mission, double fly_s, int clients, const f
       wo.on_telemetry = [n = seen.back().get()](const json&) { ++*n; };
       watchers.push_back(std::make_unique<fl::Client>(wo));
     }
+    const double cpu0 = cpu_seconds();
     std::this_thread::sleep_for(std::chrono::duration<double>(fly_s));
+    cpu_s = cpu_seconds() - cpu0;
     for (auto& w : watchers) w->close(false);
     for (const auto& n : seen) min_msgs = std::min<std::uint64_t>(min_msgs, n->load());
     skipped = server.stats().telemetry_skipped;
+    if (station) {
+      page_statuses = readers->min_statuses();
+      readers.reset();
+      const fms::station::StationStats st = station->stats();
+      station_skipped = st.status_skipped;
+      station->stop();
+    }
     server.stop();
   }  // the service stops the host's thread
   json r = timer.report(host.step_s() * 1000);
@@ -205,7 +298,27 @@ json control_loop(const std::string& mission, double fly_s, int clients, const f
   r["flown_s"] = host.time_s();
   r["messages_per_client_min"] = clients > 0 ? json(min_msgs) : json(nullptr);
   r["telemetry_skipped"] = skipped;
+  r["vehicles"] = vehicles;
+  r["cpu_s"] = cpu_s;  // the process's CPU time during the flight: every thread, pages' too
+  if (pages >= 0) {
+    r["station_pages"] = pages;
+    r["statuses_per_page_min"] = pages > 0 ? json(page_statuses) : json(nullptr);
+    r["station_status_skipped"] = station_skipped;
+  }
   return r;
+}
+
+// "control loop, WHO, N ticks: compute p50 ... ms; lateness ...; K ticks over 50 ms".
+void print_control_loop(const std::string& who, const json& c) {
+  const json& tc = c["tick_compute"];
+  const json& tl = c["tick_lateness"];
+  std::printf(
+      "control loop, %s, %zu ticks: compute p50 %.2f p99 %.2f max %.2f ms;"
+      " lateness p50 %.2f p99 %.2f max %.2f ms; %zu ticks over 50 ms\n",
+      who.c_str(), c["ticks"].get<std::size_t>(), tc["p50_ms"].get<double>(),
+      tc["p99_ms"].get<double>(), tc["max_ms"].get<double>(), tl["p50_ms"].get<double>(),
+      tl["p99_ms"].get<double>(), tl["max_ms"].get<double>(),
+      c["ticks_over_period"].get<std::size_t>());
 }
 
 }  // namespace
@@ -214,7 +327,9 @@ int main(int argc, char** argv) {
   bool as_json = false;
   int calls = 2000, clients = 50;
   double seconds = 5, fly_seconds = 30;
-  std::string mission = std::string(FMS_SOURCE_DIR) + "/missions/demo.vcl";
+  std::string mission;
+  bool station = false;
+  int vehicles = 8, pages = 20;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json") {
@@ -229,15 +344,55 @@ int main(int argc, char** argv) {
       fly_seconds = std::max(1.0, std::atof(argv[++i]));
     } else if (a == "--mission" && i + 1 < argc) {
       mission = argv[++i];
+    } else if (a == "--station") {
+      station = true;
+    } else if (a == "--vehicles" && i + 1 < argc) {
+      vehicles = std::clamp(std::atoi(argv[++i]), 1, 12);
+    } else if (a == "--pages" && i + 1 < argc) {
+      pages = std::clamp(std::atoi(argv[++i]), 0, 32);
     } else {
       std::fprintf(stderr,
                    "usage: link_bench [--json] [--calls N] [--clients N] [--seconds S]\n"
+                   "                  [--mission FILE] [--fly-seconds S]\n"
+                   "       link_bench --station [--json] [--vehicles N] [--pages P]\n"
                    "                  [--mission FILE] [--fly-seconds S]\n");
       return a == "--help" ? 0 : 2;
     }
   }
+  if (mission.empty())
+    mission =
+        std::string(FMS_SOURCE_DIR) + (station ? "/missions/relative.vcl" : "/missions/demo.vcl");
   fl::Key key{};
   for (std::size_t i = 0; i < key.size(); ++i) key[i] = static_cast<std::uint8_t>(i * 13 + 5);
+  if (station) {
+    // The control loop with the web station: no page, then `pages` pages.
+    const json quiet = control_loop(mission, fly_seconds, 0, key, vehicles, 0);
+    const json watched = control_loop(mission, fly_seconds, 0, key, vehicles, pages);
+    const json out = {{"station",
+                       {{"mission", mission},
+                        {"period_ms", 50.0},
+                        {"vehicles", vehicles},
+                        {"no_pages", quiet},
+                        {"with_pages", watched}}}};
+    if (as_json) {
+      std::printf("%s\n", out.dump().c_str());
+      return 0;
+    }
+    for (const json* c : {&quiet, &watched}) {
+      char who[64];
+      std::snprintf(who, sizeof who, "%d vehicles, %d station pages", vehicles,
+                    (*c)["station_pages"].get<int>());
+      print_control_loop(who, *c);
+      std::printf("  (%.1f CPU s used by the process meanwhile)\n", (*c)["cpu_s"].get<double>());
+    }
+    if (pages > 0)
+      std::printf(
+          "each page got at least %llu statuses in %.0f s (%llu skipped for a slow page)\n",
+          static_cast<unsigned long long>(watched["statuses_per_page_min"].get<std::uint64_t>()),
+          fly_seconds,
+          static_cast<unsigned long long>(watched["station_status_skipped"].get<std::uint64_t>()));
+    return 0;
+  }
   EchoService service;
   fl::ServerOptions so;
   so.key = key;
@@ -345,17 +500,8 @@ int main(int argc, char** argv) {
         static_cast<unsigned long long>(st.telemetry_skipped));
     std::printf("round trip meanwhile: median %.3f ms, worst p99 %.3f ms\n", loaded.median_ms,
                 loaded.p99_ms);
-    for (const json* c : {&quiet, &watched}) {
-      const json& tc = (*c)["tick_compute"];
-      const json& tl = (*c)["tick_lateness"];
-      std::printf(
-          "control loop, %d telemetry consoles, %zu ticks: compute p50 %.2f p99 %.2f max %.2f ms;"
-          " lateness p50 %.2f p99 %.2f max %.2f ms; %zu ticks over 50 ms\n",
-          (*c)["clients"].get<int>(), (*c)["ticks"].get<std::size_t>(), tc["p50_ms"].get<double>(),
-          tc["p99_ms"].get<double>(), tc["max_ms"].get<double>(), tl["p50_ms"].get<double>(),
-          tl["p99_ms"].get<double>(), tl["max_ms"].get<double>(),
-          (*c)["ticks_over_period"].get<std::size_t>());
-    }
+    for (const json* c : {&quiet, &watched})
+      print_control_loop(std::to_string((*c)["clients"].get<int>()) + " telemetry consoles", *c);
   }
   return 0;
 }
