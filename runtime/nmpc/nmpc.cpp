@@ -61,7 +61,7 @@ void set_options(Ipopt::IpoptApplication& app, const NmpcConfig& c) {
     o.SetNumericValue("slack_bound_frac", 1e-6);
   }
   if (c.warm_start_multipliers) {
-    o.SetStringValue("warm_start_init_point", "yes");
+    // warm_start_init_point itself is chosen per solve (step()).
     o.SetNumericValue("warm_start_bound_push", 1e-6);
     o.SetNumericValue("warm_start_bound_frac", 1e-6);
     o.SetNumericValue("warm_start_mult_bound_push", 1e-6);
@@ -193,6 +193,13 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
     else
       cold_guess(lay, x, nlp.trim_input(), c, nlp.wind(), &nlp.guess());
     nlp.set_problem(x, reference, neighbours);
+    // The duals of the solve that made the plan, shifted with it, when the plan is fresh (a
+    // fallback since, a reset or no plan: Ipopt's own initial multipliers).
+    const bool warm_duals = c.warm_start_multipliers && c.warm_start && m.have_plan &&
+                            m.plan_age == 0 && m.optimized_once;
+    if (warm_duals) nlp.shift_multipliers();
+    if (c.warm_start_multipliers)
+      m.app->Options()->SetStringValue("warm_start_init_point", warm_duals ? "yes" : "no");
     ++m.solves;
     const bool hooked = m.solves >= c.force_from_solve;
     if (hooked && c.force_failure_every > 0 && m.solves % c.force_failure_every == 0)
@@ -219,7 +226,8 @@ TrackerOutput NmpcTracker::step(const State& x, std::span<const ReferencePoint> 
     }
     const bool usable_status = st == Ipopt::Solve_Succeeded ||
                                st == Ipopt::Solved_To_Acceptable_Level ||
-                               st == Ipopt::Maximum_Iterations_Exceeded;
+                               st == Ipopt::Maximum_Iterations_Exceeded ||
+                               (st == Ipopt::User_Requested_Stop && nlp.good_enough());
     // An iterate cut short by the iteration budget is still a plan (real-time iterations), as
     // long as its shooting gaps are small; a deadline stop or a failure is not.
     if (usable_status && !nlp.deadline_hit() && plan_finite(nlp.solution()) &&

@@ -49,9 +49,16 @@ struct NmpcConfig {
   // Real time.
   double deadline_ms = 40.0;     // a solve running longer is stopped and counted as a miss
   bool enforce_deadline = true;  // false: let Ipopt finish (only counts misses)
-  int max_iterations = 2;        // per control step (real-time-iteration spirit); 0: Ipopt default
-  bool warm_start = true;        // shifted previous plan as the initial point
-  bool warm_start_multipliers = false;  // also pass the previous bound multipliers to Ipopt
+  int max_iterations = 2;        // per control step (real-time iterations); 0: Ipopt default
+  // With a budget, a solve stops after an iteration short of it whose largest shooting gap
+  // |x_{k+1} - F(x_k, u_k)| is below this: a plan that already fits the model this closely
+  // after one Newton step is flown (0: always spend the whole budget).
+  double iterate_gap = 5e-4;
+  bool warm_start = true;  // shifted previous plan as the initial point
+  // Also start from the multipliers of the solve that made the plan, shifted with it (bounds'
+  // and constraints'), when that plan is fresh. Off: it tracks as well, but changed a crossing
+  // near the ground (Avoidance.WithoutTheTermTheyWouldCollide) beyond its test.
+  bool warm_start_multipliers = false;
   HessianMode hessian = HessianMode::kGaussNewton;
   bool tuned_options = true;         // false: Ipopt's default options (the naive baseline)
   bool skip_multiplier_init = true;  // no least-squares multiplier estimate at the start

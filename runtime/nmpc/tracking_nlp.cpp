@@ -82,6 +82,7 @@ void TrackingNlp::start_clock(double deadline_s, bool enforce) {
   deadline_s_ = deadline_s;
   enforce_deadline_ = enforce;
   deadline_hit_ = false;
+  good_enough_ = false;
   iterations_ = 0;
 }
 
@@ -131,6 +132,24 @@ bool TrackingNlp::get_starting_point(Index n, bool init_x, Number* x, bool init_
   (void)n;
   (void)m;
   return true;
+}
+
+void TrackingNlp::shift_multipliers() {
+  const int n = lay_.n_steps;
+  for (int k = 0; k < n; ++k) {
+    const int src = k + 1;
+    for (int i = 0; i < kNx; ++i) {
+      z_l_[lay_.x_index(k, i)] = z_l_[lay_.x_index(src, i)];
+      z_u_[lay_.x_index(k, i)] = z_u_[lay_.x_index(src, i)];
+    }
+    if (src == n) break;  // u_{N-1} keeps its multipliers (the last input is repeated)
+    for (int j = 0; j < kNu; ++j) {
+      z_l_[lay_.u_index(k, j)] = z_l_[lay_.u_index(src, j)];
+      z_u_[lay_.u_index(k, j)] = z_u_[lay_.u_index(src, j)];
+    }
+  }
+  for (int k = 0; k + 1 < n; ++k)
+    for (int i = 0; i < kNx; ++i) lambda_[lay_.g_index(k, i)] = lambda_[lay_.g_index(k + 1, i)];
 }
 
 bool TrackingNlp::eval_f(Index n, const Number* w, bool new_x, Number& obj_value) {
@@ -257,13 +276,19 @@ bool TrackingNlp::intermediate_callback(Ipopt::AlgorithmMode mode, Index iter, N
                                         Number alpha_pr, Index ls_trials,
                                         const Ipopt::IpoptData* ip_data,
                                         Ipopt::IpoptCalculatedQuantities* ip_cq) {
-  (void)mode, (void)obj_value, (void)inf_pr, (void)inf_du, (void)mu, (void)d_norm;
+  (void)obj_value, (void)inf_du, (void)mu, (void)d_norm;
   (void)regularization_size, (void)alpha_du, (void)alpha_pr, (void)ls_trials, (void)ip_data;
   (void)ip_cq;
   iterations_ = iter;
   if (enforce_deadline_ && seconds_since(t0_) > deadline_s_) {
     deadline_hit_ = true;
     return false;  // User_Requested_Stop: the caller falls back
+  }
+  // inf_pr is the largest constraint violation (no NLP scaling): the largest shooting gap.
+  if (mode == Ipopt::RegularMode && iter >= 1 && iter < cfg_.max_iterations &&
+      inf_pr < cfg_.iterate_gap) {
+    good_enough_ = true;
+    return false;  // User_Requested_Stop: the caller flies this iterate
   }
   return true;
 }

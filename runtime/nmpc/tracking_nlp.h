@@ -69,11 +69,16 @@ class TrackingNlp final : public Ipopt::TNLP {
   std::vector<double>& z_l() { return z_l_; }
   std::vector<double>& z_u() { return z_u_; }
   std::vector<double>& lambda() { return lambda_; }
+  // Moves the last solve's multipliers one step along the horizon, as shifted() moves its plan
+  // (the last step's repeated): the dual half of the warm start.
+  void shift_multipliers();
   double solution_cost() const { return solution_cost_; }
   double solution_max_violation() const { return solution_violation_; }
   Ipopt::SolverReturn solver_status() const { return solver_status_; }
   int iterations() const { return iterations_; }
   bool deadline_hit() const { return deadline_hit_; }
+  // The solve stopped early because its iterate's shooting gaps were below iterate_gap.
+  bool good_enough() const { return good_enough_; }
   void start_clock(double deadline_s, bool enforce);
   void force_failure() { fail_this_solve_ = true; }
   bool use_multipliers = false;
@@ -168,6 +173,7 @@ class TrackingNlp final : public Ipopt::TNLP {
   double deadline_s_ = 1e9;
   bool enforce_deadline_ = false;
   bool deadline_hit_ = false;
+  bool good_enough_ = false;
   bool fail_this_solve_ = false;
 };
 

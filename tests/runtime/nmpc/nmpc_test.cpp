@@ -328,6 +328,45 @@ TEST(Lqr, HoverFallbackInWindHoldsAboutTheWindTrim) {
   EXPECT_GT((out.input - model::trim_hover(c.params)->u).norm(), 1e-2);
 }
 
+// The iteration budget is two, but a solve whose first Newton step leaves shooting gaps under
+// iterate_gap stops there and its plan is flown: steady hover takes at most one iteration, a
+// jump of the reference (20 m north, 10 m up, 3 rad of heading: the first iterate's gaps are
+// large) both; with iterate_gap 0 a solve ends after one iteration only when Ipopt converged
+// there (a start already converged is solved at iteration 0 either way).
+TEST(Nmpc, AFirstIterateThatFitsTheModelIsFlown) {
+  auto fly = [](double iterate_gap, std::vector<int>* iterations, std::vector<bool>* solved,
+                std::vector<bool>* converged) {
+    NmpcConfig c = test_config();
+    c.iterate_gap = iterate_gap;
+    NmpcTracker t(c);
+    State x = model::trim_hover(c.params)->x;
+    x[model::kZ] = -10.0;
+    for (int k = 0; k < 8; ++k) {
+      const ReferencePoint r =
+          k < 6 ? ReferencePoint{0.0, 0.0, -10.0, 0.0} : ReferencePoint{20.0, 0.0, -20.0, 3.0};
+      const TrackerOutput out = t.step(x, constant_reference(c.horizon, r), {});
+      iterations->push_back(out.stats.iterations);
+      solved->push_back(out.stats.status == SolveStatus::kSolved);
+      converged->push_back(out.stats.converged);
+      x = out.predicted[1];
+    }
+  };
+  ASSERT_EQ(NmpcConfig{}.max_iterations, 2);
+  std::vector<int> early, full;
+  std::vector<bool> early_ok, full_ok, early_conv, full_conv;
+  fly(NmpcConfig{}.iterate_gap, &early, &early_ok, &early_conv);
+  fly(0.0, &full, &full_ok, &full_conv);
+  EXPECT_EQ(early_ok, std::vector<bool>(8, true));
+  EXPECT_EQ(full_ok, std::vector<bool>(8, true));
+  for (int k = 0; k < 6; ++k) EXPECT_LE(early[k], 1) << "steady hover, solve " << k;
+  EXPECT_EQ(early[0], 1);
+  EXPECT_EQ(early[6], 2) << "the jump";
+  for (int k = 0; k < 8; ++k)  // one iteration only if Ipopt met its tolerance there
+    EXPECT_TRUE(full[k] != 1 || full_conv[k]) << "whole budget, solve " << k;
+  EXPECT_FALSE(early_conv[0]) << "stopped early: not declared converged";
+  EXPECT_EQ(full[6], 2);
+}
+
 // A solve that runs past the deadline is stopped at its first iteration and falls back; not
 // enforced, the same solve finishes and is only counted as a miss; a deadline it meets is not
 // a miss. (1 us: no solve of this NLP, on any machine, finishes within it.)
