@@ -19,6 +19,7 @@
 #include "link/server.h"
 #include "mavlink/endpoint.h"
 #include "profile/vehicle_profile.h"
+#include "station/station.h"
 
 namespace fms {
 
@@ -38,6 +39,7 @@ struct Options {
   double speed = 1.0, land_after = 30;
   bool new_key = false;
   std::string mavlink;  // udp:HOST:PORT or tcp:HOST:PORT (docs/mavlink.md); empty: none
+  std::string http;     // the web station's ADDR:PORT (docs/station.md); empty: none
   std::string mavlink_signing = "off";  // off, sign or require (docs/mavlink.md, "Signing")
 };
 
@@ -155,10 +157,31 @@ int serve(const Options& o) {
                " is not a loopback address and signing is not required: anyone who can reach "
                "it can command the vehicles (--mavlink-signing require)");
   }
+  // The web station (docs/station.md): the same service; each page a party of the link
+  // server's one command authority; the log-in token derived from the link key.
+  std::unique_ptr<station::Station> web;
+  if (!o.http.empty()) {
+    const station::HttpAddress at = *station::parse_http_address(o.http);  // checked when parsed
+    station::StationOptions wo;
+    wo.bind = at.bind;
+    wo.port = at.port;
+    wo.key = so.key;
+    wo.profile = profile;
+    wo.game = [&service] { return service.game_view(); };
+    wo.log = log_line;
+    try {
+      web = std::make_unique<station::Station>(service, *server, wo);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "fms serve: %s\n", e.what());
+      return kExitUsage;
+    }
+    std::printf("fms serve: station %s\n", web->login_url().c_str());
+  }
   std::fflush(stdout);
   int signal = 0;
   sigwait(&stop_signals, &signal);
   log_line(std::string("fms serve: stopping (") + (signal == SIGINT ? "SIGINT" : "SIGTERM") + ")");
+  if (web) web->stop();
   if (mavlink_door) {
     mavlink_door->stop();
     const mavlink::EndpointStats m = mavlink_door->stats();
@@ -219,6 +242,16 @@ Runner declare_serve(CLI::App& app) {
       ->type_name("MODE")
       ->check(parsed_by(mavlink::parse_signing_mode, "off|sign|require"))
       ->capture_default_str();
+  app.add_option("--http", o->http,
+                 "also serve the web station (docs/station.md) on ADDR:PORT (or PORT: on "
+                 "127.0.0.1; 0: any free port) and print its log-in URL")
+      ->type_name("ADDR:PORT")
+      ->check(CLI::Validator(
+          [](const std::string& text) {
+            const auto a = station::parse_http_address(text);
+            return a ? std::string() : a.error().text();
+          },
+          ""));  // the type name says ADDR:PORT
   app.add_option("--failsafe-land-after", o->land_after,
                  "after the commanding console's link is lost the vehicles hover; they land "
                  "after S seconds unless a console takes command")
