@@ -811,7 +811,12 @@ void Door::mission_telemetry(std::size_t i, const json& status, double, bool due
   const auto line = static_cast<std::uint32_t>(number(status.value("line", json())));
   const bool flying = v.flying_upload && total > 0;
   std::uint16_t seq = v.current_seq;
-  if (flying && line >= 1) {
+  // The line is an item of the upload only while an instruction of an imported program flies:
+  // the status then labels it "item N" (compiler::line_label); a dynamic fragment's (NAV_LAND's
+  // <land>, a console's vcl) is "line N" of its own.
+  const bool of_item =
+      text_of(status, "text").find(" item " + std::to_string(line) + ",") != std::string::npos;
+  if (flying && line >= 1 && of_item) {
     seq = static_cast<std::uint16_t>(std::min<std::size_t>(line - 1, total - 1));
     // Every item before the one flown now was reached (a short one may fall between snapshots).
     for (std::uint32_t passed = std::max<std::uint32_t>(v.line, 1);

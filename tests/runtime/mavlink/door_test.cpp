@@ -453,14 +453,25 @@ TEST_F(DoorTest, TheFlownUploadIsReportedItemByItem) {
   upload({item(22, 0, 10), item(16, 0.0002, 10), item(21, 0.0002, 0)});
   send_command(kCmdMissionStart);
   EXPECT_EQ(last_ack().result, static_cast<std::uint8_t>(MavResult::kAccepted));
-  service.vehicle["line"] = 1;
+  auto at_item = [&](int n) {
+    service.vehicle["line"] = n;
+    service.vehicle["text"] =
+        "uav1: running FlyTo (FlyTo item " + std::to_string(n) + ", 40%), N 0.00 ...";
+  };
+  at_item(1);
   for (int k = 0; k < 11; ++k) tick();
   EXPECT_EQ(all<MissionCurrent>().back().seq, 0);
   EXPECT_EQ(all<MissionCurrent>().back().total, 3);
   EXPECT_EQ(all<MissionCurrent>().back().mission_state,
             static_cast<std::uint8_t>(MissionState::kActive));
   EXPECT_TRUE(all<MissionItemReached>().empty());
-  service.vehicle["line"] = 3;  // item 1 was short: it fell between two snapshots
+  // A dynamic fragment's line is not an item: nothing changes.
+  service.vehicle["line"] = 2;
+  service.vehicle["text"] = "uav1: running Land (Land line 2, 10%), N 0.00 ...";
+  tick();
+  EXPECT_EQ(all<MissionCurrent>().back().seq, 0);
+  EXPECT_TRUE(all<MissionItemReached>().empty());
+  at_item(3);  // item 1 was short: it fell between two snapshots
   tick();
   EXPECT_EQ(all<MissionCurrent>().back().seq, 2);  // at once on the change
   ASSERT_EQ(all<MissionItemReached>().size(), 2u);
