@@ -487,7 +487,11 @@
       setText(c.failsafe, fs ? fs + (fsState && fsState.doing ? ': ' + fsState.doing : '') +
               (fsState && typeof fsState.land_in_s === 'number' ? ', lands in ' +
                fsState.land_in_s.toFixed(0) + ' s' : '') : 'none');
-      setText(c.fs, fs ? 'FAILSAFE ' + fs : (s.verdict ? s.verdict.outcome : ''));
+      // The failsafe in red; else, once done, the verdict (green when completed).
+      const outcome = s.verdict ? s.verdict.outcome : '';
+      setText(c.fs, fs ? 'FAILSAFE ' + fs : outcome);
+      c.fs.className = fs ? 'fs' : 'fs verdict' + (outcome === 'completed' ? ' good' : '');
+      if (s.verdict && c.fs.title !== s.verdict.text) c.fs.title = s.verdict.text;
       v.panel.classList.toggle('failsafe', !!fs);
       setText(c.age, age);
       setText(c.rtt, rtt);
