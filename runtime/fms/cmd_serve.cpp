@@ -125,17 +125,15 @@ int serve(const Options& o) {
     return kExitUsage;
   }
   std::printf("fms serve: listening on %s:%u\n", bind.c_str(), server->port());
-  // The MAVLink door (docs/mavlink.md): the same service; a console commanding over the link
-  // keeps command authority from it.
+  // The MAVLink door (docs/mavlink.md): the same service; each ground station is a party of
+  // the link server's one command authority.
   std::unique_ptr<mavlink::Endpoint> mavlink_door;
   if (!o.mavlink.empty()) {
     mavlink::EndpointOptions mo;
     mo.address = *mavlink::parse_address(o.mavlink);  // checked when the option was parsed
     mo.home = profile.home;
-    mo.commander_elsewhere = [&server] {
-      return server->stats().has_commander ? std::string("a console on the link commands")
-                                           : std::string();
-    };
+    mo.profile = profile;
+    mo.authority = server.get();
     mo.log = log_line;
     mo.signing = *mavlink::parse_signing_mode(o.mavlink_signing);  // checked when parsed
     mo.signing_key = mavlink::signing_key_for(so.key);
