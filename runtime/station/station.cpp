@@ -172,6 +172,17 @@ struct Station::Impl {
       changed.notify_one();
       return true;
     }
+    // Closes the WebSocket (code 1008, `why`), after what is queued is dropped.
+    void close(std::string why) {
+      {
+        std::lock_guard lock(mutex);
+        if (!close_why.empty() || broken) return;
+        close_why = std::move(why);
+        queue.clear();
+        queued = 0;
+      }
+      changed.notify_one();
+    }
     // Replaces the status waiting to be written; true if one was waiting (skipped).
     bool set_status(std::string text) {
       bool skipped = false;
@@ -657,6 +668,11 @@ struct Station::Impl {
     const double now = steady_now();
     std::uint64_t skipped = 0;
     for (const auto& s : all) {
+      if (now - s->heard_s.load() > opt.idle_timeout_s) {
+        s->close("silent for more than " + std::to_string(static_cast<int>(opt.idle_timeout_s)) +
+                 " s (a page pings every second)");
+        continue;
+      }
       char own[96];
       std::snprintf(own, sizeof own, "{\"you_command\":%s,\"link\":{\"age_s\":%.3f},",
                     server.commands(s->party) ? "true" : "false", now - s->heard_s.load());

@@ -36,6 +36,7 @@ struct StationOptions {
   std::size_t max_logins = 64;               // log-ins (cookies) kept; one more forgets the oldest
   std::size_t max_message_bytes = 4u << 20;  // from the page: a larger message closes the socket
   std::size_t max_queued_bytes = 8u << 20;   // to a page that does not read: then it is closed
+  double idle_timeout_s = 30;  // a page from which nothing came for this long is closed
   std::function<void(const std::string&)> log;  // log-ins, sessions, refusals
 };
 

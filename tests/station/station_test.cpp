@@ -512,14 +512,34 @@ TEST_F(StationGame, IsInTheStatusWithItsMapAndViews) {
   EXPECT_DOUBLE_EQ(g["north_west_m"][1].get<double>(), -25.0);
 }
 
-// A station that takes messages of at most 1000 bytes.
+// A station that takes messages of at most 1000 bytes, and closes a page silent for 1 s.
 struct StationLimits : StationWorld {
   void SetUp() override {
     fms::station::StationOptions o;
     o.max_message_bytes = 1000;
+    o.idle_timeout_s = 1;
     start(o);
   }
 };
+
+TEST_F(StationLimits, APageSilentForTheIdleTimeIsClosedAndOneThatPingsIsNot) {
+  auto silent = page();
+  auto pinging = page();
+  const auto t0 = std::chrono::steady_clock::now();
+  bool closed = false;
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3)) {
+    pinging->send_json({{"type", "ping"}, {"id", 1}, {"t", 0}});
+    EXPECT_FALSE(pinging->next_of_type("pong", 1).is_null());
+    if (!closed)
+      closed = silent->next(0.2, [](const json&) { return false; }).is_null() &&
+               !silent->close_payload().empty();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  ASSERT_TRUE(closed);
+  EXPECT_EQ(silent->close_payload().substr(2),
+            "silent for more than 1 s (a page pings every second)");
+  EXPECT_EQ(pinging->line("status")["ok"], true);
+}
 
 TEST_F(StationLimits, AMessageOverTheLimitClosesTheSocketWith1009) {
   auto ws = page();
