@@ -41,7 +41,7 @@ void host_tick(benchmark::State& state) {
     x[model::kZ] = -10.0;
     s.initial = x;
     s.program = hover();
-    host.add_vehicle(std::move(s));
+    host.add_vehicle(std::move(s)).value();
   }
   report::FlightRecorder recorder;
   if (record) host.add_observer(&recorder);

@@ -56,7 +56,7 @@ BENCHMARK(BM_LuaCallFloor);
 const char* kTrivial = "return {name='trivial', act=function(ctx) return 0 end}";
 
 void BM_ActTrivialPolicy(benchmark::State& state) {
-  auto p = fs::Policy::load(fs::Source{"trivial.lua", kTrivial});
+  auto p = fs::Policy::load(fs::Source{"trivial.lua", kTrivial}).value();
   const World w(20);
   const fs::PlannerView v = w.view();
   const fs::Uniform01 u = fs::probe_uniform();
@@ -66,7 +66,7 @@ BENCHMARK(BM_ActTrivialPolicy);
 
 void BM_ActTrivialSlot(benchmark::State& state) {
   fs::PolicySlot slot;
-  slot.swap(fs::Source{"trivial.lua", kTrivial});
+  slot.swap(fs::Source{"trivial.lua", kTrivial}).value();
   const World w(20);
   const fs::PlannerView v = w.view();
   const fs::Uniform01 u = fs::probe_uniform();
@@ -75,9 +75,12 @@ void BM_ActTrivialSlot(benchmark::State& state) {
 BENCHMARK(BM_ActTrivialSlot);
 
 void BM_ActTrivialDistribution(benchmark::State& state) {
-  auto p = fs::Policy::load(fs::Source{
-      "dist.lua",
-      "local d = {N = 1, E = 2, S = 3}\nreturn {name='d', act=function(ctx) return d end}"});
+  auto p =
+      fs::Policy::load(
+          fs::Source{
+              "dist.lua",
+              "local d = {N = 1, E = 2, S = 3}\nreturn {name='d', act=function(ctx) return d end}"})
+          .value();
   const World w(20);
   const fs::PlannerView v = w.view();
   const fs::Uniform01 u = fs::probe_uniform();
@@ -115,7 +118,7 @@ const HelperCase kHelpers[] = {
 void BM_Helper(benchmark::State& state, const HelperCase& h) {
   const std::string text = std::string("return {name='h', act=function(ctx)\n") + h.setup +
                            "\nfor i = 1, 1000 do " + h.call + " end\nreturn 0 end}";
-  auto p = fs::Policy::load(fs::Source{"helper.lua", text});
+  auto p = fs::Policy::load(fs::Source{"helper.lua", text}).value();
   const World w(20);
   const fs::PlannerView v = w.view();
   const fs::Uniform01 u = fs::probe_uniform();
@@ -127,7 +130,8 @@ void BM_Helper(benchmark::State& state, const HelperCase& h) {
 }
 
 void BM_PolicyAct(benchmark::State& state, const char* file) {
-  auto p = fs::Policy::load(fs::read_source(std::string(FMS_SOURCE_DIR) + "/lua/" + file));
+  auto p = fs::Policy::load(fs::read_source(std::string(FMS_SOURCE_DIR) + "/lua/" + file).value())
+               .value();
   const World w(20);
   const fs::PlannerView v = w.view();
   const fs::Uniform01 u = fs::probe_uniform();
@@ -138,8 +142,9 @@ void BM_PolicyAct(benchmark::State& state, const char* file) {
 
 void BM_SwapValidated(benchmark::State& state) {
   fs::PolicySlot slot;
-  const fs::Source greedy = fs::read_source(std::string(FMS_SOURCE_DIR) + "/lua/greedy.lua");
-  for (auto _ : state) slot.swap(greedy);
+  const fs::Source greedy =
+      fs::read_source(std::string(FMS_SOURCE_DIR) + "/lua/greedy.lua").value();
+  for (auto _ : state) slot.swap(greedy).value();
 }
 BENCHMARK(BM_SwapValidated)->Unit(benchmark::kMicrosecond);
 
