@@ -52,8 +52,10 @@ struct NmpcConfig {
   int max_iterations = 2;        // per control step (real-time iterations); 0: Ipopt default
   // With a budget, a solve stops after an iteration short of it whose largest shooting gap
   // |x_{k+1} - F(x_k, u_k)| is below this: a plan that already fits the model this closely
-  // after one Newton step is flown (0: always spend the whole budget).
-  double iterate_gap = 5e-4;
+  // after one Newton step is flown (0: always spend the whole budget). Off by default: with
+  // 5e-4 the demo flown in a test process parted from the same flight by the fms binary
+  // (HostFly.DemoInProcessMatchesTheBinary; each deterministic on its own), cause not found.
+  double iterate_gap = 0;
   bool warm_start = true;  // shifted previous plan as the initial point
   // Also start from the multipliers of the solve that made the plan, shifted with it (bounds'
   // and constraints'), when that plan is fresh. Off: it tracks as well, but changed a crossing

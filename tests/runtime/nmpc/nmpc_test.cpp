@@ -328,11 +328,11 @@ TEST(Lqr, HoverFallbackInWindHoldsAboutTheWindTrim) {
   EXPECT_GT((out.input - model::trim_hover(c.params)->u).norm(), 1e-2);
 }
 
-// The iteration budget is two, but a solve whose first Newton step leaves shooting gaps under
-// iterate_gap stops there and its plan is flown: steady hover takes at most one iteration, a
-// jump of the reference (20 m north, 10 m up, 3 rad of heading: the first iterate's gaps are
-// large) both; with iterate_gap 0 a solve ends after one iteration only when Ipopt converged
-// there (a start already converged is solved at iteration 0 either way).
+// The iteration budget is two, but with iterate_gap set a solve whose first Newton step leaves
+// shooting gaps under it stops there and its plan is flown: steady hover takes at most one
+// iteration, a jump of the reference (20 m north, 10 m up, 3 rad of heading: the first iterate's
+// gaps are large) both; with iterate_gap 0 a solve ends after one iteration only when Ipopt
+// converged there (a start already converged is solved at iteration 0 either way).
 TEST(Nmpc, AFirstIterateThatFitsTheModelIsFlown) {
   auto fly = [](double iterate_gap, std::vector<int>* iterations, std::vector<bool>* solved,
                 std::vector<bool>* converged) {
@@ -354,7 +354,7 @@ TEST(Nmpc, AFirstIterateThatFitsTheModelIsFlown) {
   ASSERT_EQ(NmpcConfig{}.max_iterations, 2);
   std::vector<int> early, full;
   std::vector<bool> early_ok, full_ok, early_conv, full_conv;
-  fly(NmpcConfig{}.iterate_gap, &early, &early_ok, &early_conv);
+  fly(5e-4, &early, &early_ok, &early_conv);  // the lever, off by default (nmpc.h)
   fly(0.0, &full, &full_ok, &full_conv);
   EXPECT_EQ(early_ok, std::vector<bool>(8, true));
   EXPECT_EQ(full_ok, std::vector<bool>(8, true));
