@@ -1,4 +1,5 @@
 #include "console/service.h"
+#include "model/model.h"
 
 #include <algorithm>
 #include <cmath>
@@ -295,6 +296,12 @@ void HostService::on_tick(const host::TickSample& sample) {
     std::lock_guard lock(record_mutex_);
     recorder_->on_tick(sample);
   }
+  if (sample.truth) {
+    const model::State& x = *sample.truth;
+    std::lock_guard lock(attitude_mutex_);
+    attitude_[sample.vehicle] = {x[model::kPhi], x[model::kTheta], x[model::kPsi],
+                                 x[model::kP],   x[model::kQ],     x[model::kR]};
+  }
   std::lock_guard lock(peg_mutex_);
   if (peg_) peg_->on_tick(sample);
 }
@@ -412,6 +419,17 @@ json HostService::status_json(std::size_t i) const {
             {"altitude_m", altitude_m(s.position.z())},
             {"heading_deg", degrees(s.heading)},
             {"queued", s.queued_instructions}};
+  {
+    // Roll, pitch and yaw (deg) and the body rates p, q, r (deg/s) at the last tick.
+    std::lock_guard lock(attitude_mutex_);
+    if (const auto it = attitude_.find(i); it != attitude_.end()) {
+      const std::array<double, 6>& a = it->second;
+      // Signed, not wrapped as a heading is: a roll of -2 deg is -2, not 358.
+      const auto deg = [](double rad) { return rad * 180.0 / std::numbers::pi; };
+      j["attitude_deg"] = {deg(a[0]), deg(a[1]), deg(a[2])};
+      j["rates_dps"] = {deg(a[3]), deg(a[4]), deg(a[5])};
+    }
+  }
   std::string failsafe_text;
   json alert = alert_json(i, failsafe_text);
   j["failsafe"] = alert.is_null() ? json("none") : alert["name"];

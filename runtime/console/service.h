@@ -8,6 +8,7 @@
 // vehicles: `status` after `run` reports the mission running.
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -177,6 +178,10 @@ class HostService : public link::Service, private host::Observer {
   mutable std::mutex record_mutex_;  // guards recorder_ and flights_
   std::unique_ptr<report::FlightRecorder> recorder_;
   mutable std::map<std::size_t, Flight> flights_;
+  // Each vehicle's attitude at its last tick (roll, pitch, yaw, rad; body rates p, q, r,
+  // rad/s), kept by on_tick on the control thread for status readers on other threads.
+  mutable std::mutex attitude_mutex_;
+  std::map<std::size_t, std::array<double, 6>> attitude_;
 
   mutable std::mutex alert_mutex_;  // guards alerts_
   std::map<std::size_t, Alert> alerts_;

@@ -117,7 +117,8 @@ struct Door::Vehicle {
   bool seen = false;  // its status has been read once (events are changes from then on)
   std::string state, mode, failsafe, verdict;
   double next_heartbeat = 0, next_sys_status = 0, next_ext_state = 0, next_home = 0,
-         next_global = 0, next_local = 0, next_hud = 0, next_mission_current = 0, next_home_ask = 0;
+         next_global = 0, next_local = 0, next_hud = 0, next_attitude = 0, next_mission_current = 0,
+         next_home_ask = 0;
   std::unique_ptr<MissionProtocol> mission;
   // The mission protocol's view of the flight: whether the vehicle flies the mission uploaded
   // here (MISSION_START accepted since), the mission line (= item seq + 1) last seen, whether
@@ -144,6 +145,7 @@ bool Door::stream_of(std::uint32_t id, double Rates::*& rate, double Vehicle::*&
       {GlobalPositionInt::kId, &Rates::global_position_hz, &Vehicle::next_global},
       {LocalPositionNed::kId, &Rates::local_position_hz, &Vehicle::next_local},
       {VfrHud::kId, &Rates::vfr_hud_hz, &Vehicle::next_hud},
+      {Attitude::kId, &Rates::attitude_hz, &Vehicle::next_attitude},
       {MissionCurrent::kId, &Rates::mission_current_hz, &Vehicle::next_mission_current},
   };
   for (const Stream& s : kStreams)
@@ -602,6 +604,21 @@ void Door::telemetry(std::size_t i, const json& status, double now) {
     m.heading = clamp_to<std::int16_t>(heading);
     m.alt = static_cast<float>(opt_.home.alt_m + altitude);
     m.climb = static_cast<float>(-vd);
+    emit(i, m);
+  }
+  if (const json& att = status.value("attitude_deg", json()),
+      rates = status.value("rates_dps", json());
+      att.is_array() && att.size() == 3 && rates.is_array() && rates.size() == 3 &&
+      due(v.next_attitude, r.attitude_hz)) {
+    constexpr double kRad = 3.14159265358979323846 / 180.0;
+    Attitude m;
+    m.time_boot_ms = time_ms;
+    m.roll = static_cast<float>(number(att[0]) * kRad);
+    m.pitch = static_cast<float>(number(att[1]) * kRad);
+    m.yaw = static_cast<float>(std::remainder(number(att[2]) * kRad, 2 * 3.14159265358979323846));
+    m.rollspeed = static_cast<float>(number(rates[0]) * kRad);
+    m.pitchspeed = static_cast<float>(number(rates[1]) * kRad);
+    m.yawspeed = static_cast<float>(number(rates[2]) * kRad);
     emit(i, m);
   }
   mission_telemetry(i, status, now, due(v.next_mission_current, r.mission_current_hz));

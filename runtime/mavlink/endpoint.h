@@ -42,6 +42,7 @@ struct Rates {
   double global_position_hz = 5;
   double local_position_hz = 5;
   double vfr_hud_hz = 4;
+  double attitude_hz = 10;
   double mission_current_hz = 1;
 };
 

@@ -217,6 +217,23 @@ TEST_F(DoorTest, PositionsThroughTheProfilesHome) {
   EXPECT_EQ(home.altitude, static_cast<std::int32_t>(options.home.alt_m * 1000));
 }
 
+TEST_F(DoorTest, AttitudeFromTheStatusInRadians) {
+  // No attitude in the status (a vehicle not ticked yet): no ATTITUDE.
+  tick();
+  EXPECT_TRUE(of(Attitude::kId).empty());
+  service.vehicle["attitude_deg"] = {10.0, -5.0, 270.0};
+  service.vehicle["rates_dps"] = {1.0, 2.0, -90.0};
+  tick();
+  const auto a = unpack<Attitude>(of(Attitude::kId).at(0).payload);
+  constexpr double kRad = 3.14159265358979323846 / 180.0;
+  EXPECT_FLOAT_EQ(a.roll, static_cast<float>(10 * kRad));
+  EXPECT_FLOAT_EQ(a.pitch, static_cast<float>(-5 * kRad));
+  EXPECT_FLOAT_EQ(a.yaw, static_cast<float>(-90 * kRad));  // in (-pi, pi], as MAVLink has it
+  EXPECT_FLOAT_EQ(a.rollspeed, static_cast<float>(1 * kRad));
+  EXPECT_FLOAT_EQ(a.yawspeed, static_cast<float>(-90 * kRad));
+  EXPECT_EQ(a.time_boot_ms, 12500u);
+}
+
 TEST_F(DoorTest, LandBecomesTheConsolesLandAndIsAcknowledged) {
   tick();
   send_command(kCmdNavLand);
