@@ -169,8 +169,11 @@ TEST(MavlinkParser, RefusesUnknownIncompatFlagsAndOverlongPayloads) {
 TEST(MavlinkParser, SignedFramesAreReadWithTheirSignatureLength) {
   Bytes signed_frame = kHeartbeat;
   signed_frame[2] = kIncompatSigned;
-  // The checksum covers the flags: recompute it, then append 13 signature bytes.
-  signed_frame.resize(signed_frame.size() - 2);
+  // The checksum covers the flags: recompute it, then append 13 signature bytes. (pop_back,
+  // not resize(size() - 2): GCC 12's -Warray-bounds sees a resize that could grow by 2^64 - 2
+  // in the sanitizer build, FMS_SANITIZE=ON, and that build stopped there.)
+  signed_frame.pop_back();
+  signed_frame.pop_back();
   Crc crc;
   crc.add(std::span<const std::uint8_t>(signed_frame).subspan(1));
   crc.add(find_message(Heartbeat::kId)->crc_extra);
